@@ -1,0 +1,226 @@
+//! The iceoryx2 shared-memory transport: one publish-subscribe service and one
+//! event service (for blocking wake-ups) per topic, with the shared QoS.
+
+use crate::transport::{BusError, BusMessage, Publish, Subscribe, Transport};
+use crate::Topic;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+
+/// Queue sizes of a topic.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Qos {
+    /// Samples a late subscriber receives on connecting.
+    pub history: usize,
+    /// Samples each subscriber can hold before the publisher waits.
+    pub buffer: usize,
+}
+
+/// Publishers, subscribers and nodes a service admits (iceoryx2's defaults are small).
+pub const MAX_PUBLISHERS: usize = 8;
+/// See [`MAX_PUBLISHERS`].
+pub const MAX_SUBSCRIBERS: usize = 16;
+/// See [`MAX_PUBLISHERS`].
+pub const MAX_NODES: usize = 32;
+
+/// The one QoS definition every process uses. State and command never overflow
+/// (a full subscriber makes the publisher wait), so lockstep is lossless; plans
+/// and requests keep one sample of history so start order does not matter.
+pub fn qos(topic: Topic) -> Qos {
+    match topic {
+        Topic::State | Topic::Command => Qos {
+            history: 0,
+            buffer: 1024,
+        },
+        Topic::PlanRequest | Topic::Plan => Qos {
+            history: 1,
+            buffer: 16,
+        },
+    }
+}
+
+/// An iceoryx2 node for one process of one run.
+pub struct Iceoryx {
+    node: Node<ipc::Service>,
+    run_id: String,
+}
+
+impl Iceoryx {
+    /// A node for the run `run_id`. SIGINT/SIGTERM are caught by iceoryx2 and
+    /// reported by [`Transport::termination_requested`].
+    pub fn new(run_id: &str) -> Result<Self, BusError> {
+        let node = NodeBuilder::new()
+            .create::<ipc::Service>()
+            .map_err(|e| open_error("node", run_id, e))?;
+        Ok(Self {
+            node,
+            run_id: run_id.to_owned(),
+        })
+    }
+
+    fn name(&self, topic: Topic) -> Result<ServiceName, BusError> {
+        let name = topic.service_name(&self.run_id);
+        name.as_str()
+            .try_into()
+            .map_err(|e| open_error("service name", &name, e))
+    }
+
+    fn pub_sub<M: BusMessage>(
+        &self,
+        topic: Topic,
+    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, M, ()>, BusError>
+    {
+        let q = qos(topic);
+        self.node
+            .service_builder(&self.name(topic)?)
+            .publish_subscribe::<M>()
+            .enable_safe_overflow(false)
+            .history_size(q.history)
+            .subscriber_max_buffer_size(q.buffer)
+            .subscriber_max_borrowed_samples(4)
+            .max_publishers(MAX_PUBLISHERS)
+            .max_subscribers(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .open_or_create()
+            .map_err(|e| open_error("publish-subscribe service", &topic.to_string(), e))
+    }
+
+    fn event(
+        &self,
+        topic: Topic,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
+        self.node
+            .service_builder(&self.name(topic)?)
+            .event()
+            .max_notifiers(MAX_PUBLISHERS)
+            .max_listeners(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .open_or_create()
+            .map_err(|e| open_error("event service", &topic.to_string(), e))
+    }
+}
+
+fn open_error(what: &'static str, topic: &str, e: impl std::fmt::Debug) -> BusError {
+    BusError::Open {
+        what,
+        topic: topic.to_owned(),
+        detail: format!("{e:?}"),
+    }
+}
+
+/// An iceoryx2 publisher with the notifier that wakes its subscribers.
+pub struct IceoryxPublisher<M: BusMessage> {
+    topic: Topic,
+    publisher: Publisher<ipc::Service, M, ()>,
+    notifier: Notifier<ipc::Service>,
+}
+
+impl<M: BusMessage> Publish<M> for IceoryxPublisher<M> {
+    fn publish(&self, message: &M) -> Result<(), BusError> {
+        let send_error = |e: &dyn std::fmt::Debug| BusError::Send {
+            topic: self.topic.to_string(),
+            detail: format!("{e:?}"),
+        };
+        let sample = self.publisher.loan_uninit().map_err(|e| send_error(&e))?;
+        sample
+            .write_payload(*message)
+            .send()
+            .map_err(|e| send_error(&e))?;
+        self.notifier.notify().map_err(|e| send_error(&e))?;
+        Ok(())
+    }
+}
+
+/// An iceoryx2 subscriber with the listener it blocks on.
+pub struct IceoryxSubscriber<M: BusMessage> {
+    topic: Topic,
+    subscriber: Subscriber<ipc::Service, M, ()>,
+    listener: Listener<ipc::Service>,
+}
+
+impl<M: BusMessage> IceoryxSubscriber<M> {
+    fn receive_error(&self, e: impl std::fmt::Debug) -> BusError {
+        BusError::Receive {
+            topic: self.topic.to_string(),
+            detail: format!("{e:?}"),
+        }
+    }
+}
+
+impl<M: BusMessage> Subscribe<M> for IceoryxSubscriber<M> {
+    fn try_receive(&self) -> Result<Option<M>, BusError> {
+        let sample = self.subscriber.receive().map_err(|e| self.receive_error(e))?;
+        Ok(sample.map(|s| *s.payload()))
+    }
+
+    fn receive_timeout(&self, timeout: Duration) -> Result<Option<M>, BusError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(m) = self.try_receive()? {
+                return Ok(Some(m));
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Ok(None);
+            }
+            self.listener
+                .timed_wait(|_| {}, left)
+                .map_err(|e| self.receive_error(e))?;
+        }
+    }
+}
+
+impl Transport for Iceoryx {
+    type Publisher<M: BusMessage> = IceoryxPublisher<M>;
+    type Subscriber<M: BusMessage> = IceoryxSubscriber<M>;
+
+    fn publisher<M: BusMessage>(&self, topic: Topic) -> Result<IceoryxPublisher<M>, BusError> {
+        let publisher = self
+            .pub_sub::<M>(topic)?
+            .publisher_builder()
+            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+            .max_loaned_samples(2)
+            .create()
+            .map_err(|e| open_error("publisher", &topic.to_string(), e))?;
+        let notifier = self
+            .event(topic)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| open_error("notifier", &topic.to_string(), e))?;
+        Ok(IceoryxPublisher {
+            topic,
+            publisher,
+            notifier,
+        })
+    }
+
+    fn subscriber<M: BusMessage>(&self, topic: Topic) -> Result<IceoryxSubscriber<M>, BusError> {
+        let subscriber = self
+            .pub_sub::<M>(topic)?
+            .subscriber_builder()
+            .buffer_size(qos(topic).buffer)
+            .create()
+            .map_err(|e| open_error("subscriber", &topic.to_string(), e))?;
+        let listener = self
+            .event(topic)?
+            .listener_builder()
+            .create()
+            .map_err(|e| open_error("listener", &topic.to_string(), e))?;
+        Ok(IceoryxSubscriber {
+            topic,
+            subscriber,
+            listener,
+        })
+    }
+
+    fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
+        Ok(self.pub_sub::<M>(topic)?.dynamic_config().number_of_subscribers())
+    }
+
+    fn termination_requested(&self) -> bool {
+        self.node.wait(Duration::ZERO).is_err()
+    }
+}

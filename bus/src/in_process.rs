@@ -1,0 +1,97 @@
+//! An in-process transport over channels, for unit tests of process loops. It has
+//! no history: a subscriber sees only what is published after it subscribed.
+
+use crate::transport::{BusError, BusMessage, Publish, Subscribe, Transport};
+use crate::Topic;
+use std::any::Any;
+use std::collections::HashMap;
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+
+type Letter = Box<dyn Any + Send>;
+
+/// A bus inside one process; clones share the same topics.
+#[derive(Clone, Default)]
+pub struct InProcess {
+    topics: Arc<Mutex<HashMap<Topic, Vec<Sender<Letter>>>>>,
+}
+
+/// Publisher of [`InProcess`].
+pub struct InProcessPublisher {
+    topic: Topic,
+    bus: InProcess,
+}
+
+/// Subscriber of [`InProcess`].
+pub struct InProcessSubscriber {
+    topic: Topic,
+    receiver: Receiver<Letter>,
+}
+
+impl<M: BusMessage> Publish<M> for InProcessPublisher {
+    fn publish(&self, message: &M) -> Result<(), BusError> {
+        let mut topics = self.bus.topics.lock().unwrap_or_else(PoisonError::into_inner);
+        let senders = topics.entry(self.topic).or_default();
+        senders.retain(|s| s.send(Box::new(*message)).is_ok());
+        Ok(())
+    }
+}
+
+impl InProcessSubscriber {
+    fn open<M: BusMessage>(&self, letter: Letter) -> Result<M, BusError> {
+        letter.downcast::<M>().map(|m| *m).map_err(|_| BusError::Receive {
+            topic: self.topic.to_string(),
+            detail: "message of another type on this topic".into(),
+        })
+    }
+}
+
+impl<M: BusMessage> Subscribe<M> for InProcessSubscriber {
+    fn try_receive(&self) -> Result<Option<M>, BusError> {
+        self.receiver.try_recv().ok().map(|l| self.open(l)).transpose()
+    }
+
+    fn receive_timeout(&self, timeout: Duration) -> Result<Option<M>, BusError> {
+        match self.receiver.recv_timeout(timeout) {
+            Ok(letter) => self.open(letter).map(Some),
+            Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => Ok(None),
+        }
+    }
+}
+
+impl Transport for InProcess {
+    type Publisher<M: BusMessage> = InProcessPublisher;
+    type Subscriber<M: BusMessage> = InProcessSubscriber;
+
+    fn publisher<M: BusMessage>(&self, topic: Topic) -> Result<InProcessPublisher, BusError> {
+        Ok(InProcessPublisher {
+            topic,
+            bus: self.clone(),
+        })
+    }
+
+    fn subscriber<M: BusMessage>(&self, topic: Topic) -> Result<InProcessSubscriber, BusError> {
+        let (sender, receiver) = channel();
+        self.topics
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .entry(topic)
+            .or_default()
+            .push(sender);
+        Ok(InProcessSubscriber { topic, receiver })
+    }
+
+    fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
+        Ok(self
+            .topics
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .get(&topic)
+            .map_or(0, Vec::len))
+    }
+
+    fn termination_requested(&self) -> bool {
+        false
+    }
+}

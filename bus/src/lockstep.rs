@@ -1,0 +1,166 @@
+//! The sim's side of the lockstep protocol (DESIGN.md §3): after publishing
+//! state `k` it waits, until a wall-clock deadline, for the command answering `k`.
+//! Every command is untrusted: stale, non-finite or out-of-range ones are counted
+//! by reason and never applied.
+
+use crate::transport::{BusError, Subscribe};
+use crate::MotorCommand;
+use std::time::Instant;
+
+/// Why a command was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RejectReason {
+    /// A force or field that is NaN or infinite.
+    NonFinite,
+    /// A force beyond the motor limit, or a code outside its range.
+    OutOfRange,
+    /// An answer to an earlier state (or to this `seq` at another sim time).
+    Stale,
+    /// An answer to a state not yet published.
+    Future,
+}
+
+/// Refused commands, by reason.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RejectCounts {
+    /// See [`RejectReason::NonFinite`].
+    pub non_finite: u32,
+    /// See [`RejectReason::OutOfRange`].
+    pub out_of_range: u32,
+    /// See [`RejectReason::Stale`].
+    pub stale: u32,
+    /// See [`RejectReason::Future`].
+    pub future: u32,
+}
+
+impl RejectCounts {
+    /// All refusals.
+    pub fn total(&self) -> u32 {
+        self.non_finite + self.out_of_range + self.stale + self.future
+    }
+
+    fn count(&mut self, reason: RejectReason) {
+        let slot = match reason {
+            RejectReason::NonFinite => &mut self.non_finite,
+            RejectReason::OutOfRange => &mut self.out_of_range,
+            RejectReason::Stale => &mut self.stale,
+            RejectReason::Future => &mut self.future,
+        };
+        *slot = slot.saturating_add(1);
+    }
+}
+
+/// What waiting for a tick's command produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GateOutcome {
+    /// A valid command for this tick.
+    Command(MotorCommand),
+    /// No valid command before the deadline.
+    Missed,
+}
+
+/// Validates commands against the state they must answer.
+#[derive(Clone, Debug)]
+pub struct CommandGate {
+    force_limit_n: f64,
+    counts: RejectCounts,
+}
+
+impl CommandGate {
+    /// A gate admitting forces up to `force_limit_n` in magnitude.
+    pub fn new(force_limit_n: f64) -> Self {
+        Self {
+            force_limit_n,
+            counts: RejectCounts::default(),
+        }
+    }
+
+    /// Refusals so far.
+    pub fn counts(&self) -> RejectCounts {
+        self.counts
+    }
+
+    /// Checks `command` as the answer to the state `(seq, sim_time_ns)`.
+    pub fn check(&self, command: &MotorCommand, seq: u64, sim_time_ns: u64) -> Result<(), RejectReason> {
+        if command.seq < seq || (command.seq == seq && command.sim_time_ns != sim_time_ns) {
+            return Err(RejectReason::Stale);
+        }
+        if command.seq > seq {
+            return Err(RejectReason::Future);
+        }
+        let forces = [command.force_n, command.feedforward_n, command.feedback_n];
+        if forces.iter().any(|f| !f.is_finite()) {
+            return Err(RejectReason::NonFinite);
+        }
+        if command.force_n.abs() > self.force_limit_n
+            || command.control_phase > crate::control_phase::SAFE
+            || command.run_complete > 1
+        {
+            return Err(RejectReason::OutOfRange);
+        }
+        Ok(())
+    }
+
+    /// Receives until a valid command for `(seq, sim_time_ns)` arrives or the
+    /// deadline passes; everything else received meanwhile is counted and dropped.
+    pub fn await_command(
+        &mut self,
+        commands: &impl Subscribe<MotorCommand>,
+        seq: u64,
+        sim_time_ns: u64,
+        deadline: Instant,
+    ) -> Result<GateOutcome, BusError> {
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            let Some(command) = commands.receive_timeout(left)? else {
+                return Ok(GateOutcome::Missed);
+            };
+            match self.check(&command, seq, sim_time_ns) {
+                Ok(()) => return Ok(GateOutcome::Command(command)),
+                Err(reason) => self.counts.count(reason),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::in_process::InProcess;
+    use crate::{Publish, Topic, Transport};
+    use std::time::Duration;
+
+    fn command(seq: u64, force_n: f64) -> MotorCommand {
+        MotorCommand {
+            seq,
+            sim_time_ns: seq * 1_000_000,
+            force_n,
+            feedforward_n: force_n,
+            feedback_n: 0.0,
+            hop_index: 0,
+            late_ticks: 0,
+            control_phase: crate::control_phase::STANCE,
+            run_complete: 0,
+        }
+    }
+
+    #[test]
+    fn bad_commands_are_counted_by_reason_and_the_good_one_passes() {
+        let bus = InProcess::default();
+        let sub = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
+        let publisher = bus.publisher::<MotorCommand>(Topic::Command).expect("pub");
+        for c in [command(4, 1.0), command(5, f64::NAN), command(5, 1e6), command(9, 1.0), command(5, 2.0)] {
+            publisher.publish(&c).expect("publish");
+        }
+        let mut gate = CommandGate::new(90.0);
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let got = gate.await_command(&sub, 5, 5_000_000, deadline).expect("bus");
+        assert_eq!(got, GateOutcome::Command(command(5, 2.0)));
+        let c = gate.counts();
+        assert_eq!((c.stale, c.non_finite, c.out_of_range, c.future), (1, 1, 1, 1));
+        let missed = gate
+            .await_command(&sub, 6, 6_000_000, Instant::now() + Duration::from_millis(20))
+            .expect("bus");
+        assert_eq!(missed, GateOutcome::Missed);
+    }
+}

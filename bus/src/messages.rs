@@ -1,0 +1,330 @@
+//! The messages: `#[repr(C)]` plain data with fixed-size fields only, each with
+//! `seq` and `sim_time_ns`, shared by every process. Explicit type names keep
+//! Python/C++ peers and future wire formats independent of crate paths.
+
+// SAFETY: the only unsafe code here is what `#[derive(ZeroCopySend)]` generates:
+// an `unsafe impl` asserting that each message is self-contained plain data. Every
+// field is a number or a fixed array of numbers (no pointers, no heap), and the
+// derive checks each field's type implements `ZeroCopySend`.
+#![allow(unsafe_code)]
+
+use crate::schema::{object_schema, JsonField, Schema};
+use iceoryx2::prelude::ZeroCopySend;
+use serde_json::{Map, Value};
+
+/// Version of the message layouts; bumped whenever a field changes.
+pub const WIRE_VERSION: u16 = 1;
+
+/// Most samples a plan carries (stance plus lift-off at the control rate).
+pub const MAX_PLAN_SAMPLES: usize = 1024;
+
+/// Defines a bus message: the struct (with the derives every message needs) and its
+/// [`Schema`] from the same field list.
+macro_rules! bus_message {
+    (
+        $(#[doc = $doc:literal])*
+        #[type_name($type_name:literal)]
+        pub struct $name:ident {
+            $( $(#[doc = $field_doc:literal])* pub $field:ident : $ty:ty, )*
+        }
+    ) => {
+        $(#[doc = $doc])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+        #[type_name($type_name)]
+        pub struct $name {
+            $( $(#[doc = $field_doc])* pub $field: $ty, )*
+        }
+
+        impl Schema for $name {
+            const TYPE_NAME: &'static str = $type_name;
+
+            fn json_schema() -> Value {
+                object_schema($type_name, &[
+                    $( (stringify!($field), <$ty as JsonField>::schema(), concat!($($field_doc),*)), )*
+                ])
+            }
+
+            fn to_json(&self) -> Value {
+                let mut object = Map::new();
+                $( object.insert(stringify!($field).into(), JsonField::to_json(&self.$field)); )*
+                Value::Object(object)
+            }
+
+            fn from_json(value: &Value) -> Option<Self> {
+                Some(Self {
+                    $( $field: JsonField::from_json(value.get(stringify!($field))?)?, )*
+                })
+            }
+        }
+    };
+}
+
+bus_message! {
+    /// The robot's measured state after tick `seq`, published by the sim.
+    #[type_name("granhop.RobotState")]
+    pub struct RobotState {
+        /// Tick index, from 0.
+        pub seq: u64,
+        /// Sim time of this state, ns.
+        pub sim_time_ns: u64,
+        /// Body height q_b above the undisturbed surface, m.
+        pub body_height_m: f64,
+        /// Foot height q_f (negative below the surface), m.
+        pub foot_height_m: f64,
+        /// Body velocity, m/s.
+        pub body_velocity_mps: f64,
+        /// Foot velocity, m/s.
+        pub foot_velocity_mps: f64,
+        /// Mean ground force on the foot over the last tick, N (upward positive).
+        pub ground_force_n: f64,
+        /// Motor force applied during the last tick, N (positive pushes apart).
+        pub applied_force_n: f64,
+        /// Sim time of the latest touchdown, ns (the run starts at touchdown 0).
+        pub touchdown_time_ns: u64,
+        /// Touchdowns so far, counting the initial impact.
+        pub touchdown_count: u32,
+        /// Ticks whose command missed the deadline (fallback applied).
+        pub missed_commands: u32,
+        /// Commands refused by validation (see the sim's reject counts).
+        pub rejected_commands: u32,
+        /// Ground phase: 0 flight, 1 yielding, 2 static.
+        pub ground_phase: u8,
+        /// 1 while the fallback force is applied instead of a command.
+        pub fallback_active: u8,
+        /// Run status: 0 running, 1 finished, 2 failed.
+        pub run_status: u8,
+        /// Failure reason when failed: 0 none, 1 controller silent, 2 stroke limit, 3 time limit, 4 terminated, 5 physics error.
+        pub failure: u8,
+    }
+}
+
+bus_message! {
+    /// The controller's motor command answering state `seq`.
+    #[type_name("granhop.MotorCommand")]
+    pub struct MotorCommand {
+        /// The `seq` of the state this command answers.
+        pub seq: u64,
+        /// The `sim_time_ns` of that state.
+        pub sim_time_ns: u64,
+        /// Motor force to apply over the next tick, N (positive pushes apart).
+        pub force_n: f64,
+        /// Feedforward part of the force, N.
+        pub feedforward_n: f64,
+        /// Feedback part of the force, N.
+        pub feedback_n: f64,
+        /// Hop index, from 0.
+        pub hop_index: u32,
+        /// Ticks on which the controller answered later than its control period.
+        pub late_ticks: u32,
+        /// Control phase: 0 waiting for a plan, 1 stance, 2 lift-off, 3 flight, 4 safe mode.
+        pub control_phase: u8,
+        /// 1 once the configured hops are complete: the sim ends the run.
+        pub run_complete: u8,
+    }
+}
+
+bus_message! {
+    /// A request for a stance plan, controller → planner.
+    #[type_name("granhop.PlanRequest")]
+    pub struct PlanRequest {
+        /// Request number.
+        pub seq: u64,
+        /// Sim time of the request, ns.
+        pub sim_time_ns: u64,
+        /// Impact velocity V0 to plan for, m/s (≤ 0).
+        pub impact_velocity_mps: f64,
+    }
+}
+
+bus_message! {
+    /// A stance plan and the lift-off that follows it (thesis §4.3.1).
+    #[type_name("granhop.Plan")]
+    pub struct Plan {
+        /// Plan number.
+        pub seq: u64,
+        /// Sim time of the request answered, ns.
+        pub sim_time_ns: u64,
+        /// The `seq` of the request answered.
+        pub request_seq: u64,
+        /// Solver status: 0 solved, 1 infeasible (no plan meets the constraints), 2 solver failure.
+        pub status: u8,
+        /// Stance motor force u(t) = sum c_i t^i, t in s from touchdown, N.
+        pub u_coefficients: [f64; 5],
+        /// Stance duration T_s, s.
+        pub stance_duration_s: f64,
+        /// Constant lift-off motor force, N.
+        pub lift_off_force_n: f64,
+        /// Lift-off duration, s.
+        pub lift_off_duration_s: f64,
+        /// Touchdown to next touchdown, s.
+        pub hop_duration_s: f64,
+        /// Cost: integral of u^2 over stance and lift-off, N^2 s.
+        pub cost_n2_s: f64,
+        /// Largest constraint violation of the plan (m, m/s or N).
+        pub max_violation: f64,
+        /// Terminal foot height D, m.
+        pub terminal_foot_height_m: f64,
+        /// Terminal body height C, m.
+        pub terminal_body_height_m: f64,
+        /// Terminal body velocity E, m/s.
+        pub terminal_body_velocity_mps: f64,
+        /// Lift-off foot acceleration a_f, m/s^2.
+        pub lift_off_accel_mps2: f64,
+        /// Ground stiffness the plan assumes, N/m.
+        pub ground_stiffness_n_per_m: f64,
+        /// Body mass, kg.
+        pub body_mass_kg: f64,
+        /// Foot mass, kg.
+        pub foot_mass_kg: f64,
+        /// Impact velocity V0, m/s.
+        pub impact_velocity_mps: f64,
+        /// Body height at touchdown q_b0, m.
+        pub touchdown_body_height_m: f64,
+        /// Period of the samples below, s.
+        pub sample_period_s: f64,
+        /// Samples used (stance and lift-off), at most 1024.
+        pub sample_count: u32,
+        /// Desired CoM height at each sample, m.
+        pub com_height_m: [f64; MAX_PLAN_SAMPLES],
+        /// Desired CoM velocity at each sample, m/s.
+        pub com_velocity_mps: [f64; MAX_PLAN_SAMPLES],
+        /// Desired body height at each sample, m.
+        pub body_height_m: [f64; MAX_PLAN_SAMPLES],
+        /// Desired foot height at each sample, m.
+        pub foot_height_m: [f64; MAX_PLAN_SAMPLES],
+        /// Planned motor force (mean over each sample period), N.
+        pub motor_force_n: [f64; MAX_PLAN_SAMPLES],
+    }
+}
+
+impl Plan {
+    /// Solver status of a plan that meets all its constraints.
+    pub const SOLVED: u8 = 0;
+    /// Solver status when no plan meets the constraints.
+    pub const INFEASIBLE: u8 = 1;
+    /// Solver status when the solver itself failed.
+    pub const SOLVER_FAILURE: u8 = 2;
+
+    /// A plan with every field zero (for filling in).
+    pub fn zeroed() -> Self {
+        Self {
+            seq: 0,
+            sim_time_ns: 0,
+            request_seq: 0,
+            status: Self::SOLVER_FAILURE,
+            u_coefficients: [0.0; 5],
+            stance_duration_s: 0.0,
+            lift_off_force_n: 0.0,
+            lift_off_duration_s: 0.0,
+            hop_duration_s: 0.0,
+            cost_n2_s: 0.0,
+            max_violation: 0.0,
+            terminal_foot_height_m: 0.0,
+            terminal_body_height_m: 0.0,
+            terminal_body_velocity_mps: 0.0,
+            lift_off_accel_mps2: 0.0,
+            ground_stiffness_n_per_m: 0.0,
+            body_mass_kg: 0.0,
+            foot_mass_kg: 0.0,
+            impact_velocity_mps: 0.0,
+            touchdown_body_height_m: 0.0,
+            sample_period_s: 0.0,
+            sample_count: 0,
+            com_height_m: [0.0; MAX_PLAN_SAMPLES],
+            com_velocity_mps: [0.0; MAX_PLAN_SAMPLES],
+            body_height_m: [0.0; MAX_PLAN_SAMPLES],
+            foot_height_m: [0.0; MAX_PLAN_SAMPLES],
+            motor_force_n: [0.0; MAX_PLAN_SAMPLES],
+        }
+    }
+}
+
+/// Run status codes in [`RobotState::run_status`].
+pub mod run_status {
+    /// Running.
+    pub const RUNNING: u8 = 0;
+    /// Finished: the controller reported its hops complete.
+    pub const FINISHED: u8 = 1;
+    /// Failed: see [`super::RobotState::failure`].
+    pub const FAILED: u8 = 2;
+}
+
+/// Failure codes in [`RobotState::failure`].
+pub mod failure {
+    /// No failure.
+    pub const NONE: u8 = 0;
+    /// The controller missed too many deadlines.
+    pub const CONTROLLER_SILENT: u8 = 1;
+    /// The leg reached a stroke end stop.
+    pub const STROKE_LIMIT: u8 = 2;
+    /// The run reached `run.max_sim_time_s`.
+    pub const TIME_LIMIT: u8 = 3;
+    /// The sim was asked to stop (SIGTERM/SIGINT).
+    pub const TERMINATED: u8 = 4;
+    /// The physics step failed (non-finite state, Zeno).
+    pub const PHYSICS: u8 = 5;
+
+    /// A short name for a failure code.
+    pub fn name(code: u8) -> &'static str {
+        match code {
+            NONE => "none",
+            CONTROLLER_SILENT => "controller silent",
+            STROKE_LIMIT => "stroke limit",
+            TIME_LIMIT => "time limit",
+            TERMINATED => "terminated",
+            PHYSICS => "physics error",
+            _ => "unknown",
+        }
+    }
+}
+
+/// Control phase codes in [`MotorCommand::control_phase`].
+pub mod control_phase {
+    /// Waiting for a plan (motor off).
+    pub const WAITING: u8 = 0;
+    /// Stance: feedforward (plus feedback).
+    pub const STANCE: u8 = 1;
+    /// Lift-off: constant force.
+    pub const LIFT_OFF: u8 = 2;
+    /// Flight: PD on leg length.
+    pub const FLIGHT: u8 = 3;
+    /// Safe mode: motor off because state went stale.
+    pub const SAFE: u8 = 4;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_round_trip_keeps_every_field() {
+        let mut plan = Plan::zeroed();
+        plan.u_coefficients = [1.0, -2.0, 3.5, 0.0, 1e-9];
+        plan.sample_count = 3;
+        plan.com_height_m[2] = 0.125;
+        let back = Plan::from_json(&plan.to_json()).expect("decodes");
+        assert_eq!(back, plan);
+        let schema = Plan::json_schema();
+        assert_eq!(schema["title"], "granhop.Plan");
+        assert_eq!(schema["properties"]["u_coefficients"]["type"], "array");
+    }
+
+    #[test]
+    fn nan_is_written_as_null_and_read_back_as_nan() {
+        let cmd = MotorCommand {
+            seq: 1,
+            sim_time_ns: 2,
+            force_n: f64::NAN,
+            feedforward_n: 0.0,
+            feedback_n: 0.0,
+            hop_index: 0,
+            late_ticks: 0,
+            control_phase: 1,
+            run_complete: 0,
+        };
+        let json = cmd.to_json();
+        assert!(json["force_n"].is_null());
+        assert!(MotorCommand::from_json(&json).expect("decodes").force_n.is_nan());
+    }
+}

@@ -1,0 +1,72 @@
+//! The transport trait family: each process picks an implementation at its edge.
+
+use crate::{Schema, Topic};
+use iceoryx2::prelude::ZeroCopySend;
+use std::fmt::Debug;
+use std::time::Duration;
+
+/// A message type the bus can carry.
+pub trait BusMessage: Schema + Copy + Debug + ZeroCopySend + Send + 'static {}
+impl<T: Schema + Copy + Debug + ZeroCopySend + Send + 'static> BusMessage for T {}
+
+/// A failure of the bus itself (not of a message's content).
+#[derive(Debug, thiserror::Error)]
+pub enum BusError {
+    /// A service or port could not be created or opened.
+    #[error("cannot open {what} for topic {topic}: {detail}")]
+    Open {
+        /// Which kind of port.
+        what: &'static str,
+        /// The topic.
+        topic: String,
+        /// The transport's error.
+        detail: String,
+    },
+    /// Sending failed.
+    #[error("cannot send on {topic}: {detail}")]
+    Send {
+        /// The topic.
+        topic: String,
+        /// The transport's error.
+        detail: String,
+    },
+    /// Receiving failed.
+    #[error("cannot receive on {topic}: {detail}")]
+    Receive {
+        /// The topic.
+        topic: String,
+        /// The transport's error.
+        detail: String,
+    },
+}
+
+/// Sends messages of one type on one topic.
+pub trait Publish<M> {
+    /// Sends `message` to every current subscriber (blocking while a lossless
+    /// subscriber's buffer is full) and wakes them.
+    fn publish(&self, message: &M) -> Result<(), BusError>;
+}
+
+/// Receives messages of one type on one topic, in order.
+pub trait Subscribe<M> {
+    /// The next message if one is waiting.
+    fn try_receive(&self) -> Result<Option<M>, BusError>;
+    /// The next message, waiting (blocking, not spinning) at most `timeout`.
+    fn receive_timeout(&self, timeout: Duration) -> Result<Option<M>, BusError>;
+}
+
+/// A bus: makes publishers and subscribers for the topics of one run.
+pub trait Transport {
+    /// Publisher type.
+    type Publisher<M: BusMessage>: Publish<M>;
+    /// Subscriber type.
+    type Subscriber<M: BusMessage>: Subscribe<M>;
+    /// A publisher on `topic`.
+    fn publisher<M: BusMessage>(&self, topic: Topic) -> Result<Self::Publisher<M>, BusError>;
+    /// A subscriber on `topic`.
+    fn subscriber<M: BusMessage>(&self, topic: Topic) -> Result<Self::Subscriber<M>, BusError>;
+    /// How many subscribers `topic` has now (to wait for peers before tick 0).
+    fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError>;
+    /// Whether this process was asked to stop (SIGINT/SIGTERM).
+    fn termination_requested(&self) -> bool;
+}

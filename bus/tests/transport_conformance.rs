@@ -1,0 +1,95 @@
+//! One conformance suite, written once over the `Transport` trait and run against
+//! every implementation: ordering, blocking receive with timeout, fan-out.
+
+use granhop_bus::iceoryx::Iceoryx;
+use granhop_bus::in_process::InProcess;
+use granhop_bus::{PlanRequest, Publish, Subscribe, Topic, Transport};
+use std::time::{Duration, Instant};
+
+fn request(seq: u64) -> PlanRequest {
+    PlanRequest {
+        seq,
+        sim_time_ns: seq * 10,
+        impact_velocity_mps: -0.1 * seq as f64,
+    }
+}
+
+fn delivers_in_order<T: Transport>(bus: &T) {
+    let sub = bus.subscriber::<PlanRequest>(Topic::PlanRequest).expect("subscriber");
+    let publisher = bus.publisher::<PlanRequest>(Topic::PlanRequest).expect("publisher");
+    for seq in 0..10 {
+        publisher.publish(&request(seq)).expect("publish");
+    }
+    for seq in 0..10 {
+        let got = sub.receive_timeout(Duration::from_secs(5)).expect("receive");
+        assert_eq!(got, Some(request(seq)));
+    }
+    assert_eq!(sub.try_receive().expect("receive"), None);
+}
+
+fn times_out_when_nothing_comes<T: Transport>(bus: &T) {
+    let sub = bus.subscriber::<PlanRequest>(Topic::Plan).expect("subscriber");
+    let start = Instant::now();
+    let got: Option<PlanRequest> = sub.receive_timeout(Duration::from_millis(30)).expect("receive");
+    assert_eq!(got, None);
+    assert!(start.elapsed() >= Duration::from_millis(30), "returned before the timeout");
+}
+
+fn fans_out_to_every_subscriber<T: Transport>(bus: &T) {
+    let a = bus.subscriber::<PlanRequest>(Topic::State).expect("subscriber a");
+    let b = bus.subscriber::<PlanRequest>(Topic::State).expect("subscriber b");
+    assert!(bus.subscriber_count::<PlanRequest>(Topic::State).expect("count") >= 2);
+    let publisher = bus.publisher::<PlanRequest>(Topic::State).expect("publisher");
+    publisher.publish(&request(7)).expect("publish");
+    for sub in [&a, &b] {
+        assert_eq!(sub.receive_timeout(Duration::from_secs(5)).expect("receive"), Some(request(7)));
+    }
+}
+
+/// `open_peer` builds the publishing side's bus inside the other thread, as a
+/// second process would.
+fn wakes_a_blocked_receiver_from_another_thread<T: Transport, P: Transport>(
+    bus: &T,
+    open_peer: impl FnOnce() -> P + Send + 'static,
+) {
+    let sub = bus.subscriber::<PlanRequest>(Topic::Command).expect("subscriber");
+    let (done, wait_done) = std::sync::mpsc::channel::<()>();
+    let sender = std::thread::spawn(move || {
+        let peer = open_peer();
+        let publisher = peer.publisher::<PlanRequest>(Topic::Command).expect("publisher");
+        std::thread::sleep(Duration::from_millis(20));
+        publisher.publish(&request(3)).expect("publish");
+        // A publisher that goes away takes its undelivered samples with it (iceoryx2):
+        // stay until the receiver has read.
+        let _ = wait_done.recv_timeout(Duration::from_secs(10));
+    });
+    let got = sub.receive_timeout(Duration::from_secs(10)).expect("receive");
+    let _ = done.send(());
+    assert_eq!(got, Some(request(3)));
+    sender.join().expect("sender thread");
+}
+
+fn run_id(name: &str) -> String {
+    format!("conformance-{name}-{}", std::process::id())
+}
+
+fn conforms<T: Transport, P: Transport>(bus: &T, open_peer: impl FnOnce() -> P + Send + 'static) {
+    delivers_in_order(bus);
+    times_out_when_nothing_comes(bus);
+    fans_out_to_every_subscriber(bus);
+    wakes_a_blocked_receiver_from_another_thread(bus, open_peer);
+}
+
+#[test]
+fn in_process_conforms() {
+    let bus = InProcess::default();
+    let peer = bus.clone();
+    conforms(&bus, move || peer);
+}
+
+#[test]
+fn iceoryx2_conforms() {
+    let id = run_id("ipc");
+    let bus = Iceoryx::new(&id).expect("node");
+    conforms(&bus, move || Iceoryx::new(&id).expect("peer node"));
+}

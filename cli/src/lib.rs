@@ -1,0 +1,1 @@
+//! the granhop launcher and command-line tools

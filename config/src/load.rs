@@ -1,0 +1,96 @@
+//! Reading a config file, applying `--set key=value` overrides, and the errors.
+
+use crate::RunConfig;
+use std::path::{Path, PathBuf};
+
+/// Why a configuration was refused. Binaries exit with code 2 on any of these.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read config {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Not TOML, or a key the config does not have, or a value of the wrong type.
+    #[error("invalid config {path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// What the parser said (names the key, line and column).
+        message: String,
+    },
+    /// A `--set` override that is not `section.key=value`.
+    #[error("invalid override `{0}`: expected section.key=value")]
+    Override(String),
+    /// A value outside its allowed range.
+    #[error("invalid config: {field} = {value}: {reason}")]
+    Invalid {
+        /// Dotted field name, e.g. `robot.body_mass_kg`.
+        field: &'static str,
+        /// The offending value as written.
+        value: String,
+        /// What it must be.
+        reason: String,
+    },
+    /// The RFT coefficient file named by `ground.rft_coefficients` is unusable.
+    #[error("invalid config: ground.rft_coefficients: {0}")]
+    Rft(#[from] granhop_model::RftError),
+}
+
+/// Loads `path`, applies `overrides` (`section.key=value`, the value in TOML
+/// syntax, bare words taken as strings), resolves relative paths against the
+/// file's folder and validates the result.
+pub fn load(path: &Path, overrides: &[String]) -> Result<RunConfig, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let parse_error = |message: String| ConfigError::Parse {
+        path: path.to_owned(),
+        message,
+    };
+    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| parse_error(e.to_string()))?;
+    for item in overrides {
+        apply_override(&mut table, item)?;
+    }
+    let mut config: RunConfig = table
+        .try_into()
+        .map_err(|e: toml::de::Error| parse_error(e.to_string()))?;
+    if let Some(rft) = config.ground.rft_coefficients.as_mut() {
+        if rft.is_relative() {
+            let base = path.parent().unwrap_or_else(|| Path::new("."));
+            *rft = base.join(&*rft);
+        }
+    }
+    config.validate()?;
+    Ok(config)
+}
+
+fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), ConfigError> {
+    let bad = || ConfigError::Override(item.to_owned());
+    let (key, raw) = item.split_once('=').ok_or_else(bad)?;
+    let path: Vec<&str> = key.trim().split('.').collect();
+    if path.iter().any(|p| p.is_empty()) {
+        return Err(bad());
+    }
+    let raw = raw.trim();
+    let value = format!("v = {raw}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_owned()));
+    let (last, sections) = path.split_last().ok_or_else(bad)?;
+    let mut node = table;
+    for section in sections {
+        node = node
+            .entry(section.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(bad)?;
+    }
+    node.insert(last.to_string(), value);
+    Ok(())
+}

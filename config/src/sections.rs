@@ -1,0 +1,261 @@
+//! The sections of a run configuration. Defaults are the thesis's values.
+
+use granhop_model::HopperParams;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// A whole run: every process reads the same file and uses its sections.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// What to run: hop count, seed.
+    pub run: RunSection,
+    /// The monopod.
+    pub robot: HopperParams,
+    /// The impact that starts the first hop.
+    pub hop: HopSection,
+    /// The world's ground (what the sim simulates).
+    pub ground: GroundSection,
+    /// The planner's problem.
+    pub planner: PlannerSection,
+    /// The control laws and their gains.
+    pub controller: ControllerSection,
+    /// Control rate, physics step and the lockstep deadlines.
+    pub timing: TimingSection,
+    /// The recorder.
+    pub recorder: RecorderSection,
+}
+
+/// What to run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSection {
+    /// Number of hops (default 1).
+    pub hops: u32,
+    /// Seed recorded with the run (the RFT world itself is deterministic).
+    pub seed: u64,
+    /// Longest simulated time before the run is stopped as failed, in s (default 30).
+    pub max_sim_time_s: f64,
+}
+
+impl Default for RunSection {
+    fn default() -> Self {
+        Self {
+            hops: 1,
+            seed: 0,
+            max_sim_time_s: 30.0,
+        }
+    }
+}
+
+/// The impact that starts the run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HopSection {
+    /// Impact velocity `V0` in m/s, ≤ 0 (thesis: 0 … −4; default −0.2).
+    pub impact_velocity_mps: f64,
+}
+
+impl Default for HopSection {
+    fn default() -> Self {
+        Self {
+            impact_velocity_mps: -0.2,
+        }
+    }
+}
+
+/// The ground: a unidirectional spring `k_g = α_z · foot area`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GroundSection {
+    /// Stress gradient α_z(β = 0, γ = π/2) in N/cm³ (thesis: 0.25), used unless
+    /// `rft_coefficients` is set.
+    pub alpha_z_n_per_cm3: f64,
+    /// Optional RFT coefficient file (thesis format); α_z(0, π/2) is taken from it.
+    /// A relative path is relative to the config file.
+    pub rft_coefficients: Option<PathBuf>,
+    /// World only: the sim's ground is this many times as stiff as the ground the
+    /// planner assumes (default 1).
+    pub world_stiffness_scale: f64,
+}
+
+impl Default for GroundSection {
+    fn default() -> Self {
+        Self {
+            alpha_z_n_per_cm3: 0.25,
+            rft_coefficients: None,
+            world_stiffness_scale: 1.0,
+        }
+    }
+}
+
+/// The stance trajectory optimisation (thesis §4.3.1, `docs/PLANNER.md`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerSection {
+    /// Stance duration `T_s` in s (thesis: 0.3).
+    pub stance_duration_s: f64,
+    /// Terminal foot depth `D` in m (< 0): the value, or the initial guess when optimised.
+    pub terminal_foot_height_m: f64,
+    /// Whether `D` is a decision variable (beyond the thesis) or fixed.
+    pub optimise_terminal_foot_height: bool,
+    /// Lift-off foot acceleration `a_f` in m/s² (> 0): the value, or the initial guess.
+    pub lift_off_accel_mps2: f64,
+    /// Whether `a_f` is a decision variable (beyond the thesis) or fixed.
+    pub optimise_lift_off_accel: bool,
+    /// Bounds on `D` when optimised, in m.
+    pub terminal_foot_height_bounds_m: [f64; 2],
+    /// Bounds on `a_f` when optimised, in m/s².
+    pub lift_off_accel_bounds_mps2: [f64; 2],
+    /// Points in stance where stroke, force and contact constraints are imposed.
+    pub constraint_samples: u32,
+    /// Largest equality-constraint violation accepted, in scaled units (m, m/s).
+    pub constraint_tolerance: f64,
+    /// Iteration limit of the solver.
+    pub max_evaluations: u32,
+}
+
+impl Default for PlannerSection {
+    fn default() -> Self {
+        Self {
+            stance_duration_s: 0.3,
+            terminal_foot_height_m: -0.068,
+            optimise_terminal_foot_height: true,
+            lift_off_accel_mps2: 44.0,
+            optimise_lift_off_accel: true,
+            terminal_foot_height_bounds_m: [-0.2, -0.005],
+            lift_off_accel_bounds_mps2: [5.0, 200.0],
+            constraint_samples: 61,
+            constraint_tolerance: 1e-9,
+            max_evaluations: 2000,
+        }
+    }
+}
+
+/// Which stance control law runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ControllerMode {
+    /// Open-loop feedforward: the planned `u(t)` only.
+    #[serde(rename = "ff")]
+    Feedforward,
+    /// Feedforward plus PD on the centre of mass (thesis §4.3.2).
+    #[serde(rename = "ff+fb")]
+    FeedforwardFeedback,
+}
+
+/// The controller's laws and gains.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSection {
+    /// `"ff"` or `"ff+fb"` (default).
+    pub mode: ControllerMode,
+    /// Stance CoM PD: proportional gain in N/m.
+    pub com_kp_n_per_m: f64,
+    /// Stance CoM PD: derivative gain in N·s/m.
+    pub com_kd_n_s_per_m: f64,
+    /// Flight PD on leg length `q_b − q_f`: proportional gain in N/m.
+    pub leg_kp_n_per_m: f64,
+    /// Flight PD on `q̇_b − q̇_f`: derivative gain in N·s/m.
+    pub leg_kd_n_s_per_m: f64,
+    /// State older than this (wall clock) puts the controller in safe mode, in s.
+    pub stale_state_timeout_s: f64,
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            mode: ControllerMode::FeedforwardFeedback,
+            com_kp_n_per_m: 3000.0,
+            com_kd_n_s_per_m: 100.0,
+            leg_kp_n_per_m: 800.0,
+            leg_kd_n_s_per_m: 20.0,
+            stale_state_timeout_s: 0.5,
+        }
+    }
+}
+
+/// How the sim keeps time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ClockMode {
+    /// Publish state(k), wait for command(k), step: deterministic (DESIGN.md §3).
+    Lockstep,
+}
+
+/// What the sim applies when no valid command arrives in time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Fallback {
+    /// Motor off.
+    ZeroForce,
+    /// Keep the last applied force.
+    Hold,
+}
+
+/// Control rate, physics step and deadlines.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimingSection {
+    /// Control ticks per second (default 1000).
+    pub control_rate_hz: f64,
+    /// Physics step in s; the control period must be a whole multiple of it
+    /// (default 1e-3: one step per tick; the RFT world is exact per step).
+    pub physics_dt_s: f64,
+    /// Clock mode (only `lockstep` so far).
+    pub mode: ClockMode,
+    /// Wall-clock deadline for the command of each tick, in s.
+    pub tick_deadline_s: f64,
+    /// Wall-clock wait for the first command and for all peers to connect, in s.
+    pub startup_timeout_s: f64,
+    /// Consecutive missed ticks after which the sim ends the run as failed.
+    pub max_missed_ticks: u32,
+    /// What the sim applies on a missed or rejected command.
+    pub fallback: Fallback,
+}
+
+impl Default for TimingSection {
+    fn default() -> Self {
+        Self {
+            control_rate_hz: 1000.0,
+            physics_dt_s: 1e-3,
+            mode: ClockMode::Lockstep,
+            tick_deadline_s: 0.25,
+            startup_timeout_s: 20.0,
+            max_missed_ticks: 4,
+            fallback: Fallback::ZeroForce,
+        }
+    }
+}
+
+impl TimingSection {
+    /// Control period in s.
+    pub fn control_period_s(&self) -> f64 {
+        1.0 / self.control_rate_hz
+    }
+
+    /// Control period in integer nanoseconds (sim time is kept in ns).
+    pub fn control_period_ns(&self) -> u64 {
+        (1e9 / self.control_rate_hz).round() as u64
+    }
+
+    /// Physics steps per control tick.
+    pub fn substeps(&self) -> u32 {
+        (self.control_period_s() / self.physics_dt_s).round() as u32
+    }
+}
+
+/// The recorder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecorderSection {
+    /// Longest time between MCAP chunk flushes, in s (default 1).
+    pub flush_interval_s: f64,
+}
+
+impl Default for RecorderSection {
+    fn default() -> Self {
+        Self {
+            flush_interval_s: 1.0,
+        }
+    }
+}

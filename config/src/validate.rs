@@ -1,0 +1,199 @@
+//! Range checks on a parsed configuration.
+
+use crate::{ConfigError, RunConfig};
+use granhop_model::{GroundSpring, RftModel};
+
+fn invalid(field: &'static str, value: impl ToString, reason: impl Into<String>) -> ConfigError {
+    ConfigError::Invalid {
+        field,
+        value: value.to_string(),
+        reason: reason.into(),
+    }
+}
+
+/// `value` must be finite and strictly positive.
+fn positive(field: &'static str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, value, "must be a finite number > 0"))
+    }
+}
+
+/// `value` must be finite and ≥ 0.
+fn non_negative(field: &'static str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, value, "must be a finite number >= 0"))
+    }
+}
+
+/// Whether `a / b` is a whole number (to 1e-9 relative).
+fn is_multiple(a: f64, b: f64) -> bool {
+    let ratio = a / b;
+    ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() < 1e-9 * ratio.max(1.0)
+}
+
+impl RunConfig {
+    /// Checks every value; the error names the first bad field and its value.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_robot()?;
+        self.validate_timing()?;
+        self.validate_planner()?;
+        self.validate_rest()
+    }
+
+    fn validate_robot(&self) -> Result<(), ConfigError> {
+        let r = &self.robot;
+        positive("robot.body_mass_kg", r.body_mass_kg)?;
+        positive("robot.foot_mass_kg", r.foot_mass_kg)?;
+        positive("robot.foot_width_m", r.foot_width_m)?;
+        positive("robot.foot_length_m", r.foot_length_m)?;
+        non_negative("robot.stroke_min_m", r.stroke_min_m)?;
+        positive("robot.stroke_max_m", r.stroke_max_m)?;
+        positive("robot.motor_force_limit_n", r.motor_force_limit_n)?;
+        positive("robot.gravity_mps2", r.gravity_mps2)?;
+        if !(r.leg_length_m > r.stroke_min_m && r.leg_length_m < r.stroke_max_m) {
+            return Err(invalid(
+                "robot.leg_length_m",
+                r.leg_length_m,
+                format!(
+                    "must lie strictly inside the stroke ({}, {}) m",
+                    r.stroke_min_m, r.stroke_max_m
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn validate_timing(&self) -> Result<(), ConfigError> {
+        let t = &self.timing;
+        positive("timing.control_rate_hz", t.control_rate_hz)?;
+        if t.control_rate_hz > 100_000.0 {
+            return Err(invalid("timing.control_rate_hz", t.control_rate_hz, "must be <= 100000"));
+        }
+        positive("timing.physics_dt_s", t.physics_dt_s)?;
+        if !is_multiple(t.control_period_s(), t.physics_dt_s) {
+            return Err(invalid(
+                "timing.physics_dt_s",
+                t.physics_dt_s,
+                format!(
+                    "the control period {} s must be a whole multiple of the physics step",
+                    t.control_period_s()
+                ),
+            ));
+        }
+        positive("timing.tick_deadline_s", t.tick_deadline_s)?;
+        positive("timing.startup_timeout_s", t.startup_timeout_s)?;
+        if t.max_missed_ticks == 0 {
+            return Err(invalid("timing.max_missed_ticks", 0, "must be >= 1"));
+        }
+        Ok(())
+    }
+
+    fn validate_planner(&self) -> Result<(), ConfigError> {
+        let p = &self.planner;
+        positive("planner.stance_duration_s", p.stance_duration_s)?;
+        if !is_multiple(p.stance_duration_s, self.timing.control_period_s()) {
+            return Err(invalid(
+                "planner.stance_duration_s",
+                p.stance_duration_s,
+                format!(
+                    "must be a whole multiple of the control period {} s",
+                    self.timing.control_period_s()
+                ),
+            ));
+        }
+        let [d_lo, d_hi] = p.terminal_foot_height_bounds_m;
+        if !(d_lo.is_finite() && d_lo < d_hi && d_hi < 0.0) {
+            return Err(invalid(
+                "planner.terminal_foot_height_bounds_m",
+                format!("[{d_lo}, {d_hi}]"),
+                "must be finite, ordered and below the surface (< 0)",
+            ));
+        }
+        let d = p.terminal_foot_height_m;
+        if !(d.is_finite() && d >= d_lo && d <= d_hi) {
+            return Err(invalid(
+                "planner.terminal_foot_height_m",
+                d,
+                format!("must lie in the bounds [{d_lo}, {d_hi}] m"),
+            ));
+        }
+        let [a_lo, a_hi] = p.lift_off_accel_bounds_mps2;
+        if !(a_lo.is_finite() && a_hi.is_finite() && 0.0 < a_lo && a_lo < a_hi) {
+            return Err(invalid(
+                "planner.lift_off_accel_bounds_mps2",
+                format!("[{a_lo}, {a_hi}]"),
+                "must be finite, ordered and > 0",
+            ));
+        }
+        let a = p.lift_off_accel_mps2;
+        if !(a.is_finite() && a >= a_lo && a <= a_hi) {
+            return Err(invalid(
+                "planner.lift_off_accel_mps2",
+                a,
+                format!("must lie in the bounds [{a_lo}, {a_hi}] m/s^2"),
+            ));
+        }
+        if !(2..=1000).contains(&p.constraint_samples) {
+            return Err(invalid("planner.constraint_samples", p.constraint_samples, "must be in 2..=1000"));
+        }
+        positive("planner.constraint_tolerance", p.constraint_tolerance)?;
+        if p.max_evaluations == 0 {
+            return Err(invalid("planner.max_evaluations", 0, "must be >= 1"));
+        }
+        Ok(())
+    }
+
+    fn validate_rest(&self) -> Result<(), ConfigError> {
+        let v0 = self.hop.impact_velocity_mps;
+        if !(v0.is_finite() && (-20.0..=0.0).contains(&v0)) {
+            return Err(invalid(
+                "hop.impact_velocity_mps",
+                v0,
+                "must be in [-20, 0] m/s (the foot moves down at impact)",
+            ));
+        }
+        positive("ground.alpha_z_n_per_cm3", self.ground.alpha_z_n_per_cm3)?;
+        positive("ground.world_stiffness_scale", self.ground.world_stiffness_scale)?;
+        let c = &self.controller;
+        non_negative("controller.com_kp_n_per_m", c.com_kp_n_per_m)?;
+        non_negative("controller.com_kd_n_s_per_m", c.com_kd_n_s_per_m)?;
+        non_negative("controller.leg_kp_n_per_m", c.leg_kp_n_per_m)?;
+        non_negative("controller.leg_kd_n_s_per_m", c.leg_kd_n_s_per_m)?;
+        positive("controller.stale_state_timeout_s", c.stale_state_timeout_s)?;
+        if !(1..=10_000).contains(&self.run.hops) {
+            return Err(invalid("run.hops", self.run.hops, "must be in 1..=10000"));
+        }
+        positive("run.max_sim_time_s", self.run.max_sim_time_s)?;
+        positive("recorder.flush_interval_s", self.recorder.flush_interval_s)?;
+        Ok(())
+    }
+
+    /// The ground the planner assumes: `k_g = α_z(0, π/2) · foot area`, α_z from
+    /// the RFT file if one is named, else `ground.alpha_z_n_per_cm3`.
+    pub fn planner_ground(&self) -> Result<GroundSpring, ConfigError> {
+        let alpha = match &self.ground.rft_coefficients {
+            Some(path) => RftModel::load(path)?.alpha_z_n_per_cm3(0.0, std::f64::consts::FRAC_PI_2),
+            None => self.ground.alpha_z_n_per_cm3,
+        };
+        if !(alpha.is_finite() && alpha > 0.0) {
+            return Err(invalid("ground.rft_coefficients", alpha, "alpha_z(0, pi/2) must be > 0"));
+        }
+        Ok(GroundSpring::from_alpha(alpha, self.robot.foot_area_m2()))
+    }
+
+    /// The ground the sim simulates: the planner's, scaled by
+    /// `ground.world_stiffness_scale`.
+    pub fn world_ground(&self) -> Result<GroundSpring, ConfigError> {
+        let planned = self.planner_ground()?;
+        Ok(GroundSpring {
+            stiffness_n_per_m: planned.stiffness_n_per_m * self.ground.world_stiffness_scale,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,74 @@
+use crate::{load, ConfigError, RunConfig};
+use std::path::PathBuf;
+
+fn write(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("granhop-config-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("tmp dir");
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write");
+    path
+}
+
+fn error_of(text: &str) -> String {
+    let path = write("case.toml", text);
+    load(&path, &[]).expect_err("must be refused").to_string()
+}
+
+#[test]
+fn defaults_are_valid_and_give_the_thesis_ground() {
+    let c = RunConfig::default();
+    c.validate().expect("defaults valid");
+    let k = c.planner_ground().expect("ground").stiffness_n_per_m;
+    assert!((k - 625.0).abs() < 1e-9, "{k}");
+}
+
+#[test]
+fn unknown_key_is_named() {
+    let e = error_of("[robot]\nbody_mas_kg = 1.0\n");
+    assert!(e.contains("body_mas_kg"), "{e}");
+}
+
+#[test]
+fn negative_mass_is_named_with_its_value() {
+    let e = error_of("[robot]\nbody_mass_kg = -1.25\n");
+    assert!(e.contains("robot.body_mass_kg = -1.25"), "{e}");
+}
+
+#[test]
+fn positive_impact_velocity_is_refused() {
+    let e = error_of("[hop]\nimpact_velocity_mps = 0.5\n");
+    assert!(e.contains("hop.impact_velocity_mps = 0.5"), "{e}");
+}
+
+#[test]
+fn control_period_must_be_a_multiple_of_the_physics_step() {
+    let e = error_of("[timing]\nphysics_dt_s = 0.0003\n");
+    assert!(e.contains("timing.physics_dt_s = 0.0003") && e.contains("multiple"), "{e}");
+}
+
+#[test]
+fn overrides_apply_and_are_checked() {
+    let path = write("base.toml", "[hop]\nimpact_velocity_mps = -0.2\n");
+    let c = load(&path, &["hop.impact_velocity_mps=-1".into(), "controller.mode=ff".into()])
+        .expect("valid overrides");
+    assert_eq!(c.hop.impact_velocity_mps, -1.0);
+    assert_eq!(c.controller.mode, crate::ControllerMode::Feedforward);
+    let bad = load(&path, &["nonsense".into()]).expect_err("bad override");
+    assert!(matches!(bad, ConfigError::Override(_)));
+    let unknown = load(&path, &["hop.speed=1".into()]).expect_err("unknown key").to_string();
+    assert!(unknown.contains("speed"), "{unknown}");
+}
+
+#[test]
+fn rft_file_sets_the_ground_relative_to_the_config() {
+    let rft = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/thesis_rft_order2.toml"),
+    )
+    .expect("thesis table");
+    write("rft.toml", &rft);
+    let path = write("with_rft.toml", "[ground]\nrft_coefficients = \"rft.toml\"\n");
+    let c = load(&path, &[]).expect("valid");
+    let k = c.planner_ground().expect("ground").stiffness_n_per_m;
+    // alpha_z(0, pi/2) = 0.2962 N/cm^3 over 25 cm^2.
+    assert!((k - 740.5).abs() < 0.2, "{k}");
+}

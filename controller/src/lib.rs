@@ -1,0 +1,1 @@
+//! control laws (FF, FF+PD, flight PD) and the controller process

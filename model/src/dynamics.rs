@@ -1,0 +1,308 @@
+//! Exact hybrid dynamics of the monopod on the unidirectional-spring ground
+//! (thesis Eq. 4.1–4.4) for a motor force held constant over a step.
+//!
+//! With `u` constant each phase has a closed-form solution: the body and a foot in
+//! flight are ballistic, a yielding foot is a forced harmonic oscillator. Phase
+//! switches (touchdown, the foot coming to rest, lift-off, renewed yielding) are
+//! located analytically inside the step, so the result does not depend on how a
+//! tick is divided into physics steps beyond rounding.
+
+use crate::hopper::{GroundSpring, HopperParams, HopperState};
+
+/// How the ground acts on the foot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum GroundPhase {
+    /// No ground force: the foot is above the surface or moving up through the bed.
+    Flight = 0,
+    /// The foot moves down into the bed against `f_g = −k_g q_f`.
+    Yielding = 1,
+    /// The foot is at rest in the bed; `0 ≤ f_g ≤ −k_g q_f` holds it there.
+    Static = 2,
+}
+
+impl GroundPhase {
+    /// The phase for a wire code, if it is one.
+    pub fn from_code(code: u8) -> Option<Self> {
+        match code {
+            0 => Some(Self::Flight),
+            1 => Some(Self::Yielding),
+            2 => Some(Self::Static),
+            _ => None,
+        }
+    }
+
+    /// The phase of `state` under a motor force `u` (the switching conditions of
+    /// thesis Fig. 4.2).
+    pub fn classify(state: &HopperState, p: &HopperParams, g: &GroundSpring, u: f64) -> Self {
+        let q = state.foot_height_m;
+        let v = state.foot_velocity_mps;
+        if q > 0.0 || v > 0.0 {
+            return Self::Flight;
+        }
+        if v < 0.0 {
+            return Self::Yielding;
+        }
+        let holding_force = u + p.foot_mass_kg * p.gravity_mps2;
+        if holding_force < 0.0 {
+            Self::Flight
+        } else if holding_force > -g.stiffness_n_per_m * q {
+            Self::Yielding
+        } else {
+            Self::Static
+        }
+    }
+}
+
+/// What happened during one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// Ground phase at the end of the step.
+    pub phase: GroundPhase,
+    /// Mean ground force on the foot over the step, in N (upward positive).
+    pub mean_ground_force_n: f64,
+    /// Time into the step at which the foot came down through the surface, if it did.
+    pub touchdown_offset_s: Option<f64>,
+    /// Number of phase switches located inside the step.
+    pub phase_switches: u32,
+}
+
+/// Why a step could not be completed.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum StepError {
+    /// The leg reached an end stop of its stroke.
+    #[error("leg stroke limit reached {at_s:.6} s into the step: q_b - q_f = {spacing_m:.6} m")]
+    StrokeLimit {
+        /// Time into the step at which the limit was reached.
+        at_s: f64,
+        /// Spacing `q_b − q_f` at that time.
+        spacing_m: f64,
+    },
+    /// More phase switches than [`MAX_SWITCHES_PER_STEP`] in one step (a Zeno-like state).
+    #[error("more than {MAX_SWITCHES_PER_STEP} phase switches in one step")]
+    TooManySwitches,
+    /// The state or the motor force is not finite.
+    #[error("non-finite state or motor force: {0:?}, u = {1}")]
+    NonFinite(HopperState, f64),
+}
+
+/// Upper bound on phase switches located inside one step.
+pub const MAX_SWITCHES_PER_STEP: u32 = 16;
+
+/// Advances `state` by `dt` seconds under the constant motor force `u` (N, `u > 0`
+/// pushes body and foot apart). Pure: the result depends only on the arguments.
+pub fn step(
+    state: &mut HopperState,
+    p: &HopperParams,
+    ground: &GroundSpring,
+    u: f64,
+    dt: f64,
+) -> Result<StepReport, StepError> {
+    if !state.is_finite() || !u.is_finite() {
+        return Err(StepError::NonFinite(*state, u));
+    }
+    let mut elapsed = 0.0;
+    let mut impulse = 0.0;
+    let mut touchdown_offset_s = None;
+    let mut phase_switches = 0;
+    let mut phase = GroundPhase::classify(state, p, ground, u);
+    loop {
+        let remaining = dt - elapsed;
+        let segment = Segment::new(*state, phase, p, ground, u);
+        let event = segment.next_event().filter(|&t| t < remaining);
+        let h = event.unwrap_or(remaining);
+        if let Some((at, spacing)) = segment.stroke_violation(h, p) {
+            return Err(StepError::StrokeLimit {
+                at_s: elapsed + at,
+                spacing_m: spacing,
+            });
+        }
+        impulse += segment.ground_impulse(h);
+        *state = segment.at(h);
+        elapsed += h;
+        if event.is_none() {
+            break;
+        }
+        phase_switches += 1;
+        if phase_switches > MAX_SWITCHES_PER_STEP {
+            return Err(StepError::TooManySwitches);
+        }
+        let was_above = segment.start.foot_height_m > 0.0;
+        segment.snap_event(state);
+        let next = GroundPhase::classify(state, p, ground, u);
+        if was_above && next == GroundPhase::Yielding {
+            touchdown_offset_s = Some(elapsed);
+        }
+        phase = next;
+    }
+    Ok(StepReport {
+        phase: GroundPhase::classify(state, p, ground, u),
+        mean_ground_force_n: if dt > 0.0 { impulse / dt } else { 0.0 },
+        touchdown_offset_s,
+        phase_switches,
+    })
+}
+
+/// A stretch of time with one ground phase and constant force: closed-form motion.
+struct Segment {
+    start: HopperState,
+    phase: GroundPhase,
+    body_accel: f64,
+    /// Flight: foot acceleration. Yielding: unused.
+    foot_accel: f64,
+    /// Yielding: angular frequency, equilibrium height, cosine and sine amplitudes.
+    omega: f64,
+    equilibrium: f64,
+    cos_amp: f64,
+    sin_amp: f64,
+    /// Static: the ground force holding the foot.
+    holding_force: f64,
+    stiffness: f64,
+}
+
+impl Segment {
+    fn new(
+        start: HopperState,
+        phase: GroundPhase,
+        p: &HopperParams,
+        g: &GroundSpring,
+        u: f64,
+    ) -> Self {
+        let k = g.stiffness_n_per_m;
+        let holding_force = u + p.foot_mass_kg * p.gravity_mps2;
+        let omega = (k / p.foot_mass_kg).sqrt();
+        let equilibrium = if k > 0.0 { -holding_force / k } else { 0.0 };
+        Self {
+            start,
+            phase,
+            body_accel: u / p.body_mass_kg - p.gravity_mps2,
+            foot_accel: -u / p.foot_mass_kg - p.gravity_mps2,
+            omega,
+            equilibrium,
+            cos_amp: start.foot_height_m - equilibrium,
+            sin_amp: if omega > 0.0 {
+                start.foot_velocity_mps / omega
+            } else {
+                0.0
+            },
+            holding_force,
+            stiffness: k,
+        }
+    }
+
+    /// State after `t` seconds in this segment.
+    fn at(&self, t: f64) -> HopperState {
+        let s = &self.start;
+        let (foot_height_m, foot_velocity_mps) = match self.phase {
+            GroundPhase::Flight => ballistic(s.foot_height_m, s.foot_velocity_mps, self.foot_accel, t),
+            GroundPhase::Yielding => {
+                let (sin, cos) = (self.omega * t).sin_cos();
+                (
+                    self.equilibrium + self.cos_amp * cos + self.sin_amp * sin,
+                    self.omega * (-self.cos_amp * sin + self.sin_amp * cos),
+                )
+            }
+            GroundPhase::Static => (s.foot_height_m, 0.0),
+        };
+        let (body_height_m, body_velocity_mps) =
+            ballistic(s.body_height_m, s.body_velocity_mps, self.body_accel, t);
+        HopperState {
+            body_height_m,
+            foot_height_m,
+            body_velocity_mps,
+            foot_velocity_mps,
+        }
+    }
+
+    /// Time until the phase must switch, if the motion calls for it.
+    fn next_event(&self) -> Option<f64> {
+        let (q0, v0) = (self.start.foot_height_m, self.start.foot_velocity_mps);
+        match self.phase {
+            GroundPhase::Flight => {
+                let a = self.foot_accel;
+                if v0 > 0.0 {
+                    // Rising: the apex, where the foot may come to rest in the bed.
+                    (a < 0.0).then(|| -v0 / a)
+                } else if q0 > 0.0 {
+                    first_surface_crossing(q0, v0, a)
+                } else {
+                    None
+                }
+            }
+            GroundPhase::Yielding => {
+                // v(t) = −ωR sin(ωt − θ) with θ = atan2(B, A) in (−π, 0]: first zero.
+                let theta = self.sin_amp.atan2(self.cos_amp);
+                Some(((theta + std::f64::consts::PI) / self.omega).max(0.0))
+            }
+            GroundPhase::Static => None,
+        }
+    }
+
+    /// Puts exact values on the quantity that defines the event just reached.
+    fn snap_event(&self, state: &mut HopperState) {
+        match self.phase {
+            GroundPhase::Flight if self.start.foot_velocity_mps > 0.0 => {
+                state.foot_velocity_mps = 0.0
+            }
+            GroundPhase::Flight => state.foot_height_m = 0.0,
+            GroundPhase::Yielding => state.foot_velocity_mps = 0.0,
+            GroundPhase::Static => {}
+        }
+    }
+
+    /// Ground impulse on the foot over the first `t` seconds, in N·s.
+    fn ground_impulse(&self, t: f64) -> f64 {
+        match self.phase {
+            GroundPhase::Flight => 0.0,
+            GroundPhase::Yielding => {
+                let (sin, cos) = (self.omega * t).sin_cos();
+                let integral_q = self.equilibrium * t
+                    + (self.cos_amp * sin + self.sin_amp * (1.0 - cos)) / self.omega;
+                -self.stiffness * integral_q
+            }
+            GroundPhase::Static => self.holding_force * t,
+        }
+    }
+
+    /// First time in `[0, h]` at which the spacing leaves the stroke range, with the
+    /// spacing there, located by bisection (the spacing is smooth within a segment).
+    fn stroke_violation(&self, h: f64, p: &HopperParams) -> Option<(f64, f64)> {
+        let outside = |t: f64| {
+            let s = self.at(t).spacing_m();
+            s <= p.stroke_min_m || s >= p.stroke_max_m
+        };
+        if !outside(h) {
+            return None;
+        }
+        let (mut lo, mut hi) = (0.0, h);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if outside(mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        Some((hi, self.at(hi).spacing_m()))
+    }
+}
+
+/// Position and velocity after `t` seconds at constant acceleration `a`.
+fn ballistic(q0: f64, v0: f64, a: f64, t: f64) -> (f64, f64) {
+    (q0 + v0 * t + 0.5 * a * t * t, v0 + a * t)
+}
+
+/// First `t > 0` with `q0 + v0 t + a t²/2 = 0` for a foot above the surface
+/// (`q0 > 0`) that is not rising (`v0 ≤ 0`); if it turns around above the surface
+/// first, that lowest point (where `v = 0`).
+fn first_surface_crossing(q0: f64, v0: f64, a: f64) -> Option<f64> {
+    let disc = v0 * v0 - 2.0 * a * q0;
+    if disc < 0.0 {
+        return (a > 0.0 && v0 < 0.0).then(|| -v0 / a);
+    }
+    let denom = -v0 + disc.sqrt();
+    (denom > 0.0).then(|| 2.0 * q0 / denom)
+}
+
+#[cfg(test)]
+mod tests;

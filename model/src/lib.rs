@@ -1,0 +1,14 @@
+//! What the world (`sim`) and the planner both need: the monopod's parameters, the
+//! 1D hybrid hopper dynamics on a unidirectional-spring ground (thesis §4.1–4.2),
+//! and the RFT α(β, γ) Fourier model (thesis Chapter 3).
+//!
+//! Everything here is SI (m, kg, s, N). The thesis's N/cm³ appears only at the
+//! edges, in names ending `_n_per_cm3`.
+
+pub mod dynamics;
+pub mod hopper;
+pub mod rft;
+
+pub use dynamics::{step, GroundPhase, StepError, StepReport};
+pub use hopper::{GroundSpring, HopperParams, HopperState};
+pub use rft::{RftError, RftModel};

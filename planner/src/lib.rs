@@ -1,0 +1,1 @@
+//! stance trajectory optimisation and the planner process

@@ -1,0 +1,1 @@
+//! MCAP recording of every topic and the recorder process

@@ -1,0 +1,1 @@
+//! the world: hopper on RFT ground, pure step, sim process
