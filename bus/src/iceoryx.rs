@@ -3,7 +3,7 @@
 
 use crate::transport::{BusError, BusMessage, Publish, Subscribe, Transport};
 use crate::Topic;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -132,6 +132,19 @@ impl<M: BusMessage> Publish<M> for IceoryxPublisher<M> {
         self.notifier.notify().map_err(|e| send_error(&e))?;
         Ok(())
     }
+
+    fn refresh(&self) -> Result<(), BusError> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.publisher.update_connections().map_err(|e| BusError::Send {
+            topic: self.topic.to_string(),
+            detail: format!("{e:?}"),
+        })?;
+        // Wake subscribers that may now have history waiting.
+        self.notifier.notify().map(|_| ()).map_err(|e| BusError::Send {
+            topic: self.topic.to_string(),
+            detail: format!("{e:?}"),
+        })
+    }
 }
 
 /// An iceoryx2 subscriber with the listener it blocks on.
@@ -166,9 +179,12 @@ impl<M: BusMessage> Subscribe<M> for IceoryxSubscriber<M> {
             if left.is_zero() {
                 return Ok(None);
             }
-            self.listener
-                .timed_wait(|_| {}, left)
-                .map_err(|e| self.receive_error(e))?;
+            match self.listener.timed_wait(|_| {}, left) {
+                Ok(_) => {}
+                // A signal (e.g. SIGTERM) ends the wait; the caller checks for termination.
+                Err(ListenerWaitError::InterruptSignal) => return self.try_receive(),
+                Err(e) => return Err(self.receive_error(e)),
+            }
         }
     }
 }
@@ -223,4 +239,10 @@ impl Transport for Iceoryx {
     fn termination_requested(&self) -> bool {
         self.node.wait(Duration::ZERO).is_err()
     }
+}
+
+/// Limits iceoryx2's own log output to errors (it warns about a missing global
+/// config file otherwise).
+pub fn quiet_logging() {
+    set_log_level(LogLevel::Error);
 }

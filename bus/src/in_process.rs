@@ -36,6 +36,10 @@ impl<M: BusMessage> Publish<M> for InProcessPublisher {
         senders.retain(|s| s.send(Box::new(*message)).is_ok());
         Ok(())
     }
+
+    fn refresh(&self) -> Result<(), BusError> {
+        Ok(())
+    }
 }
 
 impl InProcessSubscriber {

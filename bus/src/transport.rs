@@ -45,6 +45,11 @@ pub trait Publish<M> {
     /// Sends `message` to every current subscriber (blocking while a lossless
     /// subscriber's buffer is full) and wakes them.
     fn publish(&self, message: &M) -> Result<(), BusError>;
+
+    /// Connects subscribers that appeared since the last send and hands them the
+    /// topic's history (iceoryx2 does this only on send): call it while idle on
+    /// topics with history, so start order does not matter.
+    fn refresh(&self) -> Result<(), BusError>;
 }
 
 /// Receives messages of one type on one topic, in order.

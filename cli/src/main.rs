@@ -1,1 +1,146 @@
-fn main() {}
+//! `granhop`: run a hopping experiment as separate processes, plan, benchmark.
+
+use clap::{Parser, Subcommand};
+use granhop::args::EXIT_CONFIG;
+use granhop::launch::{fresh_run_id, interrupt_flag, launch, Ending, LaunchSpec};
+use granhop::report;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "granhop", version, about = "A hopping monopod on simulated granular ground")]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a config: sim, planner, controller and recorder as separate processes.
+    Run {
+        /// Run configuration (TOML).
+        config: PathBuf,
+        /// Output folder (default: runs/<config name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a config value, e.g. `--set hop.impact_velocity_mps=-1`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
+    /// Solve one stance plan and print it.
+    Plan {
+        /// Impact velocity V0 in m/s (≤ 0).
+        #[arg(long, allow_hyphen_values = true)]
+        v0: f64,
+        /// Run configuration (default: the thesis's values).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Override a config value.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Include the stance trajectory samples in the JSON.
+        #[arg(long)]
+        samples: bool,
+    },
+    /// Benchmarks (figures for docs/PERFORMANCE.md).
+    Bench {
+        #[command(subcommand)]
+        which: BenchCmd,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCmd {
+    /// Planner solve time.
+    Planner {
+        /// Impact velocity, m/s.
+        #[arg(long, default_value_t = -0.2, allow_hyphen_values = true)]
+        v0: f64,
+        /// Solves.
+        #[arg(long, default_value_t = 50)]
+        runs: usize,
+    },
+    /// Lockstep state → command round trip over iceoryx2.
+    RoundTrip {
+        /// Round trips.
+        #[arg(long, default_value_t = 20000)]
+        ticks: usize,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    granhop::args::init_logging("granhop");
+    let result = match cli.command {
+        Cmd::Run { config, out, overrides } => run(&config, out, overrides),
+        Cmd::Plan { v0, config, overrides, json, samples } => {
+            match granhop::plan_cmd::print_plan(config.as_deref(), &overrides, v0, json, samples) {
+                Ok(true) => Ok(ExitCode::SUCCESS),
+                Ok(false) => Ok(ExitCode::FAILURE),
+                Err(e) => Err(e),
+            }
+        }
+        Cmd::Bench { which } => match which {
+            BenchCmd::Planner { v0, runs } => granhop::bench::planner(v0, runs).map(|()| ExitCode::SUCCESS),
+            BenchCmd::RoundTrip { ticks } => granhop::bench::round_trip(ticks).map(|()| ExitCode::SUCCESS),
+        },
+    };
+    result.unwrap_or_else(|e| {
+        eprintln!("error: {e:#}");
+        let config_error = e.downcast_ref::<granhop_config::ConfigError>().is_some();
+        ExitCode::from(if config_error { EXIT_CONFIG } else { 1 })
+    })
+}
+
+fn run(config: &Path, out: Option<PathBuf>, overrides: Vec<String>) -> anyhow::Result<ExitCode> {
+    let cfg = granhop_config::load(config, &overrides)?;
+    let stem = config.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
+    let out_dir = out.unwrap_or_else(|| PathBuf::from("runs").join(stem));
+    let spec = LaunchSpec {
+        config: config.to_owned(),
+        overrides,
+        out_dir: out_dir.clone(),
+        run_id: fresh_run_id(config),
+    };
+    let flag = interrupt_flag()?;
+    let started = std::time::Instant::now();
+    let ending = launch(&spec, &flag)?;
+    let wall_s = started.elapsed().as_secs_f64();
+    let mcap = out_dir.join("run.mcap");
+    let analysed = report::analyse_file(&mcap, &cfg.robot).and_then(|(record, analysis)| {
+        report::write_hops_csv(&out_dir.join("hops.csv"), &analysis)?;
+        let extra = serde_json::json!({
+            "run_id": spec.run_id,
+            "config": config.display().to_string(),
+            "wall_time_s": wall_s,
+            "ending": format!("{ending:?}"),
+        });
+        report::write_summary_json(&out_dir.join("summary.json"), &analysis, extra)?;
+        Ok((record, analysis))
+    });
+    match (&ending, analysed) {
+        (Ending::Completed, Ok((record, analysis))) => {
+            report::plot_com(&record, &analysis, &cfg.robot, &out_dir.join("com.png"))?;
+            println!("{}", report::format_hop_table(&analysis));
+            println!("wrote {}/{{run.mcap, summary.json, hops.csv, com.png}} in {wall_s:.2} s", out_dir.display());
+            if analysis.status == "finished" {
+                Ok(ExitCode::SUCCESS)
+            } else {
+                eprintln!("error: run {}: {}", analysis.status, analysis.failure);
+                Ok(ExitCode::FAILURE)
+            }
+        }
+        (Ending::Completed, Err(e)) => Err(anyhow::Error::from(e).context("analysing the recording")),
+        (Ending::ProcessFailed { process, reason }, _) => {
+            eprintln!("error: {process} {reason}; run stopped (recording so far: {})", mcap.display());
+            Ok(ExitCode::FAILURE)
+        }
+        (Ending::Interrupted, _) => {
+            eprintln!("interrupted: all processes stopped (recording so far: {})", mcap.display());
+            Ok(ExitCode::from(130))
+        }
+    }
+}

@@ -107,6 +107,13 @@ pub struct PlannerSection {
     pub terminal_foot_height_bounds_m: [f64; 2],
     /// Bounds on `a_f` when optimised, in m/s².
     pub lift_off_accel_bounds_mps2: [f64; 2],
+    /// Robustness beyond the thesis: the foot must be at rest this long before `T_s`,
+    /// so feedback acts on the CoM directly through a held foot, in s (default 0.03).
+    pub rest_margin_s: f64,
+    /// Robustness beyond the thesis: during that final rest, the holding force
+    /// `u + m_f g` stays below `(1 − margin) k_g |D|`, leaving feedback this fraction
+    /// of the ground's strength before the foot yields again (default 0.2).
+    pub holding_force_margin: f64,
     /// Points in stance where stroke, force and contact constraints are imposed.
     pub constraint_samples: u32,
     /// Largest equality-constraint violation accepted, in scaled units (m, m/s).
@@ -123,8 +130,10 @@ impl Default for PlannerSection {
             optimise_terminal_foot_height: true,
             lift_off_accel_mps2: 44.0,
             optimise_lift_off_accel: true,
-            terminal_foot_height_bounds_m: [-0.2, -0.005],
-            lift_off_accel_bounds_mps2: [5.0, 200.0],
+            terminal_foot_height_bounds_m: [-0.4, -0.005],
+            lift_off_accel_bounds_mps2: [5.0, 300.0],
+            rest_margin_s: 0.03,
+            holding_force_margin: 0.2,
             constraint_samples: 61,
             constraint_tolerance: 1e-9,
             max_evaluations: 2000,
@@ -153,6 +162,10 @@ pub struct ControllerSection {
     pub com_kp_n_per_m: f64,
     /// Stance CoM PD: derivative gain in N·s/m.
     pub com_kd_n_s_per_m: f64,
+    /// The stance CoM PD acts only while the foot is held by the ground, i.e. its
+    /// speed is below this, in m/s: a yielding foot cannot push the CoM, and pushing
+    /// it only drives it deeper, irreversibly (default 1e-3).
+    pub held_foot_speed_mps: f64,
     /// Flight PD on leg length `q_b − q_f`: proportional gain in N/m.
     pub leg_kp_n_per_m: f64,
     /// Flight PD on `q̇_b − q̇_f`: derivative gain in N·s/m.
@@ -166,7 +179,8 @@ impl Default for ControllerSection {
         Self {
             mode: ControllerMode::FeedforwardFeedback,
             com_kp_n_per_m: 3000.0,
-            com_kd_n_s_per_m: 100.0,
+            com_kd_n_s_per_m: 150.0,
+            held_foot_speed_mps: 1e-3,
             leg_kp_n_per_m: 800.0,
             leg_kd_n_s_per_m: 20.0,
             stale_state_timeout_s: 0.5,

@@ -137,6 +137,23 @@ impl RunConfig {
                 format!("must lie in the bounds [{a_lo}, {a_hi}] m/s^2"),
             ));
         }
+        if !(p.rest_margin_s.is_finite() && p.rest_margin_s >= 0.0 && p.rest_margin_s < p.stance_duration_s) {
+            return Err(invalid(
+                "planner.rest_margin_s",
+                p.rest_margin_s,
+                "must be >= 0 and shorter than the stance",
+            ));
+        }
+        if !(p.holding_force_margin.is_finite() && (0.0..1.0).contains(&p.holding_force_margin)) {
+            return Err(invalid("planner.holding_force_margin", p.holding_force_margin, "must be in [0, 1)"));
+        }
+        if p.stance_duration_s * self.timing.control_rate_hz > 1000.0 + 1e-9 {
+            return Err(invalid(
+                "planner.stance_duration_s",
+                p.stance_duration_s,
+                "at most 1000 control ticks fit in a plan message: shorten the stance or lower the control rate",
+            ));
+        }
         if !(2..=1000).contains(&p.constraint_samples) {
             return Err(invalid("planner.constraint_samples", p.constraint_samples, "must be in 2..=1000"));
         }
@@ -161,6 +178,7 @@ impl RunConfig {
         let c = &self.controller;
         non_negative("controller.com_kp_n_per_m", c.com_kp_n_per_m)?;
         non_negative("controller.com_kd_n_s_per_m", c.com_kd_n_s_per_m)?;
+        non_negative("controller.held_foot_speed_mps", c.held_foot_speed_mps)?;
         non_negative("controller.leg_kp_n_per_m", c.leg_kp_n_per_m)?;
         non_negative("controller.leg_kd_n_s_per_m", c.leg_kd_n_s_per_m)?;
         positive("controller.stale_state_timeout_s", c.stale_state_timeout_s)?;

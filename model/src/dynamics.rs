@@ -63,6 +63,8 @@ pub struct StepReport {
     pub mean_ground_force_n: f64,
     /// Time into the step at which the foot came down through the surface, if it did.
     pub touchdown_offset_s: Option<f64>,
+    /// Time into the step at which a yielding foot last came to rest, if it did.
+    pub rest_offset_s: Option<f64>,
     /// Number of phase switches located inside the step.
     pub phase_switches: u32,
 }
@@ -104,6 +106,7 @@ pub fn step(
     let mut elapsed = 0.0;
     let mut impulse = 0.0;
     let mut touchdown_offset_s = None;
+    let mut rest_offset_s = None;
     let mut phase_switches = 0;
     let mut phase = GroundPhase::classify(state, p, ground, u);
     loop {
@@ -133,14 +136,28 @@ pub fn step(
         if was_above && next == GroundPhase::Yielding {
             touchdown_offset_s = Some(elapsed);
         }
+        if phase == GroundPhase::Yielding && next == GroundPhase::Static {
+            rest_offset_s = Some(elapsed);
+        }
         phase = next;
     }
     Ok(StepReport {
         phase: GroundPhase::classify(state, p, ground, u),
         mean_ground_force_n: if dt > 0.0 { impulse / dt } else { 0.0 },
         touchdown_offset_s,
+        rest_offset_s,
         phase_switches,
     })
+}
+
+/// How long until a foot in the bed comes to rest if `u` stays constant: 0 if it
+/// is at rest, the analytic stopping time if it is yielding, `None` in flight.
+pub fn time_to_rest(state: &HopperState, p: &HopperParams, ground: &GroundSpring, u: f64) -> Option<f64> {
+    match GroundPhase::classify(state, p, ground, u) {
+        GroundPhase::Static => Some(0.0),
+        GroundPhase::Yielding => Segment::new(*state, GroundPhase::Yielding, p, ground, u).next_event(),
+        GroundPhase::Flight => None,
+    }
 }
 
 /// A stretch of time with one ground phase and constant force: closed-form motion.

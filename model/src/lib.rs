@@ -7,8 +7,10 @@
 
 pub mod dynamics;
 pub mod hopper;
+pub mod poly;
 pub mod rft;
 
-pub use dynamics::{step, GroundPhase, StepError, StepReport};
+pub use dynamics::{step, time_to_rest, GroundPhase, StepError, StepReport};
 pub use hopper::{GroundSpring, HopperParams, HopperState};
+pub use poly::Polynomial;
 pub use rft::{RftError, RftModel};

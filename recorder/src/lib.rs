@@ -1,1 +1,19 @@
-//! MCAP recording of every topic and the recorder process
+//! MCAP recording of every topic and the recorder process.
+//!
+//! - [`layout`]: what a recording holds: a JSON channel per topic with its JSON
+//!   schema, the `granhop` metadata record, [`TopicCounts`].
+//! - [`mcap_writer`]: [`RunWriter`], one zstd-chunked MCAP file per run, sim time
+//!   as the timeline, chunks flushed on an interval.
+//! - [`reader`]: [`read_run`], the recording back as bus messages, tolerating a
+//!   file whose recorder was killed.
+//! - [`process`]: [`process::run`], the recorder's loop over a [`granhop_bus::Transport`].
+
+pub mod layout;
+pub mod mcap_writer;
+pub mod process;
+pub mod reader;
+
+pub use layout::TopicCounts;
+pub use mcap_writer::{RunInfo, RunWriter, WriteError};
+pub use process::{RecordSummary, StopReason};
+pub use reader::{read_run, ReadError, RunRecord};

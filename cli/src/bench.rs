@@ -1,0 +1,146 @@
+//! `granhop bench`: measured figures, each beside a baseline measured in the same
+//! run (figures go to docs/PERFORMANCE.md; tests never assert on time).
+
+use granhop_bus::iceoryx::Iceoryx;
+use granhop_bus::in_process::InProcess;
+use granhop_bus::{MotorCommand, Publish, RobotState, Subscribe, Topic, Transport};
+use granhop_config::RunConfig;
+use std::time::{Duration, Instant};
+
+/// Percentiles of a sample of durations, in µs.
+#[derive(Clone, Copy, Debug)]
+pub struct Percentiles {
+    /// Median.
+    pub p50_us: f64,
+    /// 90th percentile.
+    pub p90_us: f64,
+    /// 99th percentile.
+    pub p99_us: f64,
+}
+
+fn percentiles(mut samples: Vec<Duration>) -> Percentiles {
+    samples.sort();
+    let at = |q: f64| {
+        let i = ((samples.len() as f64 - 1.0) * q).round() as usize;
+        samples.get(i).map_or(f64::NAN, |d| d.as_secs_f64() * 1e6)
+    };
+    Percentiles {
+        p50_us: at(0.5),
+        p90_us: at(0.9),
+        p99_us: at(0.99),
+    }
+}
+
+/// Planner solve time for `v0` over `runs` solves, beside one stance simulation
+/// (the unit of work the solver repeats).
+pub fn planner(v0: f64, runs: usize) -> anyhow::Result<()> {
+    let cfg = RunConfig::default();
+    let mut solves = Vec::with_capacity(runs);
+    let mut evaluations = 0;
+    for _ in 0..runs {
+        let t = Instant::now();
+        let planned = granhop_planner::plan_for(&cfg, v0)?;
+        solves.push(t.elapsed());
+        evaluations = planned.solution.evaluations;
+    }
+    let planned = granhop_planner::plan_for(&cfg, v0)?;
+    let u = planned.solution.decision.u;
+    let mut sims = Vec::with_capacity(runs * 10);
+    for _ in 0..runs * 10 {
+        let t = Instant::now();
+        let _ = std::hint::black_box(planned.formulation.model.simulate(std::hint::black_box(&u)));
+        sims.push(t.elapsed());
+    }
+    let solve = percentiles(solves);
+    let sim = percentiles(sims);
+    println!("planner V0 = {v0} m/s, {runs} solves ({evaluations} stance simulations each):");
+    println!("  solve        p50 {:>10.1} µs  p90 {:>10.1} µs", solve.p50_us, solve.p90_us);
+    println!("  one stance   p50 {:>10.2} µs  (baseline)", sim.p50_us);
+    println!("  ratio solve/stance p50: {:.0}", solve.p50_us / sim.p50_us);
+    Ok(())
+}
+
+fn state(seq: u64) -> RobotState {
+    RobotState {
+        seq,
+        sim_time_ns: seq * 1_000_000,
+        body_height_m: 0.25,
+        foot_height_m: 0.0,
+        body_velocity_mps: -0.2,
+        foot_velocity_mps: -0.2,
+        ground_force_n: 0.0,
+        applied_force_n: 0.0,
+        touchdown_time_ns: 0,
+        touchdown_count: 1,
+        missed_commands: 0,
+        rejected_commands: 0,
+        ground_phase: 1,
+        fallback_active: 0,
+        run_status: 0,
+        failure: 0,
+    }
+}
+
+/// Round trips state → command → back, with an echo peer on its own thread and
+/// bus node; blocking waits on both sides.
+fn round_trips<T: Transport, P: Transport>(bus: &T, open_peer: impl FnOnce() -> P + Send + 'static, ticks: usize) -> anyhow::Result<Percentiles> {
+    let states = bus.publisher::<RobotState>(Topic::State)?;
+    let commands = bus.subscriber::<MotorCommand>(Topic::Command)?;
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    let echo = std::thread::spawn(move || -> anyhow::Result<()> {
+        let peer = open_peer();
+        let sub = peer.subscriber::<RobotState>(Topic::State)?;
+        let publisher = peer.publisher::<MotorCommand>(Topic::Command)?;
+        let _ = ready_tx.send(());
+        for _ in 0..ticks {
+            let Some(s) = sub.receive_timeout(Duration::from_secs(5))? else {
+                anyhow::bail!("echo peer: no state");
+            };
+            publisher.publish(&MotorCommand {
+                seq: s.seq,
+                sim_time_ns: s.sim_time_ns,
+                force_n: 1.0,
+                feedforward_n: 1.0,
+                feedback_n: 0.0,
+                hop_index: 0,
+                late_ticks: 0,
+                control_phase: 1,
+                run_complete: 0,
+            })?;
+        }
+        // Keep the publisher alive until the last command is read.
+        std::thread::sleep(Duration::from_millis(200));
+        Ok(())
+    });
+    ready_rx.recv_timeout(Duration::from_secs(10))?;
+    // Let the peer's ports connect.
+    std::thread::sleep(Duration::from_millis(50));
+    let mut samples = Vec::with_capacity(ticks);
+    for k in 0..ticks {
+        let t = Instant::now();
+        states.publish(&state(k as u64))?;
+        match commands.receive_timeout(Duration::from_secs(5))? {
+            Some(c) if c.seq == k as u64 => samples.push(t.elapsed()),
+            other => anyhow::bail!("round trip {k}: got {other:?}"),
+        }
+    }
+    echo.join().map_err(|_| anyhow::anyhow!("echo thread panicked"))??;
+    Ok(percentiles(samples))
+}
+
+/// Lockstep round trip over iceoryx2, beside the in-process channel transport.
+pub fn round_trip(ticks: usize) -> anyhow::Result<()> {
+    let id = format!("bench-rt-{}", std::process::id());
+    let ipc = Iceoryx::new(&id)?;
+    let peer_id = id.clone();
+    let iceoryx = round_trips(&ipc, move || Iceoryx::new(&peer_id).expect("peer node"), ticks)?;
+    let local = InProcess::default();
+    let peer = local.clone();
+    let channel = round_trips(&local, move || peer, ticks)?;
+    println!("state → command round trip, {ticks} ticks, blocking waits:");
+    for (name, p) in [("iceoryx2 (shared memory)", iceoryx), ("in-process channel (baseline)", channel)] {
+        println!("  {name:<30} p50 {:>7.1} µs  p90 {:>7.1} µs  p99 {:>7.1} µs", p.p50_us, p.p90_us, p.p99_us);
+    }
+    println!("  ratio iceoryx2/channel p50 {:.2}, p99 {:.2}", iceoryx.p50_us / channel.p50_us, iceoryx.p99_us / channel.p99_us);
+    Ok(())
+}

@@ -1,0 +1,269 @@
+//! `granhop run`: starts recorder, planner, controller and sim as separate OS
+//! processes on one run id, watches them, stops them cleanly at the end, on a
+//! failure or on Ctrl-C, then analyses the recording.
+
+use anyhow::{bail, Context};
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::{Duration, Instant};
+
+/// The processes of a run, in start order.
+pub const PROCESSES: [&str; 4] = ["recorder", "planner", "controller", "sim"];
+
+/// What to launch.
+#[derive(Clone, Debug)]
+pub struct LaunchSpec {
+    /// The config file.
+    pub config: PathBuf,
+    /// `--set` overrides passed on to every process.
+    pub overrides: Vec<String>,
+    /// Output folder.
+    pub out_dir: PathBuf,
+    /// Bus run id.
+    pub run_id: String,
+}
+
+/// How the processes ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// The recorder closed the file after the run ended on its own.
+    Completed,
+    /// A process exited before the end: its name and why.
+    ProcessFailed {
+        /// The process.
+        process: String,
+        /// Its exit status and last error line.
+        reason: String,
+    },
+    /// Ctrl-C / SIGTERM to the launcher.
+    Interrupted,
+}
+
+struct Running {
+    name: &'static str,
+    child: Child,
+    last_error: Arc<Mutex<String>>,
+}
+
+/// Path of a sibling binary of the running executable.
+fn sibling(name: &str) -> anyhow::Result<PathBuf> {
+    let exe = std::env::current_exe().context("locating the granhop executable")?;
+    let dir = exe.parent().context("executable has no folder")?;
+    // Test binaries live in target/<profile>/deps; the process binaries one level up.
+    for candidate in [dir.join(name), dir.join("..").join(name)] {
+        if candidate.is_file() {
+            return Ok(candidate);
+        }
+    }
+    bail!("cannot find the {name} binary next to {} (build with `cargo build`)", exe.display())
+}
+
+fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
+    let mut cmd = Command::new(sibling(&format!("granhop-{name}"))?);
+    cmd.arg("--config").arg(&spec.config).arg("--run-id").arg(&spec.run_id);
+    for o in &spec.overrides {
+        cmd.arg("--set").arg(o);
+    }
+    match name {
+        "recorder" => {
+            cmd.arg("--out").arg(spec.out_dir.join("run.mcap"));
+        }
+        "sim" => {
+            cmd.arg("--wait-for-recorder");
+        }
+        _ => {}
+    }
+    let mut child = cmd
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .with_context(|| format!("starting {name}"))?;
+    let last_error = Arc::new(Mutex::new(String::new()));
+    if let Some(stderr) = child.stderr.take() {
+        let last = Arc::clone(&last_error);
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                eprintln!("[{name}] {line}");
+                if line.contains("error") || line.contains("ERROR") {
+                    *last.lock().unwrap_or_else(PoisonError::into_inner) = line;
+                }
+            }
+        });
+    }
+    Ok(Running { name, child, last_error })
+}
+
+fn terminate(r: &Running) {
+    if let Ok(pid) = libc::pid_t::try_from(r.child.id()) {
+        // SAFETY: kill(2) with a pid we spawned and still own (not yet reaped) and
+        // a valid signal number; it has no memory effects in this process.
+        #[allow(unsafe_code)]
+        unsafe {
+            libc::kill(pid, libc::SIGTERM);
+        }
+    }
+}
+
+fn describe(status: ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(code), _) => format!("exited with status {code}"),
+        (None, Some(sig)) => format!("was killed by signal {sig}"),
+        _ => "ended".into(),
+    }
+}
+
+/// Starts the processes, waits for the run to end, stops everything.
+pub fn launch(spec: &LaunchSpec, interrupted: &AtomicBool) -> anyhow::Result<Ending> {
+    std::fs::create_dir_all(&spec.out_dir)
+        .with_context(|| format!("creating {}", spec.out_dir.display()))?;
+    let mut running = Vec::new();
+    for name in PROCESSES {
+        let started = spawn(name, spec).and_then(|r| {
+            running.push(r);
+            if name == "recorder" {
+                await_recorder(spec, &mut running)?;
+            }
+            Ok(())
+        });
+        if let Err(e) = started {
+            stop_all(&mut running);
+            return Err(e);
+        }
+    }
+    write_pids(&spec.out_dir, &running)?;
+    let ending = watch(&mut running, interrupted);
+    stop_all(&mut running);
+    Ok(ending)
+}
+
+/// Waits until the recorder subscribes to every topic, so it records each
+/// message from the first (history alone is not enough: iceoryx2 hands it over
+/// only when the publisher next sends).
+fn await_recorder(spec: &LaunchSpec, running: &mut [Running]) -> anyhow::Result<()> {
+    use granhop_bus::{MotorCommand, Plan, PlanRequest, RobotState, Topic, Transport};
+    let bus = granhop_bus::iceoryx::Iceoryx::new(&spec.run_id)?;
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < deadline {
+        let ready = bus.subscriber_count::<RobotState>(Topic::State)? >= 1
+            && bus.subscriber_count::<MotorCommand>(Topic::Command)? >= 1
+            && bus.subscriber_count::<PlanRequest>(Topic::PlanRequest)? >= 1
+            && bus.subscriber_count::<Plan>(Topic::Plan)? >= 1;
+        if ready {
+            return Ok(());
+        }
+        if let Some(r) = running.iter_mut().find(|r| r.name == "recorder") {
+            if let Ok(Some(status)) = r.child.try_wait() {
+                bail!("recorder {} before it was ready", describe(status));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    bail!("the recorder did not subscribe within 20 s")
+}
+
+fn write_pids(dir: &Path, running: &[Running]) -> anyhow::Result<()> {
+    let pids: BTreeMap<&str, u32> = running.iter().map(|r| (r.name, r.child.id())).collect();
+    let path = dir.join("processes.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&pids)?)
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+fn watch(running: &mut [Running], interrupted: &AtomicBool) -> Ending {
+    loop {
+        if interrupted.load(Ordering::SeqCst) {
+            return Ending::Interrupted;
+        }
+        for r in running.iter_mut() {
+            let Ok(Some(status)) = r.child.try_wait() else {
+                continue;
+            };
+            if r.name == "recorder" && status.success() {
+                return Ending::Completed;
+            }
+            if r.name == "sim" && status.success() {
+                // The run is over; the recorder is closing the file.
+                continue;
+            }
+            let last = r.last_error.lock().unwrap_or_else(PoisonError::into_inner).clone();
+            let mut reason = describe(status);
+            if !last.is_empty() {
+                reason = format!("{reason}: {last}");
+            }
+            return Ending::ProcessFailed {
+                process: r.name.to_string(),
+                reason,
+            };
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// Stops every live process: the sim first (it publishes a final state with the
+/// fallback applied), then the recorder (it drains and closes the file), then the
+/// rest; anything still alive after a grace period is killed.
+fn stop_all(running: &mut [Running]) {
+    let alive = |r: &mut Running| matches!(r.child.try_wait(), Ok(None));
+    let grace = |running: &mut [Running], name: &str, wait: Duration| {
+        let start = Instant::now();
+        while start.elapsed() < wait && running.iter_mut().any(|r| r.name == name && alive(r)) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    };
+    for r in running.iter_mut().filter(|r| r.name == "sim") {
+        if alive(r) {
+            terminate(r);
+        }
+    }
+    // Let the sim publish its last state before the recorder drains.
+    std::thread::sleep(Duration::from_millis(100));
+    for r in running.iter_mut().filter(|r| r.name == "recorder") {
+        if alive(r) {
+            terminate(r);
+        }
+    }
+    grace(running, "recorder", Duration::from_millis(600));
+    for r in running.iter_mut() {
+        if alive(r) {
+            terminate(r);
+        }
+    }
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_millis(150) && running.iter_mut().any(|r| alive(r)) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    for r in running.iter_mut() {
+        if alive(r) {
+            let _ = r.child.kill();
+        }
+        let _ = r.child.wait();
+    }
+}
+
+/// A run id unique on this machine: config stem, launcher pid and start time.
+pub fn fresh_run_id(config: &Path) -> String {
+    let stem = config
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("run")
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect::<String>();
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    format!("{stem}-{}-{nanos}", std::process::id())
+}
+
+/// Installs the Ctrl-C / SIGTERM handler for the launcher.
+pub fn interrupt_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = Arc::clone(&flag);
+    ctrlc::set_handler(move || f.store(true, Ordering::SeqCst)).context("installing the Ctrl-C handler")?;
+    Ok(flag)
+}

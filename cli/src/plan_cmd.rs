@@ -1,0 +1,74 @@
+//! `granhop plan`: solve one stance plan and print it.
+
+use granhop_config::RunConfig;
+use granhop_planner::{plan_for, PlanStatus};
+use serde_json::json;
+use std::path::Path;
+use std::time::Instant;
+
+/// Solves a plan for `v0` with the config at `config` (or the defaults) and prints
+/// it, as JSON when `as_json`; the trajectory samples are included with `samples`.
+/// Returns whether a feasible plan was found.
+pub fn print_plan(config: Option<&Path>, overrides: &[String], v0: f64, as_json: bool, samples: bool) -> anyhow::Result<bool> {
+    let cfg = match config {
+        Some(path) => granhop_config::load(path, overrides)?,
+        None => {
+            let cfg = RunConfig::default();
+            cfg.validate()?;
+            cfg
+        }
+    };
+    let mut checked = cfg.clone();
+    checked.hop.impact_velocity_mps = v0;
+    checked.validate()?;
+    let started = Instant::now();
+    let planned = plan_for(&cfg, v0)?;
+    let solve_time_s = started.elapsed().as_secs_f64();
+    let report = planned.report();
+    let solved = report.status == PlanStatus::Solved;
+    if as_json {
+        let mut value = serde_json::to_value(&report)?;
+        value["solve_time_s"] = json!(solve_time_s);
+        if samples {
+            let s = &planned.solution.stance;
+            let tick = planned.formulation.model.tick_s;
+            value["stance_samples"] = json!({
+                "t_s": (0..s.states.len()).map(|k| k as f64 * tick).collect::<Vec<_>>(),
+                "body_height_m": s.states.iter().map(|x| x.body_height_m).collect::<Vec<_>>(),
+                "foot_height_m": s.states.iter().map(|x| x.foot_height_m).collect::<Vec<_>>(),
+                "body_velocity_mps": s.states.iter().map(|x| x.body_velocity_mps).collect::<Vec<_>>(),
+                "foot_velocity_mps": s.states.iter().map(|x| x.foot_velocity_mps).collect::<Vec<_>>(),
+                "motor_force_n": s.forces_n,
+                "ground_phase": s.phases.iter().map(|p| *p as u8).collect::<Vec<_>>(),
+            });
+        }
+        println!("{}", serde_json::to_string_pretty(&value)?);
+    } else {
+        println!("V0 = {} m/s: {:?} ({})", report.v0, report.status, report.solver_message);
+        println!("  u(t) coefficients [N, N/s, …]: {:?}", report.u_coefficients);
+        println!(
+            "  D = {:.4} m, a_f = {:.2} m/s², C = {:.4} m, E = {:.4} m/s",
+            report.terminal_foot_height_m,
+            report.lift_off_accel_mps2,
+            report.terminal_body_height_m,
+            report.terminal_body_velocity_mps
+        );
+        println!(
+            "  lift-off {:.2} N for {:.4} s; hop {:.4} s; cost {:.3} N²s; violation {:.2e}; {:.1} ms",
+            report.lift_off_force_n,
+            report.lift_off_duration_s,
+            report.hop_duration_s,
+            report.cost_n2_s,
+            report.max_violation,
+            solve_time_s * 1e3
+        );
+    }
+    if !solved {
+        eprintln!(
+            "error: no feasible plan for V0 = {v0} m/s (largest violation {:.3e}); \
+             change planner.terminal_foot_height_m / planner.lift_off_accel_mps2 or let them be optimised",
+            report.max_violation
+        );
+    }
+    Ok(solved)
+}

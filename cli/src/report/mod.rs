@@ -1,0 +1,30 @@
+//! Run reports: the hop analysis of a recording (thesis Eq. 4.11), its CSV,
+//! JSON and terminal-table forms, and the CoM plot of thesis Fig. 4.6.
+//!
+//! ```text
+//! let record = granhop_recorder::read_run(path)?;
+//! let analysis = report::analyse(&record, &params)?;
+//! report::write_hops_csv(&dir.join("hops.csv"), &analysis)?;
+//! report::write_summary_json(&dir.join("summary.json"), &analysis, extra)?;
+//! println!("{}", report::format_hop_table(&analysis));
+//! report::plot_com(&record, &analysis, &params, &dir.join("com.png"))?;
+//! ```
+
+mod analysis;
+mod com;
+mod error;
+mod plot;
+mod table;
+mod write;
+
+pub use analysis::{
+    analyse, analyse_file, controller_mode, HopRow, MessageCounts, PlanSummary, RunAnalysis,
+    DEFAULT_CONTROLLER_MODE,
+};
+pub use error::ReportError;
+pub use plot::{plot_com, PLOT_SIZE};
+pub use table::format_hop_table;
+pub use write::{write_hops_csv, write_summary_json, HOPS_CSV_HEADER};
+
+#[cfg(test)]
+mod tests;

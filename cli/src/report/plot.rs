@@ -1,0 +1,215 @@
+//! The CoM plot of thesis Fig. 4.6: CoM height and CoM velocity against time,
+//! actual (every recorded state) against desired (the plan, hop after hop),
+//! with the hop ends marked; written as PNG and as SVG.
+
+use super::analysis::{last_solved_plan, last_time_s, RunAnalysis};
+use super::com::{com, desired_hop, time_s, touchdowns, Point};
+use super::error::ReportError;
+use granhop_model::HopperParams;
+use granhop_recorder::RunRecord;
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use std::ops::Range;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// Size of the plot in pixels (width, height).
+pub const PLOT_SIZE: (u32, u32) = (1200, 800);
+
+/// DejaVu Sans (see `assets/DejaVuSans-LICENSE.txt`), the font of all text.
+const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+/// The family name every text style uses.
+const FAMILY: &str = "sans-serif";
+
+/// Registers [`FONT`] with plotters once per process.
+fn register_font() -> Result<(), String> {
+    static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
+    REGISTERED
+        .get_or_init(|| {
+            plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
+                .map_err(|_| "the embedded font is not a valid TrueType font".to_owned())
+        })
+        .clone()
+}
+
+/// What is drawn.
+struct PlotData {
+    title: String,
+    actual: Vec<Point>,
+    /// One trajectory per hop (not joined across hops).
+    desired: Vec<Vec<Point>>,
+    hop_ends: Vec<f64>,
+    time: Range<f64>,
+}
+
+/// Draws the CoM plot of a run to `png` (1200×800) and to an SVG next to it
+/// (same stem, `.svg`). The desired trajectory of hop k is the plan's samples
+/// from t_k over stance and lift-off, then ballistic flight to t_k + the hop
+/// duration; every touchdown of the recording starts one, cut at the last state.
+pub fn plot_com(
+    record: &RunRecord,
+    analysis: &RunAnalysis,
+    params: &HopperParams,
+    png: &Path,
+) -> Result<(), ReportError> {
+    let plot_error = |path: &Path, detail: String| ReportError::Plot {
+        path: path.to_owned(),
+        detail,
+    };
+    register_font().map_err(|d| plot_error(png, d))?;
+    let plan = last_solved_plan(record)?;
+    let t_stop = last_time_s(record);
+    let actual: Vec<Point> = record
+        .states
+        .iter()
+        .map(|s| {
+            let (h, v) = com(s, params);
+            Point { t: time_s(s), h, v }
+        })
+        .collect();
+    let desired: Vec<Vec<Point>> = touchdowns(&record.states)
+        .into_iter()
+        .map(|(_, t_k)| desired_hop(plan, params.gravity_mps2, t_k, t_stop))
+        .filter(|d| !d.is_empty())
+        .collect();
+    let start = actual.first().map_or(0.0, |p| p.t.min(0.0));
+    let end = if t_stop > start { t_stop } else { start + 1.0 };
+    let data = PlotData {
+        title: format!(
+            "CoM, V0 = {:.2} m/s, controller {}",
+            analysis.plan.v0_mps, analysis.controller
+        ),
+        actual,
+        desired,
+        hop_ends: analysis.hops.iter().map(|h| h.end_s).collect(),
+        time: start..end,
+    };
+    let root = BitMapBackend::new(png, PLOT_SIZE).into_drawing_area();
+    draw(&root, &data).map_err(|d| plot_error(png, d))?;
+    root.present().map_err(|e| plot_error(png, e.to_string()))?;
+    drop(root);
+    let svg = png.with_extension("svg");
+    let root = SVGBackend::new(&svg, PLOT_SIZE).into_drawing_area();
+    draw(&root, &data).map_err(|d| plot_error(&svg, d))?;
+    root.present()
+        .map_err(|e| plot_error(&svg, e.to_string()))?;
+    Ok(())
+}
+
+/// Which quantity a panel shows.
+#[derive(Clone, Copy)]
+enum Panel {
+    Height,
+    Velocity,
+}
+
+impl Panel {
+    fn value(self, p: &Point) -> f64 {
+        match self {
+            Self::Height => p.h,
+            Self::Velocity => p.v,
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            Self::Height => "CoM height (m)",
+            Self::Velocity => "CoM velocity (m/s)",
+        }
+    }
+}
+
+/// Draws the title and the two panels on `root`.
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, data: &PlotData) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let body = root
+        .titled(&data.title, (FAMILY, 28))
+        .map_err(|e| e.to_string())?;
+    let panels = body.split_evenly((2, 1));
+    for (area, panel) in panels.iter().zip([Panel::Height, Panel::Velocity]) {
+        draw_panel(area, data, panel).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// The value range of a panel, padded by 5 % (never empty).
+fn value_range(data: &PlotData, panel: Panel) -> Range<f64> {
+    let values = data
+        .actual
+        .iter()
+        .chain(data.desired.iter().flatten())
+        .map(|p| panel.value(p))
+        .filter(|v| v.is_finite());
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if lo > hi {
+        return -1.0..1.0;
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-3);
+    (lo - pad)..(hi + pad)
+}
+
+/// Draws one panel: actual, then desired on top (dashed), hop ends, legend.
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    data: &PlotData,
+    panel: Panel,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let y = value_range(data, panel);
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(data.time.clone(), y.clone())?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc(panel.label())
+        .label_style((FAMILY, 16))
+        .axis_desc_style((FAMILY, 18))
+        .light_line_style(BLACK.mix(0.05))
+        .draw()?;
+    let actual_style = BLUE.stroke_width(2);
+    chart
+        .draw_series(LineSeries::new(
+            data.actual.iter().map(|p| (p.t, panel.value(p))),
+            actual_style,
+        ))?
+        .label("actual")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], actual_style));
+    let hop_end_style = BLACK.mix(0.6).filled();
+    for (i, &t) in data.hop_ends.iter().enumerate() {
+        let line = DottedLineSeries::new(vec![(t, y.start), (t, y.end)], 0, 6, move |c| {
+            Circle::new(c, 1, hop_end_style)
+        });
+        let series = chart.draw_series(line)?;
+        if i == 0 {
+            series.label("hop end").legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + Circle::new((0, 0), 1, hop_end_style)
+                    + Circle::new((8, 0), 1, hop_end_style)
+                    + Circle::new((16, 0), 1, hop_end_style)
+                    + Circle::new((24, 0), 1, hop_end_style)
+            });
+        }
+    }
+    let desired_style = RED.stroke_width(2);
+    for (i, hop) in data.desired.iter().enumerate() {
+        let points: Vec<(f64, f64)> = hop.iter().map(|p| (p.t, panel.value(p))).collect();
+        let series = chart.draw_series(DashedLineSeries::new(points, 8, 5, desired_style))?;
+        if i == 0 {
+            series.label("desired (plan)").legend(move |(x, y)| {
+                DashedPathElement::new(vec![(x, y), (x + 24, y)], 8, 5, desired_style)
+            });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FAMILY, 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.5))
+        .draw()
+}

@@ -1,0 +1,164 @@
+//! The control law and its phase logic, a pure function of the messages seen.
+
+use crate::profile::{desired_com, ForceProfile};
+use granhop_bus::{control_phase, MotorCommand, Plan, RobotState};
+use granhop_config::{ControllerMode, ControllerSection};
+use granhop_model::HopperParams;
+
+/// The controller's memory between ticks.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    settings: ControllerSection,
+    params: HopperParams,
+    tick_s: f64,
+    hops: u32,
+    plan: Option<(Box<Plan>, ForceProfile)>,
+    hop_index: u32,
+    hop_started: bool,
+    touchdowns_seen: u32,
+    hop_start_ns: u64,
+    safe: bool,
+    /// Ticks whose processing took longer than the control period.
+    pub late_ticks: u32,
+}
+
+impl Controller {
+    /// A controller for `hops` hops of a robot with `params`, ticking every `tick_s`.
+    pub fn new(settings: ControllerSection, params: HopperParams, tick_s: f64, hops: u32) -> Self {
+        Self {
+            settings,
+            params,
+            tick_s,
+            hops,
+            plan: None,
+            hop_index: 0,
+            hop_started: false,
+            touchdowns_seen: 0,
+            hop_start_ns: 0,
+            safe: false,
+            late_ticks: 0,
+        }
+    }
+
+    /// Takes a solved plan into use.
+    pub fn set_plan(&mut self, plan: &Plan) {
+        self.plan = Some((Box::new(*plan), ForceProfile::of(plan)));
+    }
+
+    /// Whether a plan is in use.
+    pub fn has_plan(&self) -> bool {
+        self.plan.is_some()
+    }
+
+    /// Latches safe mode: zero force from now on.
+    pub fn enter_safe_mode(&mut self) {
+        self.safe = true;
+    }
+
+    /// Whether safe mode is latched.
+    pub fn is_safe(&self) -> bool {
+        self.safe
+    }
+
+    /// The command answering `state`.
+    pub fn on_state(&mut self, state: &RobotState) -> MotorCommand {
+        let mut command = MotorCommand {
+            seq: state.seq,
+            sim_time_ns: state.sim_time_ns,
+            force_n: 0.0,
+            feedforward_n: 0.0,
+            feedback_n: 0.0,
+            hop_index: self.hop_index,
+            late_ticks: self.late_ticks,
+            control_phase: control_phase::WAITING,
+            run_complete: 0,
+        };
+        if self.safe {
+            command.control_phase = control_phase::SAFE;
+            return command;
+        }
+        let Some((plan, profile)) = self.plan.as_ref().map(|(p, f)| (p.as_ref(), *f)) else {
+            return command;
+        };
+        if state.touchdown_count > self.touchdowns_seen {
+            let in_flight = !self.hop_started || self.since_hop_start(state) >= profile.lift_off_end_s();
+            self.touchdowns_seen = state.touchdown_count;
+            if in_flight && self.next_hop_allowed() {
+                if self.hop_started {
+                    self.hop_index += 1;
+                }
+                self.hop_started = true;
+                // The hop's clock starts at the first tick at or after touchdown, so
+                // the stance commands are exactly the plan's per-tick sequence and the
+                // stance ends on a tick boundary (a tick straddling the end would mix
+                // the lift-off pull into the last stance tick and lose ground impulse).
+                self.hop_start_ns = state.sim_time_ns;
+            }
+        }
+        command.hop_index = self.hop_index;
+        let t = self.since_hop_start(state);
+        let (force, ff, fb, phase) = if t < profile.stance_end_s() {
+            let ff = profile.mean(t, t + self.tick_s);
+            let fb = match self.settings.mode {
+                ControllerMode::Feedforward => 0.0,
+                ControllerMode::FeedforwardFeedback => self.com_feedback(plan, state, t, ff),
+            };
+            (ff + fb, ff, fb, control_phase::STANCE)
+        } else if t < profile.lift_off_end_s() {
+            let ff = profile.mean(t, t + self.tick_s);
+            (ff, ff, 0.0, control_phase::LIFT_OFF)
+        } else {
+            let fb = self.leg_feedback(state);
+            (fb, 0.0, fb, control_phase::FLIGHT)
+        };
+        let limit = self.params.motor_force_limit_n;
+        command.force_n = force.clamp(-limit, limit);
+        command.feedforward_n = ff;
+        command.feedback_n = fb;
+        command.control_phase = phase;
+        let last_hop_done = self.hop_index + 1 >= self.hops && t >= plan.hop_duration_s + self.tick_s;
+        command.run_complete = u8::from(last_hop_done);
+        command
+    }
+
+    fn next_hop_allowed(&self) -> bool {
+        !self.hop_started || self.hop_index + 1 < self.hops
+    }
+
+    fn since_hop_start(&self, state: &RobotState) -> f64 {
+        state.sim_time_ns.saturating_sub(self.hop_start_ns) as f64 * 1e-9
+    }
+
+    /// PD on the CoM towards the plan (thesis Fig. 4.5), while the ground holds the
+    /// foot; limited so that, on the planned ground, the foot neither lifts off
+    /// nor yields again because of it, and off where the plan itself makes the
+    /// foot yield.
+    fn com_feedback(&self, plan: &Plan, state: &RobotState, t: f64, feedforward: f64) -> f64 {
+        if state.foot_velocity_mps.abs() > self.settings.held_foot_speed_mps || state.foot_height_m > 0.0 {
+            return 0.0;
+        }
+        let p = &self.params;
+        let m = p.total_mass_kg();
+        let com = (p.body_mass_kg * state.body_height_m + p.foot_mass_kg * state.foot_height_m) / m;
+        let com_v = (p.body_mass_kg * state.body_velocity_mps + p.foot_mass_kg * state.foot_velocity_mps) / m;
+        let (want, want_v) = desired_com(plan, t);
+        let pd = self.settings.com_kp_n_per_m * (want - com) + self.settings.com_kd_n_s_per_m * (want_v - com_v);
+        let weight = p.foot_mass_kg * p.gravity_mps2;
+        let strength = plan.ground_stiffness_n_per_m * -state.foot_height_m;
+        let (lo, hi) = (-weight - feedforward, strength - weight - feedforward);
+        // Where the plan itself drives the foot deeper (hi < 0), feedback stays out.
+        if hi >= 0.0 && lo <= hi {
+            pd.clamp(lo, hi)
+        } else {
+            0.0
+        }
+    }
+
+    /// PD on leg length and foot–body velocity in flight (thesis §4.4).
+    fn leg_feedback(&self, state: &RobotState) -> f64 {
+        let spacing = state.body_height_m - state.foot_height_m;
+        let closing = state.body_velocity_mps - state.foot_velocity_mps;
+        self.settings.leg_kp_n_per_m * (self.params.leg_length_m - spacing)
+            - self.settings.leg_kd_n_s_per_m * closing
+    }
+}

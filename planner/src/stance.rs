@@ -1,0 +1,83 @@
+//! The planner's model of the stance: the hybrid hopper of `granhop_model` driven
+//! by the zero-order-hold commands the controller will send, i.e. at each control
+//! tick the mean of the planned polynomial over that tick. So the plan describes
+//! exactly what a controller at the configured rate does on the assumed ground.
+
+use granhop_model::{GroundPhase, GroundSpring, HopperParams, HopperState, Polynomial, StepError};
+
+/// Everything fixed about one stance problem.
+#[derive(Clone, Copy, Debug)]
+pub struct StanceModel {
+    /// The robot.
+    pub params: HopperParams,
+    /// The ground the planner assumes.
+    pub ground: GroundSpring,
+    /// Impact velocity `V0`, m/s.
+    pub impact_velocity_mps: f64,
+    /// Stance duration `T_s`, s.
+    pub stance_duration_s: f64,
+    /// Control period, s (`T_s` is a whole multiple of it).
+    pub tick_s: f64,
+}
+
+/// The simulated stance at each tick boundary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StanceTrajectory {
+    /// States at t = 0, Δ, …, T_s (ticks + 1 entries).
+    pub states: Vec<HopperState>,
+    /// Ground phase during each tick (at its end).
+    pub phases: Vec<GroundPhase>,
+    /// Zero-order-hold force of each tick, N.
+    pub forces_n: Vec<f64>,
+    /// When the foot comes to rest for good, relative to `T_s`, s: ≤ 0 if it is
+    /// at rest at `T_s` (the time it stopped), > 0 if still yielding (the time it
+    /// would take under the last force). Continuous across the two cases;
+    /// `None` if the foot is in flight at `T_s`.
+    pub rest_time_from_end_s: Option<f64>,
+}
+
+impl StanceTrajectory {
+    /// The state at `T_s`.
+    pub fn terminal(&self) -> HopperState {
+        self.states.last().copied().unwrap_or_default()
+    }
+}
+
+impl StanceModel {
+    /// Number of control ticks in the stance.
+    pub fn ticks(&self) -> usize {
+        (self.stance_duration_s / self.tick_s).round() as usize
+    }
+
+    /// Simulates the stance under `u` (SI coefficients, t from touchdown).
+    pub fn simulate(&self, u: &Polynomial<5>) -> Result<StanceTrajectory, StepError> {
+        let n = self.ticks();
+        let mut state = self.params.touchdown_state(self.impact_velocity_mps);
+        let mut out = StanceTrajectory {
+            states: Vec::with_capacity(n + 1),
+            phases: Vec::with_capacity(n),
+            forces_n: Vec::with_capacity(n),
+            rest_time_from_end_s: None,
+        };
+        out.states.push(state);
+        let mut rest_time = 0.0;
+        let mut force = 0.0;
+        for k in 0..n {
+            let t0 = k as f64 * self.tick_s;
+            force = u.mean(t0, t0 + self.tick_s);
+            let report = granhop_model::step(&mut state, &self.params, &self.ground, force, self.tick_s)?;
+            if let Some(offset) = report.rest_offset_s {
+                rest_time = t0 + offset;
+            }
+            out.states.push(state);
+            out.phases.push(report.phase);
+            out.forces_n.push(force);
+        }
+        let end = self.stance_duration_s;
+        out.rest_time_from_end_s = match out.phases.last() {
+            Some(GroundPhase::Static) => Some(rest_time - end),
+            _ => granhop_model::time_to_rest(&state, &self.params, &self.ground, force),
+        };
+        Ok(out)
+    }
+}

@@ -1,0 +1,247 @@
+//! [`RunWriter`]: one MCAP file per run. zstd-compressed chunks, one JSON channel
+//! per topic with the message's JSON schema, sim time as the timeline, a
+//! `granhop` metadata record, and a chunk flush at least every flush interval so
+//! that a killed recorder loses at most that much.
+
+use crate::layout::{
+    channel_topic, index, json_schema, type_name, TopicCounts, MESSAGE_ENCODING, METADATA_NAME,
+    SCHEMA_ENCODING,
+};
+use granhop_bus::{Schema, Topic};
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Compression, McapError, WriteOptions, Writer};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// What the `granhop` metadata record says about the run.
+#[derive(Clone, Copy, Debug)]
+pub struct RunInfo<'a> {
+    /// The run id (as in the topic service names).
+    pub run_id: &'a str,
+    /// `run.seed`.
+    pub seed: u64,
+    /// The resolved configuration as TOML text.
+    pub config_toml: &'a str,
+}
+
+/// Why a record could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// The file could not be created, flushed or synced.
+    #[error("cannot write recording {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The MCAP writer failed.
+    #[error("cannot write recording {path}: {source}")]
+    Mcap {
+        /// The file.
+        path: PathBuf,
+        /// The writer's error.
+        source: McapError,
+    },
+    /// A message of the wrong type for its topic.
+    #[error(
+        "recording {path}: a {got} cannot be written on topic {topic} (it carries {expected})"
+    )]
+    WrongType {
+        /// The file.
+        path: PathBuf,
+        /// The topic.
+        topic: Topic,
+        /// The topic's type.
+        expected: &'static str,
+        /// The message's type.
+        got: &'static str,
+    },
+    /// The message's JSON form has no unsigned `sim_time_ns`.
+    #[error("recording {path}: a {type_name} has no sim_time_ns")]
+    NoSimTime {
+        /// The file.
+        path: PathBuf,
+        /// The message's type.
+        type_name: &'static str,
+    },
+}
+
+/// An MCAP file being written for one run.
+pub struct RunWriter {
+    path: PathBuf,
+    writer: Writer<BufWriter<File>>,
+    channels: [u16; 4],
+    counts: TopicCounts,
+    flush_interval: Duration,
+    last_flush: Instant,
+    unflushed: bool,
+}
+
+impl RunWriter {
+    /// Creates (truncating) `path` and writes the schemas, the channels and the
+    /// `granhop` metadata record, then flushes so that even a recorder killed at
+    /// once leaves a readable file. Chunks are then ended at least every
+    /// `flush_interval` of wall time (checked on each write and by
+    /// [`RunWriter::flush_if_due`]).
+    pub fn create(
+        path: &Path,
+        info: &RunInfo<'_>,
+        flush_interval: Duration,
+    ) -> Result<Self, WriteError> {
+        let io_error = |source| WriteError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        let mcap_error = |source| WriteError::Mcap {
+            path: path.to_owned(),
+            source,
+        };
+        let file = File::create(path).map_err(io_error)?;
+        // One compression thread: chunks are small and the recorder shares the
+        // machine with the lockstep processes.
+        let options = WriteOptions::new()
+            .compression(Some(Compression::Zstd))
+            .compression_threads(0);
+        let mut writer = options.create(BufWriter::new(file)).map_err(mcap_error)?;
+        let mut channels = [0; 4];
+        for topic in Topic::ALL {
+            let schema = serde_json::to_vec(&json_schema(topic)).map_err(|e| io_error(e.into()))?;
+            let schema_id = writer
+                .add_schema(type_name(topic), SCHEMA_ENCODING, &schema)
+                .map_err(mcap_error)?;
+            let metadata =
+                BTreeMap::from([("service".to_owned(), topic.service_name(info.run_id))]);
+            channels[index(topic)] = writer
+                .add_channel(
+                    schema_id,
+                    &channel_topic(topic),
+                    MESSAGE_ENCODING,
+                    &metadata,
+                )
+                .map_err(mcap_error)?;
+        }
+        let metadata = Metadata {
+            name: METADATA_NAME.to_owned(),
+            metadata: BTreeMap::from([
+                ("config".to_owned(), info.config_toml.to_owned()),
+                ("seed".to_owned(), info.seed.to_string()),
+                ("version".to_owned(), env!("CARGO_PKG_VERSION").to_owned()),
+                ("run_id".to_owned(), info.run_id.to_owned()),
+            ]),
+        };
+        writer.write_metadata(&metadata).map_err(mcap_error)?;
+        writer.flush().map_err(mcap_error)?;
+        Ok(Self {
+            path: path.to_owned(),
+            writer,
+            channels,
+            counts: TopicCounts::default(),
+            flush_interval,
+            last_flush: Instant::now(),
+            unflushed: false,
+        })
+    }
+
+    /// The file being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Messages written so far, per topic.
+    pub fn counts(&self) -> TopicCounts {
+        self.counts
+    }
+
+    /// Writes `message` on `topic`, stamped (log and publish time) with its
+    /// `sim_time_ns`, and ends the chunk if the flush interval has passed.
+    pub fn write<M: Schema>(&mut self, topic: Topic, message: &M) -> Result<(), WriteError> {
+        if M::TYPE_NAME != type_name(topic) {
+            return Err(WriteError::WrongType {
+                path: self.path.clone(),
+                topic,
+                expected: type_name(topic),
+                got: M::TYPE_NAME,
+            });
+        }
+        let json = message.to_json();
+        let sim_time_ns = json
+            .get("sim_time_ns")
+            .and_then(serde_json::Value::as_u64)
+            .ok_or_else(|| WriteError::NoSimTime {
+                path: self.path.clone(),
+                type_name: M::TYPE_NAME,
+            })?;
+        let data = serde_json::to_vec(&json).map_err(|e| self.io_error(e.into()))?;
+        let count = self.counts.slot(topic);
+        let header = MessageHeader {
+            channel_id: self.channels[index(topic)],
+            // MCAP's sequence is 32 bits; it wraps after 4 billion messages.
+            sequence: *count as u32,
+            log_time: sim_time_ns,
+            publish_time: sim_time_ns,
+        };
+        *count += 1;
+        self.writer
+            .write_to_known_channel(&header, &data)
+            .map_err(|source| WriteError::Mcap {
+                path: self.path.clone(),
+                source,
+            })?;
+        self.unflushed = true;
+        self.flush_if_due()
+    }
+
+    /// Ends the current chunk and flushes the file if messages were written and
+    /// the flush interval has passed since the last flush.
+    pub fn flush_if_due(&mut self) -> Result<(), WriteError> {
+        if self.unflushed && self.last_flush.elapsed() >= self.flush_interval {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Ends the current chunk and flushes it to the file (to the OS, not to disk):
+    /// every message written so far survives a crash of this process.
+    pub fn flush(&mut self) -> Result<(), WriteError> {
+        self.writer.flush().map_err(|source| WriteError::Mcap {
+            path: self.path.clone(),
+            source,
+        })?;
+        self.last_flush = Instant::now();
+        self.unflushed = false;
+        Ok(())
+    }
+
+    /// Writes the last chunk, the summary and the footer, flushes and syncs the
+    /// file, and returns the counts.
+    pub fn finish(mut self) -> Result<TopicCounts, WriteError> {
+        self.writer.finish().map_err(|source| WriteError::Mcap {
+            path: self.path.clone(),
+            source,
+        })?;
+        let file = self
+            .writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| WriteError::Io {
+                path: self.path.clone(),
+                source: e.into_error(),
+            })?;
+        file.sync_all().map_err(|source| WriteError::Io {
+            path: self.path,
+            source,
+        })?;
+        Ok(self.counts)
+    }
+
+    fn io_error(&self, source: std::io::Error) -> WriteError {
+        WriteError::Io {
+            path: self.path.clone(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,206 @@
+//! The recorder process: subscribe to every topic, write each message to the
+//! run's MCAP file as it arrives, and stop once the run has ended (or the
+//! process is asked to stop), after draining what is still queued.
+
+use crate::layout::TopicCounts;
+use crate::mcap_writer::{RunInfo, RunWriter};
+use anyhow::Context;
+use granhop_bus::{
+    run_status, MotorCommand, Plan, PlanRequest, RobotState, Subscribe, Topic, Transport,
+};
+use granhop_config::RunConfig;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// How long the loop blocks on the state topic when nothing is pending.
+const IDLE_WAIT: Duration = Duration::from_millis(5);
+
+/// Most messages taken from one topic per pass, so that a flood on one topic
+/// does not hold off the stop checks.
+const PASS_LIMIT: usize = 256;
+
+/// Why the recorder stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// A state reported the run over (`run_status` and `failure` of that state).
+    RunEnded {
+        /// [`RobotState::run_status`] of the final state.
+        run_status: u8,
+        /// [`RobotState::failure`] of the final state.
+        failure: u8,
+    },
+    /// The process was asked to stop (SIGINT/SIGTERM).
+    Terminated,
+}
+
+/// What a recording holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordSummary {
+    /// The file written.
+    pub path: PathBuf,
+    /// Messages written per topic.
+    pub counts: TopicCounts,
+    /// Why recording stopped.
+    pub stop: StopReason,
+}
+
+struct Subscribers<T: Transport> {
+    state: T::Subscriber<RobotState>,
+    command: T::Subscriber<MotorCommand>,
+    plan_request: T::Subscriber<PlanRequest>,
+    plan: T::Subscriber<Plan>,
+}
+
+/// The writer and what it has seen of the run's end.
+struct Recording {
+    writer: RunWriter,
+    ended: Option<StopReason>,
+}
+
+impl Recording {
+    fn state(&mut self, state: &RobotState) -> anyhow::Result<()> {
+        self.writer.write(Topic::State, state)?;
+        if state.run_status != run_status::RUNNING && self.ended.is_none() {
+            self.ended = Some(StopReason::RunEnded {
+                run_status: state.run_status,
+                failure: state.failure,
+            });
+        }
+        Ok(())
+    }
+
+    fn command(&mut self, command: &MotorCommand) -> anyhow::Result<()> {
+        self.writer.write(Topic::Command, command)?;
+        if command.run_complete == 1 && self.ended.is_none() {
+            // The controller's last command: the sim ends the run without another state.
+            self.ended = Some(StopReason::RunEnded {
+                run_status: run_status::FINISHED,
+                failure: granhop_bus::failure::NONE,
+            });
+        }
+        Ok(())
+    }
+
+    /// Writes up to `limit` messages waiting on `subscriber`; returns how many.
+    fn take<M: granhop_bus::Schema>(
+        &mut self,
+        topic: Topic,
+        subscriber: &impl Subscribe<M>,
+        limit: usize,
+    ) -> anyhow::Result<usize> {
+        let mut taken = 0;
+        while taken < limit {
+            let Some(message) = subscriber.try_receive()? else {
+                break;
+            };
+            self.writer.write(topic, &message)?;
+            taken += 1;
+        }
+        Ok(taken)
+    }
+
+    /// One pass over every topic; returns the messages written.
+    fn pass<T: Transport>(&mut self, subs: &Subscribers<T>, limit: usize) -> anyhow::Result<usize> {
+        let mut taken = 0;
+        while taken < limit {
+            let Some(state) = subs.state.try_receive()? else {
+                break;
+            };
+            self.state(&state)?;
+            taken += 1;
+        }
+        let mut commands = 0;
+        while commands < limit {
+            let Some(command) = subs.command.try_receive()? else {
+                break;
+            };
+            self.command(&command)?;
+            commands += 1;
+        }
+        taken += commands;
+        taken += self.take(Topic::PlanRequest, &subs.plan_request, limit)?;
+        taken += self.take(Topic::Plan, &subs.plan, limit)?;
+        Ok(taken)
+    }
+
+    /// Passes until every subscriber is empty.
+    fn drain<T: Transport>(&mut self, subs: &Subscribers<T>) -> anyhow::Result<()> {
+        while self.pass(subs, usize::MAX)? > 0 {}
+        Ok(())
+    }
+}
+
+/// Records the run `run_id` from `bus` into `out` until a state with
+/// `run_status != RUNNING` or a command with `run_complete == 1` has been written or termination is requested, then
+/// drains every topic and finishes the file.
+///
+/// The subscribers are created first (transports without history deliver only
+/// what is published after subscribing). `config_text` is the resolved
+/// configuration as TOML, stored in the file's `granhop` metadata with the seed,
+/// the version and the run id. The file is written in place, its chunks flushed
+/// every `recorder.flush_interval_s`, so a killed recorder leaves a readable
+/// file (see [`crate::reader::read_run`]).
+pub fn run<T: Transport>(
+    bus: &T,
+    cfg: &RunConfig,
+    config_text: &str,
+    run_id: &str,
+    out: &Path,
+) -> anyhow::Result<RecordSummary> {
+    let subs = Subscribers::<T> {
+        state: bus.subscriber(Topic::State)?,
+        command: bus.subscriber(Topic::Command)?,
+        plan_request: bus.subscriber(Topic::PlanRequest)?,
+        plan: bus.subscriber(Topic::Plan)?,
+    };
+    let flush_interval =
+        Duration::try_from_secs_f64(cfg.recorder.flush_interval_s).with_context(|| {
+            format!(
+                "recorder.flush_interval_s = {} is not a duration",
+                cfg.recorder.flush_interval_s
+            )
+        })?;
+    let info = RunInfo {
+        run_id,
+        seed: cfg.run.seed,
+        config_toml: config_text,
+    };
+    let writer = RunWriter::create(out, &info, flush_interval)?;
+    let mut rec = Recording {
+        writer,
+        ended: None,
+    };
+    tracing::info!(path = %out.display(), run_id, "recording");
+
+    let stop = loop {
+        let taken = rec.pass(&subs, PASS_LIMIT)?;
+        if let Some(ended) = rec.ended {
+            break ended;
+        }
+        if bus.termination_requested() {
+            break StopReason::Terminated;
+        }
+        if taken == 0 {
+            if let Some(state) = subs.state.receive_timeout(IDLE_WAIT)? {
+                rec.state(&state)?;
+            }
+        }
+        rec.writer.flush_if_due()?;
+    };
+    rec.drain(&subs)?;
+    let counts = rec.writer.finish()?;
+    tracing::info!(
+        path = %out.display(),
+        states = counts.state,
+        commands = counts.command,
+        plan_requests = counts.plan_request,
+        plans = counts.plan,
+        ?stop,
+        "recording finished"
+    );
+    Ok(RecordSummary {
+        path: out.to_owned(),
+        counts,
+        stop,
+    })
+}

@@ -1,0 +1,173 @@
+//! The sim process: publish state(k) → wait for command(k) until the deadline →
+//! step → k+1 (DESIGN.md §3). A missed or refused command gets the fallback; too
+//! many missed ticks in a row, a stroke end stop, or the time limit end the run as
+//! failed. After the run the process stays until asked to stop, so that its last
+//! samples remain readable by the recorder.
+
+use crate::world::{Counters, RftWorld};
+use granhop_bus::{
+    failure, run_status, CommandGate, GateOutcome, MotorCommand, Publish, RobotState, Topic, Transport,
+};
+use granhop_config::{Fallback, RunConfig};
+use granhop_model::StepError;
+use std::time::{Duration, Instant};
+
+/// Who must be listening before tick 0.
+#[derive(Clone, Copy, Debug)]
+pub struct Peers {
+    /// Wait for a recorder on state and command as well as the controller.
+    pub recorder: bool,
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Outcome {
+    /// Run status code.
+    pub run_status: u8,
+    /// Failure code.
+    pub failure: u8,
+    /// Ticks completed.
+    pub ticks: u64,
+}
+
+/// Longest slice of a blocking wait, so a stop request is seen promptly.
+const WAIT_SLICE: Duration = Duration::from_millis(20);
+/// How long the process stays after the run if nobody stops it.
+const LINGER: Duration = Duration::from_secs(3);
+/// How long it stays at least, even when asked to stop, so the recorder can read
+/// the last samples (a publisher that exits takes unread samples with it).
+const MIN_LINGER: Duration = Duration::from_millis(300);
+
+/// Runs the world in lockstep until the run ends, then lingers until stopped.
+pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Result<Outcome> {
+    let states = bus.publisher::<RobotState>(Topic::State)?;
+    let commands = bus.subscriber::<MotorCommand>(Topic::Command)?;
+    let mut world = RftWorld::new(cfg)?;
+    let mut counters = Counters::default();
+    if !wait_for_peers(bus, cfg, peers)? {
+        counters.run_status = run_status::FAILED;
+        counters.failure = if bus.termination_requested() { failure::TERMINATED } else { failure::CONTROLLER_SILENT };
+        states.publish(&world.state_message(0, &counters))?;
+        return finish(bus, 0, counters);
+    }
+    let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
+    let max_time_ns = (cfg.run.max_sim_time_s * 1e9) as u64;
+    let mut consecutive_missed = 0;
+    let mut seq = 0;
+    loop {
+        let state = world.state_message(seq, &counters);
+        states.publish(&state)?;
+        let timeout = if seq == 0 { cfg.timing.startup_timeout_s } else { cfg.timing.tick_deadline_s };
+        let deadline = Instant::now() + Duration::from_secs_f64(timeout);
+        let outcome = await_or_stop(bus, &mut gate, &commands, &state, deadline)?;
+        let force = match outcome {
+            Some(GateOutcome::Command(c)) => {
+                if c.run_complete == 1 {
+                    return finish(bus, seq + 1, Counters { run_status: run_status::FINISHED, ..counters });
+                }
+                consecutive_missed = 0;
+                counters.fallback_active = false;
+                c.force_n
+            }
+            Some(GateOutcome::Missed) => {
+                consecutive_missed += 1;
+                counters.missed += 1;
+                counters.fallback_active = true;
+                fallback_force(cfg.timing.fallback, &world)
+            }
+            None => {
+                // Asked to stop: the motor goes to the fallback and the run is failed.
+                counters.fallback_active = true;
+                world.applied_force_n = fallback_force(cfg.timing.fallback, &world);
+                return end_failed(bus, &states, &world, seq + 1, counters, failure::TERMINATED);
+            }
+        };
+        counters.rejected = gate.counts().total();
+        if consecutive_missed >= cfg.timing.max_missed_ticks {
+            return end_failed(bus, &states, &world, seq + 1, counters, failure::CONTROLLER_SILENT);
+        }
+        if let Err(e) = world.tick(force) {
+            tracing::error!(seq, error = %e, "physics step failed");
+            let code = match e {
+                StepError::StrokeLimit { .. } => failure::STROKE_LIMIT,
+                _ => failure::PHYSICS,
+            };
+            return end_failed(bus, &states, &world, seq + 1, counters, code);
+        }
+        seq += 1;
+        if world.time_ns > max_time_ns {
+            return end_failed(bus, &states, &world, seq, counters, failure::TIME_LIMIT);
+        }
+    }
+}
+
+fn fallback_force(fallback: Fallback, world: &RftWorld) -> f64 {
+    match fallback {
+        Fallback::ZeroForce => 0.0,
+        Fallback::Hold => world.applied_force_n,
+    }
+}
+
+/// Waits for the command answering `state`, in slices so a stop request ends the
+/// wait; `None` when asked to stop.
+fn await_or_stop<T: Transport>(
+    bus: &T,
+    gate: &mut CommandGate,
+    commands: &impl granhop_bus::Subscribe<MotorCommand>,
+    state: &RobotState,
+    deadline: Instant,
+) -> anyhow::Result<Option<GateOutcome>> {
+    loop {
+        let slice_end = deadline.min(Instant::now() + WAIT_SLICE);
+        match gate.await_command(commands, state.seq, state.sim_time_ns, slice_end)? {
+            GateOutcome::Command(c) => return Ok(Some(GateOutcome::Command(c))),
+            GateOutcome::Missed if Instant::now() >= deadline => return Ok(Some(GateOutcome::Missed)),
+            GateOutcome::Missed if bus.termination_requested() => return Ok(None),
+            GateOutcome::Missed => {}
+        }
+    }
+}
+
+/// Waits until the controller (and the recorder, if expected) subscribe.
+fn wait_for_peers<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Result<bool> {
+    let need_state = 1 + usize::from(peers.recorder);
+    // The sim's own command subscriber counts too.
+    let need_command = 1 + usize::from(peers.recorder);
+    let deadline = Instant::now() + Duration::from_secs_f64(cfg.timing.startup_timeout_s);
+    while Instant::now() < deadline && !bus.termination_requested() {
+        let ready = bus.subscriber_count::<RobotState>(Topic::State)? >= need_state
+            && bus.subscriber_count::<MotorCommand>(Topic::Command)? >= need_command;
+        if ready {
+            return Ok(true);
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    Ok(false)
+}
+
+fn end_failed<T: Transport>(
+    bus: &T,
+    states: &impl Publish<RobotState>,
+    world: &RftWorld,
+    seq: u64,
+    mut counters: Counters,
+    code: u8,
+) -> anyhow::Result<Outcome> {
+    counters.run_status = run_status::FAILED;
+    counters.failure = code;
+    tracing::warn!(seq, reason = failure::name(code), "run failed");
+    states.publish(&world.state_message(seq, &counters))?;
+    finish(bus, seq, counters)
+}
+
+fn finish<T: Transport>(bus: &T, ticks: u64, counters: Counters) -> anyhow::Result<Outcome> {
+    let start = Instant::now();
+    while start.elapsed() < LINGER && !(start.elapsed() >= MIN_LINGER && bus.termination_requested()) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok(Outcome {
+        run_status: counters.run_status,
+        failure: counters.failure,
+        ticks,
+    })
+}

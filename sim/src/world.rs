@@ -1,0 +1,166 @@
+//! The RFT world: the hybrid hopper of `granhop_model` with touchdown bookkeeping,
+//! stepped per control tick with the configured number of physics steps.
+
+use granhop_bus::RobotState;
+use granhop_config::{ConfigError, RunConfig};
+use granhop_model::{GroundPhase, GroundSpring, HopperParams, HopperState, StepError};
+
+/// The world's whole state: a pure function of the config and the commands applied.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RftWorld {
+    /// The robot.
+    pub state: HopperState,
+    /// Robot parameters.
+    pub params: HopperParams,
+    /// The world's ground.
+    pub ground: GroundSpring,
+    /// Sim time, ns.
+    pub time_ns: u64,
+    /// Tick period, ns.
+    pub tick_ns: u64,
+    /// Physics steps per tick.
+    pub substeps: u32,
+    /// Touchdowns so far (the run starts at touchdown 1, t = 0).
+    pub touchdown_count: u32,
+    /// Sim time of the latest touchdown, ns.
+    pub touchdown_time_ns: u64,
+    /// Ground phase now.
+    pub phase: GroundPhase,
+    /// Force applied during the last tick, N.
+    pub applied_force_n: f64,
+    /// Mean ground force over the last tick, N.
+    pub ground_force_n: f64,
+}
+
+/// What one tick did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickReport {
+    /// Whether a touchdown happened during the tick.
+    pub touchdown: bool,
+}
+
+impl RftWorld {
+    /// The world at the first touchdown of the run described by `cfg`.
+    pub fn new(cfg: &RunConfig) -> Result<Self, ConfigError> {
+        let params = cfg.robot;
+        let ground = cfg.world_ground()?;
+        let state = params.touchdown_state(cfg.hop.impact_velocity_mps);
+        Ok(Self {
+            state,
+            params,
+            ground,
+            time_ns: 0,
+            tick_ns: cfg.timing.control_period_ns(),
+            substeps: cfg.timing.substeps(),
+            touchdown_count: 1,
+            touchdown_time_ns: 0,
+            phase: GroundPhase::classify(&state, &params, &ground, 0.0),
+            applied_force_n: 0.0,
+            ground_force_n: 0.0,
+        })
+    }
+
+    /// Advances one control tick under the motor force `force_n`. Pure: no clock,
+    /// no I/O; the result depends only on the world and the force.
+    pub fn tick(&mut self, force_n: f64) -> Result<TickReport, StepError> {
+        let dt = self.tick_ns as f64 * 1e-9 / f64::from(self.substeps);
+        let mut impulse = 0.0;
+        let mut touchdown = false;
+        for k in 0..self.substeps {
+            let r = granhop_model::step(&mut self.state, &self.params, &self.ground, force_n, dt)?;
+            impulse += r.mean_ground_force_n * dt;
+            if let Some(offset) = r.touchdown_offset_s {
+                touchdown = true;
+                self.touchdown_count += 1;
+                let within_tick = (f64::from(k) * dt + offset) * 1e9;
+                self.touchdown_time_ns = self.time_ns + within_tick.round() as u64;
+            }
+            self.phase = r.phase;
+        }
+        self.time_ns += self.tick_ns;
+        self.applied_force_n = force_n;
+        self.ground_force_n = impulse / (self.tick_ns as f64 * 1e-9);
+        Ok(TickReport { touchdown })
+    }
+
+    /// The state message for tick `seq`, with the sim's counters and status.
+    pub fn state_message(&self, seq: u64, counters: &Counters) -> RobotState {
+        RobotState {
+            seq,
+            sim_time_ns: self.time_ns,
+            body_height_m: self.state.body_height_m,
+            foot_height_m: self.state.foot_height_m,
+            body_velocity_mps: self.state.body_velocity_mps,
+            foot_velocity_mps: self.state.foot_velocity_mps,
+            ground_force_n: self.ground_force_n,
+            applied_force_n: self.applied_force_n,
+            touchdown_time_ns: self.touchdown_time_ns,
+            touchdown_count: self.touchdown_count,
+            missed_commands: counters.missed,
+            rejected_commands: counters.rejected,
+            ground_phase: self.phase as u8,
+            fallback_active: u8::from(counters.fallback_active),
+            run_status: counters.run_status,
+            failure: counters.failure,
+        }
+    }
+}
+
+/// The sim's bookkeeping that goes into each state message.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Ticks that missed their deadline.
+    pub missed: u32,
+    /// Commands refused.
+    pub rejected: u32,
+    /// Whether the last tick applied the fallback.
+    pub fallback_active: bool,
+    /// Run status code.
+    pub run_status: u8,
+    /// Failure code.
+    pub failure: u8,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_commands_give_bitwise_identical_worlds_for_any_substeps() {
+        let mut cfg = RunConfig::default();
+        let forces: Vec<f64> = (0..500).map(|k| 30.0 * (k as f64 * 0.02).sin()).collect();
+        let run = |cfg: &RunConfig| {
+            let mut w = RftWorld::new(cfg).expect("world");
+            for f in &forces {
+                w.tick(*f).expect("tick");
+            }
+            w
+        };
+        let a = run(&cfg);
+        let b = run(&cfg);
+        assert_eq!(a.state.body_height_m.to_bits(), b.state.body_height_m.to_bits());
+        assert_eq!(a.state.foot_height_m.to_bits(), b.state.foot_height_m.to_bits());
+        cfg.timing.physics_dt_s = 1e-4;
+        let fine = run(&cfg);
+        assert!((fine.state.foot_height_m - a.state.foot_height_m).abs() < 1e-10);
+        assert_eq!(fine.touchdown_count, a.touchdown_count);
+    }
+
+    #[test]
+    fn a_dropped_robot_touches_down_and_records_the_time() {
+        let mut cfg = RunConfig::default();
+        cfg.hop.impact_velocity_mps = -0.5;
+        let mut w = RftWorld::new(&cfg).expect("world");
+        // Pull the foot up hard, then let the robot fall back.
+        for _ in 0..40 {
+            w.tick(-20.0).expect("tick");
+        }
+        let mut touched = false;
+        for _ in 0..2000 {
+            touched |= w.tick(0.0).expect("tick").touchdown;
+        }
+        assert!(touched);
+        assert_eq!(w.touchdown_count, 2);
+        assert!(w.touchdown_time_ns > 40 * 1_000_000);
+    }
+}
