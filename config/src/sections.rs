@@ -114,6 +114,9 @@ pub struct PlannerSection {
     /// `u + m_f g` stays below `(1 − margin) k_g |D|`, leaving feedback this fraction
     /// of the ground's strength before the foot yields again (default 0.2).
     pub holding_force_margin: f64,
+    /// Clearance kept from the stroke end stops in stance, m (default 0.02: a hop
+    /// that starts up to a tick after touchdown must not reach the end stop).
+    pub stroke_margin_m: f64,
     /// Points in stance where stroke, force and contact constraints are imposed.
     pub constraint_samples: u32,
     /// Largest equality-constraint violation accepted, in scaled units (m, m/s).
@@ -133,6 +136,7 @@ impl Default for PlannerSection {
             terminal_foot_height_bounds_m: [-0.4, -0.005],
             lift_off_accel_bounds_mps2: [5.0, 300.0],
             rest_margin_s: 0.03,
+            stroke_margin_m: 0.02,
             holding_force_margin: 0.2,
             constraint_samples: 61,
             constraint_tolerance: 1e-9,

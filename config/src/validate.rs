@@ -144,6 +144,9 @@ impl RunConfig {
                 "must be >= 0 and shorter than the stance",
             ));
         }
+        if !(p.stroke_margin_m.is_finite() && p.stroke_margin_m >= 0.0) {
+            return Err(invalid("planner.stroke_margin_m", p.stroke_margin_m, "must be a finite number >= 0"));
+        }
         if !(p.holding_force_margin.is_finite() && (0.0..1.0).contains(&p.holding_force_margin)) {
             return Err(invalid("planner.holding_force_margin", p.holding_force_margin, "must be in [0, 1)"));
         }

@@ -18,6 +18,9 @@ pub struct Controller {
     touchdowns_seen: u32,
     hop_start_ns: u64,
     safe: bool,
+    /// Ground stiffness seen while the foot yielded (ground force over depth),
+    /// N/m; the plan's assumption until the foot has yielded.
+    stiffness_estimate: Option<f64>,
     /// Ticks whose processing took longer than the control period.
     pub late_ticks: u32,
 }
@@ -36,6 +39,7 @@ impl Controller {
             touchdowns_seen: 0,
             hop_start_ns: 0,
             safe: false,
+            stiffness_estimate: None,
             late_ticks: 0,
         }
     }
@@ -77,6 +81,10 @@ impl Controller {
             command.control_phase = control_phase::SAFE;
             return command;
         }
+        if self.plan.is_none() {
+            return command;
+        }
+        self.observe_ground(state);
         let Some((plan, profile)) = self.plan.as_ref().map(|(p, f)| (p.as_ref(), *f)) else {
             return command;
         };
@@ -121,6 +129,14 @@ impl Controller {
         command
     }
 
+    /// While the foot yields the ground force is `k_g |q_f|`: learn `k_g` from it.
+    fn observe_ground(&mut self, state: &RobotState) {
+        let yielding = state.foot_velocity_mps < -self.settings.held_foot_speed_mps;
+        if yielding && state.foot_height_m < -1e-3 && state.ground_force_n.is_finite() {
+            self.stiffness_estimate = Some(state.ground_force_n / -state.foot_height_m);
+        }
+    }
+
     fn next_hop_allowed(&self) -> bool {
         !self.hop_started || self.hop_index + 1 < self.hops
     }
@@ -130,9 +146,10 @@ impl Controller {
     }
 
     /// PD on the CoM towards the plan (thesis Fig. 4.5), while the ground holds the
-    /// foot; limited so that, on the planned ground, the foot neither lifts off
-    /// nor yields again because of it, and off where the plan itself makes the
-    /// foot yield.
+    /// foot; limited so that the foot does not lift off, and does not yield again
+    /// because of the feedback (the ground's strength `k_g |q_f|` from the stiffness
+    /// seen while yielding); where the feedforward alone exceeds that strength the
+    /// feedback may only reduce the force.
     fn com_feedback(&self, plan: &Plan, state: &RobotState, t: f64, feedforward: f64) -> f64 {
         if state.foot_velocity_mps.abs() > self.settings.held_foot_speed_mps || state.foot_height_m > 0.0 {
             return 0.0;
@@ -144,10 +161,11 @@ impl Controller {
         let (want, want_v) = desired_com(plan, t);
         let pd = self.settings.com_kp_n_per_m * (want - com) + self.settings.com_kd_n_s_per_m * (want_v - com_v);
         let weight = p.foot_mass_kg * p.gravity_mps2;
-        let strength = plan.ground_stiffness_n_per_m * -state.foot_height_m;
-        let (lo, hi) = (-weight - feedforward, strength - weight - feedforward);
-        // Where the plan itself drives the foot deeper (hi < 0), feedback stays out.
-        if hi >= 0.0 && lo <= hi {
+        let stiffness = self.stiffness_estimate.unwrap_or(plan.ground_stiffness_n_per_m);
+        let strength = stiffness * -state.foot_height_m;
+        let lo = -weight - feedforward;
+        let hi = (strength - weight - feedforward).max(0.0);
+        if lo <= hi {
             pd.clamp(lo, hi)
         } else {
             0.0

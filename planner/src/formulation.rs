@@ -17,8 +17,6 @@ pub const LENGTH_SCALE_M: f64 = 0.1;
 pub const VELOCITY_SCALE_MPS: f64 = 1.0;
 /// Acceleration scale `A` of `a_f`, m/s².
 pub const ACCEL_SCALE_MPS2: f64 = 50.0;
-/// Clearance kept from the stroke end stops, m (the stroke limits are strict).
-pub const STROKE_MARGIN_M: f64 = 1e-3;
 
 /// `C(n, k)` as a float.
 fn binomial(n: usize, k: usize) -> f64 {
@@ -224,8 +222,8 @@ impl Formulation {
         for &s in &self.samples {
             let k = ((s * ticks as f64).round() as usize).min(ticks);
             let spacing = trajectory.states[k].spacing_m();
-            inequality.push((stroke_min + STROKE_MARGIN_M - spacing) / LENGTH_SCALE_M);
-            inequality.push((spacing - stroke_max + STROKE_MARGIN_M) / LENGTH_SCALE_M);
+            inequality.push((stroke_min + self.settings.stroke_margin_m - spacing) / LENGTH_SCALE_M);
+            inequality.push((spacing - stroke_max + self.settings.stroke_margin_m) / LENGTH_SCALE_M);
         }
         // Holding-force headroom during the final rest (zero where not in it).
         let strength = self.model.ground.stiffness_n_per_m * -d.terminal_foot_height_m;

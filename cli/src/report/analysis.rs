@@ -21,7 +21,7 @@ pub struct HopRow {
     pub v0_mps: f64,
     /// Controller mode, `"ff"` or `"ff+fb"`.
     pub controller: String,
-    /// Sim time of the hop's touchdown, s.
+    /// Sim time the hop starts: the first tick at or after its touchdown, s.
     pub start_s: f64,
     /// Sim time of the hop's planned end (start + hop duration), s.
     pub end_s: f64,
@@ -112,9 +112,11 @@ pub struct RunAnalysis {
 
 /// Analyses a recorded run against its last solved plan (see [`RunAnalysis`]).
 ///
-/// Hop k starts at touchdown k + 1 (time t_k from the state's
-/// `touchdown_time_ns`) and ends at t_k + the plan's hop duration; a hop that
-/// ends after the last state is counted in `incomplete_hops` and skipped.
+/// Hop k starts at touchdown k + 1, at t_k, the time of the first state whose
+/// `touchdown_count` is k + 1 (the controller's hop clock; the exact touchdown,
+/// `touchdown_time_ns`, lies up to one tick earlier), and ends at t_k + the
+/// plan's hop duration; a hop that ends after the last state is counted in
+/// `incomplete_hops` and skipped.
 pub fn analyse(record: &RunRecord, params: &HopperParams) -> Result<RunAnalysis, ReportError> {
     let plan = last_solved_plan(record)?;
     let controller = controller_mode(record)?;

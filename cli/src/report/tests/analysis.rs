@@ -33,16 +33,17 @@ fn hop_rows_match_hand_computed_values() {
 
     let h1 = &a.hops[1];
     assert_eq!(h1.hop, 1);
-    // Touchdown 2 at round(1e9 / 9.81) ns, first seen on tick 102.
-    close(h1.start_s, 0.101_936_799);
-    close(h1.end_s, 0.101_936_799 + HOP_S);
-    // Between ticks 202 and 203, 0.436799 of the way.
+    // Touchdown 2 at round(1e9 / 9.81) ns = 0.101936799 s, first seen on tick
+    // 102: the hop starts on that tick.
+    close(h1.start_s, 0.102);
+    close(h1.end_s, 0.102 + HOP_S);
+    // Halfway between ticks 202 and 203.
     let p = HopperParams::default();
     let com = |i: u64| {
         let s = state(i);
         (1.25 * s.body_height_m + 0.25 * s.foot_height_m) / p.total_mass_kg()
     };
-    let w = 0.436_799;
+    let w = 0.5;
     close(h1.actual_com_height_m, com(202) + w * (com(203) - com(202)));
     let v = |i: u64| state(i).body_velocity_mps;
     close(h1.actual_com_velocity_mps, v(202) + w * (v(203) - v(202)));

@@ -4,9 +4,9 @@
 //! touchdown its velocity flips from −0.5 to +0.5 m/s, then it flies
 //! ballistically, so touchdowns come every T = 2·0.5/g = 1/g ≈ 0.10194 s. States
 //! are 1 ms apart from t = 0 to 0.25 s (251 ticks): touchdowns 1, 2 and 3 at 0,
-//! T and 2T. The plan says each hop lasts 0.1005 s, so hop 0 ends between ticks
-//! 100 and 101, hop 1 between ticks 202 and 203, and hop 2 (from 2T) ends after
-//! the last state.
+//! T and 2T, first seen on ticks 0, 102 and 204, where hops 0, 1 and 2 start.
+//! The plan says each hop lasts 0.1005 s, so hop 0 ends between ticks 100 and
+//! 101, hop 1 between ticks 202 and 203, and hop 2 ends after the last state.
 
 mod analysis;
 mod output;
