@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 /// Physical parameters of the two-mass monopod: a body and a flat foot joined by a
 /// linear motor whose force `u > 0` pushes them apart.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct HopperParams {
     /// Body mass `m_b` in kg (thesis: 1.25).
     pub body_mass_kg: f64,

@@ -5,7 +5,7 @@ Usage: read_mcap.py PATH
 
 Prints one JSON object:
   {"topics": {topic: message count}, "schemas": [schema names],
-   "metadata": {record name: {key: value}}}
+   "metadata": {record name: {key: value}}, "last": {topic: last message}}
 Every message is decoded with json.loads (a message that is not JSON fails).
 Needs `pip install mcap`.
 """
@@ -23,10 +23,11 @@ def main() -> int:
     topics = {}
     schemas = set()
     metadata = {}
+    last = {}
     with open(sys.argv[1], "rb") as stream:
         reader = make_reader(stream)
         for schema, channel, message in reader.iter_messages():
-            json.loads(message.data)
+            last[channel.topic] = json.loads(message.data)
             topics[channel.topic] = topics.get(channel.topic, 0) + 1
             if schema is not None:
                 schemas.add(schema.name)
@@ -35,7 +36,7 @@ def main() -> int:
             schemas.update(s.name for s in summary.schemas.values())
         for record in reader.iter_metadata():
             metadata[record.name] = dict(record.metadata)
-    print(json.dumps({"topics": topics, "schemas": sorted(schemas), "metadata": metadata}))
+    print(json.dumps({"topics": topics, "schemas": sorted(schemas), "metadata": metadata, "last": last}))
     return 0
 
 

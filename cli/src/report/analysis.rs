@@ -124,7 +124,12 @@ pub fn analyse(record: &RunRecord, params: &HopperParams) -> Result<RunAnalysis,
     let desired_v = plan.impact_velocity_mps;
     let mut hops = Vec::new();
     let mut incomplete_hops = 0;
+    // Hops the controller ran (a touchdown after the last of them starts no hop).
+    let last_hop = record.commands.iter().map(|c| c.hop_index).max().unwrap_or(0);
     for (touchdown, start_s) in touchdowns(&record.states) {
+        if touchdown.saturating_sub(1) > last_hop {
+            continue;
+        }
         let end_s = start_s + plan.hop_duration_s;
         let Some((actual_h, actual_v)) = com_at(&record.states, params, end_s) else {
             incomplete_hops += 1;

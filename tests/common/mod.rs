@@ -1,0 +1,54 @@
+//! Helpers for the multi-process integration tests: run the real binaries, read
+//! recordings back with the independent Python `mcap` reader.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A config in `configs/`.
+pub fn config(name: &str) -> PathBuf {
+    root().join("configs").join(name)
+}
+
+/// A fresh output folder for one test.
+pub fn out_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("granhop-it-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create test output folder");
+    dir
+}
+
+/// `granhop <args>` to completion.
+pub fn granhop(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_granhop"))
+        .args(args)
+        .output()
+        .expect("run granhop")
+}
+
+/// The recording as the Python `mcap` package reads it (see tests/python/read_mcap.py).
+pub fn python_read(mcap: &Path) -> serde_json::Value {
+    let script = root().join("tests/python/read_mcap.py");
+    let out = Command::new("python3")
+        .arg(&script)
+        .arg(mcap)
+        .output()
+        .expect("python3 must be installed");
+    assert!(
+        out.status.success(),
+        "the Python mcap reader failed (pip install mcap): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("reader prints JSON")
+}
+
+/// Text of both output streams.
+pub fn text(out: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr))
+}

@@ -1,0 +1,74 @@
+//! A SIGKILLed controller or sim: the sim applies the fallback, `granhop run`
+//! reports the failure naming the process, and the MCAP so far is readable.
+
+mod common;
+
+use common::{config, out_dir, python_read};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Starts a long run, waits until it is hopping, SIGKILLs `victim`, and returns
+/// the launcher's exit status, its stderr, the time from kill to exit, and the
+/// Python reader's view of the recording.
+fn kill_mid_run(victim: &str) -> (std::process::ExitStatus, String, Duration, serde_json::Value) {
+    let out = out_dir(&format!("kill-{victim}"));
+    let cfg = config("five_hops_rft.toml");
+    let mut launcher = Command::new(env!("CARGO_BIN_EXE_granhop"))
+        .args(["run", cfg.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")])
+        .args(["--set", "run.hops=1000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start granhop run");
+    // Hopping: processes started and the recording has grown past its first flush.
+    let give_up = Instant::now() + Duration::from_secs(60);
+    let pid = loop {
+        assert!(Instant::now() < give_up, "the run never started");
+        let pids = std::fs::read_to_string(out.join("processes.json")).ok();
+        let grown = std::fs::metadata(out.join("run.mcap")).is_ok_and(|m| m.len() > 20_000);
+        if let (Some(pids), true) = (pids, grown) {
+            let pids: serde_json::Value = serde_json::from_str(&pids).expect("pids json");
+            break pids[victim].as_i64().expect("pid") as libc::pid_t;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    // SAFETY: kill(2) on the pid of a child of the launcher that is still running.
+    #[allow(unsafe_code)]
+    let killed = unsafe { libc::kill(pid, libc::SIGKILL) };
+    assert_eq!(killed, 0, "kill {victim}");
+    let at = Instant::now();
+    let output = loop {
+        if let Some(_status) = launcher.try_wait().expect("wait") {
+            break launcher.wait_with_output().expect("output");
+        }
+        // A hang guard, not a performance check: the launcher must not hang.
+        assert!(at.elapsed() < Duration::from_secs(20), "granhop run hangs after {victim} was killed");
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let took = at.elapsed();
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    let py = python_read(&out.join("run.mcap"));
+    (output.status, stderr, took, py)
+}
+
+#[test]
+fn killed_controller_gets_the_fallback_and_the_run_reports_it() {
+    let (status, stderr, took, py) = kill_mid_run("controller");
+    eprintln!("launcher exited {took:?} after the controller was killed");
+    assert!(!status.success());
+    assert!(stderr.contains("error: controller was killed by signal 9"), "{stderr}");
+    let last = &py["last"]["/state"];
+    assert_eq!(last["fallback_active"], 1, "last state {last}");
+    assert_eq!(last["run_status"], 2, "failed");
+    assert!(py["topics"]["/state"].as_u64().expect("states") > 100);
+}
+
+#[test]
+fn killed_sim_stops_the_run_and_leaves_a_readable_recording() {
+    let (status, stderr, took, py) = kill_mid_run("sim");
+    eprintln!("launcher exited {took:?} after the sim was killed");
+    assert!(!status.success());
+    assert!(stderr.contains("error: sim was killed by signal 9"), "{stderr}");
+    assert!(py["topics"]["/state"].as_u64().expect("states") > 100);
+    assert!(py["topics"]["/command"].as_u64().expect("commands") > 100);
+}
