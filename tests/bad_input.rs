@@ -13,32 +13,56 @@ fn refused(name: &str, toml: &str, expect: &str) {
     let dir = out_dir(name);
     let path = dir.join("bad.toml");
     std::fs::write(&path, toml).expect("write config");
-    let out = granhop(&["run", path.to_str().expect("utf-8"), "--out", dir.join("out").to_str().expect("utf-8")]);
+    let out = granhop(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--out",
+        dir.join("out").to_str().expect("utf-8"),
+    ]);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     let said = text(&out);
     assert!(said.contains(expect), "expected `{expect}` in: {said}");
     assert!(!said.contains("panicked"), "{said}");
-    assert!(!dir.join("out").join("run.mcap").exists(), "nothing may be started");
+    assert!(
+        !dir.join("out").join("run.mcap").exists(),
+        "nothing may be started"
+    );
 }
 
 #[test]
 fn unknown_key_is_refused() {
-    refused("unknown-key", "[robot]\nbody_mass = 1.25\n", "unknown field `body_mass`");
+    refused(
+        "unknown-key",
+        "[robot]\nbody_mass = 1.25\n",
+        "unknown field `body_mass`",
+    );
 }
 
 #[test]
 fn negative_mass_is_refused() {
-    refused("negative-mass", "[robot]\nfoot_mass_kg = -0.25\n", "robot.foot_mass_kg = -0.25");
+    refused(
+        "negative-mass",
+        "[robot]\nfoot_mass_kg = -0.25\n",
+        "robot.foot_mass_kg = -0.25",
+    );
 }
 
 #[test]
 fn control_period_not_a_multiple_of_the_physics_step_is_refused() {
-    refused("period", "[timing]\ncontrol_rate_hz = 1000.0\nphysics_dt_s = 0.0007\n", "timing.physics_dt_s = 0.0007");
+    refused(
+        "period",
+        "[timing]\ncontrol_rate_hz = 1000.0\nphysics_dt_s = 0.0007\n",
+        "timing.physics_dt_s = 0.0007",
+    );
 }
 
 #[test]
 fn positive_impact_velocity_is_refused() {
-    refused("positive-v0", "[hop]\nimpact_velocity_mps = 1.0\n", "hop.impact_velocity_mps = 1");
+    refused(
+        "positive-v0",
+        "[hop]\nimpact_velocity_mps = 1.0\n",
+        "hop.impact_velocity_mps = 1",
+    );
 }
 
 fn command(state: &RobotState, force_n: f64) -> MotorCommand {
@@ -62,15 +86,32 @@ fn live_sim_counts_nan_stale_and_out_of_range_commands_and_applies_none() {
     let run_id = format!("it-nan-{}", std::process::id());
     let cfg = common::config("hop_rft.toml");
     let mut sim = Command::new(env!("CARGO_BIN_EXE_granhop-sim"))
-        .args(["--config", cfg.to_str().expect("utf-8"), "--run-id", &run_id])
-        .args(["--set", "timing.tick_deadline_s=0.2", "--set", "timing.max_missed_ticks=3"])
+        .args([
+            "--config",
+            cfg.to_str().expect("utf-8"),
+            "--run-id",
+            &run_id,
+        ])
+        .args([
+            "--set",
+            "timing.tick_deadline_s=0.2",
+            "--set",
+            "timing.max_missed_ticks=3",
+        ])
         .stderr(Stdio::piped())
         .spawn()
         .expect("start sim");
     let bus = Iceoryx::new(&run_id).expect("node");
     let states = bus.subscriber::<RobotState>(Topic::State).expect("states");
-    let commands = bus.publisher::<MotorCommand>(Topic::Command).expect("commands");
-    let next = || states.receive_timeout(Duration::from_secs(20)).expect("bus").expect("a state");
+    let commands = bus
+        .publisher::<MotorCommand>(Topic::Command)
+        .expect("commands");
+    let next = || {
+        states
+            .receive_timeout(Duration::from_secs(20))
+            .expect("bus")
+            .expect("a state")
+    };
     let s0 = next();
     assert_eq!(s0.seq, 0);
     // NaN, out of range and stale, then a valid command.
@@ -85,7 +126,9 @@ fn live_sim_counts_nan_stale_and_out_of_range_commands_and_applies_none() {
     assert_eq!(s1.applied_force_n, 7.0, "only the valid command is applied");
     assert_eq!(s1.fallback_active, 0);
     // Only a NaN for state 1: the deadline passes and the fallback (zero force) applies.
-    commands.publish(&command(&s1, f64::INFINITY)).expect("send");
+    commands
+        .publish(&command(&s1, f64::INFINITY))
+        .expect("send");
     let s2 = next();
     assert_eq!(s2.rejected_commands, 4);
     assert_eq!(s2.missed_commands, 1);

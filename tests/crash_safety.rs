@@ -10,11 +10,23 @@ use std::time::{Duration, Instant};
 /// Starts a long run, waits until it is hopping, SIGKILLs `victim`, and returns
 /// the launcher's exit status, its stderr, the time from kill to exit, and the
 /// Python reader's view of the recording.
-fn kill_mid_run(victim: &str) -> (std::process::ExitStatus, String, Duration, serde_json::Value) {
+fn kill_mid_run(
+    victim: &str,
+) -> (
+    std::process::ExitStatus,
+    String,
+    Duration,
+    serde_json::Value,
+) {
     let out = out_dir(&format!("kill-{victim}"));
     let cfg = config("five_hops_rft.toml");
     let mut launcher = Command::new(env!("CARGO_BIN_EXE_granhop"))
-        .args(["run", cfg.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")])
+        .args([
+            "run",
+            cfg.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ])
         .args(["--set", "run.hops=1000"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -42,7 +54,10 @@ fn kill_mid_run(victim: &str) -> (std::process::ExitStatus, String, Duration, se
             break launcher.wait_with_output().expect("output");
         }
         // A hang guard, not a performance check: the launcher must not hang.
-        assert!(at.elapsed() < Duration::from_secs(20), "granhop run hangs after {victim} was killed");
+        assert!(
+            at.elapsed() < Duration::from_secs(20),
+            "granhop run hangs after {victim} was killed"
+        );
         std::thread::sleep(Duration::from_millis(5));
     };
     let took = at.elapsed();
@@ -56,7 +71,10 @@ fn killed_controller_gets_the_fallback_and_the_run_reports_it() {
     let (status, stderr, took, py) = kill_mid_run("controller");
     eprintln!("launcher exited {took:?} after the controller was killed");
     assert!(!status.success());
-    assert!(stderr.contains("error: controller was killed by signal 9"), "{stderr}");
+    assert!(
+        stderr.contains("error: controller was killed by signal 9"),
+        "{stderr}"
+    );
     let last = &py["last"]["/state"];
     assert_eq!(last["fallback_active"], 1, "last state {last}");
     assert_eq!(last["run_status"], 2, "failed");
@@ -68,7 +86,53 @@ fn killed_sim_stops_the_run_and_leaves_a_readable_recording() {
     let (status, stderr, took, py) = kill_mid_run("sim");
     eprintln!("launcher exited {took:?} after the sim was killed");
     assert!(!status.success());
-    assert!(stderr.contains("error: sim was killed by signal 9"), "{stderr}");
+    assert!(
+        stderr.contains("error: sim was killed by signal 9"),
+        "{stderr}"
+    );
     assert!(py["topics"]["/state"].as_u64().expect("states") > 100);
     assert!(py["topics"]["/command"].as_u64().expect("commands") > 100);
+}
+
+#[test]
+fn ctrl_c_stops_every_process_and_closes_the_recording() {
+    let out = out_dir("ctrl-c");
+    let cfg = config("five_hops_rft.toml");
+    let mut launcher = Command::new(env!("CARGO_BIN_EXE_granhop"))
+        .args([
+            "run",
+            cfg.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ])
+        .args(["--set", "run.hops=1000"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start granhop run");
+    let give_up = Instant::now() + Duration::from_secs(60);
+    let pids: serde_json::Value = loop {
+        assert!(Instant::now() < give_up, "the run never started");
+        let grown = std::fs::metadata(out.join("run.mcap")).is_ok_and(|m| m.len() > 20_000);
+        if let (Ok(text), true) = (std::fs::read_to_string(out.join("processes.json")), grown) {
+            break serde_json::from_str(&text).expect("pids json");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let launcher_pid = libc::pid_t::try_from(launcher.id()).expect("pid");
+    // SAFETY: kill(2) on our own running child.
+    #[allow(unsafe_code)]
+    let sent = unsafe { libc::kill(launcher_pid, libc::SIGINT) };
+    assert_eq!(sent, 0);
+    let status = launcher.wait().expect("launcher exits");
+    assert_eq!(status.code(), Some(130));
+    for (name, pid) in pids.as_object().expect("object") {
+        let pid = pid.as_i64().expect("pid") as libc::pid_t;
+        // SAFETY: signal 0 only checks whether the process exists.
+        #[allow(unsafe_code)]
+        let alive = unsafe { libc::kill(pid, 0) } == 0;
+        assert!(!alive, "{name} still running after Ctrl-C");
+    }
+    let py = python_read(&out.join("run.mcap"));
+    assert!(py["topics"]["/state"].as_u64().expect("states") > 100);
 }

@@ -9,7 +9,12 @@ use common::{config, granhop, out_dir, python_read, text};
 fn five_hops_as_four_processes_are_recorded_losslessly() {
     let out = out_dir("five-hops");
     let cfg = config("five_hops_rft.toml");
-    let run = granhop(&["run", cfg.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")]);
+    let run = granhop(&[
+        "run",
+        cfg.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
     assert!(run.status.success(), "granhop run failed:\n{}", text(&run));
 
     // Per-hop errors: within 1 % of the plan (the acceptance for FF+FB).
@@ -19,22 +24,42 @@ fn five_hops_as_four_processes_are_recorded_losslessly() {
     for row in &rows {
         let eta: f64 = row[9].parse().expect("height error");
         let v_err: f64 = row[10].parse().expect("velocity error");
-        assert!(eta.abs() < 1.0 && v_err.abs() < 1.0, "hop {}: eta {eta} %, velocity {v_err} %", &row[0]);
+        assert!(
+            eta.abs() < 1.0 && v_err.abs() < 1.0,
+            "hop {}: eta {eta} %, velocity {v_err} %",
+            &row[0]
+        );
     }
 
     // The independent reader sees every topic, its schema, and one state and one
     // command per tick.
     let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary")).expect("json");
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
     let ticks = summary["ticks"].as_u64().expect("ticks");
     let py = python_read(&out.join("run.mcap"));
     assert_eq!(py["topics"]["/state"].as_u64(), Some(ticks));
     assert_eq!(py["topics"]["/command"].as_u64(), Some(ticks));
     assert_eq!(py["topics"]["/plan"].as_u64(), Some(1));
-    for schema in ["granhop.RobotState", "granhop.MotorCommand", "granhop.Plan", "granhop.PlanRequest"] {
-        assert!(py["schemas"].as_array().expect("schemas").iter().any(|s| s == schema), "{schema} missing");
+    for schema in [
+        "granhop.RobotState",
+        "granhop.MotorCommand",
+        "granhop.Plan",
+        "granhop.PlanRequest",
+    ] {
+        assert!(
+            py["schemas"]
+                .as_array()
+                .expect("schemas")
+                .iter()
+                .any(|s| s == schema),
+            "{schema} missing"
+        );
     }
-    assert!(py["metadata"]["granhop"]["config"].as_str().expect("config").contains("[controller]"));
+    assert!(py["metadata"]["granhop"]["config"]
+        .as_str()
+        .expect("config")
+        .contains("[controller]"));
     assert_eq!(py["last"]["/command"]["run_complete"], 1);
     assert!(out.join("com.png").metadata().expect("com.png").len() > 1000);
 }
@@ -44,7 +69,12 @@ fn lockstep_runs_are_reproducible_message_for_message() {
     let read = |name: &str| {
         let out = out_dir(name);
         let cfg = config("hop_rft.toml");
-        let run = granhop(&["run", cfg.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")]);
+        let run = granhop(&[
+            "run",
+            cfg.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]);
         assert!(run.status.success(), "{}", text(&run));
         granhop_recorder::reader::read_run(&out.join("run.mcap")).expect("readable")
     };
@@ -52,8 +82,18 @@ fn lockstep_runs_are_reproducible_message_for_message() {
     let b = read("repro-b");
     assert_eq!(a.states.len(), b.states.len());
     for (x, y) in a.states.iter().zip(&b.states) {
-        assert_eq!(x.body_height_m.to_bits(), y.body_height_m.to_bits(), "state {}", x.seq);
-        assert_eq!(x.foot_velocity_mps.to_bits(), y.foot_velocity_mps.to_bits(), "state {}", x.seq);
+        assert_eq!(
+            x.body_height_m.to_bits(),
+            y.body_height_m.to_bits(),
+            "state {}",
+            x.seq
+        );
+        assert_eq!(
+            x.foot_velocity_mps.to_bits(),
+            y.foot_velocity_mps.to_bits(),
+            "state {}",
+            x.seq
+        );
     }
     assert_eq!(a.commands, b.commands);
 }

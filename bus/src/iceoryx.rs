@@ -71,8 +71,10 @@ impl Iceoryx {
     fn pub_sub<M: BusMessage>(
         &self,
         topic: Topic,
-    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, M, ()>, BusError>
-    {
+    ) -> Result<
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, M, ()>,
+        BusError,
+    > {
         let q = qos(topic);
         self.node
             .service_builder(&self.name(topic)?)
@@ -135,15 +137,20 @@ impl<M: BusMessage> Publish<M> for IceoryxPublisher<M> {
 
     fn refresh(&self) -> Result<(), BusError> {
         use iceoryx2::port::update_connections::UpdateConnections;
-        self.publisher.update_connections().map_err(|e| BusError::Send {
-            topic: self.topic.to_string(),
-            detail: format!("{e:?}"),
-        })?;
+        self.publisher
+            .update_connections()
+            .map_err(|e| BusError::Send {
+                topic: self.topic.to_string(),
+                detail: format!("{e:?}"),
+            })?;
         // Wake subscribers that may now have history waiting.
-        self.notifier.notify().map(|_| ()).map_err(|e| BusError::Send {
-            topic: self.topic.to_string(),
-            detail: format!("{e:?}"),
-        })
+        self.notifier
+            .notify()
+            .map(|_| ())
+            .map_err(|e| BusError::Send {
+                topic: self.topic.to_string(),
+                detail: format!("{e:?}"),
+            })
     }
 }
 
@@ -165,7 +172,10 @@ impl<M: BusMessage> IceoryxSubscriber<M> {
 
 impl<M: BusMessage> Subscribe<M> for IceoryxSubscriber<M> {
     fn try_receive(&self) -> Result<Option<M>, BusError> {
-        let sample = self.subscriber.receive().map_err(|e| self.receive_error(e))?;
+        let sample = self
+            .subscriber
+            .receive()
+            .map_err(|e| self.receive_error(e))?;
         Ok(sample.map(|s| *s.payload()))
     }
 
@@ -233,7 +243,10 @@ impl Transport for Iceoryx {
     }
 
     fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
-        Ok(self.pub_sub::<M>(topic)?.dynamic_config().number_of_subscribers())
+        Ok(self
+            .pub_sub::<M>(topic)?
+            .dynamic_config()
+            .number_of_subscribers())
     }
 
     fn termination_requested(&self) -> bool {

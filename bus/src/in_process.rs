@@ -5,6 +5,7 @@ use crate::transport::{BusError, BusMessage, Publish, Subscribe, Transport};
 use crate::Topic;
 use std::any::Any;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
@@ -15,6 +16,14 @@ type Letter = Box<dyn Any + Send>;
 #[derive(Clone, Default)]
 pub struct InProcess {
     topics: Arc<Mutex<HashMap<Topic, Vec<Sender<Letter>>>>>,
+    stop: Arc<AtomicBool>,
+}
+
+impl InProcess {
+    /// Asks every user of this bus to stop, as SIGTERM does for a process.
+    pub fn request_termination(&self) {
+        self.stop.store(true, Ordering::SeqCst);
+    }
 }
 
 /// Publisher of [`InProcess`].
@@ -31,7 +40,11 @@ pub struct InProcessSubscriber {
 
 impl<M: BusMessage> Publish<M> for InProcessPublisher {
     fn publish(&self, message: &M) -> Result<(), BusError> {
-        let mut topics = self.bus.topics.lock().unwrap_or_else(PoisonError::into_inner);
+        let mut topics = self
+            .bus
+            .topics
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
         let senders = topics.entry(self.topic).or_default();
         senders.retain(|s| s.send(Box::new(*message)).is_ok());
         Ok(())
@@ -44,16 +57,23 @@ impl<M: BusMessage> Publish<M> for InProcessPublisher {
 
 impl InProcessSubscriber {
     fn open<M: BusMessage>(&self, letter: Letter) -> Result<M, BusError> {
-        letter.downcast::<M>().map(|m| *m).map_err(|_| BusError::Receive {
-            topic: self.topic.to_string(),
-            detail: "message of another type on this topic".into(),
-        })
+        letter
+            .downcast::<M>()
+            .map(|m| *m)
+            .map_err(|_| BusError::Receive {
+                topic: self.topic.to_string(),
+                detail: "message of another type on this topic".into(),
+            })
     }
 }
 
 impl<M: BusMessage> Subscribe<M> for InProcessSubscriber {
     fn try_receive(&self) -> Result<Option<M>, BusError> {
-        self.receiver.try_recv().ok().map(|l| self.open(l)).transpose()
+        self.receiver
+            .try_recv()
+            .ok()
+            .map(|l| self.open(l))
+            .transpose()
     }
 
     fn receive_timeout(&self, timeout: Duration) -> Result<Option<M>, BusError> {
@@ -96,6 +116,6 @@ impl Transport for InProcess {
     }
 
     fn termination_requested(&self) -> bool {
-        false
+        self.stop.load(Ordering::SeqCst)
     }
 }

@@ -81,7 +81,12 @@ impl CommandGate {
     }
 
     /// Checks `command` as the answer to the state `(seq, sim_time_ns)`.
-    pub fn check(&self, command: &MotorCommand, seq: u64, sim_time_ns: u64) -> Result<(), RejectReason> {
+    pub fn check(
+        &self,
+        command: &MotorCommand,
+        seq: u64,
+        sim_time_ns: u64,
+    ) -> Result<(), RejectReason> {
         if command.seq < seq || (command.seq == seq && command.sim_time_ns != sim_time_ns) {
             return Err(RejectReason::Stale);
         }
@@ -149,17 +154,33 @@ mod tests {
         let bus = InProcess::default();
         let sub = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
         let publisher = bus.publisher::<MotorCommand>(Topic::Command).expect("pub");
-        for c in [command(4, 1.0), command(5, f64::NAN), command(5, 1e6), command(9, 1.0), command(5, 2.0)] {
+        for c in [
+            command(4, 1.0),
+            command(5, f64::NAN),
+            command(5, 1e6),
+            command(9, 1.0),
+            command(5, 2.0),
+        ] {
             publisher.publish(&c).expect("publish");
         }
         let mut gate = CommandGate::new(90.0);
         let deadline = Instant::now() + Duration::from_secs(5);
-        let got = gate.await_command(&sub, 5, 5_000_000, deadline).expect("bus");
+        let got = gate
+            .await_command(&sub, 5, 5_000_000, deadline)
+            .expect("bus");
         assert_eq!(got, GateOutcome::Command(command(5, 2.0)));
         let c = gate.counts();
-        assert_eq!((c.stale, c.non_finite, c.out_of_range, c.future), (1, 1, 1, 1));
+        assert_eq!(
+            (c.stale, c.non_finite, c.out_of_range, c.future),
+            (1, 1, 1, 1)
+        );
         let missed = gate
-            .await_command(&sub, 6, 6_000_000, Instant::now() + Duration::from_millis(20))
+            .await_command(
+                &sub,
+                6,
+                6_000_000,
+                Instant::now() + Duration::from_millis(20),
+            )
             .expect("bus");
         assert_eq!(missed, GateOutcome::Missed);
     }

@@ -325,6 +325,9 @@ mod tests {
         };
         let json = cmd.to_json();
         assert!(json["force_n"].is_null());
-        assert!(MotorCommand::from_json(&json).expect("decodes").force_n.is_nan());
+        assert!(MotorCommand::from_json(&json)
+            .expect("decodes")
+            .force_n
+            .is_nan());
     }
 }

@@ -17,7 +17,12 @@ pub enum Topic {
 
 impl Topic {
     /// Every topic, in recording order.
-    pub const ALL: [Topic; 4] = [Topic::State, Topic::Command, Topic::PlanRequest, Topic::Plan];
+    pub const ALL: [Topic; 4] = [
+        Topic::State,
+        Topic::Command,
+        Topic::PlanRequest,
+        Topic::Plan,
+    ];
 
     /// The last path element.
     pub fn leaf(self) -> &'static str {

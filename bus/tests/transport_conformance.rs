@@ -15,34 +15,61 @@ fn request(seq: u64) -> PlanRequest {
 }
 
 fn delivers_in_order<T: Transport>(bus: &T) {
-    let sub = bus.subscriber::<PlanRequest>(Topic::PlanRequest).expect("subscriber");
-    let publisher = bus.publisher::<PlanRequest>(Topic::PlanRequest).expect("publisher");
+    let sub = bus
+        .subscriber::<PlanRequest>(Topic::PlanRequest)
+        .expect("subscriber");
+    let publisher = bus
+        .publisher::<PlanRequest>(Topic::PlanRequest)
+        .expect("publisher");
     for seq in 0..10 {
         publisher.publish(&request(seq)).expect("publish");
     }
     for seq in 0..10 {
-        let got = sub.receive_timeout(Duration::from_secs(5)).expect("receive");
+        let got = sub
+            .receive_timeout(Duration::from_secs(5))
+            .expect("receive");
         assert_eq!(got, Some(request(seq)));
     }
     assert_eq!(sub.try_receive().expect("receive"), None);
 }
 
 fn times_out_when_nothing_comes<T: Transport>(bus: &T) {
-    let sub = bus.subscriber::<PlanRequest>(Topic::Plan).expect("subscriber");
+    let sub = bus
+        .subscriber::<PlanRequest>(Topic::Plan)
+        .expect("subscriber");
     let start = Instant::now();
-    let got: Option<PlanRequest> = sub.receive_timeout(Duration::from_millis(30)).expect("receive");
+    let got: Option<PlanRequest> = sub
+        .receive_timeout(Duration::from_millis(30))
+        .expect("receive");
     assert_eq!(got, None);
-    assert!(start.elapsed() >= Duration::from_millis(30), "returned before the timeout");
+    assert!(
+        start.elapsed() >= Duration::from_millis(30),
+        "returned before the timeout"
+    );
 }
 
 fn fans_out_to_every_subscriber<T: Transport>(bus: &T) {
-    let a = bus.subscriber::<PlanRequest>(Topic::State).expect("subscriber a");
-    let b = bus.subscriber::<PlanRequest>(Topic::State).expect("subscriber b");
-    assert!(bus.subscriber_count::<PlanRequest>(Topic::State).expect("count") >= 2);
-    let publisher = bus.publisher::<PlanRequest>(Topic::State).expect("publisher");
+    let a = bus
+        .subscriber::<PlanRequest>(Topic::State)
+        .expect("subscriber a");
+    let b = bus
+        .subscriber::<PlanRequest>(Topic::State)
+        .expect("subscriber b");
+    assert!(
+        bus.subscriber_count::<PlanRequest>(Topic::State)
+            .expect("count")
+            >= 2
+    );
+    let publisher = bus
+        .publisher::<PlanRequest>(Topic::State)
+        .expect("publisher");
     publisher.publish(&request(7)).expect("publish");
     for sub in [&a, &b] {
-        assert_eq!(sub.receive_timeout(Duration::from_secs(5)).expect("receive"), Some(request(7)));
+        assert_eq!(
+            sub.receive_timeout(Duration::from_secs(5))
+                .expect("receive"),
+            Some(request(7))
+        );
     }
 }
 
@@ -52,18 +79,24 @@ fn wakes_a_blocked_receiver_from_another_thread<T: Transport, P: Transport>(
     bus: &T,
     open_peer: impl FnOnce() -> P + Send + 'static,
 ) {
-    let sub = bus.subscriber::<PlanRequest>(Topic::Command).expect("subscriber");
+    let sub = bus
+        .subscriber::<PlanRequest>(Topic::Command)
+        .expect("subscriber");
     let (done, wait_done) = std::sync::mpsc::channel::<()>();
     let sender = std::thread::spawn(move || {
         let peer = open_peer();
-        let publisher = peer.publisher::<PlanRequest>(Topic::Command).expect("publisher");
+        let publisher = peer
+            .publisher::<PlanRequest>(Topic::Command)
+            .expect("publisher");
         std::thread::sleep(Duration::from_millis(20));
         publisher.publish(&request(3)).expect("publish");
         // A publisher that goes away takes its undelivered samples with it (iceoryx2):
         // stay until the receiver has read.
         let _ = wait_done.recv_timeout(Duration::from_secs(10));
     });
-    let got = sub.receive_timeout(Duration::from_secs(10)).expect("receive");
+    let got = sub
+        .receive_timeout(Duration::from_secs(10))
+        .expect("receive");
     let _ = done.send(());
     assert_eq!(got, Some(request(3)));
     sender.join().expect("sender thread");

@@ -54,7 +54,10 @@ pub fn planner(v0: f64, runs: usize) -> anyhow::Result<()> {
     let solve = percentiles(solves);
     let sim = percentiles(sims);
     println!("planner V0 = {v0} m/s, {runs} solves ({evaluations} stance simulations each):");
-    println!("  solve        p50 {:>10.1} µs  p90 {:>10.1} µs", solve.p50_us, solve.p90_us);
+    println!(
+        "  solve        p50 {:>10.1} µs  p90 {:>10.1} µs",
+        solve.p50_us, solve.p90_us
+    );
     println!("  one stance   p50 {:>10.2} µs  (baseline)", sim.p50_us);
     println!("  ratio solve/stance p50: {:.0}", solve.p50_us / sim.p50_us);
     Ok(())
@@ -83,7 +86,11 @@ fn state(seq: u64) -> RobotState {
 
 /// Round trips state → command → back, with an echo peer on its own thread and
 /// bus node; blocking waits on both sides.
-fn round_trips<T: Transport, P: Transport>(bus: &T, open_peer: impl FnOnce() -> P + Send + 'static, ticks: usize) -> anyhow::Result<Percentiles> {
+fn round_trips<T: Transport, P: Transport>(
+    bus: &T,
+    open_peer: impl FnOnce() -> P + Send + 'static,
+    ticks: usize,
+) -> anyhow::Result<Percentiles> {
     let states = bus.publisher::<RobotState>(Topic::State)?;
     let commands = bus.subscriber::<MotorCommand>(Topic::Command)?;
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();
@@ -124,7 +131,8 @@ fn round_trips<T: Transport, P: Transport>(bus: &T, open_peer: impl FnOnce() -> 
             other => anyhow::bail!("round trip {k}: got {other:?}"),
         }
     }
-    echo.join().map_err(|_| anyhow::anyhow!("echo thread panicked"))??;
+    echo.join()
+        .map_err(|_| anyhow::anyhow!("echo thread panicked"))??;
     Ok(percentiles(samples))
 }
 
@@ -133,14 +141,28 @@ pub fn round_trip(ticks: usize) -> anyhow::Result<()> {
     let id = format!("bench-rt-{}", std::process::id());
     let ipc = Iceoryx::new(&id)?;
     let peer_id = id.clone();
-    let iceoryx = round_trips(&ipc, move || Iceoryx::new(&peer_id).expect("peer node"), ticks)?;
+    let iceoryx = round_trips(
+        &ipc,
+        move || Iceoryx::new(&peer_id).expect("peer node"),
+        ticks,
+    )?;
     let local = InProcess::default();
     let peer = local.clone();
     let channel = round_trips(&local, move || peer, ticks)?;
     println!("state → command round trip, {ticks} ticks, blocking waits:");
-    for (name, p) in [("iceoryx2 (shared memory)", iceoryx), ("in-process channel (baseline)", channel)] {
-        println!("  {name:<30} p50 {:>7.1} µs  p90 {:>7.1} µs  p99 {:>7.1} µs", p.p50_us, p.p90_us, p.p99_us);
+    for (name, p) in [
+        ("iceoryx2 (shared memory)", iceoryx),
+        ("in-process channel (baseline)", channel),
+    ] {
+        println!(
+            "  {name:<30} p50 {:>7.1} µs  p90 {:>7.1} µs  p99 {:>7.1} µs",
+            p.p50_us, p.p90_us, p.p99_us
+        );
     }
-    println!("  ratio iceoryx2/channel p50 {:.2}, p99 {:.2}", iceoryx.p50_us / channel.p50_us, iceoryx.p99_us / channel.p99_us);
+    println!(
+        "  ratio iceoryx2/channel p50 {:.2}, p99 {:.2}",
+        iceoryx.p50_us / channel.p50_us,
+        iceoryx.p99_us / channel.p99_us
+    );
     Ok(())
 }

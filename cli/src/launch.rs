@@ -59,12 +59,18 @@ fn sibling(name: &str) -> anyhow::Result<PathBuf> {
             return Ok(candidate);
         }
     }
-    bail!("cannot find the {name} binary next to {} (build with `cargo build`)", exe.display())
+    bail!(
+        "cannot find the {name} binary next to {} (build with `cargo build`)",
+        exe.display()
+    )
 }
 
 fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
     let mut cmd = Command::new(sibling(&format!("granhop-{name}"))?);
-    cmd.arg("--config").arg(&spec.config).arg("--run-id").arg(&spec.run_id);
+    cmd.arg("--config")
+        .arg(&spec.config)
+        .arg("--run-id")
+        .arg(&spec.run_id);
     for o in &spec.overrides {
         cmd.arg("--set").arg(o);
     }
@@ -95,7 +101,11 @@ fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
             }
         });
     }
-    Ok(Running { name, child, last_error })
+    Ok(Running {
+        name,
+        child,
+        last_error,
+    })
 }
 
 fn terminate(r: &Running) {
@@ -190,7 +200,11 @@ fn watch(running: &mut [Running], interrupted: &AtomicBool) -> Ending {
                 // The run is over; the recorder is closing the file.
                 continue;
             }
-            let last = r.last_error.lock().unwrap_or_else(PoisonError::into_inner).clone();
+            let last = r
+                .last_error
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .clone();
             let mut reason = describe(status);
             if !last.is_empty() {
                 reason = format!("{reason}: {last}");
@@ -234,7 +248,7 @@ fn stop_all(running: &mut [Running]) {
         }
     }
     let start = Instant::now();
-    while start.elapsed() < Duration::from_millis(150) && running.iter_mut().any(|r| alive(r)) {
+    while start.elapsed() < Duration::from_millis(150) && running.iter_mut().any(alive) {
         std::thread::sleep(Duration::from_millis(5));
     }
     for r in running.iter_mut() {
@@ -264,6 +278,7 @@ pub fn fresh_run_id(config: &Path) -> String {
 pub fn interrupt_flag() -> anyhow::Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
     let f = Arc::clone(&flag);
-    ctrlc::set_handler(move || f.store(true, Ordering::SeqCst)).context("installing the Ctrl-C handler")?;
+    ctrlc::set_handler(move || f.store(true, Ordering::SeqCst))
+        .context("installing the Ctrl-C handler")?;
     Ok(flag)
 }

@@ -8,7 +8,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "granhop", version, about = "A hopping monopod on simulated granular ground")]
+#[command(
+    name = "granhop",
+    version,
+    about = "A hopping monopod on simulated granular ground"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Cmd,
@@ -75,8 +79,18 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     granhop::args::init_logging("granhop");
     let result = match cli.command {
-        Cmd::Run { config, out, overrides } => run(&config, out, overrides),
-        Cmd::Plan { v0, config, overrides, json, samples } => {
+        Cmd::Run {
+            config,
+            out,
+            overrides,
+        } => run(&config, out, overrides),
+        Cmd::Plan {
+            v0,
+            config,
+            overrides,
+            json,
+            samples,
+        } => {
             match granhop::plan_cmd::print_plan(config.as_deref(), &overrides, v0, json, samples) {
                 Ok(true) => Ok(ExitCode::SUCCESS),
                 Ok(false) => Ok(ExitCode::FAILURE),
@@ -84,8 +98,12 @@ fn main() -> ExitCode {
             }
         }
         Cmd::Bench { which } => match which {
-            BenchCmd::Planner { v0, runs } => granhop::bench::planner(v0, runs).map(|()| ExitCode::SUCCESS),
-            BenchCmd::RoundTrip { ticks } => granhop::bench::round_trip(ticks).map(|()| ExitCode::SUCCESS),
+            BenchCmd::Planner { v0, runs } => {
+                granhop::bench::planner(v0, runs).map(|()| ExitCode::SUCCESS)
+            }
+            BenchCmd::RoundTrip { ticks } => {
+                granhop::bench::round_trip(ticks).map(|()| ExitCode::SUCCESS)
+            }
         },
     };
     result.unwrap_or_else(|e| {
@@ -125,7 +143,10 @@ fn run(config: &Path, out: Option<PathBuf>, overrides: Vec<String>) -> anyhow::R
         (Ending::Completed, Ok((record, analysis))) => {
             report::plot_com(&record, &analysis, &cfg.robot, &out_dir.join("com.png"))?;
             println!("{}", report::format_hop_table(&analysis));
-            println!("wrote {}/{{run.mcap, summary.json, hops.csv, com.png}} in {wall_s:.2} s", out_dir.display());
+            println!(
+                "wrote {}/{{run.mcap, summary.json, hops.csv, com.png}} in {wall_s:.2} s",
+                out_dir.display()
+            );
             if analysis.status == "finished" {
                 Ok(ExitCode::SUCCESS)
             } else {
@@ -133,13 +154,21 @@ fn run(config: &Path, out: Option<PathBuf>, overrides: Vec<String>) -> anyhow::R
                 Ok(ExitCode::FAILURE)
             }
         }
-        (Ending::Completed, Err(e)) => Err(anyhow::Error::from(e).context("analysing the recording")),
+        (Ending::Completed, Err(e)) => {
+            Err(anyhow::Error::from(e).context("analysing the recording"))
+        }
         (Ending::ProcessFailed { process, reason }, _) => {
-            eprintln!("error: {process} {reason}; run stopped (recording so far: {})", mcap.display());
+            eprintln!(
+                "error: {process} {reason}; run stopped (recording so far: {})",
+                mcap.display()
+            );
             Ok(ExitCode::FAILURE)
         }
         (Ending::Interrupted, _) => {
-            eprintln!("interrupted: all processes stopped (recording so far: {})", mcap.display());
+            eprintln!(
+                "interrupted: all processes stopped (recording so far: {})",
+                mcap.display()
+            );
             Ok(ExitCode::from(130))
         }
     }

@@ -9,7 +9,13 @@ use std::time::Instant;
 /// Solves a plan for `v0` with the config at `config` (or the defaults) and prints
 /// it, as JSON when `as_json`; the trajectory samples are included with `samples`.
 /// Returns whether a feasible plan was found.
-pub fn print_plan(config: Option<&Path>, overrides: &[String], v0: f64, as_json: bool, samples: bool) -> anyhow::Result<bool> {
+pub fn print_plan(
+    config: Option<&Path>,
+    overrides: &[String],
+    v0: f64,
+    as_json: bool,
+    samples: bool,
+) -> anyhow::Result<bool> {
     let cfg = match config {
         Some(path) => granhop_config::load(path, overrides)?,
         None => {
@@ -44,8 +50,14 @@ pub fn print_plan(config: Option<&Path>, overrides: &[String], v0: f64, as_json:
         }
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
-        println!("V0 = {} m/s: {:?} ({})", report.v0, report.status, report.solver_message);
-        println!("  u(t) coefficients [N, N/s, …]: {:?}", report.u_coefficients);
+        println!(
+            "V0 = {} m/s: {:?} ({})",
+            report.v0, report.status, report.solver_message
+        );
+        println!(
+            "  u(t) coefficients [N, N/s, …]: {:?}",
+            report.u_coefficients
+        );
         println!(
             "  D = {:.4} m, a_f = {:.2} m/s², C = {:.4} m, E = {:.4} m/s",
             report.terminal_foot_height_m,

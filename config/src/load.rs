@@ -52,7 +52,9 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<RunConfig, ConfigError>
         path: path.to_owned(),
         message,
     };
-    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| parse_error(e.to_string()))?;
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| parse_error(e.to_string()))?;
     for item in overrides {
         apply_override(&mut table, item)?;
     }

@@ -71,7 +71,11 @@ impl RunConfig {
         let t = &self.timing;
         positive("timing.control_rate_hz", t.control_rate_hz)?;
         if t.control_rate_hz > 100_000.0 {
-            return Err(invalid("timing.control_rate_hz", t.control_rate_hz, "must be <= 100000"));
+            return Err(invalid(
+                "timing.control_rate_hz",
+                t.control_rate_hz,
+                "must be <= 100000",
+            ));
         }
         positive("timing.physics_dt_s", t.physics_dt_s)?;
         if !is_multiple(t.control_period_s(), t.physics_dt_s) {
@@ -137,7 +141,10 @@ impl RunConfig {
                 format!("must lie in the bounds [{a_lo}, {a_hi}] m/s^2"),
             ));
         }
-        if !(p.rest_margin_s.is_finite() && p.rest_margin_s >= 0.0 && p.rest_margin_s < p.stance_duration_s) {
+        if !(p.rest_margin_s.is_finite()
+            && p.rest_margin_s >= 0.0
+            && p.rest_margin_s < p.stance_duration_s)
+        {
             return Err(invalid(
                 "planner.rest_margin_s",
                 p.rest_margin_s,
@@ -145,10 +152,18 @@ impl RunConfig {
             ));
         }
         if !(p.stroke_margin_m.is_finite() && p.stroke_margin_m >= 0.0) {
-            return Err(invalid("planner.stroke_margin_m", p.stroke_margin_m, "must be a finite number >= 0"));
+            return Err(invalid(
+                "planner.stroke_margin_m",
+                p.stroke_margin_m,
+                "must be a finite number >= 0",
+            ));
         }
         if !(p.holding_force_margin.is_finite() && (0.0..1.0).contains(&p.holding_force_margin)) {
-            return Err(invalid("planner.holding_force_margin", p.holding_force_margin, "must be in [0, 1)"));
+            return Err(invalid(
+                "planner.holding_force_margin",
+                p.holding_force_margin,
+                "must be in [0, 1)",
+            ));
         }
         if p.stance_duration_s * self.timing.control_rate_hz > 1000.0 + 1e-9 {
             return Err(invalid(
@@ -158,7 +173,11 @@ impl RunConfig {
             ));
         }
         if !(2..=1000).contains(&p.constraint_samples) {
-            return Err(invalid("planner.constraint_samples", p.constraint_samples, "must be in 2..=1000"));
+            return Err(invalid(
+                "planner.constraint_samples",
+                p.constraint_samples,
+                "must be in 2..=1000",
+            ));
         }
         positive("planner.constraint_tolerance", p.constraint_tolerance)?;
         if p.max_evaluations == 0 {
@@ -177,7 +196,10 @@ impl RunConfig {
             ));
         }
         positive("ground.alpha_z_n_per_cm3", self.ground.alpha_z_n_per_cm3)?;
-        positive("ground.world_stiffness_scale", self.ground.world_stiffness_scale)?;
+        positive(
+            "ground.world_stiffness_scale",
+            self.ground.world_stiffness_scale,
+        )?;
         let c = &self.controller;
         non_negative("controller.com_kp_n_per_m", c.com_kp_n_per_m)?;
         non_negative("controller.com_kd_n_s_per_m", c.com_kd_n_s_per_m)?;
@@ -201,7 +223,11 @@ impl RunConfig {
             None => self.ground.alpha_z_n_per_cm3,
         };
         if !(alpha.is_finite() && alpha > 0.0) {
-            return Err(invalid("ground.rft_coefficients", alpha, "alpha_z(0, pi/2) must be > 0"));
+            return Err(invalid(
+                "ground.rft_coefficients",
+                alpha,
+                "alpha_z(0, pi/2) must be > 0",
+            ));
         }
         Ok(GroundSpring::from_alpha(alpha, self.robot.foot_area_m2()))
     }

@@ -59,6 +59,21 @@ impl Controller {
         self.safe = true;
     }
 
+    /// The zero-force command of safe mode, for tick `seq`.
+    pub fn safe_command(&self, seq: u64) -> MotorCommand {
+        MotorCommand {
+            seq,
+            sim_time_ns: 0,
+            force_n: 0.0,
+            feedforward_n: 0.0,
+            feedback_n: 0.0,
+            hop_index: self.hop_index,
+            late_ticks: self.late_ticks,
+            control_phase: control_phase::SAFE,
+            run_complete: 0,
+        }
+    }
+
     /// Whether safe mode is latched.
     pub fn is_safe(&self) -> bool {
         self.safe
@@ -89,7 +104,8 @@ impl Controller {
             return command;
         };
         if state.touchdown_count > self.touchdowns_seen {
-            let in_flight = !self.hop_started || self.since_hop_start(state) >= profile.lift_off_end_s();
+            let in_flight =
+                !self.hop_started || self.since_hop_start(state) >= profile.lift_off_end_s();
             self.touchdowns_seen = state.touchdown_count;
             if in_flight && self.next_hop_allowed() {
                 if self.hop_started {
@@ -124,7 +140,8 @@ impl Controller {
         command.feedforward_n = ff;
         command.feedback_n = fb;
         command.control_phase = phase;
-        let last_hop_done = self.hop_index + 1 >= self.hops && t >= plan.hop_duration_s + self.tick_s;
+        let last_hop_done =
+            self.hop_index + 1 >= self.hops && t >= plan.hop_duration_s + self.tick_s;
         command.run_complete = u8::from(last_hop_done);
         command
     }
@@ -151,17 +168,24 @@ impl Controller {
     /// seen while yielding); where the feedforward alone exceeds that strength the
     /// feedback may only reduce the force.
     fn com_feedback(&self, plan: &Plan, state: &RobotState, t: f64, feedforward: f64) -> f64 {
-        if state.foot_velocity_mps.abs() > self.settings.held_foot_speed_mps || state.foot_height_m > 0.0 {
+        if state.foot_velocity_mps.abs() > self.settings.held_foot_speed_mps
+            || state.foot_height_m > 0.0
+        {
             return 0.0;
         }
         let p = &self.params;
         let m = p.total_mass_kg();
         let com = (p.body_mass_kg * state.body_height_m + p.foot_mass_kg * state.foot_height_m) / m;
-        let com_v = (p.body_mass_kg * state.body_velocity_mps + p.foot_mass_kg * state.foot_velocity_mps) / m;
+        let com_v = (p.body_mass_kg * state.body_velocity_mps
+            + p.foot_mass_kg * state.foot_velocity_mps)
+            / m;
         let (want, want_v) = desired_com(plan, t);
-        let pd = self.settings.com_kp_n_per_m * (want - com) + self.settings.com_kd_n_s_per_m * (want_v - com_v);
+        let pd = self.settings.com_kp_n_per_m * (want - com)
+            + self.settings.com_kd_n_s_per_m * (want_v - com_v);
         let weight = p.foot_mass_kg * p.gravity_mps2;
-        let stiffness = self.stiffness_estimate.unwrap_or(plan.ground_stiffness_n_per_m);
+        let stiffness = self
+            .stiffness_estimate
+            .unwrap_or(plan.ground_stiffness_n_per_m);
         let strength = stiffness * -state.foot_height_m;
         let lo = -weight - feedforward;
         let hi = (strength - weight - feedforward).max(0.0);

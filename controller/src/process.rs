@@ -3,7 +3,9 @@
 
 use crate::law::Controller;
 use anyhow::{bail, Context};
-use granhop_bus::{run_status, MotorCommand, Plan, PlanRequest, Publish, RobotState, Subscribe, Topic, Transport};
+use granhop_bus::{
+    run_status, MotorCommand, Plan, PlanRequest, Publish, RobotState, Subscribe, Topic, Transport,
+};
 use granhop_config::RunConfig;
 use std::time::{Duration, Instant};
 
@@ -21,7 +23,13 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
         impact_velocity_mps: cfg.hop.impact_velocity_mps,
     };
     requests.publish(&request)?;
-    let plan = await_plan(bus, &plans, &requests, &request, cfg.timing.startup_timeout_s)?;
+    let plan = await_plan(
+        bus,
+        &plans,
+        &requests,
+        &request,
+        cfg.timing.startup_timeout_s,
+    )?;
     law.set_plan(&plan);
     let stale = Duration::from_secs_f64(cfg.controller.stale_state_timeout_s);
     let period = Duration::from_secs_f64(tick_s);
@@ -52,6 +60,8 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
             None if started && !finished && !law.is_safe() && last_state.elapsed() > stale => {
                 tracing::warn!(last_seq, "state stale: safe mode (motor off)");
                 law.enter_safe_mode();
+                // Tell the motor driver (and the recording) at once, not only on the next state.
+                commands.publish(&law.safe_command(last_seq + 1))?;
             }
             None => {}
         }
@@ -69,12 +79,17 @@ fn await_plan<T: Transport>(
 ) -> anyhow::Result<Plan> {
     let deadline = Instant::now() + Duration::from_secs_f64(timeout_s);
     while Instant::now() < deadline && !bus.termination_requested() {
-        let Some(plan) = plans.receive_timeout(Duration::from_millis(20)).context("waiting for a plan")? else {
+        let Some(plan) = plans
+            .receive_timeout(Duration::from_millis(20))
+            .context("waiting for a plan")?
+        else {
             // A planner that subscribed after the request gets it from history now.
             requests.refresh()?;
             continue;
         };
-        if plan.request_seq != request.seq || plan.impact_velocity_mps != request.impact_velocity_mps {
+        if plan.request_seq != request.seq
+            || plan.impact_velocity_mps != request.impact_velocity_mps
+        {
             continue;
         }
         if plan.status != Plan::SOLVED {

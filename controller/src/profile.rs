@@ -27,8 +27,11 @@ impl ForceProfile {
 
     /// Impulse of the profile over `[0, t]`, N·s.
     fn impulse_to(&self, t: f64) -> f64 {
-        let stance = self.stance.integral_from_zero(t.clamp(0.0, self.stance_end_s));
-        let lift = (t.min(self.lift_off_end_s) - self.stance_end_s).max(0.0) * self.lift_off_force_n;
+        let stance = self
+            .stance
+            .integral_from_zero(t.clamp(0.0, self.stance_end_s));
+        let lift =
+            (t.min(self.lift_off_end_s) - self.stance_end_s).max(0.0) * self.lift_off_force_n;
         stance + lift
     }
 

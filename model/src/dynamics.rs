@@ -152,10 +152,17 @@ pub fn step(
 
 /// How long until a foot in the bed comes to rest if `u` stays constant: 0 if it
 /// is at rest, the analytic stopping time if it is yielding, `None` in flight.
-pub fn time_to_rest(state: &HopperState, p: &HopperParams, ground: &GroundSpring, u: f64) -> Option<f64> {
+pub fn time_to_rest(
+    state: &HopperState,
+    p: &HopperParams,
+    ground: &GroundSpring,
+    u: f64,
+) -> Option<f64> {
     match GroundPhase::classify(state, p, ground, u) {
         GroundPhase::Static => Some(0.0),
-        GroundPhase::Yielding => Segment::new(*state, GroundPhase::Yielding, p, ground, u).next_event(),
+        GroundPhase::Yielding => {
+            Segment::new(*state, GroundPhase::Yielding, p, ground, u).next_event()
+        }
         GroundPhase::Flight => None,
     }
 }
@@ -211,7 +218,9 @@ impl Segment {
     fn at(&self, t: f64) -> HopperState {
         let s = &self.start;
         let (foot_height_m, foot_velocity_mps) = match self.phase {
-            GroundPhase::Flight => ballistic(s.foot_height_m, s.foot_velocity_mps, self.foot_accel, t),
+            GroundPhase::Flight => {
+                ballistic(s.foot_height_m, s.foot_velocity_mps, self.foot_accel, t)
+            }
             GroundPhase::Yielding => {
                 let (sin, cos) = (self.omega * t).sin_cos();
                 (

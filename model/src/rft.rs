@@ -162,13 +162,25 @@ mod tests {
             std::fs::write(&p, text).expect("write");
             p
         };
-        let beyond = write("beyond.toml", "order = 1\n[[term]]\nm = 2\nn = 0\nA = 1\nB = 0\nC = 0\nD = 0\n");
-        let err = RftModel::load(&beyond).expect_err("beyond order").to_string();
-        assert!(err.contains("beyond the declared order") && err.contains("m = 2"), "{err}");
+        let beyond = write(
+            "beyond.toml",
+            "order = 1\n[[term]]\nm = 2\nn = 0\nA = 1\nB = 0\nC = 0\nD = 0\n",
+        );
+        let err = RftModel::load(&beyond)
+            .expect_err("beyond order")
+            .to_string();
+        assert!(
+            err.contains("beyond the declared order") && err.contains("m = 2"),
+            "{err}"
+        );
         let unknown = write("unknown.toml", "order = 1\nfoo = 3\n");
-        let err = RftModel::load(&unknown).expect_err("unknown key").to_string();
+        let err = RftModel::load(&unknown)
+            .expect_err("unknown key")
+            .to_string();
         assert!(err.contains("foo"), "{err}");
-        let missing = RftModel::load(&dir.join("absent.toml")).expect_err("absent").to_string();
+        let missing = RftModel::load(&dir.join("absent.toml"))
+            .expect_err("absent")
+            .to_string();
         assert!(missing.contains("absent.toml"), "{missing}");
     }
 }

@@ -123,8 +123,16 @@ impl Formulation {
             }
         };
         let s = &self.settings;
-        let d = take(s.optimise_terminal_foot_height, s.terminal_foot_height_m, LENGTH_SCALE_M);
-        let a_f = take(s.optimise_lift_off_accel, s.lift_off_accel_mps2, ACCEL_SCALE_MPS2);
+        let d = take(
+            s.optimise_terminal_foot_height,
+            s.terminal_foot_height_m,
+            LENGTH_SCALE_M,
+        );
+        let a_f = take(
+            s.optimise_lift_off_accel,
+            s.lift_off_accel_mps2,
+            ACCEL_SCALE_MPS2,
+        );
         Decision {
             u: Polynomial(coefficients),
             terminal_foot_height_m: d,
@@ -140,7 +148,11 @@ impl Formulation {
             .collect();
         // Bernstein point i = Σ_{j≤i} C(i,j)/C(4,j) · (coefficient of s^j).
         let mut x: Vec<f64> = (0..5)
-            .map(|i| (0..=i).map(|j| binomial(i, j) / binomial(4, j) * monomial[j]).sum())
+            .map(|i| {
+                (0..=i)
+                    .map(|j| binomial(i, j) / binomial(4, j) * monomial[j])
+                    .sum()
+            })
             .collect();
         if self.settings.optimise_terminal_foot_height {
             x.push(d.terminal_foot_height_m / LENGTH_SCALE_M);
@@ -186,7 +198,8 @@ impl Formulation {
             }
         }
         let lo = self.lift_off(&self.decode(x));
-        stance + (lo.force_n / self.force_scale).powi(2) * lo.duration_s / self.model.stance_duration_s
+        stance
+            + (lo.force_n / self.force_scale).powi(2) * lo.duration_s / self.model.stance_duration_s
     }
 
     /// The cost in SI, N²·s.
@@ -222,15 +235,18 @@ impl Formulation {
         for &s in &self.samples {
             let k = ((s * ticks as f64).round() as usize).min(ticks);
             let spacing = trajectory.states[k].spacing_m();
-            inequality.push((stroke_min + self.settings.stroke_margin_m - spacing) / LENGTH_SCALE_M);
-            inequality.push((spacing - stroke_max + self.settings.stroke_margin_m) / LENGTH_SCALE_M);
+            inequality
+                .push((stroke_min + self.settings.stroke_margin_m - spacing) / LENGTH_SCALE_M);
+            inequality
+                .push((spacing - stroke_max + self.settings.stroke_margin_m) / LENGTH_SCALE_M);
         }
         // Holding-force headroom during the final rest (zero where not in it).
         let strength = self.model.ground.stiffness_n_per_m * -d.terminal_foot_height_m;
         let rest_from = 1.0 - self.settings.rest_margin_s / t_s;
         for &s in &self.samples {
             let u = d.u.value(s * t_s);
-            let excess = u + p.foot_mass_kg * p.gravity_mps2 - (1.0 - self.settings.holding_force_margin) * strength;
+            let excess = u + p.foot_mass_kg * p.gravity_mps2
+                - (1.0 - self.settings.holding_force_margin) * strength;
             inequality.push(if s >= rest_from { excess / f } else { -1.0 });
         }
         inequality.push((-lo.force_n - limit) / f);
@@ -244,12 +260,22 @@ impl Formulation {
             (end.body_height_m - lo.stance_end_body_height_m) / LENGTH_SCALE_M,
             (end.body_velocity_mps - lo.stance_end_body_velocity_mps) / VELOCITY_SCALE_MPS,
         ];
-        (ConstraintValues { equality, inequality }, Some(trajectory))
+        (
+            ConstraintValues {
+                equality,
+                inequality,
+            },
+            Some(trajectory),
+        )
     }
 
     /// Largest violation in SI units (m, m/s, N) of `values`, and whether the
     /// foot left the ground during the stance of `trajectory`.
-    pub fn violation_si(&self, values: &ConstraintValues, trajectory: Option<&StanceTrajectory>) -> f64 {
+    pub fn violation_si(
+        &self,
+        values: &ConstraintValues,
+        trajectory: Option<&StanceTrajectory>,
+    ) -> f64 {
         let eq_scales = [LENGTH_SCALE_M, LENGTH_SCALE_M, VELOCITY_SCALE_MPS];
         let eq = values
             .equality
@@ -294,13 +320,17 @@ mod tests {
     fn bernstein_encoding_round_trips_and_cost_matches_the_integral() {
         let model = StanceModel {
             params: HopperParams::default(),
-            ground: GroundSpring { stiffness_n_per_m: 625.0 },
+            ground: GroundSpring {
+                stiffness_n_per_m: 625.0,
+            },
             impact_velocity_mps: -0.2,
             stance_duration_s: 0.3,
             tick_s: 1e-3,
         };
-        let mut settings = PlannerSection::default();
-        settings.optimise_lift_off_accel = false;
+        let settings = PlannerSection {
+            optimise_lift_off_accel: false,
+            ..Default::default()
+        };
         let f = Formulation::new(model, settings);
         let x = vec![0.3, -1.2, 2.5, 0.7, 1.1, -0.6];
         let back = f.encode(&f.decode(&x));
@@ -311,9 +341,14 @@ mod tests {
         let d = f.decode(&x);
         let n = 20000;
         let h = 0.3 / n as f64;
-        let quad: f64 = (0..n).map(|k| d.u.value((k as f64 + 0.5) * h).powi(2) * h).sum();
+        let quad: f64 = (0..n)
+            .map(|k| d.u.value((k as f64 + 0.5) * h).powi(2) * h)
+            .sum();
         let lo = f.lift_off(&d);
         let stance_cost = f.cost_si(&x) - lo.force_n.powi(2) * lo.duration_s;
-        assert!((quad - stance_cost).abs() < 1e-6 * quad, "{quad} vs {stance_cost}");
+        assert!(
+            (quad - stance_cost).abs() < 1e-6 * quad,
+            "{quad} vs {stance_cost}"
+        );
     }
 }

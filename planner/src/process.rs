@@ -17,7 +17,11 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
         };
         let v0 = request.impact_velocity_mps;
         if !(v0.is_finite() && v0 <= 0.0) {
-            tracing::warn!(v0, seq = request.seq, "plan request refused: impact velocity must be finite and <= 0");
+            tracing::warn!(
+                v0,
+                seq = request.seq,
+                "plan request refused: impact velocity must be finite and <= 0"
+            );
             continue;
         }
         let started = std::time::Instant::now();

@@ -113,7 +113,12 @@ impl<'a> Evaluator<'a> {
     }
 }
 
-fn copy_out(result: &mut [f64], values: &[f64], grad: Option<&mut [f64]>, jacobian: Option<&Vec<f64>>) {
+fn copy_out(
+    result: &mut [f64],
+    values: &[f64],
+    grad: Option<&mut [f64]>,
+    jacobian: Option<&Vec<f64>>,
+) {
     result.copy_from_slice(values);
     if let (Some(g), Some(j)) = (grad, jacobian) {
         g.copy_from_slice(j);
@@ -242,7 +247,10 @@ pub fn solve(f: &Formulation) -> Solution {
         if better {
             best = Some(candidate);
         }
-        if best.as_ref().is_some_and(|b| b.status == PlanStatus::Solved) {
+        if best
+            .as_ref()
+            .is_some_and(|b| b.status == PlanStatus::Solved)
+        {
             break;
         }
     }
@@ -259,7 +267,13 @@ fn rank(s: &Solution) -> (u8, f64) {
     }
 }
 
-fn verify(f: &Formulation, x: &[f64], evaluations: u32, starts: u32, solver_message: String) -> Solution {
+fn verify(
+    f: &Formulation,
+    x: &[f64],
+    evaluations: u32,
+    starts: u32,
+    solver_message: String,
+) -> Solution {
     let decision = f.decode(x);
     let (values, trajectory) = f.constraints(x);
     let max_violation = f.violation_si(&values, trajectory.as_ref());

@@ -65,7 +65,8 @@ impl StanceModel {
         for k in 0..n {
             let t0 = k as f64 * self.tick_s;
             force = u.mean(t0, t0 + self.tick_s);
-            let report = granhop_model::step(&mut state, &self.params, &self.ground, force, self.tick_s)?;
+            let report =
+                granhop_model::step(&mut state, &self.params, &self.ground, force, self.tick_s)?;
             if let Some(offset) = report.rest_offset_s {
                 rest_time = t0 + offset;
             }

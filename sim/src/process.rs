@@ -6,7 +6,8 @@
 
 use crate::world::{Counters, RftWorld};
 use granhop_bus::{
-    failure, run_status, CommandGate, GateOutcome, MotorCommand, Publish, RobotState, Topic, Transport,
+    failure, run_status, CommandGate, GateOutcome, MotorCommand, Publish, RobotState, Topic,
+    Transport,
 };
 use granhop_config::{Fallback, RunConfig};
 use granhop_model::StepError;
@@ -46,7 +47,11 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
     let mut counters = Counters::default();
     if !wait_for_peers(bus, cfg, peers)? {
         counters.run_status = run_status::FAILED;
-        counters.failure = if bus.termination_requested() { failure::TERMINATED } else { failure::CONTROLLER_SILENT };
+        counters.failure = if bus.termination_requested() {
+            failure::TERMINATED
+        } else {
+            failure::CONTROLLER_SILENT
+        };
         states.publish(&world.state_message(0, &counters))?;
         return finish(bus, 0, counters);
     }
@@ -57,13 +62,24 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
     loop {
         let state = world.state_message(seq, &counters);
         states.publish(&state)?;
-        let timeout = if seq == 0 { cfg.timing.startup_timeout_s } else { cfg.timing.tick_deadline_s };
+        let timeout = if seq == 0 {
+            cfg.timing.startup_timeout_s
+        } else {
+            cfg.timing.tick_deadline_s
+        };
         let deadline = Instant::now() + Duration::from_secs_f64(timeout);
         let outcome = await_or_stop(bus, &mut gate, &commands, &state, deadline)?;
         let force = match outcome {
             Some(GateOutcome::Command(c)) => {
                 if c.run_complete == 1 {
-                    return finish(bus, seq + 1, Counters { run_status: run_status::FINISHED, ..counters });
+                    return finish(
+                        bus,
+                        seq + 1,
+                        Counters {
+                            run_status: run_status::FINISHED,
+                            ..counters
+                        },
+                    );
                 }
                 consecutive_missed = 0;
                 counters.fallback_active = false;
@@ -84,7 +100,14 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
         };
         counters.rejected = gate.counts().total();
         if consecutive_missed >= cfg.timing.max_missed_ticks {
-            return end_failed(bus, &states, &world, seq + 1, counters, failure::CONTROLLER_SILENT);
+            return end_failed(
+                bus,
+                &states,
+                &world,
+                seq + 1,
+                counters,
+                failure::CONTROLLER_SILENT,
+            );
         }
         if let Err(e) = world.tick(force) {
             tracing::error!(seq, error = %e, "physics step failed");
@@ -121,7 +144,9 @@ fn await_or_stop<T: Transport>(
         let slice_end = deadline.min(Instant::now() + WAIT_SLICE);
         match gate.await_command(commands, state.seq, state.sim_time_ns, slice_end)? {
             GateOutcome::Command(c) => return Ok(Some(GateOutcome::Command(c))),
-            GateOutcome::Missed if Instant::now() >= deadline => return Ok(Some(GateOutcome::Missed)),
+            GateOutcome::Missed if Instant::now() >= deadline => {
+                return Ok(Some(GateOutcome::Missed))
+            }
             GateOutcome::Missed if bus.termination_requested() => return Ok(None),
             GateOutcome::Missed => {}
         }
@@ -162,7 +187,9 @@ fn end_failed<T: Transport>(
 
 fn finish<T: Transport>(bus: &T, ticks: u64, counters: Counters) -> anyhow::Result<Outcome> {
     let start = Instant::now();
-    while start.elapsed() < LINGER && !(start.elapsed() >= MIN_LINGER && bus.termination_requested()) {
+    while start.elapsed() < LINGER
+        && !(start.elapsed() >= MIN_LINGER && bus.termination_requested())
+    {
         std::thread::sleep(Duration::from_millis(5));
     }
     Ok(Outcome {

@@ -128,7 +128,10 @@ mod tests {
     #[test]
     fn same_commands_give_bitwise_identical_worlds_for_any_substeps() {
         let mut cfg = RunConfig::default();
-        let forces: Vec<f64> = (0..500).map(|k| 30.0 * (k as f64 * 0.02).sin()).collect();
+        // A push that yields the foot, stops it and lifts the body, within the stroke.
+        let forces: Vec<f64> = (0..150)
+            .map(|k| 20.0 + 2.0 * (k as f64 * 0.05).sin())
+            .collect();
         let run = |cfg: &RunConfig| {
             let mut w = RftWorld::new(cfg).expect("world");
             for f in &forces {
@@ -138,8 +141,14 @@ mod tests {
         };
         let a = run(&cfg);
         let b = run(&cfg);
-        assert_eq!(a.state.body_height_m.to_bits(), b.state.body_height_m.to_bits());
-        assert_eq!(a.state.foot_height_m.to_bits(), b.state.foot_height_m.to_bits());
+        assert_eq!(
+            a.state.body_height_m.to_bits(),
+            b.state.body_height_m.to_bits()
+        );
+        assert_eq!(
+            a.state.foot_height_m.to_bits(),
+            b.state.foot_height_m.to_bits()
+        );
         cfg.timing.physics_dt_s = 1e-4;
         let fine = run(&cfg);
         assert!((fine.state.foot_height_m - a.state.foot_height_m).abs() < 1e-10);
@@ -148,19 +157,25 @@ mod tests {
 
     #[test]
     fn a_dropped_robot_touches_down_and_records_the_time() {
-        let mut cfg = RunConfig::default();
-        cfg.hop.impact_velocity_mps = -0.5;
-        let mut w = RftWorld::new(&cfg).expect("world");
-        // Pull the foot up hard, then let the robot fall back.
-        for _ in 0..40 {
-            w.tick(-20.0).expect("tick");
+        let mut w = RftWorld::new(&RunConfig::default()).expect("world");
+        // Released at rest with the foot 5 cm up: free fall to touchdown at √(2h/g).
+        w.state = granhop_model::HopperState {
+            body_height_m: 0.3,
+            foot_height_m: 0.05,
+            body_velocity_mps: 0.0,
+            foot_velocity_mps: 0.0,
+        };
+        let mut ticks = 0;
+        while !w.tick(0.0).expect("tick").touchdown {
+            ticks += 1;
+            assert!(ticks < 1000, "no touchdown");
         }
-        let mut touched = false;
-        for _ in 0..2000 {
-            touched |= w.tick(0.0).expect("tick").touchdown;
-        }
-        assert!(touched);
         assert_eq!(w.touchdown_count, 2);
-        assert!(w.touchdown_time_ns > 40 * 1_000_000);
+        let expected_ns = (2.0 * 0.05 / 9.81f64).sqrt() * 1e9;
+        assert!(
+            (w.touchdown_time_ns as f64 - expected_ns).abs() < 1.0,
+            "{} vs {expected_ns}",
+            w.touchdown_time_ns
+        );
     }
 }

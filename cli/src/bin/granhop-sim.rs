@@ -25,10 +25,22 @@ fn main() -> ExitCode {
     };
     exit_with(
         "sim",
-        Iceoryx::new(&cli.process.run_id).map_err(Into::into).and_then(|bus| {
-            let outcome = run(&bus, &cfg, Peers { recorder: cli.wait_for_recorder })?;
-            tracing::info!(ticks = outcome.ticks, status = outcome.run_status, "sim done");
-            Ok(())
-        }),
+        Iceoryx::new(&cli.process.run_id)
+            .map_err(Into::into)
+            .and_then(|bus| {
+                let outcome = run(
+                    &bus,
+                    &cfg,
+                    Peers {
+                        recorder: cli.wait_for_recorder,
+                    },
+                )?;
+                tracing::info!(
+                    ticks = outcome.ticks,
+                    status = outcome.run_status,
+                    "sim done"
+                );
+                Ok(())
+            }),
     )
 }

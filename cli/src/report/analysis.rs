@@ -125,7 +125,12 @@ pub fn analyse(record: &RunRecord, params: &HopperParams) -> Result<RunAnalysis,
     let mut hops = Vec::new();
     let mut incomplete_hops = 0;
     // Hops the controller ran (a touchdown after the last of them starts no hop).
-    let last_hop = record.commands.iter().map(|c| c.hop_index).max().unwrap_or(0);
+    let last_hop = record
+        .commands
+        .iter()
+        .map(|c| c.hop_index)
+        .max()
+        .unwrap_or(0);
     for (touchdown, start_s) in touchdowns(&record.states) {
         if touchdown.saturating_sub(1) > last_hop {
             continue;

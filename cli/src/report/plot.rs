@@ -20,10 +20,10 @@ pub const PLOT_SIZE: (u32, u32) = (1200, 800);
 /// DejaVu Sans (see `assets/DejaVuSans-LICENSE.txt`), the font of all text.
 const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 /// The family name every text style uses.
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Registers [`FONT`] with plotters once per process.
-fn register_font() -> Result<(), String> {
+pub(crate) fn register_font() -> Result<(), String> {
     static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {

@@ -43,19 +43,30 @@ fn positive_impact_velocity_is_refused() {
 #[test]
 fn control_period_must_be_a_multiple_of_the_physics_step() {
     let e = error_of("[timing]\nphysics_dt_s = 0.0003\n");
-    assert!(e.contains("timing.physics_dt_s = 0.0003") && e.contains("multiple"), "{e}");
+    assert!(
+        e.contains("timing.physics_dt_s = 0.0003") && e.contains("multiple"),
+        "{e}"
+    );
 }
 
 #[test]
 fn overrides_apply_and_are_checked() {
     let path = write("base.toml", "[hop]\nimpact_velocity_mps = -0.2\n");
-    let c = load(&path, &["hop.impact_velocity_mps=-1".into(), "controller.mode=ff".into()])
-        .expect("valid overrides");
+    let c = load(
+        &path,
+        &[
+            "hop.impact_velocity_mps=-1".into(),
+            "controller.mode=ff".into(),
+        ],
+    )
+    .expect("valid overrides");
     assert_eq!(c.hop.impact_velocity_mps, -1.0);
     assert_eq!(c.controller.mode, crate::ControllerMode::Feedforward);
     let bad = load(&path, &["nonsense".into()]).expect_err("bad override");
     assert!(matches!(bad, ConfigError::Override(_)));
-    let unknown = load(&path, &["hop.speed=1".into()]).expect_err("unknown key").to_string();
+    let unknown = load(&path, &["hop.speed=1".into()])
+        .expect_err("unknown key")
+        .to_string();
     assert!(unknown.contains("speed"), "{unknown}");
 }
 
@@ -66,7 +77,10 @@ fn rft_file_sets_the_ground_relative_to_the_config() {
     )
     .expect("thesis table");
     write("rft.toml", &rft);
-    let path = write("with_rft.toml", "[ground]\nrft_coefficients = \"rft.toml\"\n");
+    let path = write(
+        "with_rft.toml",
+        "[ground]\nrft_coefficients = \"rft.toml\"\n",
+    );
     let c = load(&path, &[]).expect("valid");
     let k = c.planner_ground().expect("ground").stiffness_n_per_m;
     // alpha_z(0, pi/2) = 0.2962 N/cm^3 over 25 cm^2.

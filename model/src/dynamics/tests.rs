@@ -1,7 +1,12 @@
 use super::*;
 
 fn thesis() -> (HopperParams, GroundSpring) {
-    (HopperParams::default(), GroundSpring { stiffness_n_per_m: 625.0 })
+    (
+        HopperParams::default(),
+        GroundSpring {
+            stiffness_n_per_m: 625.0,
+        },
+    )
 }
 
 fn run(state: &mut HopperState, u: f64, dt: f64, steps: usize) -> Vec<StepReport> {
@@ -40,7 +45,7 @@ fn touchdown_is_located_inside_the_step() {
         foot_velocity_mps: -1.0,
     };
     let r = step(&mut s, &p, &g, 0.0, 0.002).expect("step");
-    let expected = (1.0 - (1.0 - 2.0 * 9.81 * 0.001f64).sqrt()) / 9.81;
+    let expected = ((1.0 + 2.0 * 9.81 * 0.001f64).sqrt() - 1.0) / 9.81;
     let at = r.touchdown_offset_s.expect("touchdown");
     assert!((at - expected).abs() < 1e-12, "{at} vs {expected}");
     assert_eq!(r.phase, GroundPhase::Yielding);
@@ -57,7 +62,11 @@ fn a_free_foot_yields_to_the_harmonic_depth_then_rests() {
     let omega = (625.0f64 / m).sqrt();
     let p_eq = -m * 9.81 / 625.0;
     let depth = p_eq - (p_eq * p_eq + (v0 / omega).powi(2)).sqrt();
-    assert!((s.foot_height_m - depth).abs() < 1e-12, "{} vs {depth}", s.foot_height_m);
+    assert!(
+        (s.foot_height_m - depth).abs() < 1e-12,
+        "{} vs {depth}",
+        s.foot_height_m
+    );
     assert_eq!(s.foot_velocity_mps, 0.0);
     assert_eq!(reports.last().map(|r| r.phase), Some(GroundPhase::Static));
     // At rest the ground carries the foot's weight.

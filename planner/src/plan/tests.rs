@@ -23,7 +23,13 @@ fn thesis_hop_at_minus_0_2_meets_its_constraints_to_1e_6() {
 fn plans_exist_across_the_thesis_impact_velocities() {
     for v0 in [0.0, -0.5, -1.0, -2.0] {
         let s = plan(v0).solution;
-        assert_eq!(s.status, PlanStatus::Solved, "v0 = {v0}: {} (violation {})", s.solver_message, s.max_violation);
+        assert_eq!(
+            s.status,
+            PlanStatus::Solved,
+            "v0 = {v0}: {} (violation {})",
+            s.solver_message,
+            s.max_violation
+        );
     }
 }
 
