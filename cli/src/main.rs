@@ -48,6 +48,10 @@ enum Cmd {
         /// Include the stance trajectory samples in the JSON.
         #[arg(long)]
         samples: bool,
+        /// Also draw the plan (heights, velocities, motor force; thesis Fig. 4.4)
+        /// to this PNG, with an SVG of the same stem next to it.
+        #[arg(long, value_name = "PATH.png")]
+        plot: Option<PathBuf>,
     },
     /// Benchmarks (figures for docs/PERFORMANCE.md).
     Bench {
@@ -90,8 +94,16 @@ fn main() -> ExitCode {
             overrides,
             json,
             samples,
+            plot,
         } => {
-            match granhop::plan_cmd::print_plan(config.as_deref(), &overrides, v0, json, samples) {
+            match granhop::plan_cmd::print_plan(
+                config.as_deref(),
+                &overrides,
+                v0,
+                json,
+                samples,
+                plot.as_deref(),
+            ) {
                 Ok(true) => Ok(ExitCode::SUCCESS),
                 Ok(false) => Ok(ExitCode::FAILURE),
                 Err(e) => Err(e),

@@ -1,5 +1,6 @@
 //! `granhop plan`: solve one stance plan and print it.
 
+use crate::report;
 use granhop_config::RunConfig;
 use granhop_planner::{plan_for, PlanStatus};
 use serde_json::json;
@@ -8,13 +9,16 @@ use std::time::Instant;
 
 /// Solves a plan for `v0` with the config at `config` (or the defaults) and prints
 /// it, as JSON when `as_json`; the trajectory samples are included with `samples`.
-/// Returns whether a feasible plan was found.
+/// With `plot`, the plan is also drawn there (a `.png`, with an SVG next to it;
+/// see [`report::plot_plan`]), infeasible or not. Returns whether a feasible
+/// plan was found.
 pub fn print_plan(
     config: Option<&Path>,
     overrides: &[String],
     v0: f64,
     as_json: bool,
     samples: bool,
+    plot: Option<&Path>,
 ) -> anyhow::Result<bool> {
     let cfg = match config {
         Some(path) => granhop_config::load(path, overrides)?,
@@ -74,6 +78,20 @@ pub fn print_plan(
             report.max_violation,
             solve_time_s * 1e3
         );
+    }
+    if let Some(png) = plot {
+        report::plot_plan(&planned, png)?;
+        let note = format!(
+            "  plot: {} and {}",
+            png.display(),
+            png.with_extension("svg").display()
+        );
+        // Keep stdout pure JSON.
+        if as_json {
+            eprintln!("{note}");
+        } else {
+            println!("{note}");
+        }
     }
     if !solved {
         eprintln!(

@@ -13,6 +13,7 @@
 mod analysis;
 mod com;
 mod error;
+mod plan_plot;
 mod plot;
 mod table;
 mod write;
@@ -22,6 +23,7 @@ pub use analysis::{
     DEFAULT_CONTROLLER_MODE,
 };
 pub use error::ReportError;
+pub use plan_plot::{plot_plan, PLAN_PLOT_SIZE};
 pub use plot::{plot_com, PLOT_SIZE};
 pub use table::format_hop_table;
 pub use write::{write_hops_csv, write_summary_json, HOPS_CSV_HEADER};
