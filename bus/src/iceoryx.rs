@@ -46,6 +46,7 @@ pub fn qos(topic: Topic) -> Qos {
 pub struct Iceoryx {
     node: Node<ipc::Service>,
     run_id: String,
+    spin: Duration,
 }
 
 impl Iceoryx {
@@ -58,7 +59,14 @@ impl Iceoryx {
         Ok(Self {
             node,
             run_id: run_id.to_owned(),
+            spin: DEFAULT_SPIN,
         })
+    }
+
+    /// Sets how long receives poll before blocking (zero: block at once).
+    pub fn with_spin(mut self, spin: Duration) -> Self {
+        self.spin = spin;
+        self
     }
 
     fn name(&self, topic: Topic) -> Result<ServiceName, BusError> {
@@ -154,9 +162,13 @@ impl<M: BusMessage> Publish<M> for IceoryxPublisher<M> {
     }
 }
 
+/// How long a receive polls before it blocks on the listener, by default.
+pub const DEFAULT_SPIN: Duration = Duration::from_micros(50);
+
 /// An iceoryx2 subscriber with the listener it blocks on.
 pub struct IceoryxSubscriber<M: BusMessage> {
     topic: Topic,
+    spin: Duration,
     subscriber: Subscriber<ipc::Service, M, ()>,
     listener: Listener<ipc::Service>,
 }
@@ -180,7 +192,17 @@ impl<M: BusMessage> Subscribe<M> for IceoryxSubscriber<M> {
     }
 
     fn receive_timeout(&self, timeout: Duration) -> Result<Option<M>, BusError> {
-        let deadline = Instant::now() + timeout;
+        let start = Instant::now();
+        let deadline = start + timeout;
+        // Poll briefly before blocking: in lockstep the answer usually comes within
+        // microseconds, and waking a blocked thread costs tens of them here.
+        let spin_until = start + self.spin.min(timeout);
+        while Instant::now() < spin_until {
+            if let Some(m) = self.try_receive()? {
+                return Ok(Some(m));
+            }
+            std::hint::spin_loop();
+        }
         loop {
             if let Some(m) = self.try_receive()? {
                 return Ok(Some(m));
@@ -237,6 +259,7 @@ impl Transport for Iceoryx {
             .map_err(|e| open_error("listener", &topic.to_string(), e))?;
         Ok(IceoryxSubscriber {
             topic,
+            spin: self.spin,
             subscriber,
             listener,
         })

@@ -138,31 +138,32 @@ fn round_trips<T: Transport, P: Transport>(
 
 /// Lockstep round trip over iceoryx2, beside the in-process channel transport.
 pub fn round_trip(ticks: usize) -> anyhow::Result<()> {
-    let id = format!("bench-rt-{}", std::process::id());
-    let ipc = Iceoryx::new(&id)?;
-    let peer_id = id.clone();
-    let iceoryx = round_trips(
-        &ipc,
-        move || Iceoryx::new(&peer_id).expect("peer node"),
-        ticks,
-    )?;
+    let mut rows = Vec::new();
+    for (name, spin) in [
+        (
+            "iceoryx2, poll 50 µs then block",
+            granhop_bus::iceoryx::DEFAULT_SPIN,
+        ),
+        ("iceoryx2, block at once", Duration::ZERO),
+    ] {
+        let id = format!("bench-rt-{}-{}", std::process::id(), spin.as_micros());
+        let ipc = Iceoryx::new(&id)?.with_spin(spin);
+        let peer = move || Iceoryx::new(&id).expect("peer node").with_spin(spin);
+        rows.push((name, round_trips(&ipc, peer, ticks)?));
+    }
     let local = InProcess::default();
     let peer = local.clone();
     let channel = round_trips(&local, move || peer, ticks)?;
-    println!("state → command round trip, {ticks} ticks, blocking waits:");
-    for (name, p) in [
-        ("iceoryx2 (shared memory)", iceoryx),
-        ("in-process channel (baseline)", channel),
-    ] {
+    rows.push(("in-process channel (baseline)", channel));
+    println!("state → command round trip, {ticks} ticks, two threads with their own bus nodes:");
+    for (name, p) in &rows {
         println!(
-            "  {name:<30} p50 {:>7.1} µs  p90 {:>7.1} µs  p99 {:>7.1} µs",
-            p.p50_us, p.p90_us, p.p99_us
+            "  {name:<34} p50 {:>7.1} µs  p90 {:>7.1} µs  p99 {:>7.1} µs  (p50 {:.2}× baseline)",
+            p.p50_us,
+            p.p90_us,
+            p.p99_us,
+            p.p50_us / channel.p50_us
         );
     }
-    println!(
-        "  ratio iceoryx2/channel p50 {:.2}, p99 {:.2}",
-        iceoryx.p50_us / channel.p50_us,
-        iceoryx.p99_us / channel.p99_us
-    );
     Ok(())
 }
