@@ -7,6 +7,45 @@ use common::{config, out_dir, python_read};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// Starts a 1000-hop run and waits until it is hopping (processes started, the
+/// recording past its first flush); returns the launcher, the output folder and
+/// the process ids.
+// The caller waits on the returned child; a panic here fails the test anyway.
+#[allow(clippy::zombie_processes)]
+fn start_long_run(
+    name: &str,
+    stderr: Stdio,
+) -> (std::process::Child, std::path::PathBuf, serde_json::Value) {
+    let out = out_dir(name);
+    let cfg = config("five_hops_rft.toml");
+    let mut launcher = Command::new(env!("CARGO_BIN_EXE_granhop"))
+        .args([
+            "run",
+            cfg.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ])
+        .args(["--set", "run.hops=1000"])
+        .stdout(Stdio::null())
+        .stderr(stderr)
+        .spawn()
+        .expect("start granhop run");
+    let give_up = Instant::now() + Duration::from_secs(60);
+    loop {
+        if Instant::now() >= give_up {
+            let _ = launcher.kill();
+            let _ = launcher.wait();
+            panic!("the run never started");
+        }
+        let grown = std::fs::metadata(out.join("run.mcap")).is_ok_and(|m| m.len() > 20_000);
+        if let (Ok(text), true) = (std::fs::read_to_string(out.join("processes.json")), grown) {
+            let pids = serde_json::from_str(&text).expect("pids json");
+            return (launcher, out, pids);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 /// Starts a long run, waits until it is hopping, SIGKILLs `victim`, and returns
 /// the launcher's exit status, its stderr, the time from kill to exit, and the
 /// Python reader's view of the recording.
@@ -18,32 +57,8 @@ fn kill_mid_run(
     Duration,
     serde_json::Value,
 ) {
-    let out = out_dir(&format!("kill-{victim}"));
-    let cfg = config("five_hops_rft.toml");
-    let mut launcher = Command::new(env!("CARGO_BIN_EXE_granhop"))
-        .args([
-            "run",
-            cfg.to_str().expect("utf-8"),
-            "--out",
-            out.to_str().expect("utf-8"),
-        ])
-        .args(["--set", "run.hops=1000"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start granhop run");
-    // Hopping: processes started and the recording has grown past its first flush.
-    let give_up = Instant::now() + Duration::from_secs(60);
-    let pid = loop {
-        assert!(Instant::now() < give_up, "the run never started");
-        let pids = std::fs::read_to_string(out.join("processes.json")).ok();
-        let grown = std::fs::metadata(out.join("run.mcap")).is_ok_and(|m| m.len() > 20_000);
-        if let (Some(pids), true) = (pids, grown) {
-            let pids: serde_json::Value = serde_json::from_str(&pids).expect("pids json");
-            break pids[victim].as_i64().expect("pid") as libc::pid_t;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let (mut launcher, out, pids) = start_long_run(&format!("kill-{victim}"), Stdio::piped());
+    let pid = pids[victim].as_i64().expect("pid") as libc::pid_t;
     // SAFETY: kill(2) on the pid of a child of the launcher that is still running.
     #[allow(unsafe_code)]
     let killed = unsafe { libc::kill(pid, libc::SIGKILL) };
@@ -96,29 +111,7 @@ fn killed_sim_stops_the_run_and_leaves_a_readable_recording() {
 
 #[test]
 fn ctrl_c_stops_every_process_and_closes_the_recording() {
-    let out = out_dir("ctrl-c");
-    let cfg = config("five_hops_rft.toml");
-    let mut launcher = Command::new(env!("CARGO_BIN_EXE_granhop"))
-        .args([
-            "run",
-            cfg.to_str().expect("utf-8"),
-            "--out",
-            out.to_str().expect("utf-8"),
-        ])
-        .args(["--set", "run.hops=1000"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start granhop run");
-    let give_up = Instant::now() + Duration::from_secs(60);
-    let pids: serde_json::Value = loop {
-        assert!(Instant::now() < give_up, "the run never started");
-        let grown = std::fs::metadata(out.join("run.mcap")).is_ok_and(|m| m.len() > 20_000);
-        if let (Ok(text), true) = (std::fs::read_to_string(out.join("processes.json")), grown) {
-            break serde_json::from_str(&text).expect("pids json");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let (mut launcher, out, pids) = start_long_run("ctrl-c", Stdio::null());
     let launcher_pid = libc::pid_t::try_from(launcher.id()).expect("pid");
     // SAFETY: kill(2) on our own running child.
     #[allow(unsafe_code)]

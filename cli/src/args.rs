@@ -37,7 +37,7 @@ pub fn init_logging(process: &str) {
 }
 
 /// Loads the config, printing a refusal and giving exit code 2 on error.
-pub fn load_config(args: &ProcessArgs) -> Result<RunConfig, ExitCode> {
+fn load_config(args: &ProcessArgs) -> Result<RunConfig, ExitCode> {
     granhop_config::load(&args.config, &args.overrides).map_err(|e: ConfigError| {
         eprintln!("error: {e}");
         ExitCode::from(EXIT_CONFIG)
@@ -45,7 +45,7 @@ pub fn load_config(args: &ProcessArgs) -> Result<RunConfig, ExitCode> {
 }
 
 /// Runs a process body, turning its error into exit code 1 with a message.
-pub fn exit_with(process: &str, result: anyhow::Result<()>) -> ExitCode {
+fn exit_with(process: &str, result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -53,4 +53,24 @@ pub fn exit_with(process: &str, result: anyhow::Result<()>) -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The whole life of a process binary: logging, config (exit 2 if refused), an
+/// iceoryx2 node on the run id, then `body`; its error becomes exit code 1.
+pub fn run_process(
+    name: &str,
+    args: &ProcessArgs,
+    body: impl FnOnce(&granhop_bus::iceoryx::Iceoryx, &RunConfig) -> anyhow::Result<()>,
+) -> ExitCode {
+    init_logging(name);
+    let cfg = match load_config(args) {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    exit_with(
+        name,
+        granhop_bus::iceoryx::Iceoryx::new(&args.run_id)
+            .map_err(Into::into)
+            .and_then(|bus| body(&bus, &cfg)),
+    )
 }

@@ -1,8 +1,7 @@
 //! The planner process: answers plan requests.
 
 use clap::Parser;
-use granhop::args::{exit_with, init_logging, load_config, ProcessArgs};
-use granhop_bus::iceoryx::Iceoryx;
+use granhop::args::{run_process, ProcessArgs};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -14,15 +13,5 @@ struct Cli {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    init_logging("planner");
-    let cfg = match load_config(&cli.process) {
-        Ok(c) => c,
-        Err(code) => return code,
-    };
-    exit_with(
-        "planner",
-        Iceoryx::new(&cli.process.run_id)
-            .map_err(Into::into)
-            .and_then(|bus| granhop_planner::process::run(&bus, &cfg)),
-    )
+    run_process("planner", &cli.process, granhop_planner::process::run)
 }

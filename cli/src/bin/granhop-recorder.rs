@@ -1,8 +1,7 @@
 //! The recorder process: every topic into one MCAP file.
 
 use clap::Parser;
-use granhop::args::{exit_with, init_logging, load_config, ProcessArgs};
-use granhop_bus::iceoryx::Iceoryx;
+use granhop::args::{run_process, ProcessArgs};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -18,18 +17,11 @@ struct Cli {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    init_logging("recorder");
-    let cfg = match load_config(&cli.process) {
-        Ok(c) => c,
-        Err(code) => return code,
-    };
-    let resolved = toml::to_string(&cfg).unwrap_or_default();
-    exit_with(
-        "recorder",
-        Iceoryx::new(&cli.process.run_id).map_err(Into::into).and_then(|bus| {
-            let summary = granhop_recorder::process::run(&bus, &cfg, &resolved, &cli.process.run_id, &cli.out)?;
-            tracing::info!(path = %summary.path.display(), total = summary.counts.total(), "recording closed");
-            Ok(())
-        }),
-    )
+    let run_id = cli.process.run_id.clone();
+    run_process("recorder", &cli.process, |bus, cfg| {
+        let resolved = toml::to_string(cfg)?;
+        let summary = granhop_recorder::process::run(bus, cfg, &resolved, &run_id, &cli.out)?;
+        tracing::info!(path = %summary.path.display(), total = summary.counts.total(), "recording closed");
+        Ok(())
+    })
 }

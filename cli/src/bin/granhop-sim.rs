@@ -1,8 +1,7 @@
 //! The sim process: the world, in lockstep with the controller.
 
 use clap::Parser;
-use granhop::args::{exit_with, init_logging, load_config, ProcessArgs};
-use granhop_bus::iceoryx::Iceoryx;
+use granhop::args::{run_process, ProcessArgs};
 use granhop_sim::process::{run, Peers};
 use std::process::ExitCode;
 
@@ -18,29 +17,16 @@ struct Cli {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    init_logging("sim");
-    let cfg = match load_config(&cli.process) {
-        Ok(c) => c,
-        Err(code) => return code,
+    let peers = Peers {
+        recorder: cli.wait_for_recorder,
     };
-    exit_with(
-        "sim",
-        Iceoryx::new(&cli.process.run_id)
-            .map_err(Into::into)
-            .and_then(|bus| {
-                let outcome = run(
-                    &bus,
-                    &cfg,
-                    Peers {
-                        recorder: cli.wait_for_recorder,
-                    },
-                )?;
-                tracing::info!(
-                    ticks = outcome.ticks,
-                    status = outcome.run_status,
-                    "sim done"
-                );
-                Ok(())
-            }),
-    )
+    run_process("sim", &cli.process, |bus, cfg| {
+        let outcome = run(bus, cfg, peers)?;
+        tracing::info!(
+            ticks = outcome.ticks,
+            status = outcome.run_status,
+            "sim done"
+        );
+        Ok(())
+    })
 }

@@ -5,7 +5,7 @@
 //! written as PNG and as SVG.
 
 use super::error::ReportError;
-use super::plot::{register_font, FAMILY};
+use super::plot::{register_font, write_png_and_svg, Figure, FAMILY};
 use granhop_model::HopperState;
 use granhop_planner::{PlanStatus, Planned};
 use plotters::coord::Shift;
@@ -89,16 +89,13 @@ pub fn plot_plan(planned: &Planned, png: &Path) -> Result<(), ReportError> {
     }
     register_font().map_err(|d| plot_error(png, d))?;
     let data = plan_plot_data(planned);
-    let root = BitMapBackend::new(png, PLAN_PLOT_SIZE).into_drawing_area();
-    draw(&root, &data).map_err(|d| plot_error(png, d))?;
-    root.present().map_err(|e| plot_error(png, e.to_string()))?;
-    drop(root);
-    let svg = png.with_extension("svg");
-    let root = SVGBackend::new(&svg, PLAN_PLOT_SIZE).into_drawing_area();
-    draw(&root, &data).map_err(|d| plot_error(&svg, d))?;
-    root.present()
-        .map_err(|e| plot_error(&svg, e.to_string()))?;
-    Ok(())
+    write_png_and_svg(&data, png, PLAN_PLOT_SIZE)
+}
+
+impl Figure for PlanPlot {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw(root, self)
+    }
 }
 
 /// The lines of the three panels, from the plan.

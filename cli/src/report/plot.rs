@@ -85,16 +85,40 @@ pub fn plot_com(
         hop_ends: analysis.hops.iter().map(|h| h.end_s).collect(),
         time: start..end,
     };
-    let root = BitMapBackend::new(png, PLOT_SIZE).into_drawing_area();
-    draw(&root, &data).map_err(|d| plot_error(png, d))?;
+    write_png_and_svg(&data, png, PLOT_SIZE)
+}
+
+/// A picture that can be drawn on any plotters backend.
+pub(crate) trait Figure {
+    /// Draws the whole picture on `root`.
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+impl Figure for PlotData {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw(root, self)
+    }
+}
+
+/// Writes `figure` as a PNG of `size` pixels at `png` and as an SVG beside it
+/// (same stem, `.svg`).
+pub(crate) fn write_png_and_svg(
+    figure: &impl Figure,
+    png: &Path,
+    size: (u32, u32),
+) -> Result<(), ReportError> {
+    let plot_error = |path: &Path, detail: String| ReportError::Plot {
+        path: path.to_owned(),
+        detail,
+    };
+    let root = BitMapBackend::new(png, size).into_drawing_area();
+    figure.draw_on(&root).map_err(|d| plot_error(png, d))?;
     root.present().map_err(|e| plot_error(png, e.to_string()))?;
     drop(root);
     let svg = png.with_extension("svg");
-    let root = SVGBackend::new(&svg, PLOT_SIZE).into_drawing_area();
-    draw(&root, &data).map_err(|d| plot_error(&svg, d))?;
-    root.present()
-        .map_err(|e| plot_error(&svg, e.to_string()))?;
-    Ok(())
+    let root = SVGBackend::new(&svg, size).into_drawing_area();
+    figure.draw_on(&root).map_err(|d| plot_error(&svg, d))?;
+    root.present().map_err(|e| plot_error(&svg, e.to_string()))
 }
 
 /// Which quantity a panel shows.

@@ -9,8 +9,9 @@ fn write(name: &str, text: &str) -> PathBuf {
     path
 }
 
-fn error_of(text: &str) -> String {
-    let path = write("case.toml", text);
+/// Each test writes its own file: tests run in parallel.
+fn error_of(name: &str, text: &str) -> String {
+    let path = write(&format!("{name}.toml"), text);
     load(&path, &[]).expect_err("must be refused").to_string()
 }
 
@@ -24,25 +25,25 @@ fn defaults_are_valid_and_give_the_thesis_ground() {
 
 #[test]
 fn unknown_key_is_named() {
-    let e = error_of("[robot]\nbody_mas_kg = 1.0\n");
+    let e = error_of("case2", "[robot]\nbody_mas_kg = 1.0\n");
     assert!(e.contains("body_mas_kg"), "{e}");
 }
 
 #[test]
 fn negative_mass_is_named_with_its_value() {
-    let e = error_of("[robot]\nbody_mass_kg = -1.25\n");
+    let e = error_of("case3", "[robot]\nbody_mass_kg = -1.25\n");
     assert!(e.contains("robot.body_mass_kg = -1.25"), "{e}");
 }
 
 #[test]
 fn positive_impact_velocity_is_refused() {
-    let e = error_of("[hop]\nimpact_velocity_mps = 0.5\n");
+    let e = error_of("case4", "[hop]\nimpact_velocity_mps = 0.5\n");
     assert!(e.contains("hop.impact_velocity_mps = 0.5"), "{e}");
 }
 
 #[test]
 fn control_period_must_be_a_multiple_of_the_physics_step() {
-    let e = error_of("[timing]\nphysics_dt_s = 0.0003\n");
+    let e = error_of("case5", "[timing]\nphysics_dt_s = 0.0003\n");
     assert!(
         e.contains("timing.physics_dt_s = 0.0003") && e.contains("multiple"),
         "{e}"
