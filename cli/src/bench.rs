@@ -48,7 +48,12 @@ pub fn planner(v0: f64, runs: usize) -> anyhow::Result<()> {
     let mut sims = Vec::with_capacity(runs * 10);
     for _ in 0..runs * 10 {
         let t = Instant::now();
-        let _ = std::hint::black_box(planned.formulation.model.simulate(std::hint::black_box(&u)));
+        let _ = std::hint::black_box(
+            planned
+                .formulation
+                .model
+                .simulate(std::hint::black_box(&u), None),
+        );
         sims.push(t.elapsed());
     }
     let solve = percentiles(solves);

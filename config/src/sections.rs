@@ -138,7 +138,7 @@ impl Default for PlannerSection {
             rest_margin_s: 0.03,
             stroke_margin_m: 0.02,
             holding_force_margin: 0.2,
-            constraint_samples: 61,
+            constraint_samples: 31,
             constraint_tolerance: 1e-9,
             max_evaluations: 2000,
         }

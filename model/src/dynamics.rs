@@ -100,6 +100,51 @@ pub fn step(
     u: f64,
     dt: f64,
 ) -> Result<StepReport, StepError> {
+    let mut none = Tangent::<0>::default();
+    step_with_tangent(state, &mut none, &[], p, ground, u, dt).map(|(report, _)| report)
+}
+
+/// Derivatives of a state with respect to `N` parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tangent<const N: usize> {
+    /// `∂q_b/∂θ`.
+    pub body_height: [f64; N],
+    /// `∂q_f/∂θ`.
+    pub foot_height: [f64; N],
+    /// `∂q̇_b/∂θ`.
+    pub body_velocity: [f64; N],
+    /// `∂q̇_f/∂θ`.
+    pub foot_velocity: [f64; N],
+}
+
+impl<const N: usize> Default for Tangent<N> {
+    fn default() -> Self {
+        Self {
+            body_height: [0.0; N],
+            foot_height: [0.0; N],
+            body_velocity: [0.0; N],
+            foot_velocity: [0.0; N],
+        }
+    }
+}
+
+/// [`step`], also carrying the derivatives of the state with respect to `N`
+/// parameters through the step (forward sensitivities: exact for the closed-form
+/// phases, with the saltation jump at each located phase switch), given the
+/// derivatives `du` of the force. Returns, with the report, the derivatives of
+/// `rest_offset_s` when the foot came to rest in the step.
+#[allow(clippy::too_many_arguments)]
+// The index walks the parallel component arrays of one tangent.
+#[allow(clippy::needless_range_loop)]
+pub fn step_with_tangent<const N: usize>(
+    state: &mut HopperState,
+    tangent: &mut Tangent<N>,
+    du: &[f64; N],
+    p: &HopperParams,
+    ground: &GroundSpring,
+    u: f64,
+    dt: f64,
+) -> Result<(StepReport, Option<[f64; N]>), StepError> {
     if !state.is_finite() || !u.is_finite() {
         return Err(StepError::NonFinite(*state, u));
     }
@@ -107,6 +152,7 @@ pub fn step(
     let mut impulse = 0.0;
     let mut touchdown_offset_s = None;
     let mut rest_offset_s = None;
+    let mut rest_tangent = None;
     let mut phase_switches = 0;
     let mut phase = GroundPhase::classify(state, p, ground, u);
     loop {
@@ -114,14 +160,18 @@ pub fn step(
         let segment = Segment::new(*state, phase, p, ground, u);
         let event = segment.next_event().filter(|&t| t < remaining);
         let h = event.unwrap_or(remaining);
-        if let Some((at, spacing)) = segment.stroke_violation(h, p) {
+        let (end, segment_impulse) = segment.advance(h);
+        if let Some((at, spacing)) = segment.stroke_violation(h, &end, p) {
             return Err(StepError::StrokeLimit {
                 at_s: elapsed + at,
                 spacing_m: spacing,
             });
         }
-        impulse += segment.ground_impulse(h);
-        *state = segment.at(h);
+        impulse += segment_impulse;
+        if N > 0 {
+            *tangent = segment.propagate(tangent, du, h);
+        }
+        *state = end;
         elapsed += h;
         if event.is_none() {
             break;
@@ -131,23 +181,34 @@ pub fn step(
             return Err(StepError::TooManySwitches);
         }
         let was_above = segment.start.foot_height_m > 0.0;
+        let before = segment.foot_rate(state);
+        let event_dt = (N > 0).then(|| segment.event_time_tangent(state, tangent));
         segment.snap_event(state);
         let next = GroundPhase::classify(state, p, ground, u);
+        if let Some(dt_e) = event_dt {
+            let after = Segment::new(*state, next, p, ground, u).foot_rate(state);
+            for i in 0..N {
+                tangent.foot_height[i] += (before.0 - after.0) * dt_e[i];
+                tangent.foot_velocity[i] += (before.1 - after.1) * dt_e[i];
+            }
+        }
         if was_above && next == GroundPhase::Yielding {
             touchdown_offset_s = Some(elapsed);
         }
         if phase == GroundPhase::Yielding && next == GroundPhase::Static {
             rest_offset_s = Some(elapsed);
+            rest_tangent = event_dt;
         }
         phase = next;
     }
-    Ok(StepReport {
+    let report = StepReport {
         phase: GroundPhase::classify(state, p, ground, u),
         mean_ground_force_n: if dt > 0.0 { impulse / dt } else { 0.0 },
         touchdown_offset_s,
         rest_offset_s,
         phase_switches,
-    })
+    };
+    Ok((report, rest_tangent))
 }
 
 /// How long until a foot in the bed comes to rest if `u` stays constant: 0 if it
@@ -167,6 +228,34 @@ pub fn time_to_rest(
     }
 }
 
+/// Derivatives of [`time_to_rest`] for a yielding foot, given the state's
+/// tangent and the force's; `None` unless the foot is yielding.
+pub fn time_to_rest_tangent<const N: usize>(
+    state: &HopperState,
+    tangent: &Tangent<N>,
+    du: &[f64; N],
+    p: &HopperParams,
+    ground: &GroundSpring,
+    u: f64,
+) -> Option<[f64; N]> {
+    if GroundPhase::classify(state, p, ground, u) != GroundPhase::Yielding {
+        return None;
+    }
+    let seg = Segment::new(*state, GroundPhase::Yielding, p, ground, u);
+    // t = (atan2(B, A) + π)/ω with A = q − P, B = v/ω, P = −(u + m_f g)/k.
+    let (a, b) = (seg.cos_amp, seg.sin_amp);
+    let r2 = a * a + b * b;
+    let mut out = [0.0; N];
+    if r2 > 0.0 {
+        for (i, o) in out.iter_mut().enumerate() {
+            let da = tangent.foot_height[i] + du[i] / seg.stiffness;
+            let db = tangent.foot_velocity[i] / seg.omega;
+            *o = (a * db - b * da) / r2 / seg.omega;
+        }
+    }
+    Some(out)
+}
+
 /// A stretch of time with one ground phase and constant force: closed-form motion.
 struct Segment {
     start: HopperState,
@@ -182,6 +271,8 @@ struct Segment {
     /// Static: the ground force holding the foot.
     holding_force: f64,
     stiffness: f64,
+    /// `(m_b, m_f)`.
+    masses: (f64, f64),
 }
 
 impl Segment {
@@ -211,7 +302,34 @@ impl Segment {
             },
             holding_force,
             stiffness: k,
+            masses: (p.body_mass_kg, p.foot_mass_kg),
         }
+    }
+
+    /// State after `t` seconds and the ground impulse over them (N·s), from one
+    /// evaluation of the trigonometric terms.
+    fn advance(&self, t: f64) -> (HopperState, f64) {
+        if self.phase != GroundPhase::Yielding {
+            let impulse = if self.phase == GroundPhase::Static {
+                self.holding_force * t
+            } else {
+                0.0
+            };
+            return (self.at(t), impulse);
+        }
+        let (sin, cos) = (self.omega * t).sin_cos();
+        let s = &self.start;
+        let (body_height_m, body_velocity_mps) =
+            ballistic(s.body_height_m, s.body_velocity_mps, self.body_accel, t);
+        let state = HopperState {
+            body_height_m,
+            foot_height_m: self.equilibrium + self.cos_amp * cos + self.sin_amp * sin,
+            body_velocity_mps,
+            foot_velocity_mps: self.omega * (-self.cos_amp * sin + self.sin_amp * cos),
+        };
+        let integral_q =
+            self.equilibrium * t + (self.cos_amp * sin + self.sin_amp * (1.0 - cos)) / self.omega;
+        (state, -self.stiffness * integral_q)
     }
 
     /// State after `t` seconds in this segment.
@@ -264,6 +382,87 @@ impl Segment {
         }
     }
 
+    /// `(q̇_f, q̈_f)` of the foot at `at` in this phase.
+    fn foot_rate(&self, at: &HopperState) -> (f64, f64) {
+        match self.phase {
+            GroundPhase::Flight => (at.foot_velocity_mps, self.foot_accel),
+            GroundPhase::Yielding => (
+                at.foot_velocity_mps,
+                -self.omega * self.omega * (at.foot_height_m - self.equilibrium),
+            ),
+            GroundPhase::Static => (0.0, 0.0),
+        }
+    }
+
+    /// Derivatives of the event time from the tangent at the event (`at`): the
+    /// foot's velocity reaching zero, or its height reaching the surface.
+    fn event_time_tangent<const N: usize>(&self, at: &HopperState, t: &Tangent<N>) -> [f64; N] {
+        let (v, a) = self.foot_rate(at);
+        let surface = self.phase == GroundPhase::Flight
+            && self.start.foot_velocity_mps <= 0.0
+            && self.start.foot_height_m > 0.0
+            && at.foot_height_m.abs() < 1e-12;
+        let mut out = [0.0; N];
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = if surface && v != 0.0 {
+                -t.foot_height[i] / v
+            } else if a != 0.0 {
+                -t.foot_velocity[i] / a
+            } else {
+                0.0
+            };
+        }
+        out
+    }
+
+    /// The tangent after `t` seconds of this segment (start tangent `t0`, force
+    /// derivatives `du`).
+    // The index walks the parallel component arrays of one tangent.
+    #[allow(clippy::needless_range_loop)]
+    fn propagate<const N: usize>(&self, t0: &Tangent<N>, du: &[f64; N], t: f64) -> Tangent<N> {
+        let mut out = *t0;
+        let inv_mb = 1.0 / self.body_mass();
+        for i in 0..N {
+            out.body_height[i] =
+                t0.body_height[i] + t * t0.body_velocity[i] + 0.5 * t * t * inv_mb * du[i];
+            out.body_velocity[i] = t0.body_velocity[i] + t * inv_mb * du[i];
+        }
+        match self.phase {
+            GroundPhase::Flight => {
+                let inv_mf = 1.0 / self.foot_mass();
+                for i in 0..N {
+                    out.foot_height[i] =
+                        t0.foot_height[i] + t * t0.foot_velocity[i] - 0.5 * t * t * inv_mf * du[i];
+                    out.foot_velocity[i] = t0.foot_velocity[i] - t * inv_mf * du[i];
+                }
+            }
+            GroundPhase::Yielding => {
+                let (sin, cos) = (self.omega * t).sin_cos();
+                let w = self.omega;
+                let k = self.stiffness;
+                for i in 0..N {
+                    let (q, v) = (t0.foot_height[i], t0.foot_velocity[i]);
+                    out.foot_height[i] = cos * q + sin / w * v - (1.0 - cos) / k * du[i];
+                    out.foot_velocity[i] = -w * sin * q + cos * v - w * sin / k * du[i];
+                }
+            }
+            GroundPhase::Static => {
+                for i in 0..N {
+                    out.foot_velocity[i] = 0.0;
+                }
+            }
+        }
+        out
+    }
+
+    fn body_mass(&self) -> f64 {
+        self.masses.0
+    }
+
+    fn foot_mass(&self) -> f64 {
+        self.masses.1
+    }
+
     /// Puts exact values on the quantity that defines the event just reached.
     fn snap_event(&self, state: &mut HopperState) {
         match self.phase {
@@ -276,30 +475,15 @@ impl Segment {
         }
     }
 
-    /// Ground impulse on the foot over the first `t` seconds, in N·s.
-    fn ground_impulse(&self, t: f64) -> f64 {
-        match self.phase {
-            GroundPhase::Flight => 0.0,
-            GroundPhase::Yielding => {
-                let (sin, cos) = (self.omega * t).sin_cos();
-                let integral_q = self.equilibrium * t
-                    + (self.cos_amp * sin + self.sin_amp * (1.0 - cos)) / self.omega;
-                -self.stiffness * integral_q
-            }
-            GroundPhase::Static => self.holding_force * t,
-        }
-    }
-
     /// First time in `[0, h]` at which the spacing leaves the stroke range, with the
-    /// spacing there, located by bisection (the spacing is smooth within a segment).
-    fn stroke_violation(&self, h: f64, p: &HopperParams) -> Option<(f64, f64)> {
-        let outside = |t: f64| {
-            let s = self.at(t).spacing_m();
-            s <= p.stroke_min_m || s >= p.stroke_max_m
-        };
-        if !outside(h) {
+    /// spacing there, located by bisection (the spacing is smooth within a segment);
+    /// `end` is the state at `h`.
+    fn stroke_violation(&self, h: f64, end: &HopperState, p: &HopperParams) -> Option<(f64, f64)> {
+        let out_of_stroke = |s: f64| s <= p.stroke_min_m || s >= p.stroke_max_m;
+        if !out_of_stroke(end.spacing_m()) {
             return None;
         }
+        let outside = |t: f64| out_of_stroke(self.at(t).spacing_m());
         let (mut lo, mut hi) = (0.0, h);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);

@@ -10,7 +10,10 @@ pub mod hopper;
 pub mod poly;
 pub mod rft;
 
-pub use dynamics::{step, time_to_rest, GroundPhase, StepError, StepReport};
+pub use dynamics::{
+    step, step_with_tangent, time_to_rest, time_to_rest_tangent, GroundPhase, StepError,
+    StepReport, Tangent,
+};
 pub use hopper::{GroundSpring, HopperParams, HopperState};
 pub use poly::Polynomial;
 pub use rft::{RftError, RftModel};

@@ -7,7 +7,7 @@
 //! `x[5]` (if `D` is optimised): `D / L`; next (if `a_f` is optimised): `a_f / A`.
 
 use crate::lift_off::LiftOff;
-use crate::stance::{StanceModel, StanceTrajectory};
+use crate::stance::{StanceModel, StanceTrajectory, FORCE_PARAMETERS};
 use granhop_config::PlannerSection;
 use granhop_model::{GroundPhase, Polynomial};
 
@@ -57,7 +57,19 @@ pub struct Formulation {
     samples: Vec<f64>,
     /// `∫_0^1 B_i(s) B_j(s) ds` of the Bernstein basis.
     gram: [[f64; 5]; 5],
+    /// `∂ū_k/∂x_i`: the tick means of each (scaled) basis polynomial.
+    force_tangents: Vec<[f64; FORCE_PARAMETERS]>,
+    /// Samples inside the final rest, where the holding headroom applies.
+    holding_samples: Vec<f64>,
+    /// SI scale of each inequality row (N, m or s), in row order: the largest and
+    /// the smallest tick force against the limits; the same per polynomial sample;
+    /// per sample stroke min and max;
+    /// per final-rest sample holding headroom; lift-off force; rest time.
+    row_scales: Vec<f64>,
 }
+
+/// Difference step for the explicit (closed-form) dependence on `x`.
+const EXPLICIT_STEP: f64 = 1e-7;
 
 impl Formulation {
     /// The problem for `model` with `settings`.
@@ -73,14 +85,47 @@ impl Formulation {
                 *g = binomial(4, i) * binomial(4, j) / (9.0 * binomial(8, i + j));
             }
         }
-        Self {
+        let mut f = Self {
             force_scale: model.params.total_mass_kg() * model.params.gravity_mps2,
             stroke,
             model,
             settings,
             samples,
             gram,
-        }
+            force_tangents: Vec::new(),
+            holding_samples: Vec::new(),
+            row_scales: Vec::new(),
+        };
+        let rest_from = 1.0 - f.settings.rest_margin_s / f.model.stance_duration_s;
+        f.holding_samples = f
+            .samples
+            .iter()
+            .copied()
+            .filter(|&s| s >= rest_from)
+            .collect();
+        let (force, n) = (f.force_scale, f.samples.len());
+        f.row_scales = [
+            vec![force; 2 + 2 * n],
+            vec![LENGTH_SCALE_M; 2 * n],
+            vec![force; f.holding_samples.len() + 1],
+            vec![f.model.stance_duration_s],
+        ]
+        .concat();
+        let basis: Vec<Polynomial<5>> = (0..FORCE_PARAMETERS)
+            .map(|i| {
+                let mut unit = vec![0.0; f.dimension()];
+                unit[i] = 1.0;
+                f.decode(&unit).u
+            })
+            .collect();
+        let tick = f.model.tick_s;
+        f.force_tangents = (0..f.model.ticks())
+            .map(|k| {
+                let t0 = k as f64 * tick;
+                std::array::from_fn(|i| basis[i].mean(t0, t0 + tick))
+            })
+            .collect();
+        f
     }
 
     /// Number of decision variables.
@@ -91,7 +136,7 @@ impl Formulation {
 
     /// Number of inequality constraints.
     pub fn inequality_count(&self) -> usize {
-        6 * self.samples.len() + 2
+        self.row_scales.len()
     }
 
     /// Force scale `F`, N.
@@ -209,45 +254,129 @@ impl Formulation {
 
     /// Simulates the stance of `x` and evaluates every constraint.
     pub fn constraints(&self, x: &[f64]) -> (ConstraintValues, Option<StanceTrajectory>) {
+        match self.model.simulate(&self.decode(x).u, None) {
+            Ok(trajectory) => (self.assemble(x, &trajectory), Some(trajectory)),
+            Err(_) => (self.unsimulable(), None),
+        }
+    }
+
+    /// Every constraint reported violated (a stance that cannot be simulated:
+    /// non-finite or Zeno).
+    fn unsimulable(&self) -> ConstraintValues {
+        ConstraintValues {
+            equality: [1e3; 3],
+            inequality: vec![1e3; self.inequality_count()],
+        }
+    }
+
+    /// The constraint values and their Jacobians (row-major, `dimension()`
+    /// columns), from one simulation: the explicit dependence on `x` by
+    /// differences with the trajectory held (cheap, closed forms), the dependence
+    /// through the trajectory from its exact sensitivities.
+    pub fn jacobian(&self, x: &[f64]) -> (ConstraintValues, Vec<f64>, Vec<f64>) {
+        let n = self.dimension();
+        let (m_eq, m_in) = (3, self.inequality_count());
+        let (mut jac_eq, mut jac_in) = (vec![0.0; m_eq * n], vec![0.0; m_in * n]);
+        let Ok(trajectory) = self
+            .model
+            .simulate(&self.decode(x).u, Some(&self.force_tangents))
+        else {
+            return (self.unsimulable(), jac_eq, jac_in);
+        };
+        let base = self.assemble(x, &trajectory);
+        let mut probe = x.to_vec();
+        for j in 0..n {
+            probe[j] = x[j] + EXPLICIT_STEP;
+            let v = self.assemble(&probe, &trajectory);
+            probe[j] = x[j];
+            for r in 0..m_eq {
+                jac_eq[r * n + j] = (v.equality[r] - base.equality[r]) / EXPLICIT_STEP;
+            }
+            for r in 0..m_in {
+                jac_in[r * n + j] = (v.inequality[r] - base.inequality[r]) / EXPLICIT_STEP;
+            }
+        }
+        let t_s = self.model.stance_duration_s;
+        let samples = self.samples.len();
+        let end = trajectory.tangents.last().copied().unwrap_or_default();
+        let extreme = |better: fn(f64, f64) -> bool| {
+            let forces = trajectory.forces_n.iter().enumerate();
+            forces.fold(None, |best: Option<(usize, f64)>, (k, &u)| match best {
+                Some((_, b)) if !better(u, b) => best,
+                _ => Some((k, u)),
+            })
+        };
+        let (k_max, k_min) = (extreme(|a, b| a > b), extreme(|a, b| a < b));
+        for j in 0..5 {
+            jac_eq[j] += end.foot_height[j] / LENGTH_SCALE_M;
+            jac_eq[n + j] += end.body_height[j] / LENGTH_SCALE_M;
+            jac_eq[2 * n + j] += end.body_velocity[j] / VELOCITY_SCALE_MPS;
+            for (m, &s) in self.samples.iter().enumerate() {
+                let t = &trajectory.tangents[self.sample_tick(s)];
+                let spacing = (t.body_height[j] - t.foot_height[j]) / LENGTH_SCALE_M;
+                let row = 2 + 2 * samples + 2 * m;
+                jac_in[row * n + j] -= spacing;
+                jac_in[(row + 1) * n + j] += spacing;
+            }
+            let rest = trajectory.rest_time_tangent.map_or(0.0, |r| r[j]);
+            jac_in[(m_in - 1) * n + j] += rest / t_s;
+            if let Some((k, _)) = k_max {
+                jac_in[j] += self.force_tangents[k][j] / self.force_scale;
+            }
+            if let Some((k, _)) = k_min {
+                jac_in[n + j] -= self.force_tangents[k][j] / self.force_scale;
+            }
+        }
+        (base, jac_eq, jac_in)
+    }
+
+    /// The tick whose state stands for constraint sample `s`.
+    fn sample_tick(&self, s: f64) -> usize {
+        let ticks = self.model.ticks();
+        ((s * ticks as f64).round() as usize).min(ticks)
+    }
+
+    /// Every constraint of `x` on a simulated stance.
+    fn assemble(&self, x: &[f64], trajectory: &StanceTrajectory) -> ConstraintValues {
         let d = self.decode(x);
         let lo = self.lift_off(&d);
         let p = &self.model.params;
         let f = self.force_scale;
         let limit = p.motor_force_limit_n;
         let t_s = self.model.stance_duration_s;
+        let weight = p.foot_mass_kg * p.gravity_mps2;
         let mut inequality = Vec::with_capacity(self.inequality_count());
+        // Every tick's force (what the controller sends) within the motor limit, and
+        // above the motor limit or (tighter) what keeps the foot on the ground.
+        let lowest = (-limit).max(-weight);
+        let (max_force, min_force) = trajectory
+            .forces_n
+            .iter()
+            .fold((f64::NEG_INFINITY, f64::INFINITY), |(hi, lo), &u| {
+                (hi.max(u), lo.min(u))
+            });
+        inequality.push((max_force - limit) / f);
+        inequality.push((lowest - min_force) / f);
+        // The same at the samples of the polynomial: smooth rows that keep SLSQP's
+        // active set steady where the tick extremes above switch ticks.
         for &s in &self.samples {
             let u = d.u.value(s * t_s);
             inequality.push((u - limit) / f);
-            inequality.push((-limit - u) / f);
-            inequality.push(-(u + p.foot_mass_kg * p.gravity_mps2) / f);
+            inequality.push((lowest - u) / f);
         }
-        let Ok(trajectory) = self.model.simulate(&d.u) else {
-            // Unsimulable (non-finite or Zeno): report every constraint as violated.
-            let values = ConstraintValues {
-                equality: [1e3; 3],
-                inequality: vec![1e3; self.inequality_count()],
-            };
-            return (values, None);
-        };
-        let ticks = self.model.ticks();
         let (stroke_min, stroke_max) = self.stroke;
+        let margin = self.settings.stroke_margin_m;
         for &s in &self.samples {
-            let k = ((s * ticks as f64).round() as usize).min(ticks);
-            let spacing = trajectory.states[k].spacing_m();
-            inequality
-                .push((stroke_min + self.settings.stroke_margin_m - spacing) / LENGTH_SCALE_M);
-            inequality
-                .push((spacing - stroke_max + self.settings.stroke_margin_m) / LENGTH_SCALE_M);
+            let spacing = trajectory.states[self.sample_tick(s)].spacing_m();
+            inequality.push((stroke_min + margin - spacing) / LENGTH_SCALE_M);
+            inequality.push((spacing - stroke_max + margin) / LENGTH_SCALE_M);
         }
-        // Holding-force headroom during the final rest (zero where not in it).
+        // Holding-force headroom during the final rest.
         let strength = self.model.ground.stiffness_n_per_m * -d.terminal_foot_height_m;
-        let rest_from = 1.0 - self.settings.rest_margin_s / t_s;
-        for &s in &self.samples {
+        for &s in &self.holding_samples {
             let u = d.u.value(s * t_s);
-            let excess = u + p.foot_mass_kg * p.gravity_mps2
-                - (1.0 - self.settings.holding_force_margin) * strength;
-            inequality.push(if s >= rest_from { excess / f } else { -1.0 });
+            let excess = u + weight - (1.0 - self.settings.holding_force_margin) * strength;
+            inequality.push(excess / f);
         }
         inequality.push((-lo.force_n - limit) / f);
         // The foot at rest at T_s (q̇_f = 0), as "comes to rest no later than T_s":
@@ -260,13 +389,10 @@ impl Formulation {
             (end.body_height_m - lo.stance_end_body_height_m) / LENGTH_SCALE_M,
             (end.body_velocity_mps - lo.stance_end_body_velocity_mps) / VELOCITY_SCALE_MPS,
         ];
-        (
-            ConstraintValues {
-                equality,
-                inequality,
-            },
-            Some(trajectory),
-        )
+        ConstraintValues {
+            equality,
+            inequality,
+        }
     }
 
     /// Largest violation in SI units (m, m/s, N) of `values`, and whether the
@@ -284,21 +410,11 @@ impl Formulation {
             .map(|(v, s)| (v * s).abs())
             .fold(0.0, f64::max);
         let foot_speed = trajectory.map_or(f64::INFINITY, |t| t.terminal().foot_velocity_mps.abs());
-        let n = self.samples.len();
         let ineq = values
             .inequality
             .iter()
-            .enumerate()
-            .map(|(i, v)| {
-                let scale = if i < 3 * n || (5 * n..=6 * n).contains(&i) {
-                    self.force_scale
-                } else if i == 6 * n + 1 {
-                    self.model.stance_duration_s
-                } else {
-                    LENGTH_SCALE_M
-                };
-                (v * scale).max(0.0)
-            })
+            .zip(&self.row_scales)
+            .map(|(v, scale)| (v * scale).max(0.0))
             .fold(0.0, f64::max);
         let flight = trajectory.map_or(f64::INFINITY, |t| {
             if t.phases.contains(&GroundPhase::Flight) {
@@ -350,5 +466,52 @@ mod tests {
             (quad - stance_cost).abs() < 1e-6 * quad,
             "{quad} vs {stance_cost}"
         );
+    }
+}
+
+#[cfg(test)]
+mod jacobian_tests {
+    use super::*;
+    use granhop_model::{GroundSpring, HopperParams};
+
+    #[test]
+    fn jacobian_matches_finite_differences_of_the_full_constraints() {
+        let model = StanceModel {
+            params: HopperParams::default(),
+            ground: GroundSpring {
+                stiffness_n_per_m: 625.0,
+            },
+            impact_velocity_mps: -0.5,
+            stance_duration_s: 0.3,
+            tick_s: 1e-3,
+        };
+        let f = Formulation::new(model, PlannerSection::default());
+        // A pushing stance with the foot yielding, resting and yielding again.
+        let x = vec![0.1, 0.4, 1.6, 2.4, 1.8, -0.6, 3.0];
+        let (values, jac_eq, jac_in) = f.jacobian(&x);
+        assert_eq!(values, f.constraints(&x).0);
+        let n = f.dimension();
+        let h = 1e-6;
+        for j in 0..n {
+            let (mut up, mut down) = (x.clone(), x.clone());
+            up[j] += h;
+            down[j] -= h;
+            let (a, b) = (f.constraints(&up).0, f.constraints(&down).0);
+            let rows = a
+                .equality
+                .iter()
+                .chain(&a.inequality)
+                .zip(b.equality.iter().chain(&b.inequality));
+            let exact = (0..3)
+                .map(|r| jac_eq[r * n + j])
+                .chain((0..f.inequality_count()).map(|r| jac_in[r * n + j]));
+            for (r, ((hi, lo), exact)) in rows.zip(exact).enumerate() {
+                let numeric = (hi - lo) / (2.0 * h);
+                assert!(
+                    (numeric - exact).abs() <= 1e-5 + 1e-4 * numeric.abs(),
+                    "row {r}, column {j}: finite difference {numeric}, Jacobian {exact}"
+                );
+            }
+        }
     }
 }

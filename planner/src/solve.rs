@@ -43,7 +43,7 @@ pub struct Solution {
     pub solver_message: String,
 }
 
-/// Forward-difference step in scaled variables.
+/// Forward-difference step in scaled variables (for the closed-form cost).
 const FD_STEP: f64 = 1e-7;
 
 struct Evaluation {
@@ -71,45 +71,37 @@ impl<'a> Evaluator<'a> {
         }
     }
 
-    fn values(&self, x: &[f64]) -> ConstraintValues {
-        *self.evaluations.borrow_mut() += 1;
-        self.f.constraints(x).0
-    }
-
-    /// Fills `out` from the cached evaluation at `x`, computing it if needed.
+    /// Fills `out` from the cached evaluation at `x`, computing it (with the
+    /// Jacobians when asked for) if needed; one stance simulation either way.
     fn with<R>(&self, x: &[f64], jacobian: bool, read: impl FnOnce(&Evaluation) -> R) -> R {
         let mut last = self.last.borrow_mut();
-        let stale = last.as_ref().is_none_or(|e| e.x != x);
-        if stale {
-            *last = Some(Evaluation {
-                x: x.to_vec(),
-                values: self.values(x),
-                equality_jacobian: None,
-                inequality_jacobian: None,
-            });
-        }
-        let e = last.as_mut().expect("just filled");
-        if jacobian && e.equality_jacobian.is_none() {
-            let n = x.len();
-            let (m_eq, m_in) = (e.values.equality.len(), e.values.inequality.len());
-            let mut jac_eq = vec![0.0; m_eq * n];
-            let mut jac_in = vec![0.0; m_in * n];
-            let mut probe = x.to_vec();
-            for j in 0..n {
-                probe[j] = x[j] + FD_STEP;
-                let v = self.values(&probe);
-                probe[j] = x[j];
-                for i in 0..m_eq {
-                    jac_eq[i * n + j] = (v.equality[i] - e.values.equality[i]) / FD_STEP;
+        let fresh = last
+            .as_ref()
+            .is_some_and(|e| e.x == x && (!jacobian || e.equality_jacobian.is_some()));
+        if !fresh {
+            *self.evaluations.borrow_mut() += 1;
+            let evaluation = if jacobian {
+                let (values, eq, ineq) = self.f.jacobian(x);
+                Evaluation {
+                    x: x.to_vec(),
+                    values,
+                    equality_jacobian: Some(eq),
+                    inequality_jacobian: Some(ineq),
                 }
-                for i in 0..m_in {
-                    jac_in[i * n + j] = (v.inequality[i] - e.values.inequality[i]) / FD_STEP;
+            } else {
+                Evaluation {
+                    x: x.to_vec(),
+                    values: self.f.constraints(x).0,
+                    equality_jacobian: None,
+                    inequality_jacobian: None,
                 }
-            }
-            e.equality_jacobian = Some(jac_eq);
-            e.inequality_jacobian = Some(jac_in);
+            };
+            *last = Some(evaluation);
         }
-        read(e)
+        match last.as_ref() {
+            Some(e) => read(e),
+            None => unreachable!("filled above"),
+        }
     }
 }
 
@@ -286,12 +278,7 @@ fn verify(
         status,
         decision,
         lift_off: f.lift_off(&decision),
-        stance: trajectory.unwrap_or(StanceTrajectory {
-            states: Vec::new(),
-            phases: Vec::new(),
-            forces_n: Vec::new(),
-            rest_time_from_end_s: None,
-        }),
+        stance: trajectory.unwrap_or_default(),
         cost_n2_s: f.cost_si(x),
         max_violation,
         evaluations,

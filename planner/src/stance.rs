@@ -3,7 +3,12 @@
 //! tick the mean of the planned polynomial over that tick. So the plan describes
 //! exactly what a controller at the configured rate does on the assumed ground.
 
-use granhop_model::{GroundPhase, GroundSpring, HopperParams, HopperState, Polynomial, StepError};
+use granhop_model::{
+    GroundPhase, GroundSpring, HopperParams, HopperState, Polynomial, StepError, Tangent,
+};
+
+/// Number of force parameters sensitivities are carried for (the stance polynomial).
+pub const FORCE_PARAMETERS: usize = 5;
 
 /// Everything fixed about one stance problem.
 #[derive(Clone, Copy, Debug)]
@@ -21,7 +26,7 @@ pub struct StanceModel {
 }
 
 /// The simulated stance at each tick boundary.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct StanceTrajectory {
     /// States at t = 0, Δ, …, T_s (ticks + 1 entries).
     pub states: Vec<HopperState>,
@@ -34,6 +39,10 @@ pub struct StanceTrajectory {
     /// would take under the last force). Continuous across the two cases;
     /// `None` if the foot is in flight at `T_s`.
     pub rest_time_from_end_s: Option<f64>,
+    /// With sensitivities: `∂state/∂θ` at each entry of `states`.
+    pub tangents: Vec<Tangent<FORCE_PARAMETERS>>,
+    /// With sensitivities: `∂(rest_time_from_end_s)/∂θ`.
+    pub rest_time_tangent: Option<[f64; FORCE_PARAMETERS]>,
 }
 
 impl StanceTrajectory {
@@ -49,24 +58,58 @@ impl StanceModel {
         (self.stance_duration_s / self.tick_s).round() as usize
     }
 
-    /// Simulates the stance under `u` (SI coefficients, t from touchdown).
-    pub fn simulate(&self, u: &Polynomial<5>) -> Result<StanceTrajectory, StepError> {
+    /// Simulates the stance under `u` (SI coefficients, t from touchdown). With
+    /// `force_tangents` (for each tick, `∂ū_k/∂θ`), also the state's and the rest
+    /// time's sensitivities to the parameters `θ`.
+    pub fn simulate(
+        &self,
+        u: &Polynomial<5>,
+        force_tangents: Option<&[[f64; FORCE_PARAMETERS]]>,
+    ) -> Result<StanceTrajectory, StepError> {
         let n = self.ticks();
         let mut state = self.params.touchdown_state(self.impact_velocity_mps);
+        let mut tangent = Tangent::default();
         let mut out = StanceTrajectory {
             states: Vec::with_capacity(n + 1),
             phases: Vec::with_capacity(n),
             forces_n: Vec::with_capacity(n),
             rest_time_from_end_s: None,
+            tangents: Vec::new(),
+            rest_time_tangent: None,
         };
         out.states.push(state);
-        let mut rest_time = 0.0;
-        let mut force = 0.0;
+        let zero = [0.0; FORCE_PARAMETERS];
+        if force_tangents.is_some() {
+            out.tangents.reserve(n + 1);
+            out.tangents.push(tangent);
+        }
+        let (mut rest_time, mut rest_tangent) = (0.0, zero);
+        let (mut force, mut force_tangent) = (0.0, zero);
         for k in 0..n {
             let t0 = k as f64 * self.tick_s;
             force = u.mean(t0, t0 + self.tick_s);
-            let report =
-                granhop_model::step(&mut state, &self.params, &self.ground, force, self.tick_s)?;
+            let report = match force_tangents {
+                Some(dus) => {
+                    force_tangent = dus.get(k).copied().unwrap_or(zero);
+                    let (report, dr) = granhop_model::step_with_tangent(
+                        &mut state,
+                        &mut tangent,
+                        &force_tangent,
+                        &self.params,
+                        &self.ground,
+                        force,
+                        self.tick_s,
+                    )?;
+                    out.tangents.push(tangent);
+                    if let Some(dr) = dr {
+                        rest_tangent = dr;
+                    }
+                    report
+                }
+                None => {
+                    granhop_model::step(&mut state, &self.params, &self.ground, force, self.tick_s)?
+                }
+            };
             if let Some(offset) = report.rest_offset_s {
                 rest_time = t0 + offset;
             }
@@ -75,10 +118,26 @@ impl StanceModel {
             out.forces_n.push(force);
         }
         let end = self.stance_duration_s;
-        out.rest_time_from_end_s = match out.phases.last() {
-            Some(GroundPhase::Static) => Some(rest_time - end),
-            _ => granhop_model::time_to_rest(&state, &self.params, &self.ground, force),
+        let at_rest = out.phases.last() == Some(&GroundPhase::Static);
+        out.rest_time_from_end_s = if at_rest {
+            Some(rest_time - end)
+        } else {
+            granhop_model::time_to_rest(&state, &self.params, &self.ground, force)
         };
+        if force_tangents.is_some() {
+            out.rest_time_tangent = if at_rest {
+                Some(rest_tangent)
+            } else {
+                granhop_model::time_to_rest_tangent(
+                    &state,
+                    &tangent,
+                    &force_tangent,
+                    &self.params,
+                    &self.ground,
+                    force,
+                )
+            };
+        }
         Ok(out)
     }
 }

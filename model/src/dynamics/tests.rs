@@ -148,3 +148,75 @@ fn non_finite_force_is_refused() {
         Err(StepError::NonFinite(..))
     ));
 }
+
+/// Forces of a pushing stance, `u_k = 20 + θ0 + θ1 k Δ` (N), and their derivatives.
+fn pushed(theta: [f64; 2], k: usize, dt: f64) -> (f64, [f64; 2]) {
+    let t = k as f64 * dt;
+    (20.0 + theta[0] + theta[1] * t, [1.0, t])
+}
+
+fn simulate(theta: [f64; 2]) -> (HopperState, Tangent<2>, f64, [f64; 2]) {
+    let (p, g) = thesis();
+    let dt = 1e-3;
+    let mut s = p.touchdown_state(-0.5);
+    let mut tangent = Tangent::<2>::default();
+    let (mut rest, mut rest_tangent) = (f64::NAN, [f64::NAN; 2]);
+    for k in 0..150 {
+        let (u, du) = pushed(theta, k, dt);
+        let (report, dr) =
+            step_with_tangent(&mut s, &mut tangent, &du, &p, &g, u, dt).expect("step");
+        if let (Some(offset), Some(dr)) = (report.rest_offset_s, dr) {
+            rest = k as f64 * dt + offset;
+            rest_tangent = dr;
+        }
+    }
+    (s, tangent, rest, rest_tangent)
+}
+
+#[test]
+fn tangents_match_finite_differences_through_yielding_and_rest() {
+    let theta = [0.0, 30.0];
+    let (_, tangent, rest, rest_tangent) = simulate(theta);
+    assert!(
+        rest.is_finite(),
+        "the foot must come to rest in this scenario"
+    );
+    let h = 1e-6;
+    for i in 0..2 {
+        let mut up = theta;
+        let mut down = theta;
+        up[i] += h;
+        down[i] -= h;
+        let (a, _, ra, _) = simulate(up);
+        let (b, _, rb, _) = simulate(down);
+        let fd = |x: f64, y: f64| (x - y) / (2.0 * h);
+        let checks = [
+            (
+                "q_b",
+                fd(a.body_height_m, b.body_height_m),
+                tangent.body_height[i],
+            ),
+            (
+                "q_f",
+                fd(a.foot_height_m, b.foot_height_m),
+                tangent.foot_height[i],
+            ),
+            (
+                "v_b",
+                fd(a.body_velocity_mps, b.body_velocity_mps),
+                tangent.body_velocity[i],
+            ),
+            ("rest time", fd(ra, rb), rest_tangent[i]),
+        ];
+        for (name, numeric, exact) in checks {
+            assert!(
+                (numeric - exact).abs() <= 1e-6 + 1e-4 * numeric.abs(),
+                "d{name}/dθ{i}: finite difference {numeric}, tangent {exact}"
+            );
+        }
+        assert_eq!(
+            tangent.foot_velocity[i], 0.0,
+            "at rest the foot velocity is fixed"
+        );
+    }
+}
