@@ -85,8 +85,9 @@ fn live_sim_counts_nan_stale_and_out_of_range_commands_and_applies_none() {
     let dir = out_dir("nan-commands");
     let run_id = format!("it-nan-{}", std::process::id());
     let cfg = common::config("hop_rft.toml");
-    let mut sim = Command::new(env!("CARGO_BIN_EXE_granhop-sim"))
+    let mut sim = Command::new(env!("CARGO_BIN_EXE_granhop"))
         .args([
+            "sim",
             "--config",
             cfg.to_str().expect("utf-8"),
             "--run-id",

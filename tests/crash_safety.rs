@@ -128,4 +128,12 @@ fn ctrl_c_stops_every_process_and_closes_the_recording() {
     }
     let py = python_read(&out.join("run.mcap"));
     assert!(py["topics"]["/state"].as_u64().expect("states") > 100);
+    // The sim saw the stop, applied the fallback and said so before the file closed.
+    let last = &py["last"]["/state"];
+    assert_eq!(
+        (last["run_status"].as_u64(), last["failure"].as_u64()),
+        (Some(2), Some(4)),
+        "{last}"
+    );
+    assert_eq!(last["fallback_active"], 1);
 }

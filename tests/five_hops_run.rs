@@ -38,6 +38,8 @@ fn five_hops_as_four_processes_are_recorded_losslessly() {
             .expect("json");
     let ticks = summary["ticks"].as_u64().expect("ticks");
     let py = python_read(&out.join("run.mcap"));
+    // The states are numbered 0..ticks by the sim: none is missing.
+    assert_eq!(py["last"]["/state"]["seq"].as_u64(), Some(ticks - 1));
     assert_eq!(py["topics"]["/state"].as_u64(), Some(ticks));
     assert_eq!(py["topics"]["/command"].as_u64(), Some(ticks));
     assert_eq!(py["topics"]["/plan"].as_u64(), Some(1));

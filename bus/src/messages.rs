@@ -147,7 +147,7 @@ bus_message! {
         pub sim_time_ns: u64,
         /// The `seq` of the request answered.
         pub request_seq: u64,
-        /// Solver status: 0 solved, 1 infeasible (no plan meets the constraints), 2 solver failure.
+        /// Solver status: 0 solved, 1 infeasible (no plan meets the constraints), 2 solver failure, 3 request refused.
         pub status: u8,
         /// Stance motor force u(t) = sum c_i t^i, t in s from touchdown, N.
         pub u_coefficients: [f64; 5],
@@ -205,6 +205,8 @@ impl Plan {
     pub const INFEASIBLE: u8 = 1;
     /// Solver status when the solver itself failed.
     pub const SOLVER_FAILURE: u8 = 2;
+    /// Status of the answer to a request the planner refused (e.g. V0 > 0 or NaN).
+    pub const REFUSED: u8 = 3;
 
     /// A plan with every field zero (for filling in).
     pub fn zeroed() -> Self {

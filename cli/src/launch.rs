@@ -47,27 +47,15 @@ struct Running {
     name: &'static str,
     child: Child,
     last_error: Arc<Mutex<String>>,
-}
-
-/// Path of a sibling binary of the running executable.
-fn sibling(name: &str) -> anyhow::Result<PathBuf> {
-    let exe = std::env::current_exe().context("locating the granhop executable")?;
-    let dir = exe.parent().context("executable has no folder")?;
-    // Test binaries live in target/<profile>/deps; the process binaries one level up.
-    for candidate in [dir.join(name), dir.join("..").join(name)] {
-        if candidate.is_file() {
-            return Ok(candidate);
-        }
-    }
-    bail!(
-        "cannot find the {name} binary next to {} (build with `cargo build`)",
-        exe.display()
-    )
+    /// Forwards the child's stderr; ends when the child's stderr closes.
+    reader: Option<std::thread::JoinHandle<()>>,
 }
 
 fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
-    let mut cmd = Command::new(sibling(&format!("granhop-{name}"))?);
-    cmd.arg("--config")
+    let exe = std::env::current_exe().context("locating the granhop executable")?;
+    let mut cmd = Command::new(exe);
+    cmd.arg(name)
+        .arg("--config")
         .arg(&spec.config)
         .arg("--run-id")
         .arg(&spec.run_id);
@@ -90,7 +78,7 @@ fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
         .spawn()
         .with_context(|| format!("starting {name}"))?;
     let last_error = Arc::new(Mutex::new(String::new()));
-    if let Some(stderr) = child.stderr.take() {
+    let reader = child.stderr.take().map(|stderr| {
         let last = Arc::clone(&last_error);
         std::thread::spawn(move || {
             for line in BufReader::new(stderr).lines().map_while(Result::ok) {
@@ -99,12 +87,13 @@ fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
                     *last.lock().unwrap_or_else(PoisonError::into_inner) = line;
                 }
             }
-        });
-    }
+        })
+    });
     Ok(Running {
         name,
         child,
         last_error,
+        reader,
     })
 }
 
@@ -200,6 +189,10 @@ fn watch(running: &mut [Running], interrupted: &AtomicBool) -> Ending {
                 // The run is over; the recorder is closing the file.
                 continue;
             }
+            // The child's last words may still be in its pipe: read them to the end.
+            if let Some(reader) = r.reader.take() {
+                let _ = reader.join();
+            }
             let last = r
                 .last_error
                 .lock()
@@ -247,8 +240,9 @@ fn stop_all(running: &mut [Running]) {
             terminate(r);
         }
     }
+    // The sim stays at least its 0.3 s linger after its last state.
     let start = Instant::now();
-    while start.elapsed() < Duration::from_millis(150) && running.iter_mut().any(alive) {
+    while start.elapsed() < Duration::from_millis(500) && running.iter_mut().any(alive) {
         std::thread::sleep(Duration::from_millis(5));
     }
     for r in running.iter_mut() {

@@ -58,6 +58,9 @@ enum Cmd {
         #[command(subcommand)]
         which: BenchCmd,
     },
+    /// One process of a run, on its own (what `granhop run` starts).
+    #[command(flatten)]
+    Process(granhop::processes::Process),
 }
 
 #[derive(Subcommand)]
@@ -81,8 +84,12 @@ enum BenchCmd {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let command = match cli.command {
+        Cmd::Process(process) => return process.run(),
+        other => other,
+    };
     granhop::args::init_logging("granhop");
-    let result = match cli.command {
+    let result = match command {
         Cmd::Run {
             config,
             out,
@@ -109,6 +116,7 @@ fn main() -> ExitCode {
                 Err(e) => Err(e),
             }
         }
+        Cmd::Process(_) => unreachable!("handled above"),
         Cmd::Bench { which } => match which {
             BenchCmd::Planner { v0, runs } => {
                 granhop::bench::planner(v0, runs).map(|()| ExitCode::SUCCESS)

@@ -1,7 +1,6 @@
 //! `granhop plan`: solve one stance plan and print it.
 
 use crate::report;
-use granhop_config::RunConfig;
 use granhop_planner::{plan_for, PlanStatus};
 use serde_json::json;
 use std::path::Path;
@@ -22,11 +21,7 @@ pub fn print_plan(
 ) -> anyhow::Result<bool> {
     let cfg = match config {
         Some(path) => granhop_config::load(path, overrides)?,
-        None => {
-            let cfg = RunConfig::default();
-            cfg.validate()?;
-            cfg
-        }
+        None => granhop_config::load_defaults(overrides)?,
     };
     let mut checked = cfg.clone();
     checked.hop.impact_velocity_mps = v0;

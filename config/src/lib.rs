@@ -6,5 +6,5 @@ mod load;
 mod sections;
 mod validate;
 
-pub use load::{load, ConfigError};
+pub use load::{load, load_defaults, ConfigError};
 pub use sections::*;

@@ -48,26 +48,50 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<RunConfig, ConfigError>
         path: path.to_owned(),
         source,
     })?;
-    let parse_error = |message: String| ConfigError::Parse {
-        path: path.to_owned(),
-        message,
-    };
-    let mut table: toml::Table = text
+    let table: toml::Table = text
         .parse()
-        .map_err(|e: toml::de::Error| parse_error(e.to_string()))?;
+        .map_err(|e: toml::de::Error| ConfigError::Parse {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+    let base = path.parent().unwrap_or_else(|| Path::new("."));
+    from_table(table, path, base, overrides)
+}
+
+/// The default configuration (the thesis's values) with `overrides` applied,
+/// relative paths taken from the working folder, validated.
+pub fn load_defaults(overrides: &[String]) -> Result<RunConfig, ConfigError> {
+    let table = toml::Table::try_from(RunConfig::default()).map_err(|e| ConfigError::Parse {
+        path: "<defaults>".into(),
+        message: e.to_string(),
+    })?;
+    from_table(table, Path::new("<defaults>"), Path::new("."), overrides)
+}
+
+fn from_table(
+    mut table: toml::Table,
+    path: &Path,
+    base: &Path,
+    overrides: &[String],
+) -> Result<RunConfig, ConfigError> {
     for item in overrides {
         apply_override(&mut table, item)?;
     }
-    let mut config: RunConfig = table
-        .try_into()
-        .map_err(|e: toml::de::Error| parse_error(e.to_string()))?;
+    let mut config: RunConfig =
+        table
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError::Parse {
+                path: path.to_owned(),
+                message: e.to_string(),
+            })?;
     if let Some(rft) = config.ground.rft_coefficients.as_mut() {
         if rft.is_relative() {
-            let base = path.parent().unwrap_or_else(|| Path::new("."));
             *rft = base.join(&*rft);
         }
     }
     config.validate()?;
+    // The RFT file, if named, must exist and give a usable ground now, not in a child.
+    config.planner_ground()?;
     Ok(config)
 }
 

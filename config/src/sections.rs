@@ -119,9 +119,9 @@ pub struct PlannerSection {
     pub stroke_margin_m: f64,
     /// Points in stance where stroke, force and contact constraints are imposed.
     pub constraint_samples: u32,
-    /// Largest equality-constraint violation accepted, in scaled units (m, m/s).
+    /// Largest constraint violation a plan may have, SI (m, m/s, N, s; default 1e-9).
     pub constraint_tolerance: f64,
-    /// Iteration limit of the solver.
+    /// NLopt's evaluation limit (`maxeval`) for each start of the solver.
     pub max_evaluations: u32,
 }
 

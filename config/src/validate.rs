@@ -20,6 +20,23 @@ fn positive(field: &'static str, value: f64) -> Result<(), ConfigError> {
     }
 }
 
+/// Longest duration a time setting may have, in s (a day): longer ones are
+/// mistakes, and would overflow clocks.
+const MAX_DURATION_S: f64 = 86_400.0;
+
+/// A duration: finite, > 0 and at most [`MAX_DURATION_S`].
+fn duration(field: &'static str, value: f64) -> Result<(), ConfigError> {
+    positive(field, value)?;
+    if value > MAX_DURATION_S {
+        return Err(invalid(
+            field,
+            value,
+            format!("must be at most {MAX_DURATION_S} s"),
+        ));
+    }
+    Ok(())
+}
+
 /// `value` must be finite and ≥ 0.
 fn non_negative(field: &'static str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() && value >= 0.0 {
@@ -77,6 +94,15 @@ impl RunConfig {
                 "must be <= 100000",
             ));
         }
+        // Sim time is kept in integer nanoseconds: the period must be a whole number of them.
+        let period_ns = 1e9 / t.control_rate_hz;
+        if (period_ns - period_ns.round()).abs() > 1e-6 {
+            return Err(invalid(
+                "timing.control_rate_hz",
+                t.control_rate_hz,
+                "the control period must be a whole number of nanoseconds (e.g. 1000, 500, 2000 Hz)",
+            ));
+        }
         positive("timing.physics_dt_s", t.physics_dt_s)?;
         if !is_multiple(t.control_period_s(), t.physics_dt_s) {
             return Err(invalid(
@@ -88,8 +114,15 @@ impl RunConfig {
                 ),
             ));
         }
-        positive("timing.tick_deadline_s", t.tick_deadline_s)?;
-        positive("timing.startup_timeout_s", t.startup_timeout_s)?;
+        if t.substeps() > 100_000 {
+            return Err(invalid(
+                "timing.physics_dt_s",
+                t.physics_dt_s,
+                "more than 100000 physics steps per tick",
+            ));
+        }
+        duration("timing.tick_deadline_s", t.tick_deadline_s)?;
+        duration("timing.startup_timeout_s", t.startup_timeout_s)?;
         if t.max_missed_ticks == 0 {
             return Err(invalid("timing.max_missed_ticks", 0, "must be >= 1"));
         }
@@ -206,12 +239,12 @@ impl RunConfig {
         non_negative("controller.held_foot_speed_mps", c.held_foot_speed_mps)?;
         non_negative("controller.leg_kp_n_per_m", c.leg_kp_n_per_m)?;
         non_negative("controller.leg_kd_n_s_per_m", c.leg_kd_n_s_per_m)?;
-        positive("controller.stale_state_timeout_s", c.stale_state_timeout_s)?;
+        duration("controller.stale_state_timeout_s", c.stale_state_timeout_s)?;
         if !(1..=10_000).contains(&self.run.hops) {
             return Err(invalid("run.hops", self.run.hops, "must be in 1..=10000"));
         }
-        positive("run.max_sim_time_s", self.run.max_sim_time_s)?;
-        positive("recorder.flush_interval_s", self.recorder.flush_interval_s)?;
+        duration("run.max_sim_time_s", self.run.max_sim_time_s)?;
+        duration("recorder.flush_interval_s", self.recorder.flush_interval_s)?;
         Ok(())
     }
 

@@ -23,13 +23,7 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
         impact_velocity_mps: cfg.hop.impact_velocity_mps,
     };
     requests.publish(&request)?;
-    let plan = await_plan(
-        bus,
-        &plans,
-        &requests,
-        &request,
-        cfg.timing.startup_timeout_s,
-    )?;
+    let plan = await_plan(bus, &plans, &requests, &request, cfg)?;
     law.set_plan(&plan);
     let stale = Duration::from_secs_f64(cfg.controller.stale_state_timeout_s);
     let period = Duration::from_secs_f64(tick_s);
@@ -75,8 +69,9 @@ fn await_plan<T: Transport>(
     plans: &impl Subscribe<Plan>,
     requests: &impl Publish<PlanRequest>,
     request: &PlanRequest,
-    timeout_s: f64,
+    cfg: &RunConfig,
 ) -> anyhow::Result<Plan> {
+    let timeout_s = cfg.timing.startup_timeout_s;
     let deadline = Instant::now() + Duration::from_secs_f64(timeout_s);
     while Instant::now() < deadline && !bus.termination_requested() {
         let Some(plan) = plans
@@ -87,10 +82,21 @@ fn await_plan<T: Transport>(
             requests.refresh()?;
             continue;
         };
-        if plan.request_seq != request.seq
-            || plan.impact_velocity_mps != request.impact_velocity_mps
-        {
+        if plan.request_seq != request.seq {
             continue;
+        }
+        if plan.status == Plan::REFUSED {
+            bail!(
+                "the planner refused the request for V0 = {} m/s",
+                request.impact_velocity_mps
+            );
+        }
+        if plan.impact_velocity_mps != request.impact_velocity_mps {
+            bail!(
+                "the plan answers V0 = {} m/s, the request was for {} m/s",
+                plan.impact_velocity_mps,
+                request.impact_velocity_mps
+            );
         }
         if plan.status != Plan::SOLVED {
             bail!(
@@ -101,7 +107,66 @@ fn await_plan<T: Transport>(
                 plan.max_violation
             );
         }
+        check_plan(&plan, cfg).context("the plan received is unusable")?;
         return Ok(plan);
     }
     bail!("no plan within {timeout_s} s (is the planner running?)")
+}
+
+/// A plan from the bus is untrusted: it must be finite, made for this robot and
+/// control rate, and consistent in its durations.
+fn check_plan(plan: &Plan, cfg: &RunConfig) -> anyhow::Result<()> {
+    let robot = &cfg.robot;
+    let scalars = [
+        plan.stance_duration_s,
+        plan.lift_off_force_n,
+        plan.lift_off_duration_s,
+        plan.hop_duration_s,
+        plan.sample_period_s,
+        plan.ground_stiffness_n_per_m,
+    ];
+    if scalars
+        .iter()
+        .chain(&plan.u_coefficients)
+        .any(|v| !v.is_finite())
+    {
+        bail!("non-finite values");
+    }
+    let n = plan.sample_count as usize;
+    if n == 0 || n > plan.com_height_m.len() {
+        bail!("{n} samples (1..={} expected)", plan.com_height_m.len());
+    }
+    let samples = [&plan.com_height_m[..n], &plan.com_velocity_mps[..n]];
+    if samples.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
+        bail!("non-finite desired trajectory");
+    }
+    let tick = cfg.timing.control_period_s();
+    if (plan.sample_period_s - tick).abs() > 1e-12 {
+        bail!(
+            "sampled every {} s, but the control period is {tick} s",
+            plan.sample_period_s
+        );
+    }
+    if plan.body_mass_kg != robot.body_mass_kg || plan.foot_mass_kg != robot.foot_mass_kg {
+        bail!(
+            "made for masses {} / {} kg, this robot has {} / {} kg",
+            plan.body_mass_kg,
+            plan.foot_mass_kg,
+            robot.body_mass_kg,
+            robot.foot_mass_kg
+        );
+    }
+    let phases = plan.stance_duration_s + plan.lift_off_duration_s;
+    if !(plan.stance_duration_s > 0.0
+        && plan.lift_off_duration_s >= 0.0
+        && plan.hop_duration_s >= phases)
+    {
+        bail!(
+            "inconsistent durations: stance {} s, lift-off {} s, hop {} s",
+            plan.stance_duration_s,
+            plan.lift_off_duration_s,
+            plan.hop_duration_s
+        );
+    }
+    Ok(())
 }

@@ -158,8 +158,8 @@ pub fn step_with_tangent<const N: usize>(
     loop {
         let remaining = dt - elapsed;
         let segment = Segment::new(*state, phase, p, ground, u);
-        let event = segment.next_event().filter(|&t| t < remaining);
-        let h = event.unwrap_or(remaining);
+        let event = segment.next_event().filter(|&(t, _)| t < remaining);
+        let h = event.map_or(remaining, |(t, _)| t);
         let (end, segment_impulse) = segment.advance(h);
         if let Some((at, spacing)) = segment.stroke_violation(h, &end, p) {
             return Err(StepError::StrokeLimit {
@@ -173,17 +173,17 @@ pub fn step_with_tangent<const N: usize>(
         }
         *state = end;
         elapsed += h;
-        if event.is_none() {
+        let Some((_, kind)) = event else {
             break;
-        }
+        };
         phase_switches += 1;
         if phase_switches > MAX_SWITCHES_PER_STEP {
             return Err(StepError::TooManySwitches);
         }
         let was_above = segment.start.foot_height_m > 0.0;
         let before = segment.foot_rate(state);
-        let event_dt = (N > 0).then(|| segment.event_time_tangent(state, tangent));
-        segment.snap_event(state);
+        let event_dt = (N > 0).then(|| segment.event_time_tangent(kind, state, tangent));
+        Segment::snap_event(kind, state);
         let next = GroundPhase::classify(state, p, ground, u);
         if let Some(dt_e) = event_dt {
             let after = Segment::new(*state, next, p, ground, u).foot_rate(state);
@@ -221,9 +221,9 @@ pub fn time_to_rest(
 ) -> Option<f64> {
     match GroundPhase::classify(state, p, ground, u) {
         GroundPhase::Static => Some(0.0),
-        GroundPhase::Yielding => {
-            Segment::new(*state, GroundPhase::Yielding, p, ground, u).next_event()
-        }
+        GroundPhase::Yielding => Segment::new(*state, GroundPhase::Yielding, p, ground, u)
+            .next_event()
+            .map(|(t, _)| t),
         GroundPhase::Flight => None,
     }
 }
@@ -359,14 +359,14 @@ impl Segment {
     }
 
     /// Time until the phase must switch, if the motion calls for it.
-    fn next_event(&self) -> Option<f64> {
+    fn next_event(&self) -> Option<(f64, Event)> {
         let (q0, v0) = (self.start.foot_height_m, self.start.foot_velocity_mps);
         match self.phase {
             GroundPhase::Flight => {
                 let a = self.foot_accel;
                 if v0 > 0.0 {
                     // Rising: the apex, where the foot may come to rest in the bed.
-                    (a < 0.0).then(|| -v0 / a)
+                    (a < 0.0).then(|| (-v0 / a, Event::FootStops))
                 } else if q0 > 0.0 {
                     first_surface_crossing(q0, v0, a)
                 } else {
@@ -376,7 +376,8 @@ impl Segment {
             GroundPhase::Yielding => {
                 // v(t) = −ωR sin(ωt − θ) with θ = atan2(B, A) in (−π, 0]: first zero.
                 let theta = self.sin_amp.atan2(self.cos_amp);
-                Some(((theta + std::f64::consts::PI) / self.omega).max(0.0))
+                let t = ((theta + std::f64::consts::PI) / self.omega).max(0.0);
+                Some((t, Event::FootStops))
             }
             GroundPhase::Static => None,
         }
@@ -396,20 +397,19 @@ impl Segment {
 
     /// Derivatives of the event time from the tangent at the event (`at`): the
     /// foot's velocity reaching zero, or its height reaching the surface.
-    fn event_time_tangent<const N: usize>(&self, at: &HopperState, t: &Tangent<N>) -> [f64; N] {
+    fn event_time_tangent<const N: usize>(
+        &self,
+        event: Event,
+        at: &HopperState,
+        t: &Tangent<N>,
+    ) -> [f64; N] {
         let (v, a) = self.foot_rate(at);
-        let surface = self.phase == GroundPhase::Flight
-            && self.start.foot_velocity_mps <= 0.0
-            && self.start.foot_height_m > 0.0
-            && at.foot_height_m.abs() < 1e-12;
         let mut out = [0.0; N];
         for (i, o) in out.iter_mut().enumerate() {
-            *o = if surface && v != 0.0 {
-                -t.foot_height[i] / v
-            } else if a != 0.0 {
-                -t.foot_velocity[i] / a
-            } else {
-                0.0
+            *o = match event {
+                Event::FootAtSurface if v != 0.0 => -t.foot_height[i] / v,
+                Event::FootStops if a != 0.0 => -t.foot_velocity[i] / a,
+                _ => 0.0,
             };
         }
         out
@@ -464,14 +464,10 @@ impl Segment {
     }
 
     /// Puts exact values on the quantity that defines the event just reached.
-    fn snap_event(&self, state: &mut HopperState) {
-        match self.phase {
-            GroundPhase::Flight if self.start.foot_velocity_mps > 0.0 => {
-                state.foot_velocity_mps = 0.0
-            }
-            GroundPhase::Flight => state.foot_height_m = 0.0,
-            GroundPhase::Yielding => state.foot_velocity_mps = 0.0,
-            GroundPhase::Static => {}
+    fn snap_event(event: Event, state: &mut HopperState) {
+        match event {
+            Event::FootStops => state.foot_velocity_mps = 0.0,
+            Event::FootAtSurface => state.foot_height_m = 0.0,
         }
     }
 
@@ -505,13 +501,22 @@ fn ballistic(q0: f64, v0: f64, a: f64, t: f64) -> (f64, f64) {
 /// First `t > 0` with `q0 + v0 t + a t²/2 = 0` for a foot above the surface
 /// (`q0 > 0`) that is not rising (`v0 ≤ 0`); if it turns around above the surface
 /// first, that lowest point (where `v = 0`).
-fn first_surface_crossing(q0: f64, v0: f64, a: f64) -> Option<f64> {
+fn first_surface_crossing(q0: f64, v0: f64, a: f64) -> Option<(f64, Event)> {
     let disc = v0 * v0 - 2.0 * a * q0;
     if disc < 0.0 {
-        return (a > 0.0 && v0 < 0.0).then(|| -v0 / a);
+        return (a > 0.0 && v0 < 0.0).then(|| (-v0 / a, Event::FootStops));
     }
     let denom = -v0 + disc.sqrt();
-    (denom > 0.0).then(|| 2.0 * q0 / denom)
+    (denom > 0.0).then(|| (2.0 * q0 / denom, Event::FootAtSurface))
+}
+
+/// What a located phase switch is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Event {
+    /// The foot's velocity reaches zero.
+    FootStops,
+    /// The foot comes down to the surface.
+    FootAtSurface,
 }
 
 #[cfg(test)]

@@ -31,6 +31,8 @@ pub struct Outcome {
     pub ticks: u64,
 }
 
+/// Ticks between checks for a stop request while commands keep coming.
+const TERMINATION_CHECK_TICKS: u64 = 16;
 /// Longest slice of a blocking wait, so a stop request is seen promptly.
 const WAIT_SLICE: Duration = Duration::from_millis(20);
 /// How long the process stays after the run if nobody stops it.
@@ -60,6 +62,13 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
     let mut consecutive_missed = 0;
     let mut seq = 0;
     loop {
+        // A stop request is seen even while the controller answers every tick
+        // (checked every few ticks: the check is a system call).
+        if seq % TERMINATION_CHECK_TICKS == 0 && seq > 0 && bus.termination_requested() {
+            counters.fallback_active = true;
+            world.applied_force_n = fallback_force(cfg.timing.fallback, &world);
+            return end_failed(bus, &states, &world, seq, counters, failure::TERMINATED);
+        }
         let state = world.state_message(seq, &counters);
         states.publish(&state)?;
         let timeout = if seq == 0 {
@@ -98,7 +107,8 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
                 return end_failed(bus, &states, &world, seq + 1, counters, failure::TERMINATED);
             }
         };
-        counters.rejected = gate.counts().total();
+        counters.rejects = gate.counts();
+        counters.rejected = counters.rejects.total();
         if consecutive_missed >= cfg.timing.max_missed_ticks {
             return end_failed(
                 bus,
@@ -186,6 +196,16 @@ fn end_failed<T: Transport>(
 }
 
 fn finish<T: Transport>(bus: &T, ticks: u64, counters: Counters) -> anyhow::Result<Outcome> {
+    let r = counters.rejects;
+    tracing::info!(
+        ticks,
+        missed = counters.missed,
+        rejected_non_finite = r.non_finite,
+        rejected_out_of_range = r.out_of_range,
+        rejected_stale = r.stale,
+        rejected_future = r.future,
+        "run over"
+    );
     let start = Instant::now();
     while start.elapsed() < LINGER
         && !(start.elapsed() >= MIN_LINGER && bus.termination_requested())

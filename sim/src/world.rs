@@ -113,6 +113,8 @@ pub struct Counters {
     pub missed: u32,
     /// Commands refused.
     pub rejected: u32,
+    /// Commands refused, by reason.
+    pub rejects: granhop_bus::RejectCounts,
     /// Whether the last tick applied the fallback.
     pub fallback_active: bool,
     /// Run status code.

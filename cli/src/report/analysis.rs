@@ -1,7 +1,7 @@
 //! The hop analysis (thesis Eq. 4.11): for each complete hop, the desired and
 //! the actual CoM height and velocity at the hop's planned end.
 
-use super::com::{com_at, desired_end_height, seconds, touchdowns};
+use super::com::{com_at, desired_end_height, hop_starts, seconds};
 use super::error::ReportError;
 use granhop_bus::{failure, run_status, Plan};
 use granhop_model::HopperParams;
@@ -15,7 +15,7 @@ pub const DEFAULT_CONTROLLER_MODE: &str = "ff+fb";
 /// One complete hop: desired against actual CoM at the hop's end.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct HopRow {
-    /// Hop index, from 0 (hop k starts at touchdown k + 1).
+    /// Hop index, from 0, as the controller counted hops.
     pub hop: u32,
     /// Impact velocity V0 of the plan, m/s.
     pub v0_mps: f64,
@@ -112,11 +112,11 @@ pub struct RunAnalysis {
 
 /// Analyses a recorded run against its last solved plan (see [`RunAnalysis`]).
 ///
-/// Hop k starts at touchdown k + 1, at t_k, the time of the first state whose
-/// `touchdown_count` is k + 1 (the controller's hop clock; the exact touchdown,
-/// `touchdown_time_ns`, lies up to one tick earlier), and ends at t_k + the
-/// plan's hop duration; a hop that ends after the last state is counted in
-/// `incomplete_hops` and skipped.
+/// Hop k starts at t_k, the time of the controller's first command of hop k
+/// (its hop clock: the first tick at or after the touchdown; the exact
+/// touchdown, `touchdown_time_ns`, lies up to one tick earlier), and ends at
+/// t_k + the plan's hop duration; a hop that ends after the last state is
+/// counted in `incomplete_hops` and skipped.
 pub fn analyse(record: &RunRecord, params: &HopperParams) -> Result<RunAnalysis, ReportError> {
     let plan = last_solved_plan(record)?;
     let controller = controller_mode(record)?;
@@ -124,24 +124,14 @@ pub fn analyse(record: &RunRecord, params: &HopperParams) -> Result<RunAnalysis,
     let desired_v = plan.impact_velocity_mps;
     let mut hops = Vec::new();
     let mut incomplete_hops = 0;
-    // Hops the controller ran (a touchdown after the last of them starts no hop).
-    let last_hop = record
-        .commands
-        .iter()
-        .map(|c| c.hop_index)
-        .max()
-        .unwrap_or(0);
-    for (touchdown, start_s) in touchdowns(&record.states) {
-        if touchdown.saturating_sub(1) > last_hop {
-            continue;
-        }
+    for (hop, start_s) in hop_starts(&record.commands) {
         let end_s = start_s + plan.hop_duration_s;
         let Some((actual_h, actual_v)) = com_at(&record.states, params, end_s) else {
             incomplete_hops += 1;
             continue;
         };
         hops.push(HopRow {
-            hop: touchdown.saturating_sub(1),
+            hop,
             v0_mps: plan.impact_velocity_mps,
             controller: controller.clone(),
             start_s,

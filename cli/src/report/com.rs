@@ -1,8 +1,8 @@
 //! Centre-of-mass arithmetic shared by the analysis and the plot: the actual CoM
-//! of recorded states, its interpolation in time, the touchdowns of a run and
+//! of recorded states, its interpolation in time, the hop starts of a run and
 //! the desired CoM trajectory of one hop.
 
-use granhop_bus::{Plan, RobotState, MAX_PLAN_SAMPLES};
+use granhop_bus::{MotorCommand, Plan, RobotState, MAX_PLAN_SAMPLES};
 use granhop_model::{HopperParams, HopperState};
 
 /// Nanoseconds to seconds.
@@ -50,16 +50,17 @@ pub(crate) fn com_at(states: &[RobotState], p: &HopperParams, t: f64) -> Option<
     Some((h0 + w * (h1 - h0), v0 + w * (v1 - v0)))
 }
 
-/// The hop starts of a run in order: `(touchdown number, sim time in s)`. A hop
-/// starts, as the controller's hop clock does, at the first tick at or after its
-/// touchdown: the first state on which each `touchdown_count` appears (the exact
-/// touchdown lies up to one tick earlier, in `touchdown_time_ns`).
-pub(crate) fn touchdowns(states: &[RobotState]) -> Vec<(u32, f64)> {
+/// The hop starts of a run in order: `(hop index, sim time in s)`, as the
+/// controller counted them: the first command of each hop. A hop starts at the
+/// first tick at or after its touchdown (the exact touchdown lies up to one tick
+/// earlier, in `RobotState::touchdown_time_ns`); touchdowns the controller did not
+/// take as a new hop (a bounce in stance, the touchdown after the last hop) start
+/// none.
+pub(crate) fn hop_starts(commands: &[MotorCommand]) -> Vec<(u32, f64)> {
     let mut out: Vec<(u32, f64)> = Vec::new();
-    for s in states {
-        let seen = out.last().map_or(0, |&(n, _)| n);
-        if s.touchdown_count > seen {
-            out.push((s.touchdown_count, seconds(s.sim_time_ns)));
+    for c in commands {
+        if out.last().is_none_or(|&(hop, _)| c.hop_index > hop) {
+            out.push((c.hop_index, seconds(c.sim_time_ns)));
         }
     }
     out

@@ -3,7 +3,7 @@
 //! with the hop ends marked; written as PNG and as SVG.
 
 use super::analysis::{last_solved_plan, last_time_s, RunAnalysis};
-use super::com::{com, desired_hop, time_s, touchdowns, Point};
+use super::com::{com, desired_hop, hop_starts, time_s, Point};
 use super::error::ReportError;
 use granhop_model::HopperParams;
 use granhop_recorder::RunRecord;
@@ -68,7 +68,7 @@ pub fn plot_com(
             Point { t: time_s(s), h, v }
         })
         .collect();
-    let desired: Vec<Vec<Point>> = touchdowns(&record.states)
+    let desired: Vec<Vec<Point>> = hop_starts(&record.commands)
         .into_iter()
         .map(|(_, t_k)| desired_hop(plan, params.gravity_mps2, t_k, t_stop))
         .filter(|d| !d.is_empty())

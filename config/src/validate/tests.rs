@@ -87,3 +87,26 @@ fn rft_file_sets_the_ground_relative_to_the_config() {
     // alpha_z(0, pi/2) = 0.2962 N/cm^3 over 25 cm^2.
     assert!((k - 740.5).abs() < 0.2, "{k}");
 }
+
+#[test]
+fn absurd_durations_and_fractional_nanosecond_periods_are_refused() {
+    let e = error_of("case-huge", "[timing]\nstartup_timeout_s = 1e20\n");
+    assert!(
+        e.contains("timing.startup_timeout_s = 100000000000000000000"),
+        "{e}"
+    );
+    let e = error_of(
+        "case-3khz",
+        "[timing]\ncontrol_rate_hz = 3000.0\nphysics_dt_s = 0.000333333333333\n",
+    );
+    assert!(e.contains("timing.control_rate_hz = 3000"), "{e}");
+}
+
+#[test]
+fn a_missing_rft_file_is_refused_at_load() {
+    let e = error_of(
+        "case-rft",
+        "[ground]\nrft_coefficients = \"no-such-file.toml\"\n",
+    );
+    assert!(e.contains("no-such-file.toml"), "{e}");
+}

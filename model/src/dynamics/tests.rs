@@ -220,3 +220,27 @@ fn tangents_match_finite_differences_through_yielding_and_rest() {
         );
     }
 }
+
+#[test]
+fn a_foot_pulled_up_before_the_surface_turns_around_above_it() {
+    let (p, g) = thesis();
+    // Foot 1 cm up, coming down at 0.1 m/s, pulled up hard: it stops 0.15 mm lower.
+    let mut s = HopperState {
+        body_height_m: 0.2,
+        foot_height_m: 0.01,
+        body_velocity_mps: -0.1,
+        foot_velocity_mps: -0.1,
+    };
+    let u = -10.0; // foot acceleration −u/m_f − g = +30.19 m/s²
+    let r = step(&mut s, &p, &g, u, 0.01).expect("step");
+    assert!(r.touchdown_offset_s.is_none(), "no touchdown");
+    let a = -u / p.foot_mass_kg - 9.81;
+    let lowest = 0.01 - 0.1 * 0.1 / (2.0 * a);
+    let t_turn = 0.1 / a;
+    let expected = lowest + 0.5 * a * (0.01 - t_turn).powi(2);
+    assert!(
+        (s.foot_height_m - expected).abs() < 1e-12,
+        "{} vs {expected}",
+        s.foot_height_m
+    );
+}

@@ -100,14 +100,16 @@ fn a_failed_run_reports_its_failure() {
 #[test]
 fn hops_ending_after_the_last_state_are_skipped_and_counted() {
     let mut r = record();
-    // Hop 1 ends at 0.2024 s, after tick 150.
+    // Hop 1 ends at 0.2024 s, after tick 150 (a recording has a command per state).
     r.states.truncate(151);
+    r.commands.truncate(151);
     let a = analyse(&r, &HopperParams::default()).expect("analyses");
     assert_eq!(a.hops.len(), 1);
     assert_eq!(a.hops[0].hop, 0);
     assert_eq!(a.incomplete_hops, 1);
     // Ending exactly on the last state still counts, without interpolation.
     r.states.truncate(101);
+    r.commands.truncate(101);
     let mut p = plan(1, Plan::SOLVED);
     p.hop_duration_s = 0.1;
     r.plans = vec![p];
