@@ -31,7 +31,8 @@ json_integer!(u8, u32, u64);
 
 impl JsonField for f64 {
     fn schema() -> Value {
-        json!({"type": "number"})
+        // NaN and infinities are written as null.
+        json!({"type": ["number", "null"]})
     }
     fn to_json(&self) -> Value {
         // JSON has no NaN/inf: those are written as null (and read back as NaN).

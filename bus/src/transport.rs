@@ -56,7 +56,8 @@ pub trait Publish<M> {
 pub trait Subscribe<M> {
     /// The next message if one is waiting.
     fn try_receive(&self) -> Result<Option<M>, BusError>;
-    /// The next message, waiting (blocking, not spinning) at most `timeout`.
+    /// The next message, waiting at most `timeout` (blocking; an implementation
+    /// may poll briefly first, as the iceoryx2 one does).
     fn receive_timeout(&self, timeout: Duration) -> Result<Option<M>, BusError>;
 }
 

@@ -3,7 +3,7 @@
 use crate::profile::{desired_com, ForceProfile};
 use granhop_bus::{control_phase, MotorCommand, Plan, RobotState};
 use granhop_config::{ControllerMode, ControllerSection};
-use granhop_model::HopperParams;
+use granhop_model::{HopperParams, HopperState};
 
 /// The controller's memory between ticks.
 #[derive(Clone, Debug)]
@@ -47,11 +47,6 @@ impl Controller {
     /// Takes a solved plan into use.
     pub fn set_plan(&mut self, plan: &Plan) {
         self.plan = Some((Box::new(*plan), ForceProfile::of(plan)));
-    }
-
-    /// Whether a plan is in use.
-    pub fn has_plan(&self) -> bool {
-        self.plan.is_some()
     }
 
     /// Latches safe mode: zero force from now on.
@@ -174,11 +169,13 @@ impl Controller {
             return 0.0;
         }
         let p = &self.params;
-        let m = p.total_mass_kg();
-        let com = (p.body_mass_kg * state.body_height_m + p.foot_mass_kg * state.foot_height_m) / m;
-        let com_v = (p.body_mass_kg * state.body_velocity_mps
-            + p.foot_mass_kg * state.foot_velocity_mps)
-            / m;
+        let robot = HopperState {
+            body_height_m: state.body_height_m,
+            foot_height_m: state.foot_height_m,
+            body_velocity_mps: state.body_velocity_mps,
+            foot_velocity_mps: state.foot_velocity_mps,
+        };
+        let (com, com_v) = (robot.com_height_m(p), robot.com_velocity_mps(p));
         let (want, want_v) = desired_com(plan, t);
         let pd = self.settings.com_kp_n_per_m * (want - com)
             + self.settings.com_kd_n_s_per_m * (want_v - com_v);

@@ -22,16 +22,6 @@ pub enum GroundPhase {
 }
 
 impl GroundPhase {
-    /// The phase for a wire code, if it is one.
-    pub fn from_code(code: u8) -> Option<Self> {
-        match code {
-            0 => Some(Self::Flight),
-            1 => Some(Self::Yielding),
-            2 => Some(Self::Static),
-            _ => None,
-        }
-    }
-
     /// The phase of `state` under a motor force `u` (the switching conditions of
     /// thesis Fig. 4.2).
     pub fn classify(state: &HopperState, p: &HopperParams, g: &GroundSpring, u: f64) -> Self {

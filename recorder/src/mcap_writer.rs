@@ -146,16 +146,6 @@ impl RunWriter {
         })
     }
 
-    /// The file being written.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    /// Messages written so far, per topic.
-    pub fn counts(&self) -> TopicCounts {
-        self.counts
-    }
-
     /// Writes `message` on `topic`, stamped (log and publish time) with its
     /// `sim_time_ns`, and ends the chunk if the flush interval has passed.
     pub fn write<M: Schema>(&mut self, topic: Topic, message: &M) -> Result<(), WriteError> {
