@@ -51,7 +51,10 @@ pub struct StepReport {
     pub phase: GroundPhase,
     /// Mean ground force on the foot over the step, in N (upward positive).
     pub mean_ground_force_n: f64,
-    /// Time into the step at which the foot came down through the surface, if it did.
+    /// Ground phase at the start of the step.
+    pub initial_phase: GroundPhase,
+    /// Time into the step at which the foot, in flight, met the ground and began
+    /// to yield (coming down through the surface, or turning down in its hole).
     pub touchdown_offset_s: Option<f64>,
     /// Time into the step at which a yielding foot last came to rest, if it did.
     pub rest_offset_s: Option<f64>,
@@ -145,6 +148,7 @@ pub fn step_with_tangent<const N: usize>(
     let mut rest_tangent = None;
     let mut phase_switches = 0;
     let mut phase = GroundPhase::classify(state, p, ground, u);
+    let initial_phase = phase;
     loop {
         let remaining = dt - elapsed;
         let segment = Segment::new(*state, phase, p, ground, u);
@@ -170,7 +174,6 @@ pub fn step_with_tangent<const N: usize>(
         if phase_switches > MAX_SWITCHES_PER_STEP {
             return Err(StepError::TooManySwitches);
         }
-        let was_above = segment.start.foot_height_m > 0.0;
         let before = segment.foot_rate(state);
         let event_dt = (N > 0).then(|| segment.event_time_tangent(kind, state, tangent));
         Segment::snap_event(kind, state);
@@ -182,7 +185,7 @@ pub fn step_with_tangent<const N: usize>(
                 tangent.foot_velocity[i] += (before.1 - after.1) * dt_e[i];
             }
         }
-        if was_above && next == GroundPhase::Yielding {
+        if phase == GroundPhase::Flight && next == GroundPhase::Yielding {
             touchdown_offset_s = Some(elapsed);
         }
         if phase == GroundPhase::Yielding && next == GroundPhase::Static {
@@ -192,6 +195,7 @@ pub fn step_with_tangent<const N: usize>(
         phase = next;
     }
     let report = StepReport {
+        initial_phase,
         phase: GroundPhase::classify(state, p, ground, u),
         mean_ground_force_n: if dt > 0.0 { impulse / dt } else { 0.0 },
         touchdown_offset_s,

@@ -69,7 +69,11 @@ impl RftWorld {
         for k in 0..self.substeps {
             let r = granhop_model::step(&mut self.state, &self.params, &self.ground, force_n, dt)?;
             impulse += r.mean_ground_force_n * dt;
-            if let Some(offset) = r.touchdown_offset_s {
+            // A foot that ended the last step in flight and starts this one yielding
+            // touched down on the step boundary.
+            let on_boundary =
+                self.phase == GroundPhase::Flight && r.initial_phase == GroundPhase::Yielding;
+            if let Some(offset) = r.touchdown_offset_s.or(on_boundary.then_some(0.0)) {
                 touchdown = true;
                 self.touchdown_count += 1;
                 let within_tick = (f64::from(k) * dt + offset) * 1e9;
