@@ -119,7 +119,10 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
                 failure::CONTROLLER_SILENT,
             );
         }
+        let before = world.clone();
         if let Err(e) = world.tick(force) {
+            // The tick did not complete: report the world as it was at its start.
+            world = before;
             tracing::error!(seq, error = %e, "physics step failed");
             let code = match e {
                 StepError::StrokeLimit { .. } => failure::STROKE_LIMIT,
