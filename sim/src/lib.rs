@@ -2,6 +2,7 @@
 //! control tick at a time by a pure step, and the sim process that runs it in
 //! lockstep with the controller over the bus.
 
+pub mod dem;
 pub mod process;
 pub mod world;
 

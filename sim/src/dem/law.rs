@@ -1,0 +1,160 @@
+//! Hertz–Mindlin contact laws with tangential history and a Coulomb limit, in
+//! the two parameterisations of issue 2 (SI units throughout):
+//!
+//! * **Chrono::Gpu's** (the thesis's JSON files, `../shared/data/README.md`):
+//!   `F_n = √(δ/R)·(K_n δ − Γ_n m_eff v_n)`,
+//!   `F_t = √(δ/R)·(−K_t δ_t − Γ_t m_eff v_t)`, with `K` in N/m (the JSON's
+//!   g/s² × 1e-3) and `Γ` in 1/s;
+//! * **material** (E, ν, restitution e with Tsuji damping), as LIGGGHTS
+//!   `hertz tangential history` and LAMMPS `pair granular hertz/material …
+//!   damping tsuji`: `k_n = 4/3 E* √(R* δ)`, `k_t = 8 G* √(R* δ)`,
+//!   `γ = −2 √(5/6) β √(S m*)`, `β = ln e / √(ln² e + π²)`.
+//!
+//! In both the tangential spring `δ_t` is the contact's history: it
+//! accumulates the tangential relative displacement and is rescaled when the
+//! force reaches `μ |F_n|` (sliding).
+
+use nalgebra::Vector3;
+
+/// A contact law and its parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContactLaw {
+    /// Chrono::Gpu's mass-scaled Hertzian law.
+    Chrono {
+        /// Normal stiffness `K_n`, N/m.
+        normal_stiffness_n_per_m: f64,
+        /// Normal damping `Γ_n`, 1/s.
+        normal_damping_per_s: f64,
+        /// Tangential stiffness `K_t`, N/m.
+        tangential_stiffness_n_per_m: f64,
+        /// Tangential damping `Γ_t`, 1/s.
+        tangential_damping_per_s: f64,
+        /// Coulomb friction coefficient μ.
+        friction: f64,
+    },
+    /// Hertz–Mindlin from material constants, Tsuji damping.
+    Material {
+        /// Young's modulus E, Pa.
+        youngs_modulus_pa: f64,
+        /// Poisson's ratio ν.
+        poisson_ratio: f64,
+        /// Coefficient of restitution e (0, 1].
+        restitution: f64,
+        /// Coulomb friction coefficient μ.
+        friction: f64,
+    },
+}
+
+/// What a contact's force depends on besides the law: the pair's effective
+/// radius and mass (`R/2`, `m/2` for two equal spheres; `R`, `m` for a sphere
+/// on a wall).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactPair {
+    /// Effective radius `R*`, m.
+    pub radius_m: f64,
+    /// Effective mass `m*`, kg.
+    pub mass_kg: f64,
+}
+
+/// The force of one contact on the first body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactResult {
+    /// Normal force magnitude, N (positive: repulsive; never attractive).
+    pub normal_n: f64,
+    /// Tangential force, N (in the tangent plane).
+    pub tangential_n: Vector3<f64>,
+    /// Whether the Coulomb limit capped the tangential force.
+    pub sliding: bool,
+}
+
+impl ContactLaw {
+    /// Coulomb friction coefficient.
+    pub fn friction(&self) -> f64 {
+        match *self {
+            ContactLaw::Chrono { friction, .. } | ContactLaw::Material { friction, .. } => friction,
+        }
+    }
+
+    /// The contact force for overlap `overlap_m` (> 0), normal approach speed
+    /// `approach_mps` (> 0 when closing), tangential relative velocity
+    /// `slip_mps` (of the first body's contact point relative to the second's,
+    /// in the tangent plane); advances the tangential spring `history` by `dt`.
+    pub fn force(
+        &self,
+        pair: ContactPair,
+        overlap_m: f64,
+        approach_mps: f64,
+        slip_mps: Vector3<f64>,
+        history: &mut Vector3<f64>,
+        dt: f64,
+    ) -> ContactResult {
+        *history += slip_mps * dt;
+        let (kn, gn, kt, gt) = self.coefficients(pair, overlap_m);
+        let normal = (kn * overlap_m + gn * approach_mps).max(0.0);
+        let mut tangential = -kt * *history - gt * slip_mps;
+        let limit = self.friction() * normal;
+        let size = tangential.norm();
+        let sliding = size > limit;
+        if sliding {
+            // Slide: cap the force and keep the spring consistent with it.
+            let direction = if size > 0.0 {
+                tangential / size
+            } else {
+                Vector3::zeros()
+            };
+            tangential = direction * limit;
+            *history = if kt > 0.0 {
+                -(tangential + gt * slip_mps) / kt
+            } else {
+                Vector3::zeros()
+            };
+        }
+        ContactResult {
+            normal_n: normal,
+            tangential_n: tangential,
+            sliding,
+        }
+    }
+
+    /// `(k_n, γ_n, k_t, γ_t)` at this overlap: `F_n = k_n δ + γ_n v_approach`,
+    /// `F_t = −k_t δ_t − γ_t v_t`.
+    fn coefficients(&self, pair: ContactPair, overlap_m: f64) -> (f64, f64, f64, f64) {
+        match *self {
+            ContactLaw::Chrono {
+                normal_stiffness_n_per_m,
+                normal_damping_per_s,
+                tangential_stiffness_n_per_m,
+                tangential_damping_per_s,
+                ..
+            } => {
+                let scale = (overlap_m / pair.radius_m).sqrt();
+                (
+                    scale * normal_stiffness_n_per_m,
+                    scale * normal_damping_per_s * pair.mass_kg,
+                    scale * tangential_stiffness_n_per_m,
+                    scale * tangential_damping_per_s * pair.mass_kg,
+                )
+            }
+            ContactLaw::Material {
+                youngs_modulus_pa,
+                poisson_ratio,
+                restitution,
+                ..
+            } => {
+                let nu = poisson_ratio;
+                let e_star = youngs_modulus_pa / (2.0 * (1.0 - nu * nu));
+                let g_star = youngs_modulus_pa / (4.0 * (2.0 - nu) * (1.0 + nu));
+                let root = (pair.radius_m * overlap_m).sqrt();
+                let (s_n, s_t) = (2.0 * e_star * root, 8.0 * g_star * root);
+                let ln_e = restitution.ln();
+                let beta = ln_e / (ln_e * ln_e + std::f64::consts::PI.powi(2)).sqrt();
+                let damping =
+                    |s: f64| -2.0 * (5.0f64 / 6.0).sqrt() * beta * (s * pair.mass_kg).sqrt();
+                (4.0 / 3.0 * e_star * root, damping(s_n), s_t, damping(s_t))
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,133 @@
+use super::*;
+
+/// Glass beads of the bench kit: r = 3 mm, ρ = 2600 kg/m³.
+const RADIUS: f64 = 3e-3;
+const DENSITY: f64 = 2600.0;
+
+fn mass() -> f64 {
+    4.0 / 3.0 * std::f64::consts::PI * RADIUS.powi(3) * DENSITY
+}
+
+fn pair() -> ContactPair {
+    ContactPair {
+        radius_m: RADIUS / 2.0,
+        mass_kg: mass() / 2.0,
+    }
+}
+
+fn material(restitution: f64) -> ContactLaw {
+    ContactLaw::Material {
+        youngs_modulus_pa: 1e8,
+        poisson_ratio: 0.25,
+        restitution,
+        friction: 0.385,
+    }
+}
+
+/// A head-on collision of two equal spheres, integrated in the relative
+/// coordinate with semi-implicit Euler: (contact time, restitution).
+fn collide(law: ContactLaw, speed: f64, dt: f64) -> (f64, f64) {
+    let p = pair();
+    let (mut gap, mut v) = (0.0, -speed); // gap < 0 is overlap; v = d(gap)/dt
+    let mut history = Vector3::zeros();
+    let mut t = 0.0;
+    loop {
+        let overlap = -gap;
+        let force = if overlap > 0.0 {
+            law.force(p, overlap, -v, Vector3::zeros(), &mut history, dt)
+                .normal_n
+        } else {
+            0.0
+        };
+        v += force / p.mass_kg * dt;
+        gap += v * dt;
+        t += dt;
+        if gap > 0.0 && t > dt {
+            return (t, v / speed);
+        }
+        assert!(t < 1.0, "the spheres never separated");
+    }
+}
+
+#[test]
+fn undamped_hertz_contact_time_and_restitution_match_the_analytic_ones() {
+    let speed = 0.1;
+    let (t_c, e) = collide(material(1.0), speed, 1e-8);
+    // Hertz: t_c = 2.8683 (m*² / (R* E*² v))^(1/5), E* = E / (2 (1 − ν²)).
+    let e_star = 1e8 / (2.0 * (1.0 - 0.25f64.powi(2)));
+    let p = pair();
+    let expected = 2.8683 * (p.mass_kg.powi(2) / (p.radius_m * e_star.powi(2) * speed)).powf(0.2);
+    assert!(
+        (t_c - expected).abs() < 2e-3 * expected,
+        "{t_c} vs {expected}"
+    );
+    assert!(
+        (e - 1.0).abs() < 1e-4,
+        "energy conserved without damping: e = {e}"
+    );
+}
+
+#[test]
+fn tsuji_damping_gives_the_configured_restitution_at_any_speed() {
+    for speed in [0.03, 0.1, 1.0] {
+        let (_, e) = collide(material(0.7), speed, 1e-8);
+        assert!((e - 0.7).abs() < 0.02, "v = {speed} m/s: e = {e}");
+    }
+}
+
+#[test]
+fn chrono_law_is_hertzian_and_mass_scaled() {
+    let law = ContactLaw::Chrono {
+        normal_stiffness_n_per_m: 1e5,
+        normal_damping_per_s: 0.0,
+        tangential_stiffness_n_per_m: 0.0,
+        tangential_damping_per_s: 0.0,
+        friction: 0.5,
+    };
+    let p = pair();
+    let mut history = Vector3::zeros();
+    let overlap = 1e-5;
+    let f = law.force(p, overlap, 0.0, Vector3::zeros(), &mut history, 1e-5);
+    let expected = 1e5 * overlap * (overlap / p.radius_m).sqrt();
+    assert!((f.normal_n - expected).abs() < 1e-12 * expected);
+    // Damped: the approach adds Γ_n m* v √(δ/R).
+    let damped = ContactLaw::Chrono {
+        normal_stiffness_n_per_m: 1e5,
+        normal_damping_per_s: 1e4,
+        tangential_stiffness_n_per_m: 0.0,
+        tangential_damping_per_s: 0.0,
+        friction: 0.5,
+    };
+    let g = damped.force(p, overlap, 0.01, Vector3::zeros(), &mut history, 1e-5);
+    let extra = 1e4 * p.mass_kg * 0.01 * (overlap / p.radius_m).sqrt();
+    assert!((g.normal_n - expected - extra).abs() < 1e-12 * (expected + extra));
+}
+
+#[test]
+fn tangential_spring_sticks_then_slides_at_the_coulomb_limit() {
+    let law = material(0.7);
+    let p = pair();
+    let overlap = 2e-5;
+    let mut history = Vector3::zeros();
+    let slip = Vector3::new(1e-3, 0.0, 0.0);
+    // A small slip: the spring resists, below the limit.
+    let stick = law.force(p, overlap, 0.0, slip, &mut history, 1e-6);
+    assert!(!stick.sliding);
+    assert!(stick.tangential_n.x < 0.0);
+    // Keep slipping: the force grows until it is capped at μ F_n, then stays there.
+    let mut last = stick;
+    for _ in 0..200_000 {
+        last = law.force(p, overlap, 0.0, slip, &mut history, 1e-6);
+    }
+    assert!(last.sliding);
+    let cap = law.friction() * last.normal_n;
+    assert!((last.tangential_n.norm() - cap).abs() < 1e-12 * cap);
+}
+
+#[test]
+fn normal_force_is_never_attractive() {
+    let mut history = Vector3::zeros();
+    // Separating fast at a tiny overlap: damping would pull; the force is zero instead.
+    let f = material(0.3).force(pair(), 1e-9, -5.0, Vector3::zeros(), &mut history, 1e-6);
+    assert_eq!(f.normal_n, 0.0);
+}
