@@ -1,0 +1,275 @@
+//! A DEM world of spheres and plane walls: forces gathered per particle over
+//! its neighbours in parallel (rayon), so the result is bitwise the same for any
+//! thread count; semi-implicit Euler for translation and rotation.
+
+use super::law::{ContactLaw, ContactPair};
+use super::neighbours::NeighbourList;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// A plane wall: the half-space `(x − point)·normal ≥ 0` is inside.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wall {
+    /// A point on the plane, m.
+    pub point: Vector3<f64>,
+    /// Unit normal pointing into the domain.
+    pub normal: Vector3<f64>,
+}
+
+/// Spheres in structure-of-arrays storage.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Particles {
+    /// Centres, m.
+    pub position: Vec<Vector3<f64>>,
+    /// Velocities, m/s.
+    pub velocity: Vec<Vector3<f64>>,
+    /// Angular velocities, rad/s.
+    pub angular_velocity: Vec<Vector3<f64>>,
+    /// Radii, m.
+    pub radius: Vec<f64>,
+    /// Masses, kg.
+    pub mass: Vec<f64>,
+}
+
+impl Particles {
+    /// Adds a sphere of density `density` at rest.
+    pub fn push(&mut self, position: Vector3<f64>, radius: f64, density: f64) {
+        self.position.push(position);
+        self.velocity.push(Vector3::zeros());
+        self.angular_velocity.push(Vector3::zeros());
+        self.radius.push(radius);
+        self.mass
+            .push(4.0 / 3.0 * std::f64::consts::PI * radius.powi(3) * density);
+    }
+
+    /// Number of spheres.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Total kinetic energy (translation and rotation), J.
+    pub fn kinetic_energy(&self) -> f64 {
+        (0..self.len())
+            .map(|i| {
+                let inertia = 0.4 * self.mass[i] * self.radius[i].powi(2);
+                0.5 * self.mass[i] * self.velocity[i].norm_squared()
+                    + 0.5 * inertia * self.angular_velocity[i].norm_squared()
+            })
+            .sum()
+    }
+}
+
+/// The world and everything its step needs.
+#[derive(Clone, Debug)]
+pub struct DemWorld {
+    /// The spheres.
+    pub particles: Particles,
+    /// The walls.
+    pub walls: Vec<Wall>,
+    /// The contact law (sphere–sphere and sphere–wall).
+    pub law: ContactLaw,
+    /// Gravity, m/s².
+    pub gravity: Vector3<f64>,
+    /// Time step, s.
+    pub dt: f64,
+    /// Verlet skin, m.
+    pub skin: f64,
+    neighbours: NeighbourList,
+    /// Tangential springs of the sphere–sphere contacts, aligned with the list.
+    pair_history: Vec<Vector3<f64>>,
+    /// Tangential springs of the sphere–wall contacts, `walls.len()` per sphere.
+    wall_history: Vec<Vector3<f64>>,
+}
+
+/// Force and torque on one sphere, with its updated springs.
+struct Gathered {
+    force: Vector3<f64>,
+    torque: Vector3<f64>,
+}
+
+impl DemWorld {
+    /// A world of `particles` inside `walls`.
+    pub fn new(
+        particles: Particles,
+        walls: Vec<Wall>,
+        law: ContactLaw,
+        gravity: Vector3<f64>,
+        dt: f64,
+        skin: f64,
+    ) -> Self {
+        let neighbours = NeighbourList::build(&particles.position, &particles.radius, skin);
+        let pair_history = vec![Vector3::zeros(); neighbours.indices.len()];
+        let wall_history = vec![Vector3::zeros(); particles.len() * walls.len()];
+        Self {
+            particles,
+            walls,
+            law,
+            gravity,
+            dt,
+            skin,
+            neighbours,
+            pair_history,
+            wall_history,
+        }
+    }
+
+    /// One time step: neighbours if stale, contact forces, semi-implicit Euler.
+    pub fn step(&mut self) {
+        if self.neighbours.is_stale(&self.particles.position) {
+            self.rebuild_neighbours();
+        }
+        let gathered = self.gather();
+        let p = &mut self.particles;
+        for (i, g) in gathered.iter().enumerate() {
+            let inertia = 0.4 * p.mass[i] * p.radius[i].powi(2);
+            p.velocity[i] += (g.force / p.mass[i] + self.gravity) * self.dt;
+            p.angular_velocity[i] += g.torque / inertia * self.dt;
+            let v = p.velocity[i];
+            p.position[i] += v * self.dt;
+        }
+    }
+
+    /// Rebuilds the list, carrying each surviving contact's spring over.
+    fn rebuild_neighbours(&mut self) {
+        let fresh =
+            NeighbourList::build(&self.particles.position, &self.particles.radius, self.skin);
+        let mut history = vec![Vector3::zeros(); fresh.indices.len()];
+        for i in 0..self.particles.len() {
+            for (k, &j) in fresh.row(i).iter().enumerate() {
+                if let Some(old) = self.neighbours.slot(i, j) {
+                    history[fresh.offsets[i] + k] = self.pair_history[old];
+                }
+            }
+        }
+        self.neighbours = fresh;
+        self.pair_history = history;
+    }
+
+    /// Forces and torques on every sphere, each gathered by its own task.
+    fn gather(&mut self) -> Vec<Gathered> {
+        let list = &self.neighbours;
+        let mut pair_rows: Vec<&mut [Vector3<f64>]> = Vec::with_capacity(self.particles.len());
+        let mut rest = self.pair_history.as_mut_slice();
+        for i in 0..self.particles.len() {
+            let (row, tail) = rest.split_at_mut(list.offsets[i + 1] - list.offsets[i]);
+            pair_rows.push(row);
+            rest = tail;
+        }
+        let mut wall_rows: Vec<&mut [Vector3<f64>]> = Vec::with_capacity(self.particles.len());
+        let mut rest = self.wall_history.as_mut_slice();
+        for _ in 0..self.particles.len() {
+            let (row, tail) = rest.split_at_mut(self.walls.len());
+            wall_rows.push(row);
+            rest = tail;
+        }
+        let (particles, law, walls, dt) = (&self.particles, self.law, &self.walls, self.dt);
+        pair_rows
+            .into_par_iter()
+            .zip(wall_rows.into_par_iter())
+            .enumerate()
+            .map(|(i, (pairs, wall_springs))| {
+                gather_one(
+                    i,
+                    particles,
+                    list.row(i),
+                    pairs,
+                    walls,
+                    wall_springs,
+                    law,
+                    dt,
+                )
+            })
+            .collect()
+    }
+}
+
+/// The force and torque on sphere `i` from its neighbours and the walls.
+#[allow(clippy::too_many_arguments)]
+fn gather_one(
+    i: usize,
+    p: &Particles,
+    neighbours: &[usize],
+    pair_springs: &mut [Vector3<f64>],
+    walls: &[Wall],
+    wall_springs: &mut [Vector3<f64>],
+    law: ContactLaw,
+    dt: f64,
+) -> Gathered {
+    let mut out = Gathered {
+        force: Vector3::zeros(),
+        torque: Vector3::zeros(),
+    };
+    let (x, v, w, r, m) = (
+        p.position[i],
+        p.velocity[i],
+        p.angular_velocity[i],
+        p.radius[i],
+        p.mass[i],
+    );
+    for (&j, spring) in neighbours.iter().zip(pair_springs.iter_mut()) {
+        let d = x - p.position[j];
+        let distance = d.norm();
+        let overlap = r + p.radius[j] - distance;
+        if overlap <= 0.0 || distance == 0.0 {
+            *spring = Vector3::zeros();
+            continue;
+        }
+        let n = d / distance;
+        // Written so that the pair's two sides compute exactly negated values.
+        let spin = w.cross(&(n * r)) + p.angular_velocity[j].cross(&(n * p.radius[j]));
+        let relative = (v - p.velocity[j]) - spin;
+        let pair = ContactPair {
+            radius_m: r * p.radius[j] / (r + p.radius[j]),
+            mass_kg: m * p.mass[j] / (m + p.mass[j]),
+        };
+        contact(&mut out, law, pair, overlap, n, relative, r, spring, dt);
+    }
+    for (wall, spring) in walls.iter().zip(wall_springs.iter_mut()) {
+        let overlap = r - (x - wall.point).dot(&wall.normal);
+        if overlap <= 0.0 {
+            *spring = Vector3::zeros();
+            continue;
+        }
+        let n = wall.normal;
+        let relative = v - w.cross(&(n * r));
+        let pair = ContactPair {
+            radius_m: r,
+            mass_kg: m,
+        };
+        contact(&mut out, law, pair, overlap, n, relative, r, spring, dt);
+    }
+    out
+}
+
+/// Adds one contact's force and torque to `out`; `n` points from the other body
+/// to this sphere, `relative` is this sphere's contact-point velocity relative
+/// to the other's.
+#[allow(clippy::too_many_arguments)]
+fn contact(
+    out: &mut Gathered,
+    law: ContactLaw,
+    pair: ContactPair,
+    overlap: f64,
+    n: Vector3<f64>,
+    relative: Vector3<f64>,
+    radius: f64,
+    spring: &mut Vector3<f64>,
+    dt: f64,
+) {
+    let approach = -relative.dot(&n);
+    let slip = relative + n * approach;
+    // Keep the spring in the current tangent plane.
+    *spring -= n * spring.dot(&n);
+    let f = law.force(pair, overlap, approach, slip, spring, dt);
+    let total = n * f.normal_n + f.tangential_n;
+    out.force += total;
+    out.torque += (n * -radius).cross(&f.tangential_n);
+}
+
+#[cfg(test)]
+mod tests;

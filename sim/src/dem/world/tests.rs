@@ -1,0 +1,172 @@
+use super::*;
+
+const RADIUS: f64 = 3e-3;
+const DENSITY: f64 = 2600.0;
+
+fn law(restitution: f64, friction: f64) -> ContactLaw {
+    ContactLaw::Material {
+        youngs_modulus_pa: 1e8,
+        poisson_ratio: 0.25,
+        restitution,
+        friction,
+    }
+}
+
+fn floor() -> Wall {
+    Wall {
+        point: Vector3::zeros(),
+        normal: Vector3::z(),
+    }
+}
+
+/// A box of walls around `[0, size]³`.
+fn box_walls(size: f64) -> Vec<Wall> {
+    let mut walls = Vec::new();
+    for axis in 0..3 {
+        let mut normal = Vector3::zeros();
+        normal[axis] = 1.0;
+        walls.push(Wall {
+            point: Vector3::zeros(),
+            normal,
+        });
+        let mut far = Vector3::zeros();
+        far[axis] = size;
+        walls.push(Wall {
+            point: far,
+            normal: -normal,
+        });
+    }
+    walls
+}
+
+/// `n` spheres on a jittered lattice in a 3 cm box, moving in pseudo-random directions.
+fn gas(n: usize, speed: f64) -> Particles {
+    let mut p = Particles::default();
+    let side = (n as f64).cbrt().ceil() as usize;
+    for k in 0..n {
+        let (a, b, c) = (k % side, (k / side) % side, k / (side * side));
+        let at =
+            |i: usize, phase: f64| 0.005 + i as f64 * 0.0075 + 0.0005 * (k as f64 * phase).sin();
+        p.push(
+            Vector3::new(at(a, 1.3), at(b, 2.1), at(c, 0.7)),
+            RADIUS,
+            DENSITY,
+        );
+        let dir = Vector3::new(
+            (k as f64 * 0.61).sin(),
+            (k as f64 * 1.37).cos(),
+            (k as f64 * 0.29).sin(),
+        );
+        p.velocity[k] = dir.normalize() * speed;
+    }
+    p
+}
+
+#[test]
+fn elastic_frictionless_spheres_conserve_energy_through_many_collisions() {
+    let mut w = DemWorld::new(
+        gas(27, 0.5),
+        box_walls(0.03),
+        law(1.0, 0.0),
+        Vector3::zeros(),
+        1e-6,
+        6e-4,
+    );
+    let before = w.particles.kinetic_energy();
+    for _ in 0..100_000 {
+        w.step();
+    }
+    let after = w.particles.kinetic_energy();
+    assert!(
+        (after - before).abs() < 1e-3 * before,
+        "{before} J -> {after} J"
+    );
+}
+
+#[test]
+fn a_sphere_resting_on_the_floor_carries_its_weight() {
+    let mut p = Particles::default();
+    p.push(Vector3::new(0.0, 0.0, RADIUS), RADIUS, DENSITY);
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let mut w = DemWorld::new(p, vec![floor()], law(0.3, 0.5), g, 5e-6, 6e-4);
+    for _ in 0..40_000 {
+        w.step();
+    }
+    let p = &w.particles;
+    assert!(p.velocity[0].norm() < 1e-6, "at rest: {:?}", p.velocity[0]);
+    // Hertz: m g = 4/3 E* √R δ^(3/2) with E* = E/(2(1−ν²)) for a sphere on a like wall.
+    let e_star = 1e8 / (2.0 * (1.0 - 0.0625));
+    let weight = p.mass[0] * 9.81;
+    let overlap = (weight / (4.0 / 3.0 * e_star * RADIUS.sqrt())).powf(2.0 / 3.0);
+    let depth = RADIUS - p.position[0].z;
+    assert!(
+        (depth - overlap).abs() < 1e-3 * overlap,
+        "overlap {depth} vs {overlap}"
+    );
+}
+
+#[test]
+fn one_and_two_threads_give_bitwise_identical_results() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        pool.install(|| {
+            let g = Vector3::new(0.0, 0.0, -9.81);
+            let mut w = DemWorld::new(
+                gas(64, 0.3),
+                box_walls(0.03),
+                law(0.7, 0.385),
+                g,
+                5e-6,
+                6e-4,
+            );
+            for _ in 0..1_000 {
+                w.step();
+            }
+            w.particles
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    for i in 0..a.len() {
+        for k in 0..3 {
+            assert_eq!(
+                a.position[i][k].to_bits(),
+                b.position[i][k].to_bits(),
+                "sphere {i}"
+            );
+            assert_eq!(
+                a.angular_velocity[i][k].to_bits(),
+                b.angular_velocity[i][k].to_bits()
+            );
+        }
+    }
+}
+
+#[test]
+fn pair_forces_are_exactly_opposite_so_momentum_is_conserved() {
+    let mut w = DemWorld::new(
+        gas(27, 0.5),
+        Vec::new(),
+        law(0.7, 0.385),
+        Vector3::zeros(),
+        1e-6,
+        6e-4,
+    );
+    let momentum = |p: &Particles| {
+        (0..p.len())
+            .map(|i| p.velocity[i] * p.mass[i])
+            .sum::<Vector3<f64>>()
+    };
+    let before = momentum(&w.particles);
+    for _ in 0..20_000 {
+        w.step();
+    }
+    let after = momentum(&w.particles);
+    let scale = w.particles.mass[0] * 0.5;
+    assert!(
+        (after - before).norm() < 1e-12 * scale * 27.0,
+        "{before:?} -> {after:?}"
+    );
+}
