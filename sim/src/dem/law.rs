@@ -4,7 +4,8 @@
 //! * **Chrono::Gpu's** (the thesis's JSON files, `../shared/data/README.md`):
 //!   `F_n = √(δ/R)·(K_n δ − Γ_n m_eff v_n)`,
 //!   `F_t = √(δ/R)·(−K_t δ_t − Γ_t m_eff v_t)`, with `K` in N/m (the JSON's
-//!   g/s² × 1e-3) and `Γ` in 1/s;
+//!   g/s² × 1e-3), `Γ` in 1/s and `R` the sphere radius (Chrono's
+//!   `penetration / sphereRadius`, not the pair's effective radius);
 //! * **material** (E, ν, restitution e with Tsuji damping), as LIGGGHTS
 //!   `hertz tangential history` and LAMMPS `pair granular hertz/material …
 //!   damping tsuji`: `k_n = 4/3 E* √(R* δ)`, `k_t = 8 G* √(R* δ)`,
@@ -47,13 +48,38 @@ pub enum ContactLaw {
 
 /// What a contact's force depends on besides the law: the pair's effective
 /// radius and mass (`R/2`, `m/2` for two equal spheres; `R`, `m` for a sphere
-/// on a wall).
+/// on a wall), and the radius Chrono's law scales with.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactPair {
     /// Effective radius `R*`, m.
     pub radius_m: f64,
     /// Effective mass `m*`, kg.
     pub mass_kg: f64,
+    /// The sphere radius `R` of Chrono's `√(δ/R)`, m: the sphere's for a wall
+    /// contact, `2 r_i r_j / (r_i + r_j)` (the common radius of equal spheres,
+    /// symmetric in the pair) for two spheres.
+    pub sphere_radius_m: f64,
+}
+
+impl ContactPair {
+    /// Two spheres.
+    pub fn spheres(r_i: f64, m_i: f64, r_j: f64, m_j: f64) -> Self {
+        let radius_m = r_i * r_j / (r_i + r_j);
+        Self {
+            radius_m,
+            mass_kg: m_i * m_j / (m_i + m_j),
+            sphere_radius_m: 2.0 * radius_m,
+        }
+    }
+
+    /// A sphere on a wall.
+    pub fn wall(r: f64, m: f64) -> Self {
+        Self {
+            radius_m: r,
+            mass_kg: m,
+            sphere_radius_m: r,
+        }
+    }
 }
 
 /// The force of one contact on the first body.
@@ -127,7 +153,7 @@ impl ContactLaw {
                 tangential_damping_per_s,
                 ..
             } => {
-                let scale = (overlap_m / pair.radius_m).sqrt();
+                let scale = (overlap_m / pair.sphere_radius_m).sqrt();
                 (
                     scale * normal_stiffness_n_per_m,
                     scale * normal_damping_per_s * pair.mass_kg,

@@ -5,8 +5,10 @@
 
 pub mod law;
 pub mod neighbours;
+pub mod timestep;
 pub mod world;
 
 pub use law::{ContactLaw, ContactPair, ContactResult};
 pub use neighbours::NeighbourList;
+pub use timestep::{check as check_time_step, contact_times, TimeStepError};
 pub use world::{DemWorld, Particles, Wall};

@@ -223,10 +223,7 @@ fn gather_one(
         // Written so that the pair's two sides compute exactly negated values.
         let spin = w.cross(&(n * r)) + p.angular_velocity[j].cross(&(n * p.radius[j]));
         let relative = (v - p.velocity[j]) - spin;
-        let pair = ContactPair {
-            radius_m: r * p.radius[j] / (r + p.radius[j]),
-            mass_kg: m * p.mass[j] / (m + p.mass[j]),
-        };
+        let pair = ContactPair::spheres(r, m, p.radius[j], p.mass[j]);
         contact(&mut out, law, pair, overlap, n, relative, r, spring, dt);
     }
     for (wall, spring) in walls.iter().zip(wall_springs.iter_mut()) {
@@ -237,10 +234,7 @@ fn gather_one(
         }
         let n = wall.normal;
         let relative = v - w.cross(&(n * r));
-        let pair = ContactPair {
-            radius_m: r,
-            mass_kg: m,
-        };
+        let pair = ContactPair::wall(r, m);
         contact(&mut out, law, pair, overlap, n, relative, r, spring, dt);
     }
     out

@@ -9,10 +9,7 @@ fn mass() -> f64 {
 }
 
 fn pair() -> ContactPair {
-    ContactPair {
-        radius_m: RADIUS / 2.0,
-        mass_kg: mass() / 2.0,
-    }
+    ContactPair::spheres(RADIUS, mass(), RADIUS, mass())
 }
 
 fn material(restitution: f64) -> ContactLaw {
@@ -88,7 +85,8 @@ fn chrono_law_is_hertzian_and_mass_scaled() {
     let mut history = Vector3::zeros();
     let overlap = 1e-5;
     let f = law.force(p, overlap, 0.0, Vector3::zeros(), &mut history, 1e-5);
-    let expected = 1e5 * overlap * (overlap / p.radius_m).sqrt();
+    // Chrono scales with the sphere radius, not the pair's effective radius.
+    let expected = 1e5 * overlap * (overlap / RADIUS).sqrt();
     assert!((f.normal_n - expected).abs() < 1e-12 * expected);
     // Damped: the approach adds Γ_n m* v √(δ/R).
     let damped = ContactLaw::Chrono {
@@ -99,7 +97,7 @@ fn chrono_law_is_hertzian_and_mass_scaled() {
         friction: 0.5,
     };
     let g = damped.force(p, overlap, 0.01, Vector3::zeros(), &mut history, 1e-5);
-    let extra = 1e4 * p.mass_kg * 0.01 * (overlap / p.radius_m).sqrt();
+    let extra = 1e4 * p.mass_kg * 0.01 * (overlap / RADIUS).sqrt();
     assert!((g.normal_n - expected - extra).abs() < 1e-12 * (expected + extra));
 }
 

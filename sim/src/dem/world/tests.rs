@@ -170,3 +170,44 @@ fn pair_forces_are_exactly_opposite_so_momentum_is_conserved() {
         "{before:?} -> {after:?}"
     );
 }
+
+/// A sphere released at rest on a plane inclined by `degrees`: its acceleration
+/// along the slope over 50 ms.
+fn slope_acceleration(degrees: f64, friction: f64) -> f64 {
+    let theta = degrees.to_radians();
+    let normal = Vector3::new(-theta.sin(), 0.0, theta.cos());
+    let down_slope = Vector3::new(theta.cos(), 0.0, theta.sin()) * -1.0;
+    let mut p = Particles::default();
+    p.push(normal * RADIUS, RADIUS, DENSITY);
+    let plane = Wall {
+        point: Vector3::zeros(),
+        normal,
+    };
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let (dt, steps) = (2e-6, 25_000);
+    let mut w = DemWorld::new(p, vec![plane], law(0.5, friction), g, dt, 6e-4);
+    for _ in 0..steps {
+        w.step();
+    }
+    w.particles.velocity[0].dot(&down_slope) / (dt * steps as f64)
+}
+
+#[test]
+fn a_sphere_rolls_without_slipping_below_the_friction_angle_and_slides_above() {
+    let mu: f64 = 0.385;
+    // Rolling: a = 5/7 g sin θ while tan θ < 3.5 μ (θ < 53.4° here).
+    let rolling = slope_acceleration(20.0, mu);
+    let expected = 5.0 / 7.0 * 9.81 * 20f64.to_radians().sin();
+    assert!(
+        (rolling - expected).abs() < 0.01 * expected,
+        "rolling: {rolling} vs {expected}"
+    );
+    // Sliding: a = g (sin θ − μ cos θ).
+    let theta = 70f64.to_radians();
+    let sliding = slope_acceleration(70.0, mu);
+    let expected = 9.81 * (theta.sin() - mu * theta.cos());
+    assert!(
+        (sliding - expected).abs() < 0.01 * expected,
+        "sliding: {sliding} vs {expected}"
+    );
+}
