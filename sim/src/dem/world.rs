@@ -2,6 +2,7 @@
 //! its neighbours in parallel (rayon), so the result is bitwise the same for any
 //! thread count; semi-implicit Euler for translation and rotation.
 
+use super::intruder::Intruder;
 use super::law::{ContactLaw, ContactPair};
 use super::neighbours::NeighbourList;
 use nalgebra::Vector3;
@@ -71,6 +72,8 @@ pub struct DemWorld {
     pub particles: Particles,
     /// The walls.
     pub walls: Vec<Wall>,
+    /// The intruders (plates, feet).
+    pub intruders: Vec<Intruder>,
     /// The contact law (sphere–sphere and sphere–wall).
     pub law: ContactLaw,
     /// Gravity, m/s².
@@ -82,7 +85,8 @@ pub struct DemWorld {
     neighbours: NeighbourList,
     /// Tangential springs of the sphere–sphere contacts, aligned with the list.
     pair_history: Vec<Vector3<f64>>,
-    /// Tangential springs of the sphere–wall contacts, `walls.len()` per sphere.
+    /// Tangential springs of the sphere–wall contacts, `walls.len()` per sphere,
+    /// then of the sphere–intruder contacts, `intruders.len()` per sphere.
     wall_history: Vec<Vector3<f64>>,
 }
 
@@ -90,6 +94,8 @@ pub struct DemWorld {
 struct Gathered {
     force: Vector3<f64>,
     torque: Vector3<f64>,
+    /// `(intruder, force on this sphere, contact point)` of each intruder contact.
+    on_intruders: Vec<(usize, Vector3<f64>, Vector3<f64>)>,
 }
 
 impl DemWorld {
@@ -108,6 +114,7 @@ impl DemWorld {
         Self {
             particles,
             walls,
+            intruders: Vec::new(),
             law,
             gravity,
             dt,
@@ -118,12 +125,36 @@ impl DemWorld {
         }
     }
 
-    /// One time step: neighbours if stale, contact forces, semi-implicit Euler.
+    /// The same world with these intruders.
+    pub fn with_intruders(mut self, intruders: Vec<Intruder>) -> Self {
+        self.intruders = intruders;
+        let bodies = self.walls.len() + self.intruders.len();
+        self.wall_history = vec![Vector3::zeros(); self.particles.len() * bodies];
+        self
+    }
+
+    /// One time step: neighbours if stale, contact forces, semi-implicit Euler
+    /// for the spheres, the grains' force on each intruder (summed in sphere
+    /// order, so independent of the thread count) and its motion.
     pub fn step(&mut self) {
         if self.neighbours.is_stale(&self.particles.position) {
             self.rebuild_neighbours();
         }
         let gathered = self.gather();
+        for body in &mut self.intruders {
+            body.force = Vector3::zeros();
+            body.torque = Vector3::zeros();
+        }
+        for g in &gathered {
+            for &(k, f, point) in &g.on_intruders {
+                let body = &mut self.intruders[k];
+                body.force -= f;
+                body.torque += (point - body.center).cross(&-f);
+            }
+        }
+        for body in &mut self.intruders {
+            body.advance(self.gravity, self.dt);
+        }
         let p = &mut self.particles;
         for (i, g) in gathered.iter().enumerate() {
             let inertia = 0.4 * p.mass[i] * p.radius[i].powi(2);
@@ -160,49 +191,55 @@ impl DemWorld {
             pair_rows.push(row);
             rest = tail;
         }
+        let bodies = self.walls.len() + self.intruders.len();
         let mut wall_rows: Vec<&mut [Vector3<f64>]> = Vec::with_capacity(self.particles.len());
         let mut rest = self.wall_history.as_mut_slice();
         for _ in 0..self.particles.len() {
-            let (row, tail) = rest.split_at_mut(self.walls.len());
+            let (row, tail) = rest.split_at_mut(bodies);
             wall_rows.push(row);
             rest = tail;
         }
-        let (particles, law, walls, dt) = (&self.particles, self.law, &self.walls, self.dt);
+        let scene = Scene {
+            particles: &self.particles,
+            walls: &self.walls,
+            intruders: &self.intruders,
+            law: self.law,
+            dt: self.dt,
+        };
         pair_rows
             .into_par_iter()
             .zip(wall_rows.into_par_iter())
             .enumerate()
-            .map(|(i, (pairs, wall_springs))| {
-                gather_one(
-                    i,
-                    particles,
-                    list.row(i),
-                    pairs,
-                    walls,
-                    wall_springs,
-                    law,
-                    dt,
-                )
+            .map(|(i, (pairs, body_springs))| {
+                gather_one(i, &scene, list.row(i), pairs, body_springs)
             })
             .collect()
     }
 }
 
-/// The force and torque on sphere `i` from its neighbours and the walls.
-#[allow(clippy::too_many_arguments)]
-fn gather_one(
-    i: usize,
-    p: &Particles,
-    neighbours: &[usize],
-    pair_springs: &mut [Vector3<f64>],
-    walls: &[Wall],
-    wall_springs: &mut [Vector3<f64>],
+/// What every sphere's gather reads.
+struct Scene<'a> {
+    particles: &'a Particles,
+    walls: &'a [Wall],
+    intruders: &'a [Intruder],
     law: ContactLaw,
     dt: f64,
+}
+
+/// The force and torque on sphere `i` from its neighbours, the walls and the
+/// intruders; `body_springs` holds its wall springs, then its intruder springs.
+fn gather_one(
+    i: usize,
+    scene: &Scene<'_>,
+    neighbours: &[usize],
+    pair_springs: &mut [Vector3<f64>],
+    body_springs: &mut [Vector3<f64>],
 ) -> Gathered {
+    let (p, law, dt) = (scene.particles, scene.law, scene.dt);
     let mut out = Gathered {
         force: Vector3::zeros(),
         torque: Vector3::zeros(),
+        on_intruders: Vec::new(),
     };
     let (x, v, w, r, m) = (
         p.position[i],
@@ -226,7 +263,8 @@ fn gather_one(
         let pair = ContactPair::spheres(r, m, p.radius[j], p.mass[j]);
         contact(&mut out, law, pair, overlap, n, relative, r, spring, dt);
     }
-    for (wall, spring) in walls.iter().zip(wall_springs.iter_mut()) {
+    let (wall_springs, intruder_springs) = body_springs.split_at_mut(scene.walls.len());
+    for (wall, spring) in scene.walls.iter().zip(wall_springs.iter_mut()) {
         let overlap = r - (x - wall.point).dot(&wall.normal);
         if overlap <= 0.0 {
             *spring = Vector3::zeros();
@@ -234,8 +272,42 @@ fn gather_one(
         }
         let n = wall.normal;
         let relative = v - w.cross(&(n * r));
-        let pair = ContactPair::wall(r, m);
-        contact(&mut out, law, pair, overlap, n, relative, r, spring, dt);
+        contact(
+            &mut out,
+            law,
+            ContactPair::wall(r, m),
+            overlap,
+            n,
+            relative,
+            r,
+            spring,
+            dt,
+        );
+    }
+    for (k, (body, spring)) in scene
+        .intruders
+        .iter()
+        .zip(intruder_springs.iter_mut())
+        .enumerate()
+    {
+        let Some(c) = body.contact(&x, r) else {
+            *spring = Vector3::zeros();
+            continue;
+        };
+        let relative = v - w.cross(&(c.normal * r)) - body.velocity();
+        let before = out.force;
+        contact(
+            &mut out,
+            law,
+            ContactPair::wall(r, m),
+            c.overlap,
+            c.normal,
+            relative,
+            r,
+            spring,
+            dt,
+        );
+        out.on_intruders.push((k, out.force - before, c.point));
     }
     out
 }
