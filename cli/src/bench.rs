@@ -172,3 +172,76 @@ pub fn round_trip(ticks: usize) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// DEM throughput on a bench-kit bed (`../shared/bench/dem-peers/beds/*.data.gz`)
+/// with the kit's material parameters (`params.lmp`): particle-steps per second
+/// on one thread and on all threads, the one-thread figure the baseline.
+pub fn dem(bed: &std::path::Path, steps: usize) -> anyhow::Result<()> {
+    use granhop_sim::dem::{read_data, ContactLaw, DemWorld, Wall};
+    use nalgebra::Vector3;
+    let data = read_data(bed)?;
+    let law = ContactLaw::Material {
+        youngs_modulus_pa: 1e8,
+        poisson_ratio: 0.25,
+        restitution: 0.7,
+        friction: 0.385,
+    };
+    let (lo, hi) = (data.lower, data.upper);
+    let walls = vec![
+        Wall {
+            point: lo,
+            normal: Vector3::z(),
+        },
+        Wall {
+            point: lo,
+            normal: Vector3::x(),
+        },
+        Wall {
+            point: hi,
+            normal: -Vector3::x(),
+        },
+        Wall {
+            point: lo,
+            normal: Vector3::y(),
+        },
+        Wall {
+            point: hi,
+            normal: -Vector3::y(),
+        },
+    ];
+    let n = data.particles.len();
+    let skin = 0.2 * 2.0 * data.particles.radius.first().copied().unwrap_or(3e-3);
+    let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
+    let mut rates = Vec::new();
+    for t in [1, threads] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
+        let mut world = DemWorld::new(
+            data.particles.clone(),
+            walls.clone(),
+            law,
+            Vector3::new(0.0, 0.0, -9.81),
+            5e-5,
+            skin,
+        );
+        let started = Instant::now();
+        pool.install(|| {
+            for _ in 0..steps {
+                world.step();
+            }
+        });
+        let seconds = started.elapsed().as_secs_f64();
+        rates.push((t, n as f64 * steps as f64 / seconds));
+    }
+    println!(
+        "DEM, {} ({n} spheres), {steps} steps of 5e-5 s:",
+        bed.display()
+    );
+    for (t, rate) in &rates {
+        println!(
+            "  {t} thread(s): {:.3e} particle-steps/s ({:.2}× one thread)",
+            rate,
+            rate / rates[0].1
+        );
+    }
+    Ok(())
+}

@@ -74,6 +74,14 @@ enum BenchCmd {
         #[arg(long, default_value_t = 50)]
         runs: usize,
     },
+    /// DEM throughput on a bench-kit bed (LAMMPS data file, plain or .gz).
+    Dem {
+        /// The bed, e.g. ../shared/bench/dem-peers/beds/bed_small.data.gz.
+        bed: PathBuf,
+        /// Steps to time.
+        #[arg(long, default_value_t = 200)]
+        steps: usize,
+    },
     /// Lockstep state → command round trip over iceoryx2.
     RoundTrip {
         /// Round trips.
@@ -120,6 +128,9 @@ fn main() -> ExitCode {
         Cmd::Bench { which } => match which {
             BenchCmd::Planner { v0, runs } => {
                 granhop::bench::planner(v0, runs).map(|()| ExitCode::SUCCESS)
+            }
+            BenchCmd::Dem { bed, steps } => {
+                granhop::bench::dem(&bed, steps).map(|()| ExitCode::SUCCESS)
             }
             BenchCmd::RoundTrip { ticks } => {
                 granhop::bench::round_trip(ticks).map(|()| ExitCode::SUCCESS)

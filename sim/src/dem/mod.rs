@@ -1,18 +1,24 @@
 //! The DEM engine (issue 2), in progress: Hertz–Mindlin contact laws, spheres in
 //! structure-of-arrays storage, a cell-grid Verlet list, plane walls, box
 //! intruders, the parallel, thread-count-independent step and the time-step
-//! check. Beds, snapshots and the intrusion experiment come next (see the issue).
+//! check, seeded beds with settling, snapshots and the bench-kit bed reader. The
+//! intrusion experiment (`granhop intrude`), its validation and the LAMMPS
+//! comparison come next (see the issue).
 
 pub mod bed;
 pub mod intruder;
+pub mod lammps;
 pub mod law;
 pub mod neighbours;
+pub mod snapshot;
 pub mod timestep;
 pub mod world;
 
 pub use bed::{settle, BedError, BedSpec, SplitMix64};
 pub use intruder::{Intruder, Motion};
+pub use lammps::{read_data, DataBed, DataError};
 pub use law::{ContactLaw, ContactPair, ContactResult};
 pub use neighbours::NeighbourList;
+pub use snapshot::{key_of, SnapshotError};
 pub use timestep::{check as check_time_step, contact_times, TimeStepError};
 pub use world::{DemWorld, Particles, Wall};

@@ -79,6 +79,31 @@ impl NeighbourList {
                 .any(|(x, x0)| (x - x0).norm_squared() > limit)
     }
 
+    /// Rebuilds a list from its saved parts (snapshots).
+    pub(crate) fn from_parts(
+        offsets: Vec<usize>,
+        indices: Vec<usize>,
+        built_at: Vec<Vector3<f64>>,
+        skin: f64,
+    ) -> Self {
+        Self {
+            offsets,
+            indices,
+            built_at,
+            skin,
+        }
+    }
+
+    /// Positions when the list was built.
+    pub(crate) fn built_positions(&self) -> &[Vector3<f64>] {
+        &self.built_at
+    }
+
+    /// The skin, m.
+    pub(crate) fn skin(&self) -> f64 {
+        self.skin
+    }
+
     /// Particle i's neighbours.
     pub fn row(&self, i: usize) -> &[usize] {
         &self.indices[self.offsets[i]..self.offsets[i + 1]]

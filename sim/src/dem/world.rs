@@ -165,6 +165,38 @@ impl DemWorld {
         }
     }
 
+    /// The neighbour list, the pair springs and the wall/intruder springs.
+    pub(crate) fn contact_state(&self) -> (&NeighbourList, &[Vector3<f64>], &[Vector3<f64>]) {
+        (&self.neighbours, &self.pair_history, &self.wall_history)
+    }
+
+    /// Replaces the state with a saved one, if its sizes fit this world.
+    pub(crate) fn restore(
+        &mut self,
+        particles: Particles,
+        neighbours: NeighbourList,
+        pair_history: Vec<Vector3<f64>>,
+        wall_history: Vec<Vector3<f64>>,
+    ) -> Result<(), &'static str> {
+        let n = particles.len();
+        let bodies = self.walls.len() + self.intruders.len();
+        let rows_fit = neighbours.offsets.len() == n + 1
+            && neighbours.offsets.windows(2).all(|w| w[0] <= w[1])
+            && neighbours.offsets.last() == Some(&neighbours.indices.len())
+            && neighbours.indices.iter().all(|&j| j < n);
+        if !rows_fit
+            || pair_history.len() != neighbours.indices.len()
+            || wall_history.len() != n * bodies
+        {
+            return Err("sizes do not fit this world (other walls or intruders?)");
+        }
+        self.particles = particles;
+        self.neighbours = neighbours;
+        self.pair_history = pair_history;
+        self.wall_history = wall_history;
+        Ok(())
+    }
+
     /// Rebuilds the list, carrying each surviving contact's spring over.
     fn rebuild_neighbours(&mut self) {
         let fresh =

@@ -1,0 +1,259 @@
+//! Versioned binary snapshots of a DEM world's state — spheres, neighbour list
+//! and every tangential spring — so that save → load → continue equals an
+//! uninterrupted run bit for bit. A snapshot carries the key of what made it
+//! (e.g. a hash of the bed specification, law and step) and is refused under
+//! another key.
+
+use super::neighbours::NeighbourList;
+use super::world::{DemWorld, Particles};
+use nalgebra::Vector3;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+/// What a snapshot holds: spheres, neighbour list, pair springs, body springs.
+type SavedState = (
+    Particles,
+    NeighbourList,
+    Vec<Vector3<f64>>,
+    Vec<Vector3<f64>>,
+);
+
+/// File magic and format version.
+const MAGIC: &[u8; 8] = b"GHDEMSN1";
+
+/// Why a snapshot could not be written or used.
+#[derive(Debug, thiserror::Error)]
+pub enum SnapshotError {
+    /// Reading or writing failed.
+    #[error("snapshot {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Not a snapshot of this version, or made from something else.
+    #[error("snapshot {path}: {reason}")]
+    Mismatch {
+        /// The file.
+        path: PathBuf,
+        /// What does not match.
+        reason: String,
+    },
+}
+
+/// FNV-1a over the debug text of what defines a scene: a stable key for
+/// snapshot files (`bed-<key>.snap`).
+pub fn key_of(parts: &[&dyn std::fmt::Debug]) -> u64 {
+    let text: String = parts.iter().map(|p| format!("{p:?};")).collect();
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+fn put_f64s(out: &mut Vec<u8>, values: impl IntoIterator<Item = f64>) {
+    for v in values {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+}
+
+fn put_vectors(out: &mut Vec<u8>, values: &[Vector3<f64>]) {
+    put_f64s(out, values.iter().flat_map(|v| [v.x, v.y, v.z]));
+}
+
+/// A cursor over snapshot bytes.
+struct Cursor<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Cursor<'_> {
+    fn take(&mut self, n: usize) -> Option<&[u8]> {
+        let slice = self.bytes.get(self.at..self.at.checked_add(n)?)?;
+        self.at += n;
+        Some(slice)
+    }
+    fn u64(&mut self) -> Option<u64> {
+        self.take(8)
+            .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
+    }
+    fn f64(&mut self) -> Option<f64> {
+        self.u64().map(f64::from_bits)
+    }
+    fn f64s(&mut self, n: usize) -> Option<Vec<f64>> {
+        (0..n).map(|_| self.f64()).collect()
+    }
+    fn vectors(&mut self, n: usize) -> Option<Vec<Vector3<f64>>> {
+        (0..n)
+            .map(|_| Some(Vector3::new(self.f64()?, self.f64()?, self.f64()?)))
+            .collect()
+    }
+    fn usizes(&mut self, n: usize) -> Option<Vec<usize>> {
+        (0..n)
+            .map(|_| self.u64().and_then(|v| usize::try_from(v).ok()))
+            .collect()
+    }
+}
+
+impl DemWorld {
+    /// Writes the world's state under `key`.
+    pub fn save_snapshot(&self, path: &Path, key: u64) -> Result<(), SnapshotError> {
+        let p = &self.particles;
+        let (list, pairs, bodies) = self.contact_state();
+        let mut out = Vec::new();
+        out.extend_from_slice(MAGIC);
+        for v in [
+            key,
+            p.len() as u64,
+            list.indices.len() as u64,
+            bodies.len() as u64,
+        ] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        for field in [&p.position, &p.velocity, &p.angular_velocity] {
+            put_vectors(&mut out, field);
+        }
+        put_f64s(&mut out, p.radius.iter().chain(&p.mass).copied());
+        for v in list.offsets.iter().chain(&list.indices) {
+            out.extend_from_slice(&(*v as u64).to_le_bytes());
+        }
+        put_vectors(&mut out, list.built_positions());
+        put_f64s(&mut out, [list.skin()]);
+        put_vectors(&mut out, pairs);
+        put_vectors(&mut out, bodies);
+        let io = |source| SnapshotError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        let mut file = std::fs::File::create(path).map_err(io)?;
+        file.write_all(&out).map_err(io)?;
+        file.sync_all().map_err(io)
+    }
+
+    /// Restores the state saved under `key` into this world (which must have the
+    /// same walls and intruders it was saved with).
+    pub fn load_snapshot(&mut self, path: &Path, key: u64) -> Result<(), SnapshotError> {
+        let mismatch = |reason: String| SnapshotError::Mismatch {
+            path: path.to_owned(),
+            reason,
+        };
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|mut f| f.read_to_end(&mut bytes))
+            .map_err(|source| SnapshotError::Io {
+                path: path.to_owned(),
+                source,
+            })?;
+        if bytes.get(..8) != Some(MAGIC.as_slice()) {
+            return Err(mismatch("not a granhop DEM snapshot of format 1".into()));
+        }
+        let mut c = Cursor {
+            bytes: &bytes,
+            at: 8,
+        };
+        let truncated = || mismatch("truncated".into());
+        let header: Vec<u64> = (0..4)
+            .map(|_| c.u64())
+            .collect::<Option<_>>()
+            .ok_or_else(truncated)?;
+        if header[0] != key {
+            return Err(mismatch(format!(
+                "made from another scene (key {:016x}, expected {key:016x})",
+                header[0]
+            )));
+        }
+        let size = |v: u64| usize::try_from(v).map_err(|_| truncated());
+        let (n, pairs, bodies) = (size(header[1])?, size(header[2])?, size(header[3])?);
+        let mut read = || -> Option<SavedState> {
+            let (position, velocity, angular_velocity) =
+                (c.vectors(n)?, c.vectors(n)?, c.vectors(n)?);
+            let (radius, mass) = (c.f64s(n)?, c.f64s(n)?);
+            let offsets = c.usizes(n + 1)?;
+            let indices = c.usizes(pairs)?;
+            let built = c.vectors(n)?;
+            let skin = c.f64()?;
+            let list = NeighbourList::from_parts(offsets, indices, built, skin);
+            let particles = Particles {
+                position,
+                velocity,
+                angular_velocity,
+                radius,
+                mass,
+            };
+            Some((particles, list, c.vectors(pairs)?, c.vectors(bodies)?))
+        };
+        let (particles, list, pair_springs, body_springs) = read().ok_or_else(truncated)?;
+        if c.at != bytes.len() {
+            return Err(mismatch("trailing bytes".into()));
+        }
+        self.restore(particles, list, pair_springs, body_springs)
+            .map_err(|reason| mismatch(reason.to_owned()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::bed::BedSpec;
+    use crate::dem::law::ContactLaw;
+
+    #[test]
+    fn save_load_continue_equals_an_uninterrupted_run_bit_for_bit() {
+        let spec = BedSpec {
+            box_size: Vector3::new(0.03, 0.03, 0.1),
+            radius: 3e-3,
+            density: 2600.0,
+            count: 80,
+            spacing_factor: 1.2,
+            jitter_fraction: 0.08,
+            initial_speed_range: [0.40, 0.45],
+            seed: 3,
+        };
+        let law = ContactLaw::Material {
+            youngs_modulus_pa: 1e8,
+            poisson_ratio: 0.25,
+            restitution: 0.7,
+            friction: 0.385,
+        };
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        let key = key_of(&[&spec, &law, &5e-5]);
+        let mut straight = spec.world(law, g, 5e-5).expect("bed");
+        let mut resumed = straight.clone();
+        for _ in 0..3000 {
+            straight.step();
+        }
+        for _ in 0..1500 {
+            resumed.step();
+        }
+        let path = std::env::temp_dir().join(format!("granhop-snap-{}.snap", std::process::id()));
+        resumed.save_snapshot(&path, key).expect("save");
+        let mut loaded = spec.world(law, g, 5e-5).expect("bed");
+        loaded.load_snapshot(&path, key).expect("load");
+        for _ in 0..1500 {
+            loaded.step();
+        }
+        for i in 0..straight.particles.len() {
+            for k in 0..3 {
+                assert_eq!(
+                    straight.particles.position[i][k].to_bits(),
+                    loaded.particles.position[i][k].to_bits()
+                );
+                assert_eq!(
+                    straight.particles.angular_velocity[i][k].to_bits(),
+                    loaded.particles.angular_velocity[i][k].to_bits()
+                );
+            }
+        }
+        let other = key_of(&[&BedSpec { seed: 4, ..spec }, &law, &5e-5]);
+        assert!(matches!(
+            loaded.load_snapshot(&path, other),
+            Err(SnapshotError::Mismatch { .. })
+        ));
+        std::fs::write(&path, b"GHDEMSN1short").expect("write");
+        assert!(matches!(
+            loaded.load_snapshot(&path, key),
+            Err(SnapshotError::Mismatch { .. })
+        ));
+        let _ = std::fs::remove_file(&path);
+    }
+}
