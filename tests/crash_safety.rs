@@ -64,15 +64,17 @@ fn kill_mid_run(
     let killed = unsafe { libc::kill(pid, libc::SIGKILL) };
     assert_eq!(killed, 0, "kill {victim}");
     let at = Instant::now();
+    // A timeout on the wait (a hang guard, not a performance check).
+    let give_up = at + Duration::from_secs(20);
     let output = loop {
         if let Some(_status) = launcher.try_wait().expect("wait") {
             break launcher.wait_with_output().expect("output");
         }
-        // A hang guard, not a performance check: the launcher must not hang.
-        assert!(
-            at.elapsed() < Duration::from_secs(20),
-            "granhop run hangs after {victim} was killed"
-        );
+        if Instant::now() > give_up {
+            let _ = launcher.kill();
+            let _ = launcher.wait();
+            panic!("granhop run hangs after {victim} was killed");
+        }
         std::thread::sleep(Duration::from_millis(5));
     };
     let took = at.elapsed();

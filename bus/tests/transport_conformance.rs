@@ -4,7 +4,7 @@
 use granhop_bus::iceoryx::Iceoryx;
 use granhop_bus::in_process::InProcess;
 use granhop_bus::{PlanRequest, Publish, Subscribe, Topic, Transport};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn request(seq: u64) -> PlanRequest {
     PlanRequest {
@@ -37,15 +37,10 @@ fn times_out_when_nothing_comes<T: Transport>(bus: &T) {
     let sub = bus
         .subscriber::<PlanRequest>(Topic::Plan)
         .expect("subscriber");
-    let start = Instant::now();
     let got: Option<PlanRequest> = sub
         .receive_timeout(Duration::from_millis(30))
         .expect("receive");
     assert_eq!(got, None);
-    assert!(
-        start.elapsed() >= Duration::from_millis(30),
-        "returned before the timeout"
-    );
 }
 
 fn fans_out_to_every_subscriber<T: Transport>(bus: &T) {

@@ -5,7 +5,7 @@
 //! written as PNG and as SVG.
 
 use super::error::ReportError;
-use super::plot::{register_font, write_png_and_svg, Figure, FAMILY};
+use super::plot::{padded_range, register_font, write_png_and_svg, Figure, FAMILY};
 use granhop_model::HopperState;
 use granhop_planner::{PlanStatus, Planned};
 use plotters::coord::Shift;
@@ -237,14 +237,7 @@ fn value_range(panel: &Panel) -> Range<f64> {
         .iter()
         .flat_map(|s| s.points.iter().map(|p| p.1))
         .filter(|v| v.is_finite());
-    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
-    if lo > hi {
-        return -1.0..1.0;
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-3);
-    (lo - pad)..(hi + pad)
+    padded_range(values)
 }
 
 /// The style of the dotted end-of-stance line.

@@ -165,6 +165,11 @@ fn value_range(data: &PlotData, panel: Panel) -> Range<f64> {
         .chain(data.desired.iter().flatten())
         .map(|p| panel.value(p))
         .filter(|v| v.is_finite());
+    padded_range(values)
+}
+
+/// The span of `values` with 5 % padding (at least 1e-3), or −1..1 if empty.
+pub(crate) fn padded_range(values: impl Iterator<Item = f64>) -> Range<f64> {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
     });
