@@ -6,6 +6,7 @@
 //! comparison come next (see the issue).
 
 pub mod bed;
+pub mod checks;
 pub mod intruder;
 pub mod lammps;
 pub mod law;
@@ -15,6 +16,7 @@ pub mod timestep;
 pub mod world;
 
 pub use bed::{settle, BedError, BedSpec, SplitMix64};
+pub use checks::{SceneError, StepFault};
 pub use intruder::{Intruder, Motion};
 pub use lammps::{read_data, DataBed, DataError};
 pub use law::{ContactLaw, ContactPair, ContactResult};

@@ -107,6 +107,7 @@ impl DemWorld {
             p.len() as u64,
             list.indices.len() as u64,
             bodies.len() as u64,
+            self.steps_taken(),
         ] {
             out.extend_from_slice(&v.to_le_bytes());
         }
@@ -152,7 +153,7 @@ impl DemWorld {
             at: 8,
         };
         let truncated = || mismatch("truncated".into());
-        let header: Vec<u64> = (0..4)
+        let header: Vec<u64> = (0..5)
             .map(|_| c.u64())
             .collect::<Option<_>>()
             .ok_or_else(truncated)?;
@@ -186,7 +187,7 @@ impl DemWorld {
         if c.at != bytes.len() {
             return Err(mismatch("trailing bytes".into()));
         }
-        self.restore(particles, list, pair_springs, body_springs)
+        self.restore(particles, list, pair_springs, body_springs, header[4])
             .map_err(|reason| mismatch(reason.to_owned()))
     }
 }

@@ -83,6 +83,8 @@ pub struct DemWorld {
     /// Verlet skin, m.
     pub skin: f64,
     neighbours: NeighbourList,
+    /// Steps taken.
+    steps: u64,
     /// Tangential springs of the sphere–sphere contacts, aligned with the list.
     pair_history: Vec<Vector3<f64>>,
     /// Tangential springs of the sphere–wall contacts, `walls.len()` per sphere,
@@ -120,9 +122,20 @@ impl DemWorld {
             dt,
             skin,
             neighbours,
+            steps: 0,
             pair_history,
             wall_history,
         }
+    }
+
+    /// Steps taken since the world was made.
+    pub fn steps_taken(&self) -> u64 {
+        self.steps
+    }
+
+    /// Sphere `i`'s current neighbours (within reach at the last list build).
+    pub fn neighbour_row(&self, i: usize) -> &[usize] {
+        self.neighbours.row(i)
     }
 
     /// The same world with these intruders.
@@ -141,6 +154,7 @@ impl DemWorld {
             self.rebuild_neighbours();
         }
         let gathered = self.gather();
+        self.steps += 1;
         for body in &mut self.intruders {
             body.force = Vector3::zeros();
             body.torque = Vector3::zeros();
@@ -177,6 +191,7 @@ impl DemWorld {
         neighbours: NeighbourList,
         pair_history: Vec<Vector3<f64>>,
         wall_history: Vec<Vector3<f64>>,
+        steps: u64,
     ) -> Result<(), &'static str> {
         let n = particles.len();
         let bodies = self.walls.len() + self.intruders.len();
@@ -194,6 +209,7 @@ impl DemWorld {
         self.neighbours = neighbours;
         self.pair_history = pair_history;
         self.wall_history = wall_history;
+        self.steps = steps;
         Ok(())
     }
 
