@@ -114,11 +114,64 @@ impl ContactLaw {
         history: &mut Vector3<f64>,
         dt: f64,
     ) -> ContactResult {
+        PreparedLaw::new(*self).force(pair, overlap_m, approach_mps, slip_mps, history, dt)
+    }
+}
+
+/// A contact law with the constants that do not depend on the contact worked
+/// out once (E*, G*, the damping factor of e), for the step's inner loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreparedLaw {
+    law: ContactLaw,
+    /// Material: `E*`, `G*` and `−2 √(5/6) β`.
+    e_star: f64,
+    g_star: f64,
+    damping_factor: f64,
+}
+
+impl PreparedLaw {
+    /// Prepares `law`.
+    pub fn new(law: ContactLaw) -> Self {
+        let (e_star, g_star, damping_factor) = match law {
+            ContactLaw::Material {
+                youngs_modulus_pa,
+                poisson_ratio: nu,
+                restitution,
+                ..
+            } => {
+                let ln_e = restitution.ln();
+                let beta = ln_e / (ln_e * ln_e + std::f64::consts::PI.powi(2)).sqrt();
+                (
+                    youngs_modulus_pa / (2.0 * (1.0 - nu * nu)),
+                    youngs_modulus_pa / (4.0 * (2.0 - nu) * (1.0 + nu)),
+                    -2.0 * (5.0f64 / 6.0).sqrt() * beta,
+                )
+            }
+            ContactLaw::Chrono { .. } => (0.0, 0.0, 0.0),
+        };
+        Self {
+            law,
+            e_star,
+            g_star,
+            damping_factor,
+        }
+    }
+
+    /// See [`ContactLaw::force`].
+    pub fn force(
+        &self,
+        pair: ContactPair,
+        overlap_m: f64,
+        approach_mps: f64,
+        slip_mps: Vector3<f64>,
+        history: &mut Vector3<f64>,
+        dt: f64,
+    ) -> ContactResult {
         *history += slip_mps * dt;
         let (kn, gn, kt, gt) = self.coefficients(pair, overlap_m);
         let normal = (kn * overlap_m + gn * approach_mps).max(0.0);
         let mut tangential = -kt * *history - gt * slip_mps;
-        let limit = self.friction() * normal;
+        let limit = self.law.friction() * normal;
         let size = tangential.norm();
         let sliding = size > limit;
         if sliding {
@@ -145,7 +198,7 @@ impl ContactLaw {
     /// `(k_n, γ_n, k_t, γ_t)` at this overlap: `F_n = k_n δ + γ_n v_approach`,
     /// `F_t = −k_t δ_t − γ_t v_t`.
     fn coefficients(&self, pair: ContactPair, overlap_m: f64) -> (f64, f64, f64, f64) {
-        match *self {
+        match self.law {
             ContactLaw::Chrono {
                 normal_stiffness_n_per_m,
                 normal_damping_per_s,
@@ -161,22 +214,16 @@ impl ContactLaw {
                     scale * tangential_damping_per_s * pair.mass_kg,
                 )
             }
-            ContactLaw::Material {
-                youngs_modulus_pa,
-                poisson_ratio,
-                restitution,
-                ..
-            } => {
-                let nu = poisson_ratio;
-                let e_star = youngs_modulus_pa / (2.0 * (1.0 - nu * nu));
-                let g_star = youngs_modulus_pa / (4.0 * (2.0 - nu) * (1.0 + nu));
+            ContactLaw::Material { .. } => {
                 let root = (pair.radius_m * overlap_m).sqrt();
-                let (s_n, s_t) = (2.0 * e_star * root, 8.0 * g_star * root);
-                let ln_e = restitution.ln();
-                let beta = ln_e / (ln_e * ln_e + std::f64::consts::PI.powi(2)).sqrt();
-                let damping =
-                    |s: f64| -2.0 * (5.0f64 / 6.0).sqrt() * beta * (s * pair.mass_kg).sqrt();
-                (4.0 / 3.0 * e_star * root, damping(s_n), s_t, damping(s_t))
+                let (s_n, s_t) = (2.0 * self.e_star * root, 8.0 * self.g_star * root);
+                let damping = |s: f64| self.damping_factor * (s * pair.mass_kg).sqrt();
+                (
+                    4.0 / 3.0 * self.e_star * root,
+                    damping(s_n),
+                    s_t,
+                    damping(s_t),
+                )
             }
         }
     }

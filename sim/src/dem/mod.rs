@@ -19,7 +19,7 @@ pub use bed::{settle, BedError, BedSpec, SplitMix64};
 pub use checks::{SceneError, StepFault};
 pub use intruder::{Intruder, Motion};
 pub use lammps::{read_data, DataBed, DataError};
-pub use law::{ContactLaw, ContactPair, ContactResult};
+pub use law::{ContactLaw, ContactPair, ContactResult, PreparedLaw};
 pub use neighbours::NeighbourList;
 pub use snapshot::{key_of, SnapshotError};
 pub use timestep::{check as check_time_step, contact_times, TimeStepError};

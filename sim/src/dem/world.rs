@@ -3,7 +3,7 @@
 //! thread count; semi-implicit Euler for translation and rotation.
 
 use super::intruder::Intruder;
-use super::law::{ContactLaw, ContactPair};
+use super::law::{ContactLaw, ContactPair, PreparedLaw};
 use super::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -251,7 +251,7 @@ impl DemWorld {
             particles: &self.particles,
             walls: &self.walls,
             intruders: &self.intruders,
-            law: self.law,
+            law: PreparedLaw::new(self.law),
             dt: self.dt,
         };
         pair_rows
@@ -270,7 +270,7 @@ struct Scene<'a> {
     particles: &'a Particles,
     walls: &'a [Wall],
     intruders: &'a [Intruder],
-    law: ContactLaw,
+    law: PreparedLaw,
     dt: f64,
 }
 
@@ -366,7 +366,7 @@ fn gather_one(
 #[allow(clippy::too_many_arguments)]
 fn contact(
     out: &mut Gathered,
-    law: ContactLaw,
+    law: PreparedLaw,
     pair: ContactPair,
     overlap: f64,
     n: Vector3<f64>,
