@@ -180,12 +180,7 @@ pub fn dem(bed: &std::path::Path, steps: usize) -> anyhow::Result<()> {
     use granhop_sim::dem::{read_data, ContactLaw, DemWorld, Wall};
     use nalgebra::Vector3;
     let data = read_data(bed)?;
-    let law = ContactLaw::Material {
-        youngs_modulus_pa: 1e8,
-        poisson_ratio: 0.25,
-        restitution: 0.7,
-        friction: 0.385,
-    };
+    let law = ContactLaw::BENCH_KIT;
     let (lo, hi) = (data.lower, data.upper);
     let walls = vec![
         Wall {

@@ -217,8 +217,8 @@ fn watch(running: &mut [Running], interrupted: &AtomicBool) -> Ending {
 fn stop_all(running: &mut [Running]) {
     let alive = |r: &mut Running| matches!(r.child.try_wait(), Ok(None));
     let grace = |running: &mut [Running], name: &str, wait: Duration| {
-        let start = Instant::now();
-        while start.elapsed() < wait && running.iter_mut().any(|r| r.name == name && alive(r)) {
+        let deadline = Instant::now() + wait;
+        while Instant::now() < deadline && running.iter_mut().any(|r| r.name == name && alive(r)) {
             std::thread::sleep(Duration::from_millis(5));
         }
     };
@@ -241,8 +241,8 @@ fn stop_all(running: &mut [Running]) {
         }
     }
     // The sim stays at least its 0.3 s linger after its last state.
-    let start = Instant::now();
-    while start.elapsed() < Duration::from_millis(500) && running.iter_mut().any(alive) {
+    let deadline = Instant::now() + Duration::from_millis(500);
+    while Instant::now() < deadline && running.iter_mut().any(alive) {
         std::thread::sleep(Duration::from_millis(5));
     }
     for r in running.iter_mut() {

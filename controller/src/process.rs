@@ -47,11 +47,15 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                     finished = true;
                     tracing::info!(seq = state.seq, "hops complete");
                 }
-                if received.elapsed() > period {
+                if Instant::now() > received + period {
                     law.late_ticks += 1;
                 }
             }
-            None if started && !finished && !law.is_safe() && last_state.elapsed() > stale => {
+            None if started
+                && !finished
+                && !law.is_safe()
+                && Instant::now() > last_state + stale =>
+            {
                 tracing::warn!(last_seq, "state stale: safe mode (motor off)");
                 law.enter_safe_mode();
                 // Tell the motor driver (and the recording) at once, not only on the next state.

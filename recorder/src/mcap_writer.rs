@@ -188,7 +188,7 @@ impl RunWriter {
     /// Ends the current chunk and flushes the file if messages were written and
     /// the flush interval has passed since the last flush.
     pub fn flush_if_due(&mut self) -> Result<(), WriteError> {
-        if self.unflushed && self.last_flush.elapsed() >= self.flush_interval {
+        if self.unflushed && Instant::now() >= self.last_flush + self.flush_interval {
             self.flush()?;
         }
         Ok(())

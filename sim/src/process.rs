@@ -210,9 +210,8 @@ fn finish<T: Transport>(bus: &T, ticks: u64, counters: Counters) -> anyhow::Resu
         "run over"
     );
     let start = Instant::now();
-    while start.elapsed() < LINGER
-        && !(start.elapsed() >= MIN_LINGER && bus.termination_requested())
-    {
+    let (at_least, at_most) = (start + MIN_LINGER, start + LINGER);
+    while Instant::now() < at_most && !(Instant::now() >= at_least && bus.termination_requested()) {
         std::thread::sleep(Duration::from_millis(5));
     }
     Ok(Outcome {

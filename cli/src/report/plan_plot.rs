@@ -5,7 +5,7 @@
 //! written as PNG and as SVG.
 
 use super::error::ReportError;
-use super::plot::{padded_range, register_font, write_png_and_svg, Figure, FAMILY};
+use super::plot::{padded_range, register_font, time_chart, write_png_and_svg, Figure, FAMILY};
 use granhop_model::HopperState;
 use granhop_planner::{PlanStatus, Planned};
 use plotters::coord::Shift;
@@ -252,19 +252,7 @@ fn draw_panel<DB: DrawingBackend>(
     panel: &Panel,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let y = value_range(panel);
-    let mut chart = ChartBuilder::on(area)
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(data.time.clone(), y.clone())?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc(panel.y_label)
-        .label_style((FAMILY, 16))
-        .axis_desc_style((FAMILY, 18))
-        .light_line_style(BLACK.mix(0.05))
-        .draw()?;
+    let mut chart = time_chart(area, data.time.clone(), y.clone(), panel.y_label)?;
     for series in &panel.series {
         let points = series
             .points

@@ -168,6 +168,36 @@ fn value_range(data: &PlotData, panel: Panel) -> Range<f64> {
     padded_range(values)
 }
 
+/// A chart with f64 axes, time on x.
+pub(crate) type TimeChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A chart over time `t (s)` with its mesh drawn, the style every panel shares.
+pub(crate) fn time_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    time: Range<f64>,
+    y: Range<f64>,
+    y_label: &str,
+) -> Result<TimeChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(time, y)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc(y_label)
+        .label_style((FAMILY, 16))
+        .axis_desc_style((FAMILY, 18))
+        .light_line_style(BLACK.mix(0.05))
+        .draw()?;
+    Ok(chart)
+}
+
 /// The span of `values` with 5 % padding (at least 1e-3), or −1..1 if empty.
 pub(crate) fn padded_range(values: impl Iterator<Item = f64>) -> Range<f64> {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
@@ -187,19 +217,7 @@ fn draw_panel<DB: DrawingBackend>(
     panel: Panel,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let y = value_range(data, panel);
-    let mut chart = ChartBuilder::on(area)
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(data.time.clone(), y.clone())?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc(panel.label())
-        .label_style((FAMILY, 16))
-        .axis_desc_style((FAMILY, 18))
-        .light_line_style(BLACK.mix(0.05))
-        .draw()?;
+    let mut chart = time_chart(area, data.time.clone(), y.clone(), panel.label())?;
     let actual_style = BLUE.stroke_width(2);
     chart
         .draw_series(LineSeries::new(

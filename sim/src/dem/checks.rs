@@ -182,12 +182,7 @@ mod tests {
         for x in positions {
             p.push(Vector3::from(*x), R, 2600.0);
         }
-        let law = ContactLaw::Material {
-            youngs_modulus_pa: 1e8,
-            poisson_ratio: 0.25,
-            restitution: 0.7,
-            friction: 0.385,
-        };
+        let law = ContactLaw::BENCH_KIT;
         let floor = Wall {
             point: Vector3::zeros(),
             normal: Vector3::z(),

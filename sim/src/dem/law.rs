@@ -94,27 +94,20 @@ pub struct ContactResult {
 }
 
 impl ContactLaw {
+    /// The glass beads of the peer benchmark kit (`../shared/bench/dem-peers/params.lmp`):
+    /// E = 1e8 Pa, ν = 0.25, e = 0.7, μ = 0.385.
+    pub const BENCH_KIT: ContactLaw = ContactLaw::Material {
+        youngs_modulus_pa: 1e8,
+        poisson_ratio: 0.25,
+        restitution: 0.7,
+        friction: 0.385,
+    };
+
     /// Coulomb friction coefficient.
     pub fn friction(&self) -> f64 {
         match *self {
             ContactLaw::Chrono { friction, .. } | ContactLaw::Material { friction, .. } => friction,
         }
-    }
-
-    /// The contact force for overlap `overlap_m` (> 0), normal approach speed
-    /// `approach_mps` (> 0 when closing), tangential relative velocity
-    /// `slip_mps` (of the first body's contact point relative to the second's,
-    /// in the tangent plane); advances the tangential spring `history` by `dt`.
-    pub fn force(
-        &self,
-        pair: ContactPair,
-        overlap_m: f64,
-        approach_mps: f64,
-        slip_mps: Vector3<f64>,
-        history: &mut Vector3<f64>,
-        dt: f64,
-    ) -> ContactResult {
-        PreparedLaw::new(*self).force(pair, overlap_m, approach_mps, slip_mps, history, dt)
     }
 }
 
@@ -157,7 +150,10 @@ impl PreparedLaw {
         }
     }
 
-    /// See [`ContactLaw::force`].
+    /// The contact force for overlap `overlap_m` (> 0), normal approach speed
+    /// `approach_mps` (> 0 when closing), tangential relative velocity
+    /// `slip_mps` (of the first body's contact point relative to the second's,
+    /// in the tangent plane); advances the tangential spring `history` by `dt`.
     pub fn force(
         &self,
         pair: ContactPair,

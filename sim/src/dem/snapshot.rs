@@ -210,12 +210,7 @@ mod tests {
             initial_speed_range: [0.40, 0.45],
             seed: 3,
         };
-        let law = ContactLaw::Material {
-            youngs_modulus_pa: 1e8,
-            poisson_ratio: 0.25,
-            restitution: 0.7,
-            friction: 0.385,
-        };
+        let law = ContactLaw::BENCH_KIT;
         let g = Vector3::new(0.0, 0.0, -9.81);
         let key = key_of(&[&spec, &law, &5e-5]);
         let mut straight = spec.world(law, g, 5e-5).expect("bed");

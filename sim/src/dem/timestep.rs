@@ -88,12 +88,7 @@ mod tests {
     use super::*;
 
     fn kit() -> ContactLaw {
-        ContactLaw::Material {
-            youngs_modulus_pa: 1e8,
-            poisson_ratio: 0.25,
-            restitution: 0.7,
-            friction: 0.385,
-        }
+        ContactLaw::BENCH_KIT
     }
 
     #[test]

@@ -15,12 +15,7 @@ fn glass_beads(count: usize) -> BedSpec {
 }
 
 fn law() -> ContactLaw {
-    ContactLaw::Material {
-        youngs_modulus_pa: 1e8,
-        poisson_ratio: 0.25,
-        restitution: 0.7,
-        friction: 0.385,
-    }
+    ContactLaw::BENCH_KIT
 }
 
 #[test]

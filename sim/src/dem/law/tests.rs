@@ -31,7 +31,8 @@ fn collide(law: ContactLaw, speed: f64, dt: f64) -> (f64, f64) {
     loop {
         let overlap = -gap;
         let force = if overlap > 0.0 {
-            law.force(p, overlap, -v, Vector3::zeros(), &mut history, dt)
+            PreparedLaw::new(law)
+                .force(p, overlap, -v, Vector3::zeros(), &mut history, dt)
                 .normal_n
         } else {
             0.0
@@ -84,7 +85,7 @@ fn chrono_law_is_hertzian_and_mass_scaled() {
     let p = pair();
     let mut history = Vector3::zeros();
     let overlap = 1e-5;
-    let f = law.force(p, overlap, 0.0, Vector3::zeros(), &mut history, 1e-5);
+    let f = PreparedLaw::new(law).force(p, overlap, 0.0, Vector3::zeros(), &mut history, 1e-5);
     // Chrono scales with the sphere radius, not the pair's effective radius.
     let expected = 1e5 * overlap * (overlap / RADIUS).sqrt();
     assert!((f.normal_n - expected).abs() < 1e-12 * expected);
@@ -96,7 +97,7 @@ fn chrono_law_is_hertzian_and_mass_scaled() {
         tangential_damping_per_s: 0.0,
         friction: 0.5,
     };
-    let g = damped.force(p, overlap, 0.01, Vector3::zeros(), &mut history, 1e-5);
+    let g = PreparedLaw::new(damped).force(p, overlap, 0.01, Vector3::zeros(), &mut history, 1e-5);
     let extra = 1e4 * p.mass_kg * 0.01 * (overlap / RADIUS).sqrt();
     assert!((g.normal_n - expected - extra).abs() < 1e-12 * (expected + extra));
 }
@@ -109,13 +110,13 @@ fn tangential_spring_sticks_then_slides_at_the_coulomb_limit() {
     let mut history = Vector3::zeros();
     let slip = Vector3::new(1e-3, 0.0, 0.0);
     // A small slip: the spring resists, below the limit.
-    let stick = law.force(p, overlap, 0.0, slip, &mut history, 1e-6);
+    let stick = PreparedLaw::new(law).force(p, overlap, 0.0, slip, &mut history, 1e-6);
     assert!(!stick.sliding);
     assert!(stick.tangential_n.x < 0.0);
     // Keep slipping: the force grows until it is capped at μ F_n, then stays there.
     let mut last = stick;
     for _ in 0..200_000 {
-        last = law.force(p, overlap, 0.0, slip, &mut history, 1e-6);
+        last = PreparedLaw::new(law).force(p, overlap, 0.0, slip, &mut history, 1e-6);
     }
     assert!(last.sliding);
     let cap = law.friction() * last.normal_n;
@@ -126,6 +127,13 @@ fn tangential_spring_sticks_then_slides_at_the_coulomb_limit() {
 fn normal_force_is_never_attractive() {
     let mut history = Vector3::zeros();
     // Separating fast at a tiny overlap: damping would pull; the force is zero instead.
-    let f = material(0.3).force(pair(), 1e-9, -5.0, Vector3::zeros(), &mut history, 1e-6);
+    let f = PreparedLaw::new(material(0.3)).force(
+        pair(),
+        1e-9,
+        -5.0,
+        Vector3::zeros(),
+        &mut history,
+        1e-6,
+    );
     assert_eq!(f.normal_n, 0.0);
 }
