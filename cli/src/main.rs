@@ -53,6 +53,29 @@ enum Cmd {
         #[arg(long, value_name = "PATH.png")]
         plot: Option<PathBuf>,
     },
+    /// Drive a plate into a settled DEM bed (thesis Chapter 2) and fit α_x, α_z.
+    Intrude {
+        /// Intrusion configuration (TOML), e.g. configs/intrude_chapter2.toml.
+        config: PathBuf,
+        /// Attack angle β, degrees (overrides intrusion.beta_deg).
+        #[arg(long, allow_hyphen_values = true)]
+        beta: Option<f64>,
+        /// Intrusion angle γ, degrees (overrides intrusion.gamma_deg).
+        #[arg(long, allow_hyphen_values = true)]
+        gamma: Option<f64>,
+        /// Plate speed, m/s (overrides intrusion.speed_mps).
+        #[arg(long)]
+        speed: Option<f64>,
+        /// Output folder (default: runs/<config name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Settled-bed cache (default: $GRANHOP_BED_CACHE or ~/.cache/granhop/beds).
+        #[arg(long)]
+        bed_cache: Option<PathBuf>,
+        /// Override a config value, e.g. `--set bed.seed=2`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
     /// Benchmarks (figures for docs/PERFORMANCE.md).
     Bench {
         #[command(subcommand)]
@@ -123,6 +146,37 @@ fn main() -> ExitCode {
                 Ok(false) => Ok(ExitCode::FAILURE),
                 Err(e) => Err(e),
             }
+        }
+        Cmd::Intrude {
+            config,
+            beta,
+            gamma,
+            speed,
+            out,
+            bed_cache,
+            mut overrides,
+        } => {
+            let flags = [
+                ("intrusion.beta_deg", beta),
+                ("intrusion.gamma_deg", gamma),
+                ("intrusion.speed_mps", speed),
+            ];
+            overrides.extend(
+                flags
+                    .iter()
+                    .filter_map(|(key, v)| v.map(|v| format!("{key}={v:?}"))),
+            );
+            let stem = config
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("intrude");
+            let request = granhop::intrude_cmd::IntrudeRequest {
+                out_dir: out.unwrap_or_else(|| PathBuf::from("runs").join(stem)),
+                bed_cache: bed_cache.unwrap_or_else(granhop::intrude_cmd::default_bed_cache),
+                config,
+                overrides,
+            };
+            granhop::intrude_cmd::intrude(&request).map(|()| ExitCode::SUCCESS)
         }
         Cmd::Process(_) => unreachable!("handled above"),
         Cmd::Bench { which } => match which {

@@ -1,10 +1,16 @@
-//! The run configuration: one TOML file read by every process, one serde struct
-//! per concern, unknown keys refused, values checked by [`RunConfig::validate`]
-//! with errors that name the field and the value.
+//! The configurations: one TOML file per run (read by every process) or per
+//! experiment, one serde struct per concern, unknown keys refused, values
+//! checked with errors that name the field and the value.
 
+mod dem;
+mod intrude;
+mod intrude_validate;
 mod load;
 mod sections;
 mod validate;
 
-pub use load::{load, load_defaults, ConfigError};
+pub use dem::{BedSection, ContactSection, StepSection};
+pub use intrude::{IntrudeConfig, IntrusionSection, PlateSection};
+pub use intrude_validate::load_intrude;
+pub use load::{load, load_defaults, load_file, ConfigError, ConfigFile};
 pub use sections::*;

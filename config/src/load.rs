@@ -40,10 +40,40 @@ pub enum ConfigError {
     Rft(#[from] granhop_model::RftError),
 }
 
-/// Loads `path`, applies `overrides` (`section.key=value`, the value in TOML
-/// syntax, bare words taken as strings), resolves relative paths against the
-/// file's folder and validates the result.
+/// A configuration file type: parsed from TOML, its relative paths resolved
+/// against the file's folder, then checked.
+pub trait ConfigFile: serde::de::DeserializeOwned {
+    /// Makes relative paths relative to `base` (the config file's folder).
+    fn resolve_paths(&mut self, _base: &Path) {}
+    /// Checks every value; the error names the first bad field and its value.
+    fn check(&self) -> Result<(), ConfigError>;
+}
+
+impl ConfigFile for RunConfig {
+    fn resolve_paths(&mut self, base: &Path) {
+        if let Some(rft) = self.ground.rft_coefficients.as_mut() {
+            if rft.is_relative() {
+                *rft = base.join(&*rft);
+            }
+        }
+    }
+
+    fn check(&self) -> Result<(), ConfigError> {
+        self.validate()?;
+        // The RFT file, if named, must exist and give a usable ground now, not in a child.
+        self.planner_ground().map(|_| ())
+    }
+}
+
+/// Loads a run configuration from `path`, applies `overrides` (`section.key=value`,
+/// the value in TOML syntax, bare words taken as strings), resolves relative
+/// paths against the file's folder and validates the result.
 pub fn load(path: &Path, overrides: &[String]) -> Result<RunConfig, ConfigError> {
+    load_file(path, overrides)
+}
+
+/// [`load`] for any configuration file type.
+pub fn load_file<T: ConfigFile>(path: &Path, overrides: &[String]) -> Result<T, ConfigError> {
     let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
         path: path.to_owned(),
         source,
@@ -58,8 +88,8 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<RunConfig, ConfigError>
     from_table(table, path, base, overrides)
 }
 
-/// The default configuration (the thesis's values) with `overrides` applied,
-/// relative paths taken from the working folder, validated.
+/// The default run configuration (the thesis's values) with `overrides`
+/// applied, relative paths taken from the working folder, validated.
 pub fn load_defaults(overrides: &[String]) -> Result<RunConfig, ConfigError> {
     let table = toml::Table::try_from(RunConfig::default()).map_err(|e| ConfigError::Parse {
         path: "<defaults>".into(),
@@ -68,30 +98,23 @@ pub fn load_defaults(overrides: &[String]) -> Result<RunConfig, ConfigError> {
     from_table(table, Path::new("<defaults>"), Path::new("."), overrides)
 }
 
-fn from_table(
+fn from_table<T: ConfigFile>(
     mut table: toml::Table,
     path: &Path,
     base: &Path,
     overrides: &[String],
-) -> Result<RunConfig, ConfigError> {
+) -> Result<T, ConfigError> {
     for item in overrides {
         apply_override(&mut table, item)?;
     }
-    let mut config: RunConfig =
-        table
-            .try_into()
-            .map_err(|e: toml::de::Error| ConfigError::Parse {
-                path: path.to_owned(),
-                message: e.to_string(),
-            })?;
-    if let Some(rft) = config.ground.rft_coefficients.as_mut() {
-        if rft.is_relative() {
-            *rft = base.join(&*rft);
-        }
-    }
-    config.validate()?;
-    // The RFT file, if named, must exist and give a usable ground now, not in a child.
-    config.planner_ground()?;
+    let mut config: T = table
+        .try_into()
+        .map_err(|e: toml::de::Error| ConfigError::Parse {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+    config.resolve_paths(base);
+    config.check()?;
     Ok(config)
 }
 

@@ -3,7 +3,11 @@
 use crate::{ConfigError, RunConfig};
 use granhop_model::{GroundSpring, RftModel};
 
-fn invalid(field: &'static str, value: impl ToString, reason: impl Into<String>) -> ConfigError {
+pub(crate) fn invalid(
+    field: &'static str,
+    value: impl ToString,
+    reason: impl Into<String>,
+) -> ConfigError {
     ConfigError::Invalid {
         field,
         value: value.to_string(),
@@ -12,7 +16,7 @@ fn invalid(field: &'static str, value: impl ToString, reason: impl Into<String>)
 }
 
 /// `value` must be finite and strictly positive.
-fn positive(field: &'static str, value: f64) -> Result<(), ConfigError> {
+pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
@@ -25,7 +29,7 @@ fn positive(field: &'static str, value: f64) -> Result<(), ConfigError> {
 const MAX_DURATION_S: f64 = 86_400.0;
 
 /// A duration: finite, > 0 and at most [`MAX_DURATION_S`].
-fn duration(field: &'static str, value: f64) -> Result<(), ConfigError> {
+pub(crate) fn duration(field: &'static str, value: f64) -> Result<(), ConfigError> {
     positive(field, value)?;
     if value > MAX_DURATION_S {
         return Err(invalid(
@@ -38,7 +42,7 @@ fn duration(field: &'static str, value: f64) -> Result<(), ConfigError> {
 }
 
 /// `value` must be finite and ≥ 0.
-fn non_negative(field: &'static str, value: f64) -> Result<(), ConfigError> {
+pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {

@@ -15,6 +15,7 @@ mod com;
 mod error;
 mod plan_plot;
 mod plot;
+mod stress_plot;
 mod table;
 mod write;
 
@@ -25,6 +26,7 @@ pub use analysis::{
 pub use error::ReportError;
 pub use plan_plot::{plot_plan, PLAN_PLOT_SIZE};
 pub use plot::{plot_com, PLOT_SIZE};
+pub use stress_plot::{plot_stress, StressLine, StressPlot, STRESS_PLOT_SIZE};
 pub use table::format_hop_table;
 pub use write::{write_hops_csv, write_summary_json, HOPS_CSV_HEADER};
 

@@ -168,8 +168,8 @@ fn value_range(data: &PlotData, panel: Panel) -> Range<f64> {
     padded_range(values)
 }
 
-/// A chart with f64 axes, time on x.
-pub(crate) type TimeChart<'a, DB> = ChartContext<
+/// A chart with f64 axes.
+pub(crate) type XyChart<'a, DB> = ChartContext<
     'a,
     DB,
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
@@ -181,15 +181,24 @@ pub(crate) fn time_chart<'a, DB: DrawingBackend>(
     time: Range<f64>,
     y: Range<f64>,
     y_label: &str,
-) -> Result<TimeChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+) -> Result<XyChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    xy_chart(area, (time, "t (s)"), (y, y_label))
+}
+
+/// A chart over `x` with its mesh drawn, in the style of every panel.
+pub(crate) fn xy_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    (x, x_label): (Range<f64>, &str),
+    (y, y_label): (Range<f64>, &str),
+) -> Result<XyChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
     let mut chart = ChartBuilder::on(area)
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(80)
-        .build_cartesian_2d(time, y)?;
+        .build_cartesian_2d(x, y)?;
     chart
         .configure_mesh()
-        .x_desc("t (s)")
+        .x_desc(x_label)
         .y_desc(y_label)
         .label_style((FAMILY, 16))
         .axis_desc_style((FAMILY, 18))

@@ -3,6 +3,7 @@
 //! their kinetic energy per sphere is below a threshold. Seeded: the same
 //! specification gives the same bed.
 
+use super::checks::StepFault;
 use super::law::ContactLaw;
 use super::world::{DemWorld, Particles, Wall};
 use nalgebra::Vector3;
@@ -30,7 +31,7 @@ pub struct BedSpec {
 }
 
 /// Why a bed could not be made.
-#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum BedError {
     /// The lattice does not fit the box.
     #[error("{count} spheres of radius {radius} m at spacing {spacing} m do not fit the box ({x} × {y} × {z} m)")]
@@ -66,6 +67,9 @@ pub enum BedError {
         /// Threshold, J.
         threshold_j: f64,
     },
+    /// A sphere went wrong while settling.
+    #[error("settling: {0}")]
+    Fault(StepFault),
 }
 
 /// SplitMix64: a small, well-known seeded generator (Steele, Lea, Flood 2014).
@@ -180,12 +184,20 @@ impl BedSpec {
 }
 
 /// Steps `world` until its kinetic energy per sphere is below `threshold_j`
-/// (checked every 100 steps), at most `max_steps`; returns the steps taken.
-pub fn settle(world: &mut DemWorld, threshold_j: f64, max_steps: usize) -> Result<usize, BedError> {
+/// (checked every [`SETTLE_CHECK_STEPS`] steps, when `progress` is told the
+/// steps so far and the energy per sphere), at most `max_steps`; returns the
+/// steps taken. A sphere that goes non-finite or escapes stops it.
+pub fn settle(
+    world: &mut DemWorld,
+    threshold_j: f64,
+    max_steps: usize,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<usize, BedError> {
     let n = world.particles.len().max(1) as f64;
     let mut steps = 0;
     loop {
         let energy = world.particles.kinetic_energy() / n;
+        progress(steps, energy);
         if energy < threshold_j && steps > 0 {
             return Ok(steps);
         }
@@ -196,12 +208,15 @@ pub fn settle(world: &mut DemWorld, threshold_j: f64, max_steps: usize) -> Resul
                 threshold_j,
             });
         }
-        for _ in 0..100 {
-            world.step();
+        for _ in 0..SETTLE_CHECK_STEPS {
+            world.try_step().map_err(BedError::Fault)?;
         }
-        steps += 100;
+        steps += SETTLE_CHECK_STEPS;
     }
 }
+
+/// Steps between two kinetic-energy checks while settling.
+pub const SETTLE_CHECK_STEPS: usize = 100;
 
 #[cfg(test)]
 mod tests;

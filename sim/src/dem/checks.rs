@@ -125,6 +125,16 @@ impl DemWorld {
                     });
                 }
             }
+        }
+        self.check_intruders()
+    }
+
+    /// Refuses intruders that start in contact with a sphere (the part of
+    /// [`DemWorld::check_scene`] that applies to a settled bed, whose spheres
+    /// overlap by their weight).
+    pub fn check_intruders(&self) -> Result<(), SceneError> {
+        let p = &self.particles;
+        for i in 0..p.len() {
             for (k, body) in self.intruders.iter().enumerate() {
                 if let Some(c) = body.contact(&p.position[i], p.radius[i]) {
                     return Err(SceneError::IntruderInBed {

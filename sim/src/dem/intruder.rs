@@ -73,6 +73,14 @@ impl Intruder {
         }
     }
 
+    /// Height of the box's lowest point, m.
+    pub fn lowest_z(&self) -> f64 {
+        self.center.z
+            - (0..3)
+                .map(|k| self.rotation[(2, k)].abs() * self.half_extents[k])
+                .sum::<f64>()
+    }
+
     /// The contact of a sphere at `x` with radius `r`, if they overlap.
     pub fn contact(&self, x: &Vector3<f64>, r: f64) -> Option<BoxContact> {
         let local = self.rotation.transpose() * (x - self.center);

@@ -10,8 +10,8 @@ pub const STEPS_PER_COLLISION: f64 = 5.0;
 /// A time step too large for the contact stiffness.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 #[error(
-    "dt = {dt_s:e} s is too large for this contact law: the largest safe dt is {largest_safe_s:e} s \
-     (Rayleigh time {rayleigh_s:e} s; Hertz collision {collision_s:e} s at {speed_mps} m/s, \
+    "dt = {dt_s:e} s is too large for this contact law: the largest safe dt is {largest_safe_s:.3e} s \
+     (Rayleigh time {rayleigh_s:.3e} s; Hertz collision {collision_s:.3e} s at {speed_mps:.3} m/s, \
      which must take at least {STEPS_PER_COLLISION} steps)"
 )]
 pub struct TimeStepError {

@@ -138,11 +138,20 @@ impl DemWorld {
         self.neighbours.row(i)
     }
 
-    /// The same world with these intruders.
+    /// The same world with these intruders instead of its own; the wall
+    /// springs are kept, the new intruders' start at zero.
     pub fn with_intruders(mut self, intruders: Vec<Intruder>) -> Self {
+        let walls = self.walls.len();
+        let (old, new) = (walls + self.intruders.len(), walls + intruders.len());
+        let mut history = vec![Vector3::zeros(); self.particles.len() * new];
+        for (to, from) in history
+            .chunks_exact_mut(new)
+            .zip(self.wall_history.chunks_exact(old.max(1)))
+        {
+            to[..walls].copy_from_slice(&from[..walls]);
+        }
         self.intruders = intruders;
-        let bodies = self.walls.len() + self.intruders.len();
-        self.wall_history = vec![Vector3::zeros(); self.particles.len() * bodies];
+        self.wall_history = history;
         self
     }
 

@@ -68,7 +68,7 @@ fn intrusion() -> Vec<(f64, f64)> {
     let g = Vector3::new(0.0, 0.0, -9.81);
     let spec = glass_beads(245);
     let mut world = spec.world(law(), g, 5e-5).expect("bed");
-    settle(&mut world, 1e-9, 40_000).expect("settles");
+    settle(&mut world, 1e-9, 40_000, &mut |_, _| ()).expect("settles");
     let top = world
         .particles
         .position

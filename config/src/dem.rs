@@ -1,0 +1,123 @@
+//! The sections that describe a DEM scene (issue 2): the granular bed, the
+//! contact law and the time step. Shared by every command that simulates grains
+//! (`granhop intrude`, and later the monopod on a DEM bed). SI units throughout;
+//! the Chrono JSON files of the thesis are in CGS, and the conversions are
+//! written next to each field.
+
+use serde::{Deserialize, Serialize};
+
+/// A granular bed: equal spheres in an open box (floor and four side walls,
+/// planes of unbounded extent), filled layer by layer on a jittered lattice and
+/// settled under gravity.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BedSection {
+    /// Box interior (x, y, z), m; the floor is at z = 0. The walls are planes,
+    /// so z only bounds the initial lattice, which must fit below it.
+    pub box_size_m: [f64; 3],
+    /// Sphere radius, m.
+    pub sphere_radius_m: f64,
+    /// Sphere density, kg/m³ (the thesis's 2.6 g/cm³ is 2600).
+    pub sphere_density_kg_per_m3: f64,
+    /// Number of spheres.
+    pub spheres: u32,
+    /// Lattice spacing over the sphere diameter (> 1; the bench kit's 1.2).
+    pub lattice_spacing_factor: f64,
+    /// Uniform jitter of each lattice coordinate, as a fraction of the diameter.
+    pub lattice_jitter_fraction: f64,
+    /// Each initial velocity component's magnitude is drawn in this range with a
+    /// random sign, m/s (thesis Chapter 3: [0.40, 0.45]; [0, 0] drops at rest).
+    pub initial_speed_range_mps: [f64; 2],
+    /// Seed of the jitter and the initial velocities.
+    pub seed: u64,
+    /// The bed is settled when the kinetic energy per sphere is below this, J.
+    pub settled_kinetic_energy_j: f64,
+    /// Longest settling, in simulated s; a bed still moving then is an error.
+    pub max_settle_time_s: f64,
+}
+
+impl Default for BedSection {
+    fn default() -> Self {
+        Self {
+            box_size_m: [0.1, 0.1, 0.2],
+            sphere_radius_m: 3e-3,
+            sphere_density_kg_per_m3: 2600.0,
+            spheres: 2000,
+            lattice_spacing_factor: 1.2,
+            lattice_jitter_fraction: 0.08,
+            initial_speed_range_mps: [0.0, 0.0],
+            seed: 1,
+            settled_kinetic_energy_j: 1e-9,
+            max_settle_time_s: 5.0,
+        }
+    }
+}
+
+/// Which contact law, and its parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "law", deny_unknown_fields)]
+pub enum ContactSection {
+    /// Chrono::Gpu's mass-scaled Hertzian law, as the thesis's JSON files:
+    /// `F_n = √(δ/r)(K_n δ − Γ_n m_eff v_n)`, the tangential spring alike.
+    #[serde(rename = "chrono")]
+    Chrono {
+        /// `K_n`, N/m (the JSON's `normalStiffS2S` in g/s² × 1e-3).
+        normal_stiffness_n_per_m: f64,
+        /// `Γ_n`, 1/s (the JSON's `normalDampS2S`, already 1/s).
+        normal_damping_per_s: f64,
+        /// `K_t`, N/m (`tangentStiffS2S` × 1e-3).
+        tangential_stiffness_n_per_m: f64,
+        /// `Γ_t`, 1/s (`tangentDampS2S`).
+        tangential_damping_per_s: f64,
+        /// Coulomb friction coefficient (`static_friction_coeffS2S`).
+        friction: f64,
+    },
+    /// Hertz–Mindlin from material constants with Tsuji damping (LIGGGHTS
+    /// `hertz tangential history`, LAMMPS `pair granular hertz/material`).
+    #[serde(rename = "material")]
+    Material {
+        /// Young's modulus, Pa.
+        youngs_modulus_pa: f64,
+        /// Poisson's ratio.
+        poisson_ratio: f64,
+        /// Coefficient of restitution, (0, 1].
+        restitution: f64,
+        /// Coulomb friction coefficient.
+        friction: f64,
+    },
+}
+
+impl Default for ContactSection {
+    /// The bench kit's glass beads (`../shared/bench/dem-peers/params.lmp`).
+    fn default() -> Self {
+        Self::Material {
+            youngs_modulus_pa: 1e8,
+            poisson_ratio: 0.25,
+            restitution: 0.7,
+            friction: 0.385,
+        }
+    }
+}
+
+/// The DEM time step and neighbour search.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StepSection {
+    /// Time step, s; checked against the contact time of the law at the
+    /// scene's highest speed (the largest safe value is named if refused).
+    pub dt_s: f64,
+    /// Verlet skin over the sphere diameter (the kit: 0.2).
+    pub skin_factor: f64,
+    /// Gravity along z, m/s² (negative: down).
+    pub gravity_z_mps2: f64,
+}
+
+impl Default for StepSection {
+    fn default() -> Self {
+        Self {
+            dt_s: 5e-5,
+            skin_factor: 0.2,
+            gravity_z_mps2: -9.81,
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! The configuration of a plate-intrusion experiment (`granhop intrude`,
+//! thesis Chapter 2): a DEM bed, a rigid plate driven into it at a fixed
+//! orientation and velocity, and how α is extracted from the force.
+
+use crate::dem::{BedSection, ContactSection, StepSection};
+use serde::{Deserialize, Serialize};
+
+/// A whole intrusion experiment.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntrudeConfig {
+    /// The granular bed.
+    pub bed: BedSection,
+    /// The contact law (sphere–sphere, sphere–wall and sphere–plate).
+    pub contact: ContactSection,
+    /// Time step, neighbour skin, gravity.
+    pub step: StepSection,
+    /// The plate.
+    pub plate: PlateSection,
+    /// Its motion and the α fit.
+    pub intrusion: IntrusionSection,
+}
+
+/// The rigid plate (an oriented box).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlateSection {
+    /// Edge lengths (x: along the motion's horizontal direction, y, z:
+    /// thickness) before the attack-angle rotation, m.
+    pub size_m: [f64; 3],
+    /// Plate centre in x and y, m (default: the box centre).
+    pub center_xy_m: Option<[f64; 2]>,
+    /// Gap between the plate's lowest point and the highest sphere at the start, m.
+    pub start_gap_m: f64,
+}
+
+impl Default for PlateSection {
+    fn default() -> Self {
+        Self {
+            size_m: [0.05, 0.05, 0.005],
+            center_xy_m: None,
+            start_gap_m: 0.003,
+        }
+    }
+}
+
+/// The plate's motion and the extraction of α (`../shared/data/README.md`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntrusionSection {
+    /// Attack angle β, degrees in [−90, 90]: the plate is turned about y by β.
+    pub beta_deg: f64,
+    /// Intrusion angle γ, degrees in (0, 180): the plate moves with
+    /// `v = speed (cos γ, 0, −sin γ)` (90: straight down).
+    pub gamma_deg: f64,
+    /// Speed, m/s (thesis: 0.01, 0.03, 0.05).
+    pub speed_mps: f64,
+    /// The run ends when the plate centre is this deep below the surface, m.
+    pub final_depth_m: f64,
+    /// The surface is the plate centre's height at the first `F_z` ≥ this, N.
+    pub surface_force_n: f64,
+    /// Depths over which stress is fitted linearly, m (thesis: 2–7.5 cm).
+    pub fit_depth_m: [f64; 2],
+    /// Forces are averaged over windows of this length, one CSV row each, s.
+    pub sample_interval_s: f64,
+}
+
+impl Default for IntrusionSection {
+    fn default() -> Self {
+        Self {
+            beta_deg: 0.0,
+            gamma_deg: 90.0,
+            speed_mps: 0.03,
+            final_depth_m: 0.08,
+            surface_force_n: 0.01,
+            fit_depth_m: [0.02, 0.075],
+            sample_interval_s: 1e-3,
+        }
+    }
+}

@@ -1,0 +1,300 @@
+//! The plate-intrusion experiment of thesis Chapter 2: a rigid plate at attack
+//! angle β driven at constant velocity along intrusion angle γ into a settled
+//! bed, the grains' force on it averaged over sample windows, and α_x, α_z
+//! extracted as in `../shared/data/README.md`: stress = force / plate area, the
+//! surface is the plate centre's height at the first `F_z` ≥ a threshold, the
+//! depth is the surface minus the plate centre's height, α the slope of a
+//! linear fit of stress against depth over a depth range.
+
+use super::checks::StepFault;
+use super::intruder::{Intruder, Motion};
+use super::world::DemWorld;
+use granhop_config::{IntrusionSection, PlateSection};
+use nalgebra::{Rotation3, Vector3};
+
+/// An intrusion stops, as too deep for the bed, when the plate's lowest point
+/// comes this many sphere diameters above the floor.
+pub const FLOOR_CLEARANCE_DIAMETERS: f64 = 3.0;
+
+/// One averaged sample of the plate's force.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForceSample {
+    /// Middle of the window, s from the start of the intrusion.
+    pub t_s: f64,
+    /// Plate centre at the middle of the window, m.
+    pub center_m: Vector3<f64>,
+    /// Mean force of the grains on the plate over the window, N.
+    pub force_n: Vector3<f64>,
+    /// Mean torque about the plate centre over the window, N·m.
+    pub torque_n_m: Vector3<f64>,
+}
+
+/// What the drive reports after each sample window.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveProgress {
+    /// Depth of the plate centre below the surface, m (`None` before contact).
+    pub depth_m: Option<f64>,
+    /// The depth at which the run ends, m.
+    pub final_depth_m: f64,
+    /// Height the plate centre has come down since the start, m.
+    pub descent_m: f64,
+    /// Expected total descent (to the highest sphere, then the final depth;
+    /// from the surface once met), m.
+    pub expected_descent_m: f64,
+}
+
+/// A finished intrusion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Intrusion {
+    /// The samples, one per window.
+    pub samples: Vec<ForceSample>,
+    /// Height of the plate centre at the first step with `F_z` ≥ the threshold, m.
+    pub surface_z_m: f64,
+    /// Steps taken.
+    pub steps: u64,
+}
+
+/// Why an intrusion could not finish.
+#[derive(Debug, thiserror::Error)]
+pub enum IntrusionError {
+    /// A sphere went wrong.
+    #[error("{0}")]
+    Fault(#[from] StepFault),
+    /// The plate came within [`FLOOR_CLEARANCE_DIAMETERS`] sphere diameters of the floor first.
+    #[error(
+        "the plate reached the floor region (centre at z = {center_z_m:.4} m) before {final_depth_m} m \
+         below the surface{}: the bed is too shallow for this run",
+        surface_z_m.map_or(" (it never met the surface)".to_owned(), |s| format!(" (surface at z = {s:.4} m)"))
+    )]
+    TooShallow {
+        /// The plate centre's height, m.
+        center_z_m: f64,
+        /// The depth asked for, m.
+        final_depth_m: f64,
+        /// The surface, if met.
+        surface_z_m: Option<f64>,
+    },
+}
+
+/// The plate's velocity for intrusion angle γ at `speed` (γ = 90°: straight down).
+pub fn plate_velocity(intrusion: &IntrusionSection) -> Vector3<f64> {
+    let gamma = intrusion.gamma_deg.to_radians();
+    intrusion.speed_mps * Vector3::new(gamma.cos(), 0.0, -gamma.sin())
+}
+
+/// The plate above the bed in `world`: turned about y by β, centred at
+/// `plate.center_xy_m` (default the middle of the box), its lowest point
+/// `plate.start_gap_m` above the highest sphere.
+pub fn place_plate(
+    world: &DemWorld,
+    box_size_m: [f64; 3],
+    plate: &PlateSection,
+    intrusion: &IntrusionSection,
+) -> Intruder {
+    let rotation = Rotation3::from_axis_angle(&Vector3::y_axis(), -intrusion.beta_deg.to_radians())
+        .into_inner();
+    let half = Vector3::from(plate.size_m) / 2.0;
+    let top = world
+        .particles
+        .position
+        .iter()
+        .zip(&world.particles.radius)
+        .map(|(x, r)| x.z + r)
+        .fold(0.0, f64::max);
+    let [cx, cy] = plate
+        .center_xy_m
+        .unwrap_or([box_size_m[0] / 2.0, box_size_m[1] / 2.0]);
+    let mut placed = Intruder {
+        center: Vector3::new(cx, cy, 0.0),
+        rotation,
+        half_extents: half,
+        motion: Motion::Kinematic {
+            velocity: plate_velocity(intrusion),
+        },
+        force: Vector3::zeros(),
+        torque: Vector3::zeros(),
+    };
+    placed.center.z = top + plate.start_gap_m - placed.lowest_z();
+    placed
+}
+
+/// Drives intruder `plate` of `world` until its centre is
+/// `intrusion.final_depth_m` below the surface, averaging its force over windows
+/// of `intrusion.sample_interval_s`; `progress` hears after every window.
+pub fn drive(
+    world: &mut DemWorld,
+    plate: usize,
+    intrusion: &IntrusionSection,
+    progress: &mut dyn FnMut(DriveProgress),
+) -> Result<Intrusion, IntrusionError> {
+    let dt = world.dt;
+    let per_window = ((intrusion.sample_interval_s / dt).round() as u64).max(1);
+    let start = world.intruders[plate].center;
+    // Grains jammed between the plate and the floor: no longer a bed's response.
+    let floor_clearance = FLOOR_CLEARANCE_DIAMETERS
+        * 2.0
+        * world.particles.radius.iter().copied().fold(0.0, f64::max);
+    let highest = world
+        .particles
+        .position
+        .iter()
+        .zip(&world.particles.radius)
+        .map(|(x, r)| x.z + r)
+        .fold(0.0, f64::max);
+    let expected_descent_m = (start.z - highest) + intrusion.final_depth_m;
+    let mut surface_z_m: Option<f64> = None;
+    let mut samples = Vec::new();
+    let mut steps = 0u64;
+    loop {
+        let (mut force, mut torque, mut center) =
+            (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        for _ in 0..per_window {
+            world.try_step()?;
+            steps += 1;
+            let body = &world.intruders[plate];
+            if surface_z_m.is_none() && body.force.z >= intrusion.surface_force_n {
+                surface_z_m = Some(body.center.z);
+            }
+            force += body.force;
+            torque += body.torque;
+            center += body.center;
+        }
+        let n = per_window as f64;
+        let center_m = center / n;
+        samples.push(ForceSample {
+            t_s: (steps as f64 - n / 2.0) * dt,
+            center_m,
+            force_n: force / n,
+            torque_n_m: torque / n,
+        });
+        let now = world.intruders[plate].center;
+        let depth_m = surface_z_m.map(|s| s - now.z);
+        progress(DriveProgress {
+            depth_m,
+            final_depth_m: intrusion.final_depth_m,
+            descent_m: start.z - now.z,
+            expected_descent_m: surface_z_m.map_or(expected_descent_m, |s| {
+                start.z - s + intrusion.final_depth_m
+            }),
+        });
+        if let (Some(surface), Some(depth)) = (surface_z_m, depth_m) {
+            if depth >= intrusion.final_depth_m {
+                return Ok(Intrusion {
+                    samples,
+                    surface_z_m: surface,
+                    steps,
+                });
+            }
+        }
+        if world.intruders[plate].lowest_z() < floor_clearance {
+            return Err(IntrusionError::TooShallow {
+                center_z_m: now.z,
+                final_depth_m: intrusion.final_depth_m,
+                surface_z_m,
+            });
+        }
+    }
+}
+
+/// A straight-line fit of stress against depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearFit {
+    /// Slope, Pa/m (= N/m³; × 1e-6 for N/cm³).
+    pub slope: f64,
+    /// Stress at zero depth, Pa.
+    pub intercept: f64,
+    /// Coefficient of determination.
+    pub r_squared: f64,
+    /// Samples in the fit range.
+    pub samples: usize,
+}
+
+/// Least squares through `(x, y)`; `None` with fewer than two distinct x.
+pub fn fit_line(points: &[(f64, f64)]) -> Option<LinearFit> {
+    let n = points.len() as f64;
+    let mean_x = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let mean_y = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = points.iter().map(|p| (p.0 - mean_x).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| (p.0 - mean_x) * (p.1 - mean_y)).sum();
+    let syy: f64 = points.iter().map(|p| (p.1 - mean_y).powi(2)).sum();
+    if points.len() < 2 || sxx.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    let slope = sxy / sxx;
+    let residual = syy - slope * sxy;
+    Some(LinearFit {
+        slope,
+        intercept: mean_y - slope * mean_x,
+        r_squared: if syy > 0.0 { 1.0 - residual / syy } else { 1.0 },
+        samples: points.len(),
+    })
+}
+
+/// α_x and α_z of an intrusion: the fits of `F_x / area` and `F_z / area`
+/// against depth over `[from, to]` m. `None` if the range holds under two samples.
+pub fn fit_alpha(
+    intrusion: &Intrusion,
+    plate_area_m2: f64,
+    [from, to]: [f64; 2],
+) -> Option<(LinearFit, LinearFit)> {
+    let in_range: Vec<(f64, Vector3<f64>)> = intrusion
+        .samples
+        .iter()
+        .map(|s| {
+            (
+                intrusion.surface_z_m - s.center_m.z,
+                s.force_n / plate_area_m2,
+            )
+        })
+        .filter(|(depth, _)| (from..=to).contains(depth))
+        .collect();
+    let component = |k: usize| -> Vec<(f64, f64)> {
+        in_range.iter().map(|(d, stress)| (*d, stress[k])).collect()
+    };
+    Some((fit_line(&component(0))?, fit_line(&component(2))?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_line_is_fitted_exactly_and_noise_lowers_r_squared() {
+        let exact: Vec<(f64, f64)> = (0..20).map(|k| (k as f64, 3.0 * k as f64 - 2.0)).collect();
+        let fit = fit_line(&exact).expect("fit");
+        assert!((fit.slope - 3.0).abs() < 1e-12 && (fit.intercept + 2.0).abs() < 1e-12);
+        assert!((fit.r_squared - 1.0).abs() < 1e-12);
+        let noisy: Vec<(f64, f64)> = exact
+            .iter()
+            .enumerate()
+            .map(|(k, &(x, y))| (x, y + if k % 2 == 0 { 4.0 } else { -4.0 }))
+            .collect();
+        let fit = fit_line(&noisy).expect("fit");
+        assert!(
+            fit.r_squared < 0.99 && fit.r_squared > 0.5,
+            "{}",
+            fit.r_squared
+        );
+        assert!(fit_line(&[(1.0, 1.0)]).is_none());
+        assert!(fit_line(&[(1.0, 1.0), (1.0, 2.0)]).is_none());
+    }
+
+    #[test]
+    fn gamma_sets_the_direction_and_beta_turns_the_plate() {
+        let mut section = IntrusionSection {
+            gamma_deg: 90.0,
+            speed_mps: 0.02,
+            ..IntrusionSection::default()
+        };
+        let v = plate_velocity(&section);
+        assert!(v.x.abs() < 1e-15 && (v.z + 0.02).abs() < 1e-15);
+        section.gamma_deg = 30.0;
+        let v = plate_velocity(&section);
+        assert!(v.x > 0.0 && v.z < 0.0 && (v.norm() - 0.02).abs() < 1e-15);
+        // β = 30°: the plate's x axis tilts so its +x edge is higher (attack angle).
+        let rotation =
+            Rotation3::from_axis_angle(&Vector3::y_axis(), -30f64.to_radians()).into_inner();
+        let x_axis = rotation.column(0);
+        assert!(x_axis[2] > 0.0 && (x_axis[2] - 0.5).abs() < 1e-12);
+    }
+}

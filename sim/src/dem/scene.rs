@@ -1,0 +1,218 @@
+//! DEM scenes from configuration: the contact law and the bed of the config
+//! sections, the time-step check at the scene's highest speed, and settled beds
+//! cached as snapshots keyed by everything that defines them, so a second run
+//! with the same bed loads it instead of settling again.
+
+use super::bed::{settle, BedError, BedSpec};
+use super::checks::SceneError;
+use super::law::ContactLaw;
+use super::snapshot::{key_of, SnapshotError};
+use super::timestep::{check as check_time_step, TimeStepError};
+use super::world::DemWorld;
+use granhop_config::{BedSection, ContactSection, StepSection};
+use nalgebra::Vector3;
+use std::path::{Path, PathBuf};
+
+/// Why a scene could not be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneSetupError {
+    /// The time step is too large for the contact law at the scene's speeds.
+    #[error("invalid config: step.dt_s = {dt_s}: {source}", dt_s = .0.dt_s, source = .0)]
+    TimeStep(TimeStepError),
+    /// The bed could not be filled or settled.
+    #[error("bed: {0}")]
+    Bed(#[from] BedError),
+    /// The scene must not run.
+    #[error("scene: {0}")]
+    Scene(#[from] SceneError),
+    /// The bed cache could not be written.
+    #[error("bed cache: {0}")]
+    Snapshot(#[from] SnapshotError),
+    /// The cache folder could not be made.
+    #[error("bed cache {path}: {source}")]
+    CacheDir {
+        /// The folder.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}
+
+/// The law a config section names.
+pub fn contact_law(section: &ContactSection) -> ContactLaw {
+    match *section {
+        ContactSection::Chrono {
+            normal_stiffness_n_per_m,
+            normal_damping_per_s,
+            tangential_stiffness_n_per_m,
+            tangential_damping_per_s,
+            friction,
+        } => ContactLaw::Chrono {
+            normal_stiffness_n_per_m,
+            normal_damping_per_s,
+            tangential_stiffness_n_per_m,
+            tangential_damping_per_s,
+            friction,
+        },
+        ContactSection::Material {
+            youngs_modulus_pa,
+            poisson_ratio,
+            restitution,
+            friction,
+        } => ContactLaw::Material {
+            youngs_modulus_pa,
+            poisson_ratio,
+            restitution,
+            friction,
+        },
+    }
+}
+
+/// The bed a config section describes.
+pub fn bed_spec(section: &BedSection) -> BedSpec {
+    BedSpec {
+        box_size: Vector3::from(section.box_size_m),
+        radius: section.sphere_radius_m,
+        density: section.sphere_density_kg_per_m3,
+        count: section.spheres as usize,
+        spacing_factor: section.lattice_spacing_factor,
+        jitter_fraction: section.lattice_jitter_fraction,
+        initial_speed_range: section.initial_speed_range_mps,
+        seed: section.seed,
+    }
+}
+
+/// A bed ready to use, and where it came from.
+#[derive(Debug)]
+pub struct PreparedBed {
+    /// The settled bed.
+    pub world: DemWorld,
+    /// The key of its snapshot.
+    pub key: u64,
+    /// The snapshot file.
+    pub snapshot: PathBuf,
+    /// Steps settled in this call (`None`: loaded from the snapshot).
+    pub settled_steps: Option<usize>,
+}
+
+/// What [`prepare_bed`] reports while it settles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SettleProgress {
+    /// Steps so far.
+    pub steps: usize,
+    /// Most steps settling may take.
+    pub max_steps: usize,
+    /// Kinetic energy per sphere now, J.
+    pub energy_per_sphere_j: f64,
+    /// The energy it must fall below, J.
+    pub threshold_j: f64,
+}
+
+/// The highest relative speed the bed's spheres reach while settling: free fall
+/// from the lattice's top plus the largest initial velocity, m/s.
+fn settling_speed_mps(world: &DemWorld, bed: &BedSection, gravity_z: f64) -> f64 {
+    let top = world
+        .particles
+        .position
+        .iter()
+        .map(|x| x.z)
+        .fold(0.0, f64::max);
+    let initial = 3f64.sqrt() * bed.initial_speed_range_mps[1];
+    (2.0 * gravity_z.abs() * top).sqrt() + 2.0 * initial
+}
+
+/// Refuses `step.dt_s` if a collision at `speed_mps` (or while settling) would
+/// take fewer steps than the law needs.
+pub fn check_step(
+    bed: &BedSection,
+    contact: &ContactSection,
+    step: &StepSection,
+    speed_mps: f64,
+) -> Result<(), SceneSetupError> {
+    check_time_step(
+        &contact_law(contact),
+        bed.sphere_radius_m,
+        bed.sphere_density_kg_per_m3,
+        speed_mps.max(1e-3),
+        step.dt_s,
+    )
+    .map_err(SceneSetupError::TimeStep)
+}
+
+/// The settled bed of these sections: loaded from `cache_dir` if a snapshot of
+/// the same bed, law and step is there, else filled, checked, settled and
+/// saved. `extra_speed_mps` is the fastest the scene's bodies will hit the
+/// grains later (the time step is checked against it too).
+pub fn prepare_bed(
+    bed: &BedSection,
+    contact: &ContactSection,
+    step: &StepSection,
+    extra_speed_mps: f64,
+    cache_dir: &Path,
+    progress: &mut dyn FnMut(SettleProgress),
+) -> Result<PreparedBed, SceneSetupError> {
+    let spec = bed_spec(bed);
+    let law = contact_law(contact);
+    let gravity = Vector3::new(0.0, 0.0, step.gravity_z_mps2);
+    let mut world = DemWorld::new(
+        spec.fill()?,
+        spec.walls(),
+        law,
+        gravity,
+        step.dt_s,
+        step.skin_factor * 2.0 * bed.sphere_radius_m,
+    );
+    let speed = settling_speed_mps(&world, bed, step.gravity_z_mps2).max(extra_speed_mps);
+    check_step(bed, contact, step, speed)?;
+    world.check_scene()?;
+    let max_steps = (bed.max_settle_time_s / step.dt_s).ceil() as usize;
+    let key = key_of(&[
+        &spec,
+        &law,
+        &step.dt_s,
+        &step.skin_factor,
+        &gravity,
+        &bed.settled_kinetic_energy_j,
+        &max_steps,
+    ]);
+    std::fs::create_dir_all(cache_dir).map_err(|source| SceneSetupError::CacheDir {
+        path: cache_dir.to_owned(),
+        source,
+    })?;
+    let snapshot = cache_dir.join(format!("bed-{key:016x}.snap"));
+    if snapshot.exists() {
+        match world.load_snapshot(&snapshot, key) {
+            Ok(()) => {
+                return Ok(PreparedBed {
+                    world,
+                    key,
+                    snapshot,
+                    settled_steps: None,
+                })
+            }
+            Err(e) => tracing::warn!("{e}; settling the bed again"),
+        }
+    }
+    let threshold_j = bed.settled_kinetic_energy_j;
+    let steps = settle(&mut world, threshold_j, max_steps, &mut |steps, energy| {
+        progress(SettleProgress {
+            steps,
+            max_steps,
+            energy_per_sphere_j: energy,
+            threshold_j,
+        })
+    })?;
+    // Written beside, then renamed: a crash never leaves a half-written bed.
+    let partial = snapshot.with_extension("snap.partial");
+    world.save_snapshot(&partial, key)?;
+    std::fs::rename(&partial, &snapshot).map_err(|source| SnapshotError::Io {
+        path: snapshot.clone(),
+        source,
+    })?;
+    Ok(PreparedBed {
+        world,
+        key,
+        snapshot,
+        settled_steps: Some(steps),
+    })
+}

@@ -1,0 +1,69 @@
+//! The intrusion experiment's library parts: a bed settled once and then
+//! loaded from the cache bit for bit, the plate placed clear of the bed, and a
+//! plate asked to go deeper than the bed stopped with a clear error.
+
+use granhop_config::{BedSection, ContactSection, IntrusionSection, PlateSection, StepSection};
+use granhop_sim::dem::{drive, place_plate, prepare_bed, IntrusionError};
+
+fn bed() -> BedSection {
+    BedSection {
+        box_size_m: [0.06, 0.06, 0.1],
+        spheres: 600,
+        ..BedSection::default()
+    }
+}
+
+#[test]
+fn a_bed_is_settled_once_then_loaded_and_a_too_deep_run_is_stopped() {
+    let cache = std::env::temp_dir().join(format!("granhop-dem-intrusion-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&cache);
+    // The Chapter 2 law (soft enough for a 5 cm drop at 5e-5 s).
+    let contact = ContactSection::Chrono {
+        normal_stiffness_n_per_m: 1e3,
+        normal_damping_per_s: 6e3,
+        tangential_stiffness_n_per_m: 1e3,
+        tangential_damping_per_s: 0.0,
+        friction: 0.63,
+    };
+    let step = StepSection::default();
+    let settled = prepare_bed(&bed(), &contact, &step, 0.05, &cache, &mut |_| ()).expect("settles");
+    assert!(settled.settled_steps.is_some());
+    let loaded = prepare_bed(&bed(), &contact, &step, 0.05, &cache, &mut |_| ()).expect("loads");
+    assert_eq!(
+        loaded.settled_steps, None,
+        "the second call loads the snapshot"
+    );
+    assert_eq!(loaded.world.particles, settled.world.particles);
+    let other = BedSection { seed: 2, ..bed() };
+    let fresh = prepare_bed(&other, &contact, &step, 0.05, &cache, &mut |_| ()).expect("settles");
+    assert!(fresh.settled_steps.is_some(), "another seed is another bed");
+
+    let intrusion = IntrusionSection {
+        speed_mps: 0.1,
+        final_depth_m: 0.09,
+        fit_depth_m: [0.01, 0.05],
+        ..IntrusionSection::default()
+    };
+    let plate = PlateSection {
+        size_m: [0.02, 0.02, 0.005],
+        ..PlateSection::default()
+    };
+    let placed = place_plate(&loaded.world, bed().box_size_m, &plate, &intrusion);
+    let mut world = loaded.world.with_intruders(vec![placed]);
+    world
+        .check_intruders()
+        .expect("the plate starts above the bed");
+    let err = drive(&mut world, 0, &intrusion, &mut |_| ()).expect_err("deeper than the bed");
+    assert!(
+        matches!(
+            err,
+            IntrusionError::TooShallow {
+                surface_z_m: Some(_),
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("too shallow"), "{err}");
+    let _ = std::fs::remove_dir_all(&cache);
+}

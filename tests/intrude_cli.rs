@@ -1,0 +1,143 @@
+//! `granhop intrude` end to end on the small scene (shrunk further by
+//! overrides): outputs written and readable, the bed settled once and then
+//! loaded from the cache with the same result bit for bit, bad configs refused
+//! with exit code 2 naming the field.
+
+mod common;
+
+use common::{config, granhop, out_dir, text};
+use std::path::Path;
+
+/// The small scene, cut to a quick test: 500 spheres, 1.2 cm deep.
+const SHRINK: [&str; 8] = [
+    "--set",
+    "bed.spheres=500",
+    "--set",
+    "intrusion.final_depth_m=0.012",
+    "--set",
+    "intrusion.fit_depth_m=[0.003, 0.011]",
+    "--set",
+    "bed.box_size_m=[0.05, 0.05, 0.2]",
+];
+
+fn intrude(out: &Path, cache: &Path, extra: &[&str]) -> std::process::Output {
+    let cfg = config("intrude_small.toml");
+    let mut args = vec![
+        "intrude",
+        cfg.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--bed-cache",
+        cache.to_str().expect("utf-8"),
+    ];
+    args.extend_from_slice(&SHRINK);
+    args.extend_from_slice(extra);
+    granhop(&args)
+}
+
+#[test]
+fn intrusion_writes_forces_summary_and_plot_and_reuses_the_bed() {
+    let dir = out_dir("intrude");
+    let cache = dir.join("beds");
+    let first = intrude(&dir.join("a"), &cache, &[]);
+    assert!(first.status.success(), "{}", text(&first));
+    assert!(
+        text(&first).contains("settled 500 spheres"),
+        "{}",
+        text(&first)
+    );
+    let second = intrude(&dir.join("b"), &cache, &[]);
+    assert!(second.status.success(), "{}", text(&second));
+    assert!(
+        text(&second).contains("loaded the settled bed"),
+        "{}",
+        text(&second)
+    );
+    let forces =
+        |run: &str| std::fs::read_to_string(dir.join(run).join("forces.csv")).expect("csv");
+    assert_eq!(
+        forces("a"),
+        forces("b"),
+        "a loaded bed must give the same run"
+    );
+
+    let mut reader = csv::Reader::from_path(dir.join("a/forces.csv")).expect("csv");
+    let header = reader.headers().expect("header").clone();
+    assert_eq!(header.get(0), Some("t_s"));
+    assert!(header.iter().any(|h| h == "depth_m") && header.iter().any(|h| h == "fz_n"));
+    let rows: Vec<Vec<f64>> = reader
+        .records()
+        .map(|r| {
+            r.expect("row")
+                .iter()
+                .map(|v| v.parse::<f64>().expect("number"))
+                .collect()
+        })
+        .collect();
+    let deepest = rows.iter().map(|r| r[1]).fold(f64::MIN, f64::max);
+    assert!(deepest >= 0.012 - 1e-3, "ran to the final depth: {deepest}");
+    assert!(
+        rows.iter().all(|r| r.iter().all(|v| v.is_finite())),
+        "finite"
+    );
+
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("a/summary.json")).expect("summary"),
+    )
+    .expect("json");
+    let alpha_z = summary["alpha_z_n_per_cm3"].as_f64().expect("alpha_z");
+    // Glass beads resist a plate with α_z of order 0.1–1 N/cm³ (thesis: 0.29).
+    assert!((0.05..2.0).contains(&alpha_z), "alpha_z = {alpha_z}");
+    assert!(summary["alpha_x_n_per_cm3"].as_f64().is_some());
+    assert!(summary["r_squared_z"].as_f64().expect("R²") > 0.5);
+    for plot in ["stress.png", "stress.svg"] {
+        let size = std::fs::metadata(dir.join("a").join(plot))
+            .expect(plot)
+            .len();
+        assert!(size > 1000, "{plot}: {size} bytes");
+    }
+}
+
+fn refused(name: &str, extra: &[&str], expect: &str) {
+    let dir = out_dir(name);
+    let out = intrude(&dir.join("out"), &dir.join("beds"), extra);
+    let said = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{said}");
+    assert!(said.contains(expect), "expected `{expect}` in: {said}");
+    assert!(!said.contains("panicked"), "{said}");
+    assert!(!dir.join("out/forces.csv").exists());
+}
+
+#[test]
+fn too_large_a_time_step_is_refused_with_the_largest_safe_one() {
+    refused(
+        "intrude-dt",
+        &["--set", "step.dt_s=0.0008"],
+        "step.dt_s = 0.0008",
+    );
+    refused(
+        "intrude-dt-safe",
+        &["--set", "step.dt_s=0.0008"],
+        "largest safe dt",
+    );
+}
+
+#[test]
+fn bad_intrusion_values_are_refused_naming_the_field() {
+    refused(
+        "intrude-gamma",
+        &["--gamma", "-30"],
+        "intrusion.gamma_deg = -30",
+    );
+    refused(
+        "intrude-radius",
+        &["--set", "bed.sphere_radius_m=-0.003"],
+        "bed.sphere_radius_m = -0.003",
+    );
+    refused(
+        "intrude-unknown",
+        &["--set", "plate.thickness_m=0.01"],
+        "unknown field `thickness_m`",
+    );
+    refused("intrude-law", &["--set", "contact.law=\"hooke\""], "hooke");
+}
