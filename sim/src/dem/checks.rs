@@ -2,6 +2,7 @@
 //! spheres overlap, sit outside the walls, have a bad radius, or an intruder
 //! starts inside the bed; a run is stopped, naming the step and the sphere, as
 //! soon as a sphere's state is not finite or it has passed through a wall.
+//! Spheres are named by their original ids (`DemWorld::original_ids`).
 
 use super::world::DemWorld;
 
@@ -15,7 +16,7 @@ pub enum SceneError {
     /// A radius or mass that is not a finite positive number, or a non-finite state.
     #[error("sphere {sphere}: {what}")]
     BadSphere {
-        /// Index of the sphere.
+        /// Original id of the sphere.
         sphere: usize,
         /// What is wrong.
         what: String,
@@ -82,11 +83,18 @@ pub enum StepFault {
 }
 
 impl DemWorld {
-    /// Refuses a scene that must not run (see [`SceneError`]).
+    /// Refuses a scene that must not run (see [`SceneError`]); spheres are
+    /// named by their original ids ([`DemWorld::original_ids`]).
     pub fn check_scene(&self) -> Result<(), SceneError> {
         let p = &self.particles;
+        let id = |i: usize| self.original_ids()[i];
         for i in 0..p.len() {
-            let bad = |what: String| Err(SceneError::BadSphere { sphere: i, what });
+            let bad = |what: String| {
+                Err(SceneError::BadSphere {
+                    sphere: id(i),
+                    what,
+                })
+            };
             if !(p.radius[i].is_finite() && p.radius[i] > 0.0) {
                 return bad(format!(
                     "radius {} m must be a finite number > 0",
@@ -107,20 +115,20 @@ impl DemWorld {
                 let radius_m = p.radius[i];
                 if distance_m < radius_m * (1.0 - 2.0 * INITIAL_OVERLAP_FRACTION) {
                     return Err(SceneError::OutsideWall {
-                        sphere: i,
+                        sphere: id(i),
                         wall: w,
                         distance_m,
                         radius_m,
                     });
                 }
             }
-            for &j in self.neighbour_row(i).iter().filter(|&&j| j > i) {
+            for j in self.neighbour_row(i).iter().map(|&j| j as usize) {
                 let overlap_m = p.radius[i] + p.radius[j] - (p.position[i] - p.position[j]).norm();
                 let allowed = INITIAL_OVERLAP_FRACTION * 2.0 * p.radius[i].min(p.radius[j]);
                 if overlap_m > allowed {
                     return Err(SceneError::Overlapping {
-                        first: i,
-                        second: j,
+                        first: id(i).min(id(j)),
+                        second: id(i).max(id(j)),
                         overlap_m,
                     });
                 }
@@ -129,7 +137,7 @@ impl DemWorld {
                 if let Some(c) = body.contact(&p.position[i], p.radius[i]) {
                     return Err(SceneError::IntruderInBed {
                         intruder: k,
-                        sphere: i,
+                        sphere: id(i),
                         overlap_m: c.overlap,
                     });
                 }
@@ -139,7 +147,7 @@ impl DemWorld {
     }
 
     /// [`DemWorld::step`], then stops the run if a sphere's state is not finite
-    /// or a sphere has passed through a wall.
+    /// or a sphere has passed through a wall (naming it by its original id).
     pub fn try_step(&mut self) -> Result<(), StepFault> {
         self.step();
         let step = self.steps_taken();
@@ -149,7 +157,7 @@ impl DemWorld {
             if !(x.iter().all(|c| c.is_finite()) && p.velocity[i].iter().all(|c| c.is_finite())) {
                 return Err(StepFault::NonFinite {
                     step,
-                    sphere: i,
+                    sphere: self.original_ids()[i],
                     position: [x.x, x.y, x.z],
                 });
             }
@@ -157,7 +165,7 @@ impl DemWorld {
                 if (x - wall.point).dot(&wall.normal) < -p.radius[i] {
                     return Err(StepFault::Escaped {
                         step,
-                        sphere: i,
+                        sphere: self.original_ids()[i],
                         wall: w,
                     });
                 }

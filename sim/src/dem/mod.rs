@@ -1,12 +1,14 @@
 //! The DEM engine (issue 2), in progress: Hertz–Mindlin contact laws, spheres in
-//! structure-of-arrays storage, a cell-grid Verlet list, plane walls, box
-//! intruders, the parallel, thread-count-independent step and the time-step
-//! check, seeded beds with settling, snapshots and the bench-kit bed reader. The
-//! intrusion experiment (`granhop intrude`), its validation and the LAMMPS
-//! comparison come next (see the issue).
+//! structure-of-arrays storage kept in cell order, a flat cell grid and a half
+//! Verlet list, plane walls, box intruders, the parallel,
+//! thread-count-independent step and the time-step check, seeded beds with
+//! settling, snapshots and the bench-kit bed reader. The intrusion experiment
+//! (`granhop intrude`), its validation and the LAMMPS comparison come next (see
+//! the issue).
 
 pub mod bed;
 pub mod checks;
+pub mod grid;
 pub mod intruder;
 pub mod lammps;
 pub mod law;

@@ -1,72 +1,90 @@
-//! Neighbour search: a uniform grid of cells and a Verlet list with a skin,
-//! rebuilt when any particle has moved more than half the skin. The list is
-//! "full" (each pair appears for both particles) and sorted by neighbour index,
-//! so each particle gathers its forces alone and in a fixed order.
+//! Neighbour search: a Verlet list with a skin over a flat cell grid, rebuilt
+//! when any particle has moved more than half the skin. The list is a "half"
+//! list: each pair appears once, in the row of its lower-indexed particle, rows
+//! ascending; each particle also knows the slots of its pairs in lower rows
+//! (ascending by neighbour), so it can sum its pair forces in a fixed order.
 
+use super::grid::Grid;
 use nalgebra::Vector3;
-use std::collections::HashMap;
+use rayon::prelude::*;
 
-/// The neighbours of every particle, in compressed rows.
+/// Particles per task when rows are built in parallel.
+const BLOCK: usize = 1024;
+
+/// The pairs of every particle, in compressed rows.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct NeighbourList {
-    /// Row starts: particle i's neighbours are `indices[offsets[i]..offsets[i + 1]]`.
-    pub offsets: Vec<usize>,
-    /// Neighbour indices, ascending within each row.
-    pub indices: Vec<usize>,
+    /// Row starts: particle i's neighbours with a larger index are
+    /// `indices[offsets[i]..offsets[i + 1]]`; a pair's slot is its place there.
+    pub offsets: Vec<u32>,
+    /// Neighbour indices, ascending within each row, each larger than its row's.
+    pub indices: Vec<u32>,
+    /// Starts of the rows of `lower_slots`.
+    lower_offsets: Vec<u32>,
+    /// Particle i's pairs with smaller-indexed neighbours, as slots in their
+    /// rows, ascending by neighbour: `lower_slots[lower_offsets[i]..lower_offsets[i + 1]]`.
+    lower_slots: Vec<u32>,
     /// Positions when the list was built.
     built_at: Vec<Vector3<f64>>,
     /// Skin distance, m.
     skin: f64,
 }
 
+/// A count or index as `u32` (lists beyond 2³² pairs are out of scope).
+fn small(k: usize) -> u32 {
+    u32::try_from(k).expect("fewer than 2^32 particles and pairs")
+}
+
 impl NeighbourList {
-    /// Builds the list of pairs closer than `r_i + r_j + skin`.
-    pub fn build(positions: &[Vector3<f64>], radii: &[f64], skin: f64) -> Self {
-        let r_max = radii.iter().copied().fold(0.0, f64::max);
-        let cell = (2.0 * r_max + skin).max(f64::MIN_POSITIVE);
-        let key = |x: &Vector3<f64>| {
-            [
-                (x.x / cell).floor() as i64,
-                (x.y / cell).floor() as i64,
-                (x.z / cell).floor() as i64,
-            ]
-        };
-        let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
-        for (i, x) in positions.iter().enumerate() {
-            cells.entry(key(x)).or_default().push(i);
-        }
-        let mut offsets = Vec::with_capacity(positions.len() + 1);
-        let mut indices = Vec::new();
-        offsets.push(0);
-        let mut row = Vec::new();
-        for (i, x) in positions.iter().enumerate() {
-            row.clear();
-            let [cx, cy, cz] = key(x);
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let Some(members) = cells.get(&[cx + dx, cy + dy, cz + dz]) else {
-                            continue;
-                        };
-                        for &j in members {
-                            let reach = radii[i] + radii[j] + skin;
-                            if j != i && (positions[j] - x).norm_squared() < reach * reach {
-                                row.push(j);
+    /// Builds the list of pairs closer than `r_i + r_j + skin`; `positions` and
+    /// `radii` are in `grid.order` (the grid was made from the same spheres in
+    /// their former order, with cells at least `2 r_max + skin` wide).
+    pub fn build(grid: &Grid, positions: &[Vector3<f64>], radii: &[f64], skin: f64) -> Self {
+        let n = positions.len();
+        let rows = |from: usize| {
+            let mut lengths = Vec::with_capacity(BLOCK);
+            let mut indices = Vec::new();
+            for a in from..(from + BLOCK).min(n) {
+                let before = indices.len();
+                let c = grid.cell_of(grid.order[a]);
+                let span = |axis: usize| {
+                    c[axis].saturating_sub(1)..=(c[axis] + 1).min(grid.dims[axis] - 1)
+                };
+                for cx in span(0) {
+                    for cy in span(1) {
+                        for cz in span(2) {
+                            let cell = grid.flat([cx, cy, cz]);
+                            let (start, end) = (grid.starts[cell], grid.starts[cell + 1]);
+                            for b in start.max(a + 1)..end {
+                                let reach = radii[a] + radii[b] + skin;
+                                if (positions[b] - positions[a]).norm_squared() < reach * reach {
+                                    indices.push(small(b));
+                                }
                             }
                         }
                     }
                 }
+                lengths.push(indices.len() - before);
             }
-            row.sort_unstable();
-            indices.extend_from_slice(&row);
-            offsets.push(indices.len());
+            (lengths, indices)
+        };
+        let blocks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| rows(b * BLOCK))
+            .collect();
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0);
+        let total = blocks.iter().map(|(_, block)| block.len()).sum();
+        let mut indices = Vec::with_capacity(total);
+        let mut end = 0;
+        for (lengths, block) in blocks {
+            for len in lengths {
+                end += len;
+                offsets.push(small(end));
+            }
+            indices.extend_from_slice(&block);
         }
-        Self {
-            offsets,
-            indices,
-            built_at: positions.to_vec(),
-            skin,
-        }
+        Self::from_parts(offsets, indices, positions.to_vec(), skin)
     }
 
     /// Whether some particle moved more than half the skin since the build.
@@ -74,21 +92,40 @@ impl NeighbourList {
         let limit = 0.25 * self.skin * self.skin;
         positions.len() != self.built_at.len()
             || positions
-                .iter()
+                .par_iter()
                 .zip(&self.built_at)
                 .any(|(x, x0)| (x - x0).norm_squared() > limit)
     }
 
-    /// Rebuilds a list from its saved parts (snapshots).
+    /// A list from its rows (built or saved), with the lower rows worked out.
     pub(crate) fn from_parts(
-        offsets: Vec<usize>,
-        indices: Vec<usize>,
+        offsets: Vec<u32>,
+        indices: Vec<u32>,
         built_at: Vec<Vector3<f64>>,
         skin: f64,
     ) -> Self {
+        let n = offsets.len().saturating_sub(1);
+        let mut lower_offsets = vec![0u32; n + 1];
+        for &j in &indices {
+            lower_offsets[j as usize + 1] += 1;
+        }
+        for k in 1..lower_offsets.len() {
+            lower_offsets[k] += lower_offsets[k - 1];
+        }
+        let mut next = lower_offsets.clone();
+        let mut lower_slots = vec![0u32; indices.len()];
+        for i in 0..n {
+            for s in offsets[i]..offsets[i + 1] {
+                let at = &mut next[indices[s as usize] as usize];
+                lower_slots[*at as usize] = s;
+                *at += 1;
+            }
+        }
         Self {
             offsets,
             indices,
+            lower_offsets,
+            lower_slots,
             built_at,
             skin,
         }
@@ -104,17 +141,39 @@ impl NeighbourList {
         self.skin
     }
 
-    /// Particle i's neighbours.
-    pub fn row(&self, i: usize) -> &[usize] {
-        &self.indices[self.offsets[i]..self.offsets[i + 1]]
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
     }
 
-    /// Where the pair `(i, j)` sits in the flat arrays, if listed.
+    /// Whether it lists no particles.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The slots of particle i's row (its pairs with larger-indexed neighbours).
+    pub fn slots(&self, i: usize) -> std::ops::Range<usize> {
+        self.offsets[i] as usize..self.offsets[i + 1] as usize
+    }
+
+    /// Particle i's neighbours with a larger index.
+    pub fn row(&self, i: usize) -> &[u32] {
+        &self.indices[self.slots(i)]
+    }
+
+    /// The slots of particle i's pairs with smaller-indexed neighbours.
+    pub fn lower(&self, i: usize) -> &[u32] {
+        let (from, to) = (self.lower_offsets[i], self.lower_offsets[i + 1]);
+        &self.lower_slots[from as usize..to as usize]
+    }
+
+    /// Where the pair `(i, j)`, `i < j`, sits in the flat arrays, if listed.
     pub fn slot(&self, i: usize, j: usize) -> Option<usize> {
+        let j = u32::try_from(j).ok()?;
         self.row(i)
             .binary_search(&j)
             .ok()
-            .map(|k| self.offsets[i] + k)
+            .map(|k| self.offsets[i] as usize + k)
     }
 }
 
@@ -131,15 +190,26 @@ mod tests {
             })
             .collect();
         let radii = vec![1e-3; positions.len()];
-        let list = NeighbourList::build(&positions, &radii, 5e-4);
-        for i in 0..positions.len() {
-            let brute: Vec<usize> = (0..positions.len())
-                .filter(|&j| j != i && (positions[j] - positions[i]).norm() < 2.5e-3)
+        let grid = Grid::new(&positions, 2.5e-3);
+        let sorted: Vec<Vector3<f64>> = grid.order.iter().map(|&i| positions[i]).collect();
+        let list = NeighbourList::build(&grid, &sorted, &radii, 5e-4);
+        for i in 0..sorted.len() {
+            let near = |j: usize| j != i && (sorted[j] - sorted[i]).norm() < 2.5e-3;
+            let above: Vec<u32> = (i + 1..sorted.len())
+                .filter(|&j| near(j))
+                .map(small)
                 .collect();
-            assert_eq!(list.row(i), brute.as_slice(), "particle {i}");
+            assert_eq!(list.row(i), above.as_slice(), "particle {i}");
+            let below: Vec<usize> = (0..i).filter(|&j| near(j)).collect();
+            let slots: Vec<usize> = below
+                .iter()
+                .map(|&j| list.slot(j, i).expect("listed"))
+                .collect();
+            let lower: Vec<usize> = list.lower(i).iter().map(|&s| s as usize).collect();
+            assert_eq!(lower, slots, "particle {i}");
         }
-        assert!(!list.is_stale(&positions));
-        let mut moved = positions.clone();
+        assert!(!list.is_stale(&sorted));
+        let mut moved = sorted.clone();
         moved[7].x += 3e-4;
         assert!(list.is_stale(&moved));
     }

@@ -5,21 +5,13 @@
 //! another key.
 
 use super::neighbours::NeighbourList;
-use super::world::{DemWorld, Particles};
+use super::world::{DemWorld, Particles, SavedState};
 use nalgebra::Vector3;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-/// What a snapshot holds: spheres, neighbour list, pair springs, body springs.
-type SavedState = (
-    Particles,
-    NeighbourList,
-    Vec<Vector3<f64>>,
-    Vec<Vector3<f64>>,
-);
-
-/// File magic and format version.
-const MAGIC: &[u8; 8] = b"GHDEMSN1";
+/// File magic and format version (2: half neighbour list, original ids).
+const MAGIC: &[u8; 8] = b"GHDEMSN2";
 
 /// Why a snapshot could not be written or used.
 #[derive(Debug, thiserror::Error)]
@@ -93,13 +85,24 @@ impl Cursor<'_> {
             .map(|_| self.u64().and_then(|v| usize::try_from(v).ok()))
             .collect()
     }
+    fn u32s(&mut self, n: usize) -> Option<Vec<u32>> {
+        (0..n)
+            .map(|_| self.u64().and_then(|v| u32::try_from(v).ok()))
+            .collect()
+    }
 }
 
 impl DemWorld {
     /// Writes the world's state under `key`.
     pub fn save_snapshot(&self, path: &Path, key: u64) -> Result<(), SnapshotError> {
         let p = &self.particles;
-        let (list, pairs, bodies) = self.contact_state();
+        let state = self.contact_state();
+        let (list, pairs, bodies, ids) = (
+            state.neighbours,
+            state.pair_history,
+            state.wall_history,
+            state.original_ids,
+        );
         let mut out = Vec::new();
         out.extend_from_slice(MAGIC);
         for v in [
@@ -115,8 +118,11 @@ impl DemWorld {
             put_vectors(&mut out, field);
         }
         put_f64s(&mut out, p.radius.iter().chain(&p.mass).copied());
-        for v in list.offsets.iter().chain(&list.indices) {
+        for v in ids {
             out.extend_from_slice(&(*v as u64).to_le_bytes());
+        }
+        for v in list.offsets.iter().chain(&list.indices) {
+            out.extend_from_slice(&u64::from(*v).to_le_bytes());
         }
         put_vectors(&mut out, list.built_positions());
         put_f64s(&mut out, [list.skin()]);
@@ -146,7 +152,7 @@ impl DemWorld {
                 source,
             })?;
         if bytes.get(..8) != Some(MAGIC.as_slice()) {
-            return Err(mismatch("not a granhop DEM snapshot of format 1".into()));
+            return Err(mismatch("not a granhop DEM snapshot of format 2".into()));
         }
         let mut c = Cursor {
             bytes: &bytes,
@@ -169,11 +175,18 @@ impl DemWorld {
             let (position, velocity, angular_velocity) =
                 (c.vectors(n)?, c.vectors(n)?, c.vectors(n)?);
             let (radius, mass) = (c.f64s(n)?, c.f64s(n)?);
-            let offsets = c.usizes(n + 1)?;
-            let indices = c.usizes(pairs)?;
+            let original_ids = c.usizes(n)?;
+            let offsets = c.u32s(n + 1)?;
+            let indices = c.u32s(pairs)?;
             let built = c.vectors(n)?;
             let skin = c.f64()?;
-            let list = NeighbourList::from_parts(offsets, indices, built, skin);
+            // Checked before the lower rows are worked out from them.
+            let rows_fit = offsets.len() == n + 1
+                && offsets.windows(2).all(|w| w[0] <= w[1])
+                && offsets.last().map(|&end| end as usize) == Some(indices.len())
+                && indices.iter().all(|&j| (j as usize) < n);
+            let neighbours =
+                rows_fit.then(|| NeighbourList::from_parts(offsets, indices, built, skin))?;
             let particles = Particles {
                 position,
                 velocity,
@@ -181,13 +194,19 @@ impl DemWorld {
                 radius,
                 mass,
             };
-            Some((particles, list, c.vectors(pairs)?, c.vectors(bodies)?))
+            Some(SavedState {
+                particles,
+                neighbours,
+                pair_history: c.vectors(pairs)?,
+                wall_history: c.vectors(bodies)?,
+                original_ids,
+            })
         };
-        let (particles, list, pair_springs, body_springs) = read().ok_or_else(truncated)?;
+        let saved = read().ok_or_else(truncated)?;
         if c.at != bytes.len() {
             return Err(mismatch("trailing bytes".into()));
         }
-        self.restore(particles, list, pair_springs, body_springs, header[4])
+        self.restore(saved, header[4])
             .map_err(|reason| mismatch(reason.to_owned()))
     }
 }

@@ -1,12 +1,14 @@
-//! A DEM world of spheres and plane walls: forces gathered per particle over
-//! its neighbours in parallel (rayon), so the result is bitwise the same for any
-//! thread count; semi-implicit Euler for translation and rotation.
+//! A DEM world of spheres and plane walls: each pair's contact force worked
+//! out once, in parallel (rayon), then summed by each sphere in a fixed order,
+//! so the result is bitwise the same for any thread count; semi-implicit Euler
+//! for translation and rotation. The spheres are kept in cell order (re-sorted
+//! at each neighbour rebuild) for locality; `original_ids` maps them back.
 
 use super::intruder::Intruder;
-use super::law::{ContactLaw, ContactPair, PreparedLaw};
+use super::law::{ContactLaw, PreparedLaw};
 use super::neighbours::NeighbourList;
+use forces::PairForce;
 use nalgebra::Vector3;
-use rayon::prelude::*;
 
 /// A plane wall: the half-space `(x − point)·normal ≥ 0` is inside.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,9 +68,14 @@ impl Particles {
 }
 
 /// The world and everything its step needs.
+///
+/// The spheres' order in [`DemWorld::particles`] changes when the world is made
+/// and whenever the neighbour list is rebuilt (they are sorted by cell);
+/// [`DemWorld::original_ids`] gives each one's place in the particles the world
+/// was made with.
 #[derive(Clone, Debug)]
 pub struct DemWorld {
-    /// The spheres.
+    /// The spheres, in cell order as of the last neighbour rebuild.
     pub particles: Particles,
     /// The walls.
     pub walls: Vec<Wall>,
@@ -85,23 +92,21 @@ pub struct DemWorld {
     neighbours: NeighbourList,
     /// Steps taken.
     steps: u64,
-    /// Tangential springs of the sphere–sphere contacts, aligned with the list.
+    /// Tangential springs of the sphere–sphere contacts, aligned with the list,
+    /// each seen from the pair's lower-indexed sphere.
     pair_history: Vec<Vector3<f64>>,
     /// Tangential springs of the sphere–wall contacts, `walls.len()` per sphere,
     /// then of the sphere–intruder contacts, `intruders.len()` per sphere.
     wall_history: Vec<Vector3<f64>>,
-}
-
-/// Force and torque on one sphere, with its updated springs.
-struct Gathered {
-    force: Vector3<f64>,
-    torque: Vector3<f64>,
-    /// `(intruder, force on this sphere, contact point)` of each intruder contact.
-    on_intruders: Vec<(usize, Vector3<f64>, Vector3<f64>)>,
+    /// Each sphere's index in the particles the world was made with.
+    original_ids: Vec<usize>,
+    /// Scratch: this step's force of each listed pair.
+    pair_forces: Vec<PairForce>,
 }
 
 impl DemWorld {
-    /// A world of `particles` inside `walls`.
+    /// A world of `particles` inside `walls` (the spheres are re-sorted, see
+    /// [`DemWorld::original_ids`]).
     pub fn new(
         particles: Particles,
         walls: Vec<Wall>,
@@ -110,22 +115,24 @@ impl DemWorld {
         dt: f64,
         skin: f64,
     ) -> Self {
-        let neighbours = NeighbourList::build(&particles.position, &particles.radius, skin);
-        let pair_history = vec![Vector3::zeros(); neighbours.indices.len()];
-        let wall_history = vec![Vector3::zeros(); particles.len() * walls.len()];
-        Self {
+        let n = particles.len();
+        let mut world = Self {
             particles,
+            wall_history: vec![Vector3::zeros(); n * walls.len()],
             walls,
             intruders: Vec::new(),
             law,
             gravity,
             dt,
             skin,
-            neighbours,
+            neighbours: NeighbourList::default(),
             steps: 0,
-            pair_history,
-            wall_history,
-        }
+            pair_history: Vec::new(),
+            original_ids: (0..n).collect(),
+            pair_forces: Vec::new(),
+        };
+        world.rebuild_neighbours();
+        world
     }
 
     /// Steps taken since the world was made.
@@ -133,8 +140,15 @@ impl DemWorld {
         self.steps
     }
 
-    /// Sphere `i`'s current neighbours (within reach at the last list build).
-    pub fn neighbour_row(&self, i: usize) -> &[usize] {
+    /// `original_ids()[i]`: where sphere `i` was in the particles the world was
+    /// made with.
+    pub fn original_ids(&self) -> &[usize] {
+        &self.original_ids
+    }
+
+    /// Sphere `i`'s current neighbours with a larger index (within reach at the
+    /// last list build).
+    pub fn neighbour_row(&self, i: usize) -> &[u32] {
         self.neighbours.row(i)
     }
 
@@ -153,53 +167,86 @@ impl DemWorld {
         if self.neighbours.is_stale(&self.particles.position) {
             self.rebuild_neighbours();
         }
-        let gathered = self.gather();
+        let law = PreparedLaw::new(self.law);
+        self.pair_forces
+            .resize(self.neighbours.indices.len(), PairForce::default());
+        forces::pairs(
+            &self.particles,
+            &self.neighbours,
+            law,
+            self.dt,
+            &mut self.pair_history,
+            &mut self.pair_forces,
+        );
+        let scene = forces::Scene {
+            walls: &self.walls,
+            intruders: &self.intruders,
+            law,
+            gravity: self.gravity,
+            dt: self.dt,
+        };
+        let on_intruders = forces::advance(
+            &mut self.particles,
+            &self.neighbours,
+            &self.pair_forces,
+            &scene,
+            &mut self.wall_history,
+        );
         self.steps += 1;
         for body in &mut self.intruders {
             body.force = Vector3::zeros();
             body.torque = Vector3::zeros();
         }
-        for g in &gathered {
-            for &(k, f, point) in &g.on_intruders {
-                let body = &mut self.intruders[k];
-                body.force -= f;
-                body.torque += (point - body.center).cross(&-f);
-            }
+        for (k, f, point) in on_intruders {
+            let body = &mut self.intruders[k];
+            body.force -= f;
+            body.torque += (point - body.center).cross(&-f);
         }
         for body in &mut self.intruders {
             body.advance(self.gravity, self.dt);
         }
-        let p = &mut self.particles;
-        for (i, g) in gathered.iter().enumerate() {
-            let inertia = 0.4 * p.mass[i] * p.radius[i].powi(2);
-            p.velocity[i] += (g.force / p.mass[i] + self.gravity) * self.dt;
-            p.angular_velocity[i] += g.torque / inertia * self.dt;
-            let v = p.velocity[i];
-            p.position[i] += v * self.dt;
+    }
+
+    /// The neighbour list, the pair springs, the wall/intruder springs and the
+    /// original ids.
+    pub(crate) fn contact_state(&self) -> ContactState<'_> {
+        ContactState {
+            neighbours: &self.neighbours,
+            pair_history: &self.pair_history,
+            wall_history: &self.wall_history,
+            original_ids: &self.original_ids,
         }
     }
 
-    /// The neighbour list, the pair springs and the wall/intruder springs.
-    pub(crate) fn contact_state(&self) -> (&NeighbourList, &[Vector3<f64>], &[Vector3<f64>]) {
-        (&self.neighbours, &self.pair_history, &self.wall_history)
-    }
-
     /// Replaces the state with a saved one, if its sizes fit this world.
-    pub(crate) fn restore(
-        &mut self,
-        particles: Particles,
-        neighbours: NeighbourList,
-        pair_history: Vec<Vector3<f64>>,
-        wall_history: Vec<Vector3<f64>>,
-        steps: u64,
-    ) -> Result<(), &'static str> {
+    pub(crate) fn restore(&mut self, saved: SavedState, steps: u64) -> Result<(), &'static str> {
+        let SavedState {
+            particles,
+            neighbours,
+            pair_history,
+            wall_history,
+            original_ids,
+        } = saved;
         let n = particles.len();
         let bodies = self.walls.len() + self.intruders.len();
-        let rows_fit = neighbours.offsets.len() == n + 1
-            && neighbours.offsets.windows(2).all(|w| w[0] <= w[1])
-            && neighbours.offsets.last() == Some(&neighbours.indices.len())
-            && neighbours.indices.iter().all(|&j| j < n);
+        let offsets = &neighbours.offsets;
+        let rows_fit = offsets.len() == n + 1
+            && offsets.windows(2).all(|w| w[0] <= w[1])
+            && offsets.last().map(|&end| end as usize) == Some(neighbours.indices.len())
+            && (0..n).all(|i| {
+                let row = neighbours.row(i);
+                row.first().is_none_or(|&j| j as usize > i)
+                    && row.windows(2).all(|w| w[0] < w[1])
+                    && row.last().is_none_or(|&j| (j as usize) < n)
+            });
+        let mut seen = vec![false; n];
+        let ids_fit = original_ids.len() == n
+            && original_ids
+                .iter()
+                .all(|&id| id < n && !std::mem::replace(&mut seen[id], true));
         if !rows_fit
+            || !ids_fit
+            || neighbours.built_positions().len() != n
             || pair_history.len() != neighbours.indices.len()
             || wall_history.len() != n * bodies
         {
@@ -209,181 +256,39 @@ impl DemWorld {
         self.neighbours = neighbours;
         self.pair_history = pair_history;
         self.wall_history = wall_history;
+        self.original_ids = original_ids;
         self.steps = steps;
         Ok(())
     }
-
-    /// Rebuilds the list, carrying each surviving contact's spring over.
-    fn rebuild_neighbours(&mut self) {
-        let fresh =
-            NeighbourList::build(&self.particles.position, &self.particles.radius, self.skin);
-        let mut history = vec![Vector3::zeros(); fresh.indices.len()];
-        for i in 0..self.particles.len() {
-            for (k, &j) in fresh.row(i).iter().enumerate() {
-                if let Some(old) = self.neighbours.slot(i, j) {
-                    history[fresh.offsets[i] + k] = self.pair_history[old];
-                }
-            }
-        }
-        self.neighbours = fresh;
-        self.pair_history = history;
-    }
-
-    /// Forces and torques on every sphere, each gathered by its own task.
-    fn gather(&mut self) -> Vec<Gathered> {
-        let list = &self.neighbours;
-        let mut pair_rows: Vec<&mut [Vector3<f64>]> = Vec::with_capacity(self.particles.len());
-        let mut rest = self.pair_history.as_mut_slice();
-        for i in 0..self.particles.len() {
-            let (row, tail) = rest.split_at_mut(list.offsets[i + 1] - list.offsets[i]);
-            pair_rows.push(row);
-            rest = tail;
-        }
-        let bodies = self.walls.len() + self.intruders.len();
-        let mut wall_rows: Vec<&mut [Vector3<f64>]> = Vec::with_capacity(self.particles.len());
-        let mut rest = self.wall_history.as_mut_slice();
-        for _ in 0..self.particles.len() {
-            let (row, tail) = rest.split_at_mut(bodies);
-            wall_rows.push(row);
-            rest = tail;
-        }
-        let scene = Scene {
-            particles: &self.particles,
-            walls: &self.walls,
-            intruders: &self.intruders,
-            law: PreparedLaw::new(self.law),
-            dt: self.dt,
-        };
-        pair_rows
-            .into_par_iter()
-            .zip(wall_rows.into_par_iter())
-            .enumerate()
-            .map(|(i, (pairs, body_springs))| {
-                gather_one(i, &scene, list.row(i), pairs, body_springs)
-            })
-            .collect()
-    }
 }
 
-/// What every sphere's gather reads.
-struct Scene<'a> {
-    particles: &'a Particles,
-    walls: &'a [Wall],
-    intruders: &'a [Intruder],
-    law: PreparedLaw,
-    dt: f64,
+/// What a snapshot writes besides the spheres, borrowed from the world.
+pub(crate) struct ContactState<'a> {
+    /// The neighbour list.
+    pub neighbours: &'a NeighbourList,
+    /// The pair springs.
+    pub pair_history: &'a [Vector3<f64>],
+    /// The wall and intruder springs.
+    pub wall_history: &'a [Vector3<f64>],
+    /// The spheres' original ids.
+    pub original_ids: &'a [usize],
 }
 
-/// The force and torque on sphere `i` from its neighbours, the walls and the
-/// intruders; `body_springs` holds its wall springs, then its intruder springs.
-fn gather_one(
-    i: usize,
-    scene: &Scene<'_>,
-    neighbours: &[usize],
-    pair_springs: &mut [Vector3<f64>],
-    body_springs: &mut [Vector3<f64>],
-) -> Gathered {
-    let (p, law, dt) = (scene.particles, scene.law, scene.dt);
-    let mut out = Gathered {
-        force: Vector3::zeros(),
-        torque: Vector3::zeros(),
-        on_intruders: Vec::new(),
-    };
-    let (x, v, w, r, m) = (
-        p.position[i],
-        p.velocity[i],
-        p.angular_velocity[i],
-        p.radius[i],
-        p.mass[i],
-    );
-    for (&j, spring) in neighbours.iter().zip(pair_springs.iter_mut()) {
-        let d = x - p.position[j];
-        let distance = d.norm();
-        let overlap = r + p.radius[j] - distance;
-        if overlap <= 0.0 || distance == 0.0 {
-            *spring = Vector3::zeros();
-            continue;
-        }
-        let n = d / distance;
-        // Written so that the pair's two sides compute exactly negated values.
-        let spin = w.cross(&(n * r)) + p.angular_velocity[j].cross(&(n * p.radius[j]));
-        let relative = (v - p.velocity[j]) - spin;
-        let pair = ContactPair::spheres(r, m, p.radius[j], p.mass[j]);
-        contact(&mut out, law, pair, overlap, n, relative, r, spring, dt);
-    }
-    let (wall_springs, intruder_springs) = body_springs.split_at_mut(scene.walls.len());
-    for (wall, spring) in scene.walls.iter().zip(wall_springs.iter_mut()) {
-        let overlap = r - (x - wall.point).dot(&wall.normal);
-        if overlap <= 0.0 {
-            *spring = Vector3::zeros();
-            continue;
-        }
-        let n = wall.normal;
-        let relative = v - w.cross(&(n * r));
-        contact(
-            &mut out,
-            law,
-            ContactPair::wall(r, m),
-            overlap,
-            n,
-            relative,
-            r,
-            spring,
-            dt,
-        );
-    }
-    for (k, (body, spring)) in scene
-        .intruders
-        .iter()
-        .zip(intruder_springs.iter_mut())
-        .enumerate()
-    {
-        let Some(c) = body.contact(&x, r) else {
-            *spring = Vector3::zeros();
-            continue;
-        };
-        let relative = v - w.cross(&(c.normal * r)) - body.velocity();
-        let before = out.force;
-        contact(
-            &mut out,
-            law,
-            ContactPair::wall(r, m),
-            c.overlap,
-            c.normal,
-            relative,
-            r,
-            spring,
-            dt,
-        );
-        out.on_intruders.push((k, out.force - before, c.point));
-    }
-    out
+/// What a snapshot holds besides the step count.
+pub(crate) struct SavedState {
+    /// The spheres, in the world's order.
+    pub particles: Particles,
+    /// The neighbour list.
+    pub neighbours: NeighbourList,
+    /// The pair springs.
+    pub pair_history: Vec<Vector3<f64>>,
+    /// The wall and intruder springs.
+    pub wall_history: Vec<Vector3<f64>>,
+    /// The spheres' original ids.
+    pub original_ids: Vec<usize>,
 }
 
-/// Adds one contact's force and torque to `out`; `n` points from the other body
-/// to this sphere, `relative` is this sphere's contact-point velocity relative
-/// to the other's.
-#[allow(clippy::too_many_arguments)]
-fn contact(
-    out: &mut Gathered,
-    law: PreparedLaw,
-    pair: ContactPair,
-    overlap: f64,
-    n: Vector3<f64>,
-    relative: Vector3<f64>,
-    radius: f64,
-    spring: &mut Vector3<f64>,
-    dt: f64,
-) {
-    let approach = -relative.dot(&n);
-    let slip = relative + n * approach;
-    // Keep the spring in the current tangent plane.
-    *spring -= n * spring.dot(&n);
-    let f = law.force(pair, overlap, approach, slip, spring, dt);
-    let total = n * f.normal_n + f.tangential_n;
-    out.force += total;
-    out.torque += (n * -radius).cross(&f.tangential_n);
-}
-
+mod forces;
+mod reorder;
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,293 @@
+//! The step's two parallel passes: each listed pair's contact force, once
+//! (rows split into fixed blocks), then each sphere's sum of its pair forces in
+//! neighbour order, its wall and intruder contacts and its semi-implicit Euler
+//! update. Blocks are fixed, not per thread, so the result does not depend on
+//! the thread count.
+
+use super::{Particles, Wall};
+use crate::dem::intruder::Intruder;
+use crate::dem::law::{ContactPair, PreparedLaw};
+use crate::dem::neighbours::NeighbourList;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// Spheres per task.
+const BLOCK: usize = 512;
+
+/// One contact's force on its first body and the couple `n × F_t` (the
+/// torque on a sphere of radius r is `−r n × F_t`, for both spheres of a pair).
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct PairForce {
+    force: Vector3<f64>,
+    couple: Vector3<f64>,
+}
+
+/// What every sphere's wall, intruder and integration work reads.
+pub(super) struct Scene<'a> {
+    /// The walls.
+    pub walls: &'a [Wall],
+    /// The intruders.
+    pub intruders: &'a [Intruder],
+    /// The contact law.
+    pub law: PreparedLaw,
+    /// Gravity, m/s².
+    pub gravity: Vector3<f64>,
+    /// Time step, s.
+    pub dt: f64,
+}
+
+/// A grain's contact with an intruder: `(intruder, force on the grain, contact point)`.
+type IntruderContact = (usize, Vector3<f64>, Vector3<f64>);
+
+/// The blocks of `n` spheres.
+fn blocks(n: usize) -> Vec<Range<usize>> {
+    (0..n)
+        .step_by(BLOCK)
+        .map(|a| a..(a + BLOCK).min(n))
+        .collect()
+}
+
+/// `items` cut into consecutive pieces ending at `ends` (ascending, the last `items.len()`).
+fn pieces<T>(mut items: &mut [T], ends: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
+    let mut at = 0;
+    ends.map(|end| {
+        let (head, tail) = std::mem::take(&mut items).split_at_mut(end - at);
+        items = tail;
+        at = end;
+        head
+    })
+    .collect()
+}
+
+/// Every listed pair's force into `out`, advancing its spring.
+pub(super) fn pairs(
+    p: &Particles,
+    list: &NeighbourList,
+    law: PreparedLaw,
+    dt: f64,
+    springs: &mut [Vector3<f64>],
+    out: &mut [PairForce],
+) {
+    let blocks = blocks(p.len());
+    let row_end = |b: &Range<usize>| list.offsets[b.end] as usize;
+    let springs = pieces(springs, blocks.iter().map(row_end));
+    let out = pieces(out, blocks.iter().map(row_end));
+    blocks
+        .into_par_iter()
+        .zip(springs)
+        .zip(out)
+        .for_each(|((rows, springs), out)| {
+            let base = list.offsets[rows.start] as usize;
+            for a in rows {
+                for s in list.slots(a) {
+                    let b = list.indices[s] as usize;
+                    out[s - base] = sphere_pair(p, a, b, law, &mut springs[s - base], dt);
+                }
+            }
+        });
+}
+
+/// The force of sphere `b` on sphere `a`.
+fn sphere_pair(
+    p: &Particles,
+    a: usize,
+    b: usize,
+    law: PreparedLaw,
+    spring: &mut Vector3<f64>,
+    dt: f64,
+) -> PairForce {
+    let d = p.position[a] - p.position[b];
+    let (r, rb) = (p.radius[a], p.radius[b]);
+    let touching = r + rb;
+    let squared = d.norm_squared();
+    if squared > touching * touching {
+        *spring = Vector3::zeros();
+        return PairForce::default();
+    }
+    let distance = squared.sqrt();
+    let overlap = touching - distance;
+    if overlap <= 0.0 || distance == 0.0 {
+        *spring = Vector3::zeros();
+        return PairForce::default();
+    }
+    let n = d / distance;
+    // Written so that the pair's two sides would compute exactly negated values.
+    let spin = p.angular_velocity[a].cross(&(n * r)) + p.angular_velocity[b].cross(&(n * rb));
+    let relative = (p.velocity[a] - p.velocity[b]) - spin;
+    let pair = ContactPair::spheres(r, p.mass[a], rb, p.mass[b]);
+    contact(law, pair, overlap, n, relative, spring, dt)
+}
+
+/// One contact's force; `n` points from the other body to this sphere,
+/// `relative` is this sphere's contact-point velocity relative to the other's.
+fn contact(
+    law: PreparedLaw,
+    pair: ContactPair,
+    overlap: f64,
+    n: Vector3<f64>,
+    relative: Vector3<f64>,
+    spring: &mut Vector3<f64>,
+    dt: f64,
+) -> PairForce {
+    let approach = -relative.dot(&n);
+    let slip = relative + n * approach;
+    // Keep the spring in the current tangent plane.
+    *spring -= n * spring.dot(&n);
+    let f = law.force(pair, overlap, approach, slip, spring, dt);
+    PairForce {
+        force: n * f.normal_n + f.tangential_n,
+        couple: n.cross(&f.tangential_n),
+    }
+}
+
+/// One block's share of the spheres' mutable state.
+struct Block<'a> {
+    rows: Range<usize>,
+    position: &'a mut [Vector3<f64>],
+    velocity: &'a mut [Vector3<f64>],
+    angular_velocity: &'a mut [Vector3<f64>],
+    body_springs: &'a mut [Vector3<f64>],
+}
+
+/// Sums each sphere's pair forces (`pair_forces`, from [`pairs`]), adds its
+/// wall and intruder contacts and moves it; returns the intruder contacts in
+/// sphere order.
+pub(super) fn advance(
+    p: &mut Particles,
+    list: &NeighbourList,
+    pair_forces: &[PairForce],
+    scene: &Scene<'_>,
+    body_springs: &mut [Vector3<f64>],
+) -> Vec<IntruderContact> {
+    let bodies = scene.walls.len() + scene.intruders.len();
+    let blocks = blocks(p.len());
+    let ends = || blocks.iter().map(|b| b.end);
+    let work: Vec<Block<'_>> = pieces(&mut p.position, ends())
+        .into_iter()
+        .zip(pieces(&mut p.velocity, ends()))
+        .zip(pieces(&mut p.angular_velocity, ends()))
+        .zip(pieces(body_springs, ends().map(|e| e * bodies)))
+        .zip(&blocks)
+        .map(
+            |((((position, velocity), angular_velocity), body_springs), rows)| Block {
+                rows: rows.clone(),
+                position,
+                velocity,
+                angular_velocity,
+                body_springs,
+            },
+        )
+        .collect();
+    let (radius, mass) = (&p.radius, &p.mass);
+    let per_block: Vec<Vec<IntruderContact>> = work
+        .into_par_iter()
+        .map(|block| {
+            let mut touched = Vec::new();
+            let start = block.rows.start;
+            for a in block.rows {
+                let k = a - start;
+                let springs = &mut block.body_springs[k * bodies..(k + 1) * bodies];
+                let mut total = PairForce::default();
+                for &s in list.lower(a) {
+                    let f = &pair_forces[s as usize];
+                    total.force -= f.force;
+                    total.couple += f.couple;
+                }
+                for f in &pair_forces[list.slots(a)] {
+                    total.force += f.force;
+                    total.couple += f.couple;
+                }
+                let sphere = Sphere {
+                    x: block.position[k],
+                    v: block.velocity[k],
+                    w: block.angular_velocity[k],
+                    r: radius[a],
+                    m: mass[a],
+                };
+                let PairForce { force, couple } =
+                    bodies_on(&sphere, scene, springs, total, |body, f, point| {
+                        touched.push((body, f, point))
+                    });
+                let inertia = 0.4 * sphere.m * sphere.r.powi(2);
+                let torque = couple * -sphere.r;
+                block.velocity[k] += (force / sphere.m + scene.gravity) * scene.dt;
+                block.angular_velocity[k] += torque / inertia * scene.dt;
+                let v = block.velocity[k];
+                block.position[k] += v * scene.dt;
+            }
+            touched
+        })
+        .collect();
+    per_block.into_iter().flatten().collect()
+}
+
+/// A sphere's state at the start of the step.
+struct Sphere {
+    x: Vector3<f64>,
+    v: Vector3<f64>,
+    w: Vector3<f64>,
+    r: f64,
+    m: f64,
+}
+
+/// `total` plus the forces of the walls, then of the intruders, on `sphere`;
+/// `springs` holds its wall springs, then its intruder springs; `touch` hears
+/// of each intruder contact.
+fn bodies_on(
+    sphere: &Sphere,
+    scene: &Scene<'_>,
+    springs: &mut [Vector3<f64>],
+    mut total: PairForce,
+    mut touch: impl FnMut(usize, Vector3<f64>, Vector3<f64>),
+) -> PairForce {
+    let Sphere { x, v, w, r, m } = *sphere;
+    let (law, dt) = (scene.law, scene.dt);
+    let mut add = |f: PairForce| {
+        total.force += f.force;
+        total.couple += f.couple;
+    };
+    let (wall_springs, intruder_springs) = springs.split_at_mut(scene.walls.len());
+    for (wall, spring) in scene.walls.iter().zip(wall_springs.iter_mut()) {
+        let overlap = r - (x - wall.point).dot(&wall.normal);
+        if overlap <= 0.0 {
+            *spring = Vector3::zeros();
+            continue;
+        }
+        let n = wall.normal;
+        let relative = v - w.cross(&(n * r));
+        add(contact(
+            law,
+            ContactPair::wall(r, m),
+            overlap,
+            n,
+            relative,
+            spring,
+            dt,
+        ));
+    }
+    for (k, (body, spring)) in scene
+        .intruders
+        .iter()
+        .zip(intruder_springs.iter_mut())
+        .enumerate()
+    {
+        let Some(c) = body.contact(&x, r) else {
+            *spring = Vector3::zeros();
+            continue;
+        };
+        let relative = v - w.cross(&(c.normal * r)) - body.velocity();
+        let f = contact(
+            law,
+            ContactPair::wall(r, m),
+            c.overlap,
+            c.normal,
+            relative,
+            spring,
+            dt,
+        );
+        touch(k, f.force, c.point);
+        add(f);
+    }
+    total
+}
