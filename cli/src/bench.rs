@@ -205,13 +205,28 @@ pub fn dem(bed: &std::path::Path, steps: usize) -> anyhow::Result<()> {
         },
     ];
     let n = data.particles.len();
-    let skin = 0.2 * 2.0 * data.particles.radius.first().copied().unwrap_or(3e-3);
+    // The bed is moved into the last run's world rather than copied (peak memory).
+    let mut spheres = Some(data.particles);
+    let skin = 0.2
+        * 2.0
+        * spheres
+            .iter()
+            .flat_map(|p| p.radius.first())
+            .copied()
+            .next()
+            .unwrap_or(3e-3);
     let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
     let mut rates = Vec::new();
-    for t in [1, threads] {
+    let runs = [1, threads];
+    for (k, t) in runs.into_iter().enumerate() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
+        let particles = if k + 1 == runs.len() {
+            spheres.take()
+        } else {
+            spheres.clone()
+        };
         let mut world = DemWorld::new(
-            data.particles.clone(),
+            particles.unwrap_or_default(),
             walls.clone(),
             law,
             Vector3::new(0.0, 0.0, -9.81),

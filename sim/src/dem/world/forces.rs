@@ -41,7 +41,7 @@ pub(super) struct Scene<'a> {
 type IntruderContact = (usize, Vector3<f64>, Vector3<f64>);
 
 /// The blocks of `n` spheres.
-fn blocks(n: usize) -> Vec<Range<usize>> {
+pub(super) fn blocks(n: usize) -> Vec<Range<usize>> {
     (0..n)
         .step_by(BLOCK)
         .map(|a| a..(a + BLOCK).min(n))
@@ -49,7 +49,7 @@ fn blocks(n: usize) -> Vec<Range<usize>> {
 }
 
 /// `items` cut into consecutive pieces ending at `ends` (ascending, the last `items.len()`).
-fn pieces<T>(mut items: &mut [T], ends: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
+pub(super) fn pieces<T>(mut items: &mut [T], ends: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
     let mut at = 0;
     ends.map(|end| {
         let (head, tail) = std::mem::take(&mut items).split_at_mut(end - at);

@@ -2,7 +2,7 @@
 //! permuted alike), a fresh list, and each surviving contact's spring carried
 //! over from the old list.
 
-use super::DemWorld;
+use super::{forces, DemWorld};
 use crate::dem::grid::Grid;
 use crate::dem::neighbours::NeighbourList;
 use nalgebra::Vector3;
@@ -39,27 +39,36 @@ impl DemWorld {
         let fresh = NeighbourList::build(&grid, &p.position, &p.radius, self.skin);
         let (old, old_springs) = (&self.neighbours, &self.pair_history);
         let carried = old.len() == order.len();
-        self.pair_history = (0..order.len())
+        // Filled in place, block by block, so that no task allocates.
+        let mut springs = vec![Vector3::zeros(); fresh.indices.len()];
+        let blocks = forces::blocks(order.len());
+        let ends = blocks.iter().map(|b| fresh.offsets[b.end] as usize);
+        let pieces = forces::pieces(&mut springs, ends);
+        blocks
             .into_par_iter()
-            .flat_map_iter(|a| {
-                fresh.row(a).iter().map(move |&b| {
-                    let (i, j) = (order[a], order[b as usize]);
-                    let found = |i: usize, j: usize| {
-                        carried
-                            .then(|| old.slot(i, j))
-                            .flatten()
-                            .map(|s| old_springs[s])
-                    };
-                    // A spring is seen from the lower-indexed sphere: flip it if they swapped.
-                    if i < j {
-                        found(i, j)
-                    } else {
-                        found(j, i).map(|s| -s)
+            .zip(pieces)
+            .for_each(|(rows, piece)| {
+                let base = fresh.offsets[rows.start] as usize;
+                for a in rows {
+                    for s in fresh.slots(a) {
+                        let (i, j) = (order[a], order[fresh.indices[s] as usize]);
+                        let found = |i: usize, j: usize| {
+                            carried
+                                .then(|| old.slot(i, j))
+                                .flatten()
+                                .map(|s| old_springs[s])
+                        };
+                        // A spring is seen from the lower-indexed sphere: flip it if they swapped.
+                        let spring = if i < j {
+                            found(i, j)
+                        } else {
+                            found(j, i).map(|s| -s)
+                        };
+                        piece[s - base] = spring.unwrap_or_else(Vector3::zeros);
                     }
-                    .unwrap_or_else(Vector3::zeros)
-                })
-            })
-            .collect();
+                }
+            });
+        self.pair_history = springs;
         self.neighbours = fresh;
     }
 }
