@@ -211,3 +211,43 @@ fn a_sphere_rolls_without_slipping_below_the_friction_angle_and_slides_above() {
         "sliding: {sliding} vs {expected}"
     );
 }
+
+#[test]
+fn a_world_of_many_blocks_is_bitwise_the_same_on_one_and_two_threads() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        pool.install(|| {
+            let g = Vector3::new(0.0, 0.0, -9.81);
+            let mut w = DemWorld::new(
+                gas(1500, 0.3),
+                box_walls(0.1),
+                law(0.7, 0.385),
+                g,
+                5e-6,
+                6e-4,
+            );
+            for _ in 0..600 {
+                w.step();
+            }
+            w
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.original_ids(), b.original_ids());
+    for i in 0..a.particles.len() {
+        for k in 0..3 {
+            assert_eq!(
+                a.particles.position[i][k].to_bits(),
+                b.particles.position[i][k].to_bits(),
+                "sphere {i}"
+            );
+            assert_eq!(
+                a.particles.angular_velocity[i][k].to_bits(),
+                b.particles.angular_velocity[i][k].to_bits()
+            );
+        }
+    }
+}
