@@ -175,8 +175,14 @@ pub fn round_trip(ticks: usize) -> anyhow::Result<()> {
 
 /// DEM throughput on a bench-kit bed (`../shared/bench/dem-peers/beds/*.data.gz`)
 /// with the kit's material parameters (`params.lmp`): particle-steps per second
-/// on one thread and on all threads, the one-thread figure the baseline.
-pub fn dem(bed: &std::path::Path, steps: usize) -> anyhow::Result<()> {
+/// on one thread and on all threads, the one-thread figure the baseline; with
+/// `peers` (the kit's folder), LAMMPS and LIGGGHTS on the same bed too, each
+/// against granhop's one-thread figure.
+pub fn dem(
+    bed: &std::path::Path,
+    steps: usize,
+    peers: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
     use granhop_sim::dem::{read_data, ContactLaw, DemWorld, Wall};
     use nalgebra::Vector3;
     let data = read_data(bed)?;
@@ -252,6 +258,15 @@ pub fn dem(bed: &std::path::Path, steps: usize) -> anyhow::Result<()> {
             rate,
             rate / rates[0].1
         );
+    }
+    if let Some(kit) = peers {
+        let scene = crate::bench_peers::scene_of(bed)?;
+        for (code, rate) in crate::bench_peers::peer_rates(kit, scene, n, steps)? {
+            println!(
+                "  {code}, 1 rank: {rate:.3e} particle-steps/s (granhop 1 thread is {:.2}× this)",
+                rates[0].1 / rate
+            );
+        }
     }
     Ok(())
 }

@@ -7,6 +7,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod bench_peers;
 pub mod intrude_cmd;
 pub mod launch;
 pub mod plan_cmd;

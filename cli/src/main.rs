@@ -104,6 +104,10 @@ enum BenchCmd {
         /// Steps to time.
         #[arg(long, default_value_t = 200)]
         steps: usize,
+        /// Also time LAMMPS and LIGGGHTS on the same bed through the kit's run.sh
+        /// (the kit's folder, e.g. ../shared/bench/dem-peers).
+        #[arg(long, value_name = "KIT")]
+        peers: Option<PathBuf>,
     },
     /// Lockstep state → command round trip over iceoryx2.
     RoundTrip {
@@ -183,8 +187,8 @@ fn main() -> ExitCode {
             BenchCmd::Planner { v0, runs } => {
                 granhop::bench::planner(v0, runs).map(|()| ExitCode::SUCCESS)
             }
-            BenchCmd::Dem { bed, steps } => {
-                granhop::bench::dem(&bed, steps).map(|()| ExitCode::SUCCESS)
+            BenchCmd::Dem { bed, steps, peers } => {
+                granhop::bench::dem(&bed, steps, peers.as_deref()).map(|()| ExitCode::SUCCESS)
             }
             BenchCmd::RoundTrip { ticks } => {
                 granhop::bench::round_trip(ticks).map(|()| ExitCode::SUCCESS)

@@ -28,7 +28,8 @@ pub struct PlateSection {
     /// Edge lengths (x: along the motion's horizontal direction, y, z:
     /// thickness) before the attack-angle rotation, m.
     pub size_m: [f64; 3],
-    /// Plate centre in x and y, m (default: the box centre).
+    /// Plate centre in x and y at the start, m (default: the path of the
+    /// plate centred in the box).
     pub center_xy_m: Option<[f64; 2]>,
     /// Gap between the plate's lowest point and the highest sphere at the start, m.
     pub start_gap_m: f64,

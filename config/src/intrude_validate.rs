@@ -231,3 +231,83 @@ pub fn load_intrude(
 ) -> Result<IntrudeConfig, ConfigError> {
     crate::load::load_file(path, overrides)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn configs() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs")
+    }
+
+    fn refused(overrides: &[&str]) -> String {
+        let path = configs().join("intrude_small.toml");
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        load_intrude(&path, &overrides)
+            .expect_err("must be refused")
+            .to_string()
+    }
+
+    #[test]
+    fn defaults_and_the_shipped_scenes_are_valid() {
+        IntrudeConfig::default().validate().expect("defaults");
+        for name in [
+            "intrude_small.toml",
+            "intrude_chapter2.toml",
+            "intrude_chapter3.toml",
+            "intrude_chapter3_grid.toml",
+        ] {
+            load_intrude(&configs().join(name), &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
+
+    #[test]
+    fn bad_values_are_refused_naming_the_field() {
+        for (set, field) in [
+            (
+                &["bed.lattice_jitter_fraction=0.2"][..],
+                "bed.lattice_jitter_fraction = 0.2",
+            ),
+            (&["bed.spheres=0"], "bed.spheres = 0"),
+            (
+                &["bed.box_size_m=[0.06, -0.06, 0.2]"],
+                "bed.box_size_m[1] = -0.06",
+            ),
+            (
+                &["bed.initial_speed_range_mps=[0.5, 0.4]"],
+                "bed.initial_speed_range_mps[1] = 0.4",
+            ),
+            (&["contact.friction=-1.0"], "contact.friction = -1"),
+            (
+                &["intrusion.fit_depth_m=[0.01, 0.005]"],
+                "intrusion.fit_depth_m[1] = 0.005",
+            ),
+            (
+                &["intrusion.fit_depth_m=[0.01, 0.5]"],
+                "intrusion.fit_depth_m[1] = 0.5",
+            ),
+            (&["intrusion.gamma_deg=0.0"], "intrusion.gamma_deg = 0"),
+            (&["intrusion.beta_deg=120.0"], "intrusion.beta_deg = 120"),
+            (
+                &["intrusion.sample_interval_s=1e-5"],
+                "intrusion.sample_interval_s = 0.00001",
+            ),
+            (&["step.gravity_z_mps2=9.81"], "step.gravity_z_mps2 = 9.81"),
+            (
+                &["plate.center_xy_m=[0.5, 0.03]"],
+                "plate.center_xy_m[0] = 0.5",
+            ),
+        ] {
+            let e = refused(set);
+            assert!(e.contains(field), "{set:?}: expected `{field}` in: {e}");
+        }
+        let e = refused(&["contact.law=\"hooke\""]);
+        assert!(e.contains("hooke"), "{e}");
+        let e = refused(&["contact.youngs_modulus_pa=1e8"]);
+        assert!(
+            e.contains("youngs_modulus_pa"),
+            "a chrono law has no E: {e}"
+        );
+    }
+}

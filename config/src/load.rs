@@ -37,7 +37,14 @@ pub enum ConfigError {
     },
     /// The RFT coefficient file named by `ground.rft_coefficients` is unusable.
     #[error("invalid config: ground.rft_coefficients: {0}")]
-    Rft(#[from] granhop_model::RftError),
+    Rft(granhop_model::RftError),
+}
+
+// Not `#[from]`: that would make the RFT error a source as well, and printed twice.
+impl From<granhop_model::RftError> for ConfigError {
+    fn from(e: granhop_model::RftError) -> Self {
+        Self::Rft(e)
+    }
 }
 
 /// A configuration file type: parsed from TOML, its relative paths resolved

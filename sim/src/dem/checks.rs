@@ -5,6 +5,7 @@
 //! Spheres are named by their original ids (`DemWorld::original_ids`).
 
 use super::world::DemWorld;
+use rayon::prelude::*;
 
 /// Overlap allowed between spheres, or a sphere and a wall, at the start, as a
 /// fraction of the smaller diameter (settled beds overlap by about 0.2 %).
@@ -163,26 +164,25 @@ impl DemWorld {
         self.step();
         let step = self.steps_taken();
         let p = &self.particles;
-        for i in 0..p.len() {
+        // In parallel, and the lowest-indexed faulty sphere whatever the thread count.
+        let fault = (0..p.len()).into_par_iter().find_map_first(|i| {
             let x = p.position[i];
             if !(x.iter().all(|c| c.is_finite()) && p.velocity[i].iter().all(|c| c.is_finite())) {
-                return Err(StepFault::NonFinite {
+                return Some(StepFault::NonFinite {
                     step,
                     sphere: self.original_ids()[i],
                     position: [x.x, x.y, x.z],
                 });
             }
-            for (w, wall) in self.walls.iter().enumerate() {
-                if (x - wall.point).dot(&wall.normal) < -p.radius[i] {
-                    return Err(StepFault::Escaped {
-                        step,
-                        sphere: self.original_ids()[i],
-                        wall: w,
-                    });
-                }
-            }
-        }
-        Ok(())
+            self.walls.iter().enumerate().find_map(|(w, wall)| {
+                ((x - wall.point).dot(&wall.normal) < -p.radius[i]).then(|| StepFault::Escaped {
+                    step,
+                    sphere: self.original_ids()[i],
+                    wall: w,
+                })
+            })
+        });
+        fault.map_or(Ok(()), Err)
     }
 }
 

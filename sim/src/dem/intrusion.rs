@@ -58,7 +58,7 @@ pub struct Intrusion {
 #[derive(Debug, thiserror::Error)]
 pub enum IntrusionError {
     /// A sphere went wrong.
-    #[error("{0}")]
+    #[error(transparent)]
     Fault(#[from] StepFault),
     /// The plate came within [`FLOOR_CLEARANCE_DIAMETERS`] sphere diameters of the floor first.
     #[error(
@@ -82,9 +82,10 @@ pub fn plate_velocity(intrusion: &IntrusionSection) -> Vector3<f64> {
     intrusion.speed_mps * Vector3::new(gamma.cos(), 0.0, -gamma.sin())
 }
 
-/// The plate above the bed in `world`: turned about y by β, centred at
-/// `plate.center_xy_m` (default the middle of the box), its lowest point
-/// `plate.start_gap_m` above the highest sphere.
+/// The plate above the bed in `world`: turned about y by β, its lowest point
+/// `plate.start_gap_m` above the highest sphere, at `plate.center_xy_m` or by
+/// default where its path (start gap plus final depth down, along γ) is
+/// centred in the box.
 pub fn place_plate(
     world: &DemWorld,
     box_size_m: [f64; 3],
@@ -101,9 +102,11 @@ pub fn place_plate(
         .zip(&world.particles.radius)
         .map(|(x, r)| x.z + r)
         .fold(0.0, f64::max);
+    let gamma = intrusion.gamma_deg.to_radians();
+    let across = (plate.start_gap_m + intrusion.final_depth_m) * gamma.cos() / gamma.sin();
     let [cx, cy] = plate
         .center_xy_m
-        .unwrap_or([box_size_m[0] / 2.0, box_size_m[1] / 2.0]);
+        .unwrap_or([(box_size_m[0] - across) / 2.0, box_size_m[1] / 2.0]);
     let mut placed = Intruder {
         center: Vector3::new(cx, cy, 0.0),
         rotation,

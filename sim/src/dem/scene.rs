@@ -20,13 +20,13 @@ pub enum SceneSetupError {
     #[error("invalid config: step.dt_s = {dt_s}: {source}", dt_s = .0.dt_s, source = .0)]
     TimeStep(TimeStepError),
     /// The bed could not be filled or settled.
-    #[error("bed: {0}")]
+    #[error("bed")]
     Bed(#[from] BedError),
     /// The scene must not run.
-    #[error("scene: {0}")]
+    #[error("scene")]
     Scene(#[from] SceneError),
     /// The bed cache could not be written.
-    #[error("bed cache: {0}")]
+    #[error("bed cache")]
     Snapshot(#[from] SnapshotError),
     /// The cache folder could not be made.
     #[error("bed cache {path}: {source}")]
