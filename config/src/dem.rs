@@ -21,7 +21,10 @@ pub struct BedSection {
     pub sphere_density_kg_per_m3: f64,
     /// Number of spheres.
     pub spheres: u32,
-    /// Lattice spacing over the sphere diameter (> 1; the bench kit's 1.2).
+    /// How the spheres are laid out before they settle.
+    pub lattice: Lattice,
+    /// Lattice spacing (nearest neighbours) over the sphere diameter (≥ 1;
+    /// the bench kit's 1.2, Chrono's `HCPSampler(2.05 r)` of the thesis 1.025).
     pub lattice_spacing_factor: f64,
     /// Uniform jitter of each lattice coordinate, as a fraction of the diameter.
     pub lattice_jitter_fraction: f64,
@@ -43,6 +46,7 @@ impl Default for BedSection {
             sphere_radius_m: 3e-3,
             sphere_density_kg_per_m3: 2600.0,
             spheres: 2000,
+            lattice: Lattice::Cubic,
             lattice_spacing_factor: 1.2,
             lattice_jitter_fraction: 0.08,
             initial_speed_range_mps: [0.0, 0.0],
@@ -51,6 +55,20 @@ impl Default for BedSection {
             max_settle_time_s: 5.0,
         }
     }
+}
+
+/// The initial arrangement of a bed's spheres, layer by layer from the floor.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Lattice {
+    /// Simple cubic (the bench kit's beds).
+    #[default]
+    #[serde(rename = "cubic")]
+    Cubic,
+    /// Triangular (hexagonal) layers stacked straight above each other, the
+    /// layer pitch equal to the spacing: what the thesis's Chrono code makes
+    /// (`HCPSampler(2.05 r).SampleBox` one layer at a time, 2.05 r apart).
+    #[serde(rename = "hexagonal_layers")]
+    HexagonalLayers,
 }
 
 /// Which contact law, and its parameters.

@@ -49,10 +49,12 @@ impl Default for PlateSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct IntrusionSection {
-    /// Attack angle β, degrees in [−90, 90]: the plate is turned about y by β.
+    /// Attack angle β, degrees in [−90, 90]: the plate is turned about y by β,
+    /// its leading (−x) edge raised for β > 0 (the thesis's tables' convention).
     pub beta_deg: f64,
     /// Intrusion angle γ, degrees in (0, 180): the plate moves with
-    /// `v = speed (cos γ, 0, −sin γ)` (90: straight down).
+    /// `v = speed (−cos γ, 0, −sin γ)` (90: straight down; α_x > 0 is a force
+    /// against the horizontal motion, as in the thesis's tables).
     pub gamma_deg: f64,
     /// Speed, m/s (thesis: 0.01, 0.03, 0.05).
     pub speed_mps: f64,

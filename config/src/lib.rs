@@ -9,7 +9,7 @@ mod load;
 mod sections;
 mod validate;
 
-pub use dem::{BedSection, ContactSection, StepSection};
+pub use dem::{BedSection, ContactSection, Lattice, StepSection};
 pub use intrude::{IntrudeConfig, IntrusionSection, PlateSection};
 pub use intrude_validate::load_intrude;
 pub use load::{load, load_defaults, load_file, ConfigError, ConfigFile};

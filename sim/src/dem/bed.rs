@@ -6,6 +6,7 @@
 use super::checks::StepFault;
 use super::law::ContactLaw;
 use super::world::{DemWorld, Particles, Wall};
+use granhop_config::Lattice;
 use nalgebra::Vector3;
 
 /// How to make a bed.
@@ -19,7 +20,9 @@ pub struct BedSpec {
     pub density: f64,
     /// Number of spheres.
     pub count: usize,
-    /// Lattice spacing over the diameter (the bench kit: 1.2).
+    /// The arrangement of the spheres before settling.
+    pub lattice: Lattice,
+    /// Lattice spacing (nearest neighbours) over the diameter (the bench kit: 1.2).
     pub spacing_factor: f64,
     /// Uniform jitter of each coordinate, as a fraction of the diameter (kit: 0.08).
     pub jitter_fraction: f64,
@@ -121,11 +124,18 @@ impl BedSpec {
                 spacing_factor: self.spacing_factor,
             });
         }
-        let per_row = |length: f64| ((length - d) / spacing).floor() as usize + 1;
-        let (nx, ny) = (per_row(self.box_size.x), per_row(self.box_size.y));
+        // In-row pitch, row pitch and the shift of every other row.
+        let (pitch_x, pitch_y, row_shift) = match self.lattice {
+            Lattice::Cubic => (spacing, spacing, 0.0),
+            Lattice::HexagonalLayers => (spacing, spacing * 3f64.sqrt() / 2.0, spacing / 2.0),
+        };
+        let per_row =
+            |length: f64, pitch: f64| ((length - d) / pitch).floor().max(0.0) as usize + 1;
+        let nx = per_row(self.box_size.x - row_shift, pitch_x);
+        let ny = per_row(self.box_size.y, pitch_y);
         let layers = self.count.div_ceil((nx * ny).max(1));
         let top = self.radius + (layers.saturating_sub(1)) as f64 * spacing + self.radius;
-        if self.box_size.x < d || self.box_size.y < d || top > self.box_size.z {
+        if self.box_size.x < d + row_shift || self.box_size.y < d || top > self.box_size.z {
             let s = self.box_size;
             return Err(BedError::DoesNotFit {
                 count: self.count,
@@ -143,13 +153,13 @@ impl BedSpec {
         let [lo, hi] = self.initial_speed_range;
         for k in 0..self.count {
             let (i, j, layer) = (k % nx, (k / nx) % ny, k / (nx * ny));
-            let mut axis = |index: usize, length: f64| {
-                let base = self.radius + index as f64 * spacing;
+            let mut axis = |base: f64, length: f64| {
                 (base + (2.0 * rng.next_f64() - 1.0) * jitter)
                     .clamp(margin.min(length / 2.0), length - margin.min(length / 2.0))
             };
-            let x = axis(i, self.box_size.x);
-            let y = axis(j, self.box_size.y);
+            let shift = if j % 2 == 1 { row_shift } else { 0.0 };
+            let x = axis(self.radius + shift + i as f64 * pitch_x, self.box_size.x);
+            let y = axis(self.radius + j as f64 * pitch_y, self.box_size.y);
             let z = self.radius + jitter + layer as f64 * spacing;
             particles.push(Vector3::new(x, y, z), self.radius, self.density);
             let mut component = || {

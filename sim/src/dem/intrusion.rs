@@ -10,7 +10,7 @@ use super::checks::StepFault;
 use super::intruder::{Intruder, Motion};
 use super::world::DemWorld;
 use granhop_config::{IntrusionSection, PlateSection};
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
 /// An intrusion stops, as too deep for the bed, when the plate's lowest point
 /// comes this many sphere diameters above the floor.
@@ -76,10 +76,20 @@ pub enum IntrusionError {
     },
 }
 
-/// The plate's velocity for intrusion angle γ at `speed` (γ = 90°: straight down).
+/// The plate's velocity for intrusion angle γ at `speed`: towards −x and down,
+/// `v = speed (−cos γ, 0, −sin γ)` (γ = 90°: straight down). With
+/// [`plate_rotation`] these are the conventions of the thesis's α tables
+/// (`../shared/data/foot_robot/`): α_x > 0 is a force against the horizontal
+/// motion, and at β > 0 the leading edge is raised.
 pub fn plate_velocity(intrusion: &IntrusionSection) -> Vector3<f64> {
     let gamma = intrusion.gamma_deg.to_radians();
-    intrusion.speed_mps * Vector3::new(gamma.cos(), 0.0, -gamma.sin())
+    intrusion.speed_mps * Vector3::new(-gamma.cos(), 0.0, -gamma.sin())
+}
+
+/// The plate's orientation at attack angle β, degrees: turned about y so that
+/// its leading (−x) edge rises and its trailing (+x) edge sinks for β > 0.
+pub fn plate_rotation(beta_deg: f64) -> Matrix3<f64> {
+    Rotation3::from_axis_angle(&Vector3::y_axis(), beta_deg.to_radians()).into_inner()
 }
 
 /// The plate above the bed in `world`: turned about y by β, its lowest point
@@ -92,8 +102,7 @@ pub fn place_plate(
     plate: &PlateSection,
     intrusion: &IntrusionSection,
 ) -> Intruder {
-    let rotation = Rotation3::from_axis_angle(&Vector3::y_axis(), -intrusion.beta_deg.to_radians())
-        .into_inner();
+    let rotation = plate_rotation(intrusion.beta_deg);
     let half = Vector3::from(plate.size_m) / 2.0;
     let top = world
         .particles
@@ -106,7 +115,7 @@ pub fn place_plate(
     let across = (plate.start_gap_m + intrusion.final_depth_m) * gamma.cos() / gamma.sin();
     let [cx, cy] = plate
         .center_xy_m
-        .unwrap_or([(box_size_m[0] - across) / 2.0, box_size_m[1] / 2.0]);
+        .unwrap_or([(box_size_m[0] + across) / 2.0, box_size_m[1] / 2.0]);
     let mut placed = Intruder {
         center: Vector3::new(cx, cy, 0.0),
         rotation,
@@ -293,11 +302,12 @@ mod tests {
         assert!(v.x.abs() < 1e-15 && (v.z + 0.02).abs() < 1e-15);
         section.gamma_deg = 30.0;
         let v = plate_velocity(&section);
-        assert!(v.x > 0.0 && v.z < 0.0 && (v.norm() - 0.02).abs() < 1e-15);
-        // β = 30°: the plate's x axis tilts so its +x edge is higher (attack angle).
-        let rotation =
-            Rotation3::from_axis_angle(&Vector3::y_axis(), -30f64.to_radians()).into_inner();
-        let x_axis = rotation.column(0);
-        assert!(x_axis[2] > 0.0 && (x_axis[2] - 0.5).abs() < 1e-12);
+        assert!(v.x < 0.0 && v.z < 0.0 && (v.norm() - 0.02).abs() < 1e-15);
+        // β = 30°: the +x (trailing) edge sinks, the −x (leading) edge rises.
+        let x_axis = plate_rotation(30.0).column(0).into_owned();
+        assert!((x_axis.z + 0.5).abs() < 1e-12, "{x_axis}");
+        // The plate's up normal then leans towards +x: pressure from below
+        // pushes it against the motion (α_x > 0, as in the thesis's tables).
+        assert!(plate_rotation(30.0).column(2).x > 0.0);
     }
 }

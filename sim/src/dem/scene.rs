@@ -75,6 +75,7 @@ pub fn bed_spec(section: &BedSection) -> BedSpec {
         radius: section.sphere_radius_m,
         density: section.sphere_density_kg_per_m3,
         count: section.spheres as usize,
+        lattice: section.lattice,
         spacing_factor: section.lattice_spacing_factor,
         jitter_fraction: section.lattice_jitter_fraction,
         initial_speed_range: section.initial_speed_range_mps,

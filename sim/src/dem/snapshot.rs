@@ -224,6 +224,7 @@ mod tests {
             radius: 3e-3,
             density: 2600.0,
             count: 80,
+            lattice: granhop_config::Lattice::Cubic,
             spacing_factor: 1.2,
             jitter_fraction: 0.08,
             initial_speed_range: [0.40, 0.45],

@@ -7,6 +7,7 @@ fn glass_beads(count: usize) -> BedSpec {
         radius: 3e-3,
         density: 2600.0,
         count,
+        lattice: granhop_config::Lattice::Cubic,
         spacing_factor: 1.2,
         jitter_fraction: 0.08,
         initial_speed_range: [0.0, 0.0],
@@ -47,6 +48,57 @@ fn the_lattice_fits_without_overlaps_and_is_seeded() {
     assert!(v
         .iter()
         .all(|v| v.iter().all(|c| (0.40..=0.45).contains(&c.abs()))));
+}
+
+#[test]
+fn hexagonal_layers_are_triangular_and_stacked_straight_up() {
+    // The thesis's Chrono fill: HCPSampler(2.05 r) one layer at a time, 2.05 r apart.
+    let spec = BedSpec {
+        lattice: granhop_config::Lattice::HexagonalLayers,
+        spacing_factor: 1.025,
+        jitter_fraction: 0.0,
+        ..glass_beads(400)
+    };
+    let p = spec.fill().expect("fits");
+    let a = 1.025 * 6e-3;
+    let mut nearest = f64::INFINITY;
+    for i in 0..p.len() {
+        for j in 0..i {
+            nearest = nearest.min((p.position[i] - p.position[j]).norm());
+        }
+    }
+    assert!(
+        (nearest - a).abs() < 1e-12,
+        "nearest neighbours {nearest} m apart"
+    );
+    let layer: Vec<_> = p
+        .position
+        .iter()
+        .filter(|x| (x.z - 3e-3).abs() < 1e-12)
+        .collect();
+    let second: Vec<_> = p
+        .position
+        .iter()
+        .filter(|x| (x.z - 3e-3 - a).abs() < 1e-12)
+        .collect();
+    assert!(!second.is_empty() && second.len() <= layer.len());
+    for (up, down) in second.iter().zip(&layer) {
+        assert!((up.x - down.x).abs() < 1e-12 && (up.y - down.y).abs() < 1e-12);
+    }
+    // Every other row is shifted by half the spacing.
+    let rows: std::collections::BTreeSet<i64> =
+        layer.iter().map(|x| (x.y * 1e9).round() as i64).collect();
+    let row_pitch = a * 3f64.sqrt() / 2.0;
+    assert!(rows.len() >= 2);
+    let xs_in_row = |k: usize| -> Vec<f64> {
+        let y = 3e-3 + k as f64 * row_pitch;
+        layer
+            .iter()
+            .filter(|x| (x.y - y).abs() < 1e-9)
+            .map(|x| x.x)
+            .collect()
+    };
+    assert!((xs_in_row(1)[0] - xs_in_row(0)[0] - a / 2.0).abs() < 1e-12);
 }
 
 #[test]
