@@ -10,9 +10,9 @@ that the signed x table does not average to nearly zero).
 Finished cells (their summary.json exists) are not run again.
 
   python3 scripts/intrusion_table.py configs/intrude_chapter2.toml \\
-      --cells 0:90:0.01 0:90:0.03 0:90:0.05 --out runs/chapter2
+      --cells=0:90:0.01,0:90:0.03,0:90:0.05 --out runs/chapter2
   python3 scripts/intrusion_table.py configs/intrude_chapter3_grid.toml \\
-      --cells 0:90 30:90 -30:90 0:45 --out runs/grid \\
+      --cells=0:90,30:90,-30:90,0:45 --out runs/grid \\
       --reference ../shared/data/foot_robot/alpha_mean_of_data123.csv
 """
 import argparse
@@ -57,7 +57,8 @@ def lookup(table, beta_deg, gamma_deg):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("config")
-    ap.add_argument("--cells", nargs="+", required=True, help="beta:gamma[:speed] in degrees and m/s")
+    ap.add_argument("--cells", required=True,
+                    help="comma-separated beta:gamma[:speed] in degrees and m/s, e.g. --cells=0:90,-30:90")
     ap.add_argument("--out", required=True)
     ap.add_argument("--reference")
     ap.add_argument("--granhop", default="target/release/granhop")
@@ -65,7 +66,7 @@ def main():
     args = ap.parse_args()
     reference = read_reference(args.reference) if args.reference else None
     rows = []
-    for cell in args.cells:
+    for cell in args.cells.split(","):
         parts = cell.split(":")
         beta, gamma = float(parts[0]), float(parts[1])
         speed = parts[2] if len(parts) > 2 else None

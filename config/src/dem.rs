@@ -28,6 +28,12 @@ pub struct BedSection {
     pub lattice_spacing_factor: f64,
     /// Uniform jitter of each lattice coordinate, as a fraction of the diameter.
     pub lattice_jitter_fraction: f64,
+    /// Gap between the lowest layer and the floor, m (the thesis's Chrono
+    /// code starts the first layer's centres 5 r up: a gap of 4 r).
+    pub lattice_floor_gap_m: f64,
+    /// Gap between the outermost spheres and the side walls, m (the thesis's
+    /// code keeps centres 0.5 cm from the walls: a gap of 0.5 cm − r).
+    pub lattice_wall_gap_m: f64,
     /// Each initial velocity component's magnitude is drawn in this range with a
     /// random sign, m/s (thesis Chapter 3: [0.40, 0.45]; [0, 0] drops at rest).
     pub initial_speed_range_mps: [f64; 2],
@@ -49,6 +55,8 @@ impl Default for BedSection {
             lattice: Lattice::Cubic,
             lattice_spacing_factor: 1.2,
             lattice_jitter_fraction: 0.08,
+            lattice_floor_gap_m: 0.0,
+            lattice_wall_gap_m: 0.0,
             initial_speed_range_mps: [0.0, 0.0],
             seed: 1,
             settled_kinetic_energy_j: 1e-9,

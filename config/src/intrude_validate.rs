@@ -74,6 +74,18 @@ impl BedSection {
                 ),
             ));
         }
+        within(
+            "bed.lattice_floor_gap_m",
+            self.lattice_floor_gap_m,
+            0.0,
+            MAX_BOX_M,
+        )?;
+        within(
+            "bed.lattice_wall_gap_m",
+            self.lattice_wall_gap_m,
+            0.0,
+            (narrowest / 2.0 - self.sphere_radius_m).max(0.0),
+        )?;
         let [lo, hi] = self.initial_speed_range_mps;
         within("bed.initial_speed_range_mps[0]", lo, 0.0, 100.0)?;
         within("bed.initial_speed_range_mps[1]", hi, lo, 100.0)?;

@@ -26,6 +26,10 @@ pub struct BedSpec {
     pub spacing_factor: f64,
     /// Uniform jitter of each coordinate, as a fraction of the diameter (kit: 0.08).
     pub jitter_fraction: f64,
+    /// Gap between the lowest layer and the floor, m.
+    pub floor_gap: f64,
+    /// Gap between the outermost spheres and the side walls, m.
+    pub wall_gap: f64,
     /// Each velocity component's magnitude is drawn in this range with a random
     /// sign, m/s (thesis Chapter 3: 0.40–0.45; `[0, 0]` for a bed at rest).
     pub initial_speed_range: [f64; 2],
@@ -131,11 +135,16 @@ impl BedSpec {
         };
         let per_row =
             |length: f64, pitch: f64| ((length - d) / pitch).floor().max(0.0) as usize + 1;
-        let nx = per_row(self.box_size.x - row_shift, pitch_x);
-        let ny = per_row(self.box_size.y, pitch_y);
+        let (inner_x, inner_y) = (
+            self.box_size.x - 2.0 * self.wall_gap,
+            self.box_size.y - 2.0 * self.wall_gap,
+        );
+        let nx = per_row(inner_x - row_shift, pitch_x);
+        let ny = per_row(inner_y, pitch_y);
         let layers = self.count.div_ceil((nx * ny).max(1));
-        let top = self.radius + (layers.saturating_sub(1)) as f64 * spacing + self.radius;
-        if self.box_size.x < d + row_shift || self.box_size.y < d || top > self.box_size.z {
+        let bottom = self.radius + self.floor_gap;
+        let top = bottom + (layers.saturating_sub(1)) as f64 * spacing + self.radius;
+        if inner_x < d + row_shift || inner_y < d || top > self.box_size.z {
             let s = self.box_size;
             return Err(BedError::DoesNotFit {
                 count: self.count,
@@ -158,9 +167,10 @@ impl BedSpec {
                     .clamp(margin.min(length / 2.0), length - margin.min(length / 2.0))
             };
             let shift = if j % 2 == 1 { row_shift } else { 0.0 };
-            let x = axis(self.radius + shift + i as f64 * pitch_x, self.box_size.x);
-            let y = axis(self.radius + j as f64 * pitch_y, self.box_size.y);
-            let z = self.radius + jitter + layer as f64 * spacing;
+            let start = self.radius + self.wall_gap;
+            let x = axis(start + shift + i as f64 * pitch_x, self.box_size.x);
+            let y = axis(start + j as f64 * pitch_y, self.box_size.y);
+            let z = bottom + jitter + layer as f64 * spacing;
             particles.push(Vector3::new(x, y, z), self.radius, self.density);
             let mut component = || {
                 let size = lo + (hi - lo) * rng.next_f64();

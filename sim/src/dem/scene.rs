@@ -78,6 +78,8 @@ pub fn bed_spec(section: &BedSection) -> BedSpec {
         lattice: section.lattice,
         spacing_factor: section.lattice_spacing_factor,
         jitter_fraction: section.lattice_jitter_fraction,
+        floor_gap: section.lattice_floor_gap_m,
+        wall_gap: section.lattice_wall_gap_m,
         initial_speed_range: section.initial_speed_range_mps,
         seed: section.seed,
     }

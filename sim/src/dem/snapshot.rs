@@ -227,6 +227,8 @@ mod tests {
             lattice: granhop_config::Lattice::Cubic,
             spacing_factor: 1.2,
             jitter_fraction: 0.08,
+            floor_gap: 0.0,
+            wall_gap: 0.0,
             initial_speed_range: [0.40, 0.45],
             seed: 3,
         };

@@ -10,6 +10,8 @@ fn glass_beads(count: usize) -> BedSpec {
         lattice: granhop_config::Lattice::Cubic,
         spacing_factor: 1.2,
         jitter_fraction: 0.08,
+        floor_gap: 0.0,
+        wall_gap: 0.0,
         initial_speed_range: [0.0, 0.0],
         seed: 7,
     }
@@ -99,6 +101,17 @@ fn hexagonal_layers_are_triangular_and_stacked_straight_up() {
             .collect()
     };
     assert!((xs_in_row(1)[0] - xs_in_row(0)[0] - a / 2.0).abs() < 1e-12);
+    // The Chrono code's gaps: first layer 4 r up, centres 0.5 cm from the walls.
+    let gapped = BedSpec {
+        floor_gap: 12e-3,
+        wall_gap: 2e-3,
+        ..spec
+    }
+    .fill()
+    .expect("fits");
+    let low = |f: fn(&Vector3<f64>) -> f64| gapped.position.iter().map(f).fold(1.0, f64::min);
+    assert!((low(|x| x.z) - 15e-3).abs() < 1e-12);
+    assert!((low(|x| x.x) - 5e-3).abs() < 1e-12 && (low(|x| x.y) - 5e-3).abs() < 1e-12);
 }
 
 #[test]
