@@ -135,6 +135,7 @@ pub fn intrude(request: &IntrudeRequest) -> anyhow::Result<()> {
         "fit_depth_m": cfg.intrusion.fit_depth_m,
         "samples_in_fit": fits.map(|f| f.1.samples),
         "surface_z_m": intrusion.surface_z_m,
+        "stray_contacts": intrusion.stray_contacts,
         "plate_area_m2": area,
         "spheres": world.particles.len(),
         "dt_s": cfg.step.dt_s,

@@ -60,7 +60,9 @@ pub struct IntrusionSection {
     pub speed_mps: f64,
     /// The run ends when the plate centre is this deep below the surface, m.
     pub final_depth_m: f64,
-    /// The surface is the plate centre's height at the first `F_z` ≥ this, N.
+    /// The surface is the plate centre's height at the first `F_z` ≥ this, N
+    /// (of a contact that lasts: one followed by a sample window without force
+    /// was a stray sphere above the bed).
     pub surface_force_n: f64,
     /// Depths over which stress is fitted linearly, m (thesis: 2–7.5 cm).
     pub fit_depth_m: [f64; 2],

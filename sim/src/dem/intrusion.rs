@@ -2,7 +2,9 @@
 //! angle β driven at constant velocity along intrusion angle γ into a settled
 //! bed, the grains' force on it averaged over sample windows, and α_x, α_z
 //! extracted as in `../shared/data/README.md`: stress = force / plate area, the
-//! surface is the plate centre's height at the first `F_z` ≥ a threshold, the
+//! surface is the plate centre's height at the first `F_z` ≥ a threshold (of a
+//! contact that lasts: one followed by a sample window without force was a
+//! stray sphere above the bed, and is counted but not taken), the
 //! depth is the surface minus the plate centre's height, α the slope of a
 //! linear fit of stress against depth over a depth range.
 
@@ -48,8 +50,12 @@ pub struct DriveProgress {
 pub struct Intrusion {
     /// The samples, one per window.
     pub samples: Vec<ForceSample>,
-    /// Height of the plate centre at the first step with `F_z` ≥ the threshold, m.
+    /// Height of the plate centre at the first step with `F_z` ≥ the threshold
+    /// of the contact that lasted to the end, m.
     pub surface_z_m: f64,
+    /// Contacts before that one which a whole sample window without force
+    /// followed (a stray sphere above the bed, not its surface).
+    pub stray_contacts: u32,
     /// Steps taken.
     pub steps: u64,
 }
@@ -155,21 +161,29 @@ pub fn drive(
         .fold(0.0, f64::max);
     let expected_descent_m = (start.z - highest) + intrusion.final_depth_m;
     let mut surface_z_m: Option<f64> = None;
+    let mut stray_contacts = 0;
     let mut samples = Vec::new();
     let mut steps = 0u64;
     loop {
         let (mut force, mut torque, mut center) =
             (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        let mut touched = false;
         for _ in 0..per_window {
             world.try_step()?;
             steps += 1;
             let body = &world.intruders[plate];
-            if surface_z_m.is_none() && body.force.z >= intrusion.surface_force_n {
+            let touching = body.force.z >= intrusion.surface_force_n;
+            if surface_z_m.is_none() && touching {
                 surface_z_m = Some(body.center.z);
             }
+            touched |= touching;
             force += body.force;
             torque += body.torque;
             center += body.center;
+        }
+        if !touched && surface_z_m.take().is_some() {
+            // A whole window without contact: that was a stray sphere, not the bed.
+            stray_contacts += 1;
         }
         let n = per_window as f64;
         let center_m = center / n;
@@ -194,6 +208,7 @@ pub fn drive(
                 return Ok(Intrusion {
                     samples,
                     surface_z_m: surface,
+                    stray_contacts,
                     steps,
                 });
             }
