@@ -31,7 +31,8 @@ pub struct PlateSection {
     /// Plate centre in x and y at the start, m (default: the path of the
     /// plate centred in the box).
     pub center_xy_m: Option<[f64; 2]>,
-    /// Gap between the plate's lowest point and the highest sphere at the start, m.
+    /// Gap between the plate's lowest point and the top of the bed (the highest
+    /// sphere at rest) at the start, m.
     pub start_gap_m: f64,
 }
 

@@ -40,7 +40,7 @@ pub struct DriveProgress {
     pub final_depth_m: f64,
     /// Height the plate centre has come down since the start, m.
     pub descent_m: f64,
-    /// Expected total descent (to the highest sphere, then the final depth;
+    /// Expected total descent (to the bed top, then the final depth;
     /// from the surface once met), m.
     pub expected_descent_m: f64,
 }
@@ -98,8 +98,30 @@ pub fn plate_rotation(beta_deg: f64) -> Matrix3<f64> {
     Rotation3::from_axis_angle(&Vector3::y_axis(), beta_deg.to_radians()).into_inner()
 }
 
+/// Spheres faster than this are in flight (a stray bounce of settling), not
+/// part of the bed's surface, m/s.
+pub const RESTING_SPEED_MPS: f64 = 0.01;
+
+/// The top of the bed: the highest sphere top among the spheres at rest
+/// (all spheres, if none is).
+pub fn bed_top(world: &DemWorld) -> f64 {
+    let p = &world.particles;
+    let top = |resting: bool| {
+        (0..p.len())
+            .filter(|&i| !resting || p.velocity[i].norm() < RESTING_SPEED_MPS)
+            .map(|i| p.position[i].z + p.radius[i])
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let resting = top(true);
+    if resting.is_finite() {
+        resting
+    } else {
+        top(false).max(0.0)
+    }
+}
+
 /// The plate above the bed in `world`: turned about y by β, its lowest point
-/// `plate.start_gap_m` above the highest sphere, at `plate.center_xy_m` or by
+/// `plate.start_gap_m` above the [`bed_top`], at `plate.center_xy_m` or by
 /// default where its path (start gap plus final depth down, along γ) is
 /// centred in the box.
 pub fn place_plate(
@@ -110,13 +132,7 @@ pub fn place_plate(
 ) -> Intruder {
     let rotation = plate_rotation(intrusion.beta_deg);
     let half = Vector3::from(plate.size_m) / 2.0;
-    let top = world
-        .particles
-        .position
-        .iter()
-        .zip(&world.particles.radius)
-        .map(|(x, r)| x.z + r)
-        .fold(0.0, f64::max);
+    let top = bed_top(world);
     let gamma = intrusion.gamma_deg.to_radians();
     let across = (plate.start_gap_m + intrusion.final_depth_m) * gamma.cos() / gamma.sin();
     let [cx, cy] = plate
@@ -152,14 +168,7 @@ pub fn drive(
     let floor_clearance = FLOOR_CLEARANCE_DIAMETERS
         * 2.0
         * world.particles.radius.iter().copied().fold(0.0, f64::max);
-    let highest = world
-        .particles
-        .position
-        .iter()
-        .zip(&world.particles.radius)
-        .map(|(x, r)| x.z + r)
-        .fold(0.0, f64::max);
-    let expected_descent_m = (start.z - highest) + intrusion.final_depth_m;
+    let expected_descent_m = (start.z - bed_top(world)) + intrusion.final_depth_m;
     let mut surface_z_m: Option<f64> = None;
     let mut stray_contacts = 0;
     let mut samples = Vec::new();
