@@ -115,7 +115,10 @@ bus_message! {
         pub feedback_n: f64,
         /// Hop index, from 0.
         pub hop_index: u32,
-        /// Ticks on which the controller answered later than its control period.
+        /// Ticks on which the controller answered later than its control period,
+        /// for real-time mode (issue 5); 0 in lockstep, where the sim waits for
+        /// every command and payloads must not depend on wall time (the
+        /// controller logs its late ticks instead).
         pub late_ticks: u32,
         /// Control phase: 0 waiting for a plan, 1 stance, 2 lift-off, 3 flight, 4 safe mode.
         pub control_phase: u8,

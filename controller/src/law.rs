@@ -21,8 +21,6 @@ pub struct Controller {
     /// Ground stiffness seen while the foot yielded (ground force over depth),
     /// N/m; the plan's assumption until the foot has yielded.
     stiffness_estimate: Option<f64>,
-    /// Ticks whose processing took longer than the control period.
-    pub late_ticks: u32,
 }
 
 impl Controller {
@@ -40,7 +38,6 @@ impl Controller {
             hop_start_ns: 0,
             safe: false,
             stiffness_estimate: None,
-            late_ticks: 0,
         }
     }
 
@@ -63,7 +60,7 @@ impl Controller {
             feedforward_n: 0.0,
             feedback_n: 0.0,
             hop_index: self.hop_index,
-            late_ticks: self.late_ticks,
+            late_ticks: 0,
             control_phase: control_phase::SAFE,
             run_complete: 0,
         }
@@ -83,7 +80,7 @@ impl Controller {
             feedforward_n: 0.0,
             feedback_n: 0.0,
             hop_index: self.hop_index,
-            late_ticks: self.late_ticks,
+            late_ticks: 0,
             control_phase: control_phase::WAITING,
             run_complete: 0,
         };

@@ -31,6 +31,7 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     let mut last_seq = 0;
     let mut started = false;
     let mut finished = false;
+    let mut late_ticks = 0u64;
     while !bus.termination_requested() {
         match states.receive_timeout(stale.min(Duration::from_millis(50)))? {
             Some(state) => {
@@ -48,7 +49,8 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                     tracing::info!(seq = state.seq, "hops complete");
                 }
                 if Instant::now() > received + period {
-                    law.late_ticks += 1;
+                    // Logged, not sent: in lockstep the payloads must not depend on wall time.
+                    late_ticks += 1;
                 }
             }
             None if started
@@ -64,6 +66,10 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
             None => {}
         }
     }
+    tracing::info!(
+        late_ticks,
+        "ticks on which the controller took longer than its control period"
+    );
     Ok(())
 }
 
