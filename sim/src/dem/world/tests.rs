@@ -105,43 +105,55 @@ fn a_sphere_resting_on_the_floor_carries_its_weight() {
     );
 }
 
-#[test]
-fn one_and_two_threads_give_bitwise_identical_results() {
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
-        pool.install(|| {
-            let g = Vector3::new(0.0, 0.0, -9.81);
-            let mut w = DemWorld::new(
-                gas(64, 0.3),
-                box_walls(0.03),
-                law(0.7, 0.385),
-                g,
-                5e-6,
-                6e-4,
-            );
-            for _ in 0..1_000 {
-                w.step();
-            }
-            w.particles
-        })
-    };
-    let (a, b) = (run(1), run(2));
-    for i in 0..a.len() {
+/// A gas of `spheres` in a box of edge `edge_m`, stepped `steps` times on a
+/// pool of `threads` threads.
+fn gas_on_threads(threads: usize, spheres: usize, edge_m: f64, steps: usize) -> DemWorld {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    pool.install(|| {
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        let mut w = DemWorld::new(
+            gas(spheres, 0.3),
+            box_walls(edge_m),
+            law(0.7, 0.385),
+            g,
+            5e-6,
+            6e-4,
+        );
+        for _ in 0..steps {
+            w.step();
+        }
+        w
+    })
+}
+
+/// Two worlds hold bitwise the same spheres in the same order.
+fn assert_bitwise_equal(a: &DemWorld, b: &DemWorld) {
+    assert_eq!(a.original_ids(), b.original_ids());
+    for i in 0..a.particles.len() {
         for k in 0..3 {
             assert_eq!(
-                a.position[i][k].to_bits(),
-                b.position[i][k].to_bits(),
+                a.particles.position[i][k].to_bits(),
+                b.particles.position[i][k].to_bits(),
                 "sphere {i}"
             );
             assert_eq!(
-                a.angular_velocity[i][k].to_bits(),
-                b.angular_velocity[i][k].to_bits()
+                a.particles.angular_velocity[i][k].to_bits(),
+                b.particles.angular_velocity[i][k].to_bits(),
+                "sphere {i}"
             );
         }
     }
+}
+
+#[test]
+fn one_and_two_threads_give_bitwise_identical_results() {
+    assert_bitwise_equal(
+        &gas_on_threads(1, 64, 0.03, 1_000),
+        &gas_on_threads(2, 64, 0.03, 1_000),
+    );
 }
 
 #[test]
@@ -214,40 +226,8 @@ fn a_sphere_rolls_without_slipping_below_the_friction_angle_and_slides_above() {
 
 #[test]
 fn a_world_of_many_blocks_is_bitwise_the_same_on_one_and_two_threads() {
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
-        pool.install(|| {
-            let g = Vector3::new(0.0, 0.0, -9.81);
-            let mut w = DemWorld::new(
-                gas(1500, 0.3),
-                box_walls(0.1),
-                law(0.7, 0.385),
-                g,
-                5e-6,
-                6e-4,
-            );
-            for _ in 0..600 {
-                w.step();
-            }
-            w
-        })
-    };
-    let (a, b) = (run(1), run(2));
-    assert_eq!(a.original_ids(), b.original_ids());
-    for i in 0..a.particles.len() {
-        for k in 0..3 {
-            assert_eq!(
-                a.particles.position[i][k].to_bits(),
-                b.particles.position[i][k].to_bits(),
-                "sphere {i}"
-            );
-            assert_eq!(
-                a.particles.angular_velocity[i][k].to_bits(),
-                b.particles.angular_velocity[i][k].to_bits()
-            );
-        }
-    }
+    assert_bitwise_equal(
+        &gas_on_threads(1, 1500, 0.1, 600),
+        &gas_on_threads(2, 1500, 0.1, 600),
+    );
 }
