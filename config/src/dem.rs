@@ -113,15 +113,28 @@ pub enum ContactSection {
     },
 }
 
-impl Default for ContactSection {
-    /// The bench kit's glass beads (`../shared/bench/dem-peers/params.lmp`).
-    fn default() -> Self {
-        Self::Material {
-            youngs_modulus_pa: 1e8,
-            poisson_ratio: 0.25,
-            restitution: 0.7,
-            friction: 0.385,
+impl ContactSection {
+    /// The glass beads of the peer benchmark kit (`../shared/bench/dem-peers/params.lmp`):
+    /// E = 1e8 Pa, ν = 0.25, e = 0.7, μ = 0.385.
+    pub const BENCH_KIT: ContactSection = ContactSection::Material {
+        youngs_modulus_pa: 1e8,
+        poisson_ratio: 0.25,
+        restitution: 0.7,
+        friction: 0.385,
+    };
+
+    /// Coulomb friction coefficient.
+    pub fn friction(&self) -> f64 {
+        match *self {
+            Self::Chrono { friction, .. } | Self::Material { friction, .. } => friction,
         }
+    }
+}
+
+impl Default for ContactSection {
+    /// The bench kit's glass beads.
+    fn default() -> Self {
+        Self::BENCH_KIT
     }
 }
 

@@ -17,34 +17,9 @@
 
 use nalgebra::Vector3;
 
-/// A contact law and its parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ContactLaw {
-    /// Chrono::Gpu's mass-scaled Hertzian law.
-    Chrono {
-        /// Normal stiffness `K_n`, N/m.
-        normal_stiffness_n_per_m: f64,
-        /// Normal damping `Γ_n`, 1/s.
-        normal_damping_per_s: f64,
-        /// Tangential stiffness `K_t`, N/m.
-        tangential_stiffness_n_per_m: f64,
-        /// Tangential damping `Γ_t`, 1/s.
-        tangential_damping_per_s: f64,
-        /// Coulomb friction coefficient μ.
-        friction: f64,
-    },
-    /// Hertz–Mindlin from material constants, Tsuji damping.
-    Material {
-        /// Young's modulus E, Pa.
-        youngs_modulus_pa: f64,
-        /// Poisson's ratio ν.
-        poisson_ratio: f64,
-        /// Coefficient of restitution e (0, 1].
-        restitution: f64,
-        /// Coulomb friction coefficient μ.
-        friction: f64,
-    },
-}
+/// A contact law and its parameters: the config's `[contact]` section is the
+/// law itself (one definition, SI units; see `granhop_config::ContactSection`).
+pub use granhop_config::ContactSection as ContactLaw;
 
 /// What a contact's force depends on besides the law: the pair's effective
 /// radius and mass (`R/2`, `m/2` for two equal spheres; `R`, `m` for a sphere
@@ -91,24 +66,6 @@ pub struct ContactResult {
     pub tangential_n: Vector3<f64>,
     /// Whether the Coulomb limit capped the tangential force.
     pub sliding: bool,
-}
-
-impl ContactLaw {
-    /// The glass beads of the peer benchmark kit (`../shared/bench/dem-peers/params.lmp`):
-    /// E = 1e8 Pa, ν = 0.25, e = 0.7, μ = 0.385.
-    pub const BENCH_KIT: ContactLaw = ContactLaw::Material {
-        youngs_modulus_pa: 1e8,
-        poisson_ratio: 0.25,
-        restitution: 0.7,
-        friction: 0.385,
-    };
-
-    /// Coulomb friction coefficient.
-    pub fn friction(&self) -> f64 {
-        match *self {
-            ContactLaw::Chrono { friction, .. } | ContactLaw::Material { friction, .. } => friction,
-        }
-    }
 }
 
 /// A contact law with the constants that do not depend on the contact worked

@@ -5,7 +5,6 @@
 
 use super::bed::{settle, BedError, BedSpec};
 use super::checks::SceneError;
-use super::law::ContactLaw;
 use super::snapshot::{key_of, SnapshotError};
 use super::timestep::{check as check_time_step, TimeStepError};
 use super::world::DemWorld;
@@ -36,36 +35,6 @@ pub enum SceneSetupError {
         /// The I/O error.
         source: std::io::Error,
     },
-}
-
-/// The law a config section names.
-pub fn contact_law(section: &ContactSection) -> ContactLaw {
-    match *section {
-        ContactSection::Chrono {
-            normal_stiffness_n_per_m,
-            normal_damping_per_s,
-            tangential_stiffness_n_per_m,
-            tangential_damping_per_s,
-            friction,
-        } => ContactLaw::Chrono {
-            normal_stiffness_n_per_m,
-            normal_damping_per_s,
-            tangential_stiffness_n_per_m,
-            tangential_damping_per_s,
-            friction,
-        },
-        ContactSection::Material {
-            youngs_modulus_pa,
-            poisson_ratio,
-            restitution,
-            friction,
-        } => ContactLaw::Material {
-            youngs_modulus_pa,
-            poisson_ratio,
-            restitution,
-            friction,
-        },
-    }
 }
 
 /// The bed a config section describes.
@@ -133,7 +102,7 @@ pub fn check_step(
     speed_mps: f64,
 ) -> Result<(), SceneSetupError> {
     check_time_step(
-        &contact_law(contact),
+        contact,
         bed.sphere_radius_m,
         bed.sphere_density_kg_per_m3,
         speed_mps.max(1e-3),
@@ -155,7 +124,7 @@ pub fn prepare_bed(
     progress: &mut dyn FnMut(SettleProgress),
 ) -> Result<PreparedBed, SceneSetupError> {
     let spec = bed_spec(bed);
-    let law = contact_law(contact);
+    let law = *contact;
     let gravity = Vector3::new(0.0, 0.0, step.gravity_z_mps2);
     let mut world = DemWorld::new(
         spec.fill()?,
