@@ -5,13 +5,14 @@
 //! another key.
 
 use super::neighbours::NeighbourList;
-use super::world::{DemWorld, Particles, SavedState};
+use super::world::{BodySpring, DemWorld, Particles, SavedState};
 use nalgebra::Vector3;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-/// File magic and format version (2: half neighbour list, original ids).
-const MAGIC: &[u8; 8] = b"GHDEMSN2";
+/// File magic and format version (2: half neighbour list, original ids; 3:
+/// wall and intruder springs only of touching contacts).
+const MAGIC: &[u8; 8] = b"GHDEMSN3";
 
 /// Why a snapshot could not be written or used.
 #[derive(Debug, thiserror::Error)]
@@ -85,9 +86,21 @@ impl Cursor<'_> {
             .map(|_| self.u64().and_then(|v| usize::try_from(v).ok()))
             .collect()
     }
+    fn u32(&mut self) -> Option<u32> {
+        self.u64().and_then(|v| u32::try_from(v).ok())
+    }
     fn u32s(&mut self, n: usize) -> Option<Vec<u32>> {
+        (0..n).map(|_| self.u32()).collect()
+    }
+    fn body_springs(&mut self, n: usize) -> Option<Vec<BodySpring>> {
         (0..n)
-            .map(|_| self.u64().and_then(|v| u32::try_from(v).ok()))
+            .map(|_| {
+                Some(BodySpring {
+                    sphere: self.u32()?,
+                    body: self.u32()?,
+                    spring: Vector3::new(self.f64()?, self.f64()?, self.f64()?),
+                })
+            })
             .collect()
     }
 }
@@ -100,7 +113,7 @@ impl DemWorld {
         let (list, pairs, bodies, ids) = (
             state.neighbours,
             state.pair_history,
-            state.wall_history,
+            state.body_springs,
             state.original_ids,
         );
         let mut out = Vec::new();
@@ -127,7 +140,12 @@ impl DemWorld {
         put_vectors(&mut out, list.built_positions());
         put_f64s(&mut out, [list.skin()]);
         put_vectors(&mut out, pairs);
-        put_vectors(&mut out, bodies);
+        for e in bodies.entries() {
+            for v in [e.sphere, e.body] {
+                out.extend_from_slice(&u64::from(v).to_le_bytes());
+            }
+            put_f64s(&mut out, [e.spring.x, e.spring.y, e.spring.z]);
+        }
         let io = |source| SnapshotError::Io {
             path: path.to_owned(),
             source,
@@ -152,7 +170,7 @@ impl DemWorld {
                 source,
             })?;
         if bytes.get(..8) != Some(MAGIC.as_slice()) {
-            return Err(mismatch("not a granhop DEM snapshot of format 2".into()));
+            return Err(mismatch("not a granhop DEM snapshot of format 3".into()));
         }
         let mut c = Cursor {
             bytes: &bytes,
@@ -198,7 +216,7 @@ impl DemWorld {
                 particles,
                 neighbours,
                 pair_history: c.vectors(pairs)?,
-                wall_history: c.vectors(bodies)?,
+                body_springs: c.body_springs(bodies)?,
                 original_ids,
             })
         };

@@ -7,6 +7,7 @@
 use super::intruder::Intruder;
 use super::law::{ContactLaw, PreparedLaw};
 use super::neighbours::NeighbourList;
+pub(crate) use body_springs::{BodySpring, BodySprings};
 use forces::PairForce;
 use nalgebra::Vector3;
 
@@ -95,9 +96,9 @@ pub struct DemWorld {
     /// Tangential springs of the sphere–sphere contacts, aligned with the list,
     /// each seen from the pair's lower-indexed sphere.
     pair_history: Vec<Vector3<f64>>,
-    /// Tangential springs of the sphere–wall contacts, `walls.len()` per sphere,
-    /// then of the sphere–intruder contacts, `intruders.len()` per sphere.
-    wall_history: Vec<Vector3<f64>>,
+    /// Tangential springs of the touching sphere–wall and sphere–intruder
+    /// contacts.
+    body_springs: BodySprings,
     /// Each sphere's index in the particles the world was made with.
     original_ids: Vec<usize>,
     /// Scratch: this step's force of each listed pair.
@@ -118,7 +119,7 @@ impl DemWorld {
         let n = particles.len();
         let mut world = Self {
             particles,
-            wall_history: vec![Vector3::zeros(); n * walls.len()],
+            body_springs: BodySprings::new(n),
             walls,
             intruders: Vec::new(),
             law,
@@ -155,17 +156,9 @@ impl DemWorld {
     /// The same world with these intruders instead of its own; the wall
     /// springs are kept, the new intruders' start at zero.
     pub fn with_intruders(mut self, intruders: Vec<Intruder>) -> Self {
-        let walls = self.walls.len();
-        let (old, new) = (walls + self.intruders.len(), walls + intruders.len());
-        let mut history = vec![Vector3::zeros(); self.particles.len() * new];
-        for (to, from) in history
-            .chunks_exact_mut(new)
-            .zip(self.wall_history.chunks_exact(old.max(1)))
-        {
-            to[..walls].copy_from_slice(&from[..walls]);
-        }
+        let walls = u32::try_from(self.walls.len()).expect("fewer than 2^32 walls");
+        self.body_springs.keep_bodies_below(walls);
         self.intruders = intruders;
-        self.wall_history = history;
         self
     }
 
@@ -199,7 +192,7 @@ impl DemWorld {
             &self.neighbours,
             &self.pair_forces,
             &scene,
-            &mut self.wall_history,
+            &mut self.body_springs,
         );
         self.steps += 1;
         for body in &mut self.intruders {
@@ -222,7 +215,7 @@ impl DemWorld {
         ContactState {
             neighbours: &self.neighbours,
             pair_history: &self.pair_history,
-            wall_history: &self.wall_history,
+            body_springs: &self.body_springs,
             original_ids: &self.original_ids,
         }
     }
@@ -233,7 +226,7 @@ impl DemWorld {
             particles,
             neighbours,
             pair_history,
-            wall_history,
+            body_springs,
             original_ids,
         } = saved;
         let n = particles.len();
@@ -257,14 +250,14 @@ impl DemWorld {
             || !ids_fit
             || neighbours.built_positions().len() != n
             || pair_history.len() != neighbours.indices.len()
-            || wall_history.len() != n * bodies
         {
             return Err("sizes do not fit this world (other walls or intruders?)");
         }
+        self.body_springs = BodySprings::from_entries(n, bodies, body_springs)
+            .ok_or("wall or intruder springs out of order, or of other spheres or bodies")?;
         self.particles = particles;
         self.neighbours = neighbours;
         self.pair_history = pair_history;
-        self.wall_history = wall_history;
         self.original_ids = original_ids;
         self.steps = steps;
         Ok(())
@@ -278,7 +271,7 @@ pub(crate) struct ContactState<'a> {
     /// The pair springs.
     pub pair_history: &'a [Vector3<f64>],
     /// The wall and intruder springs.
-    pub wall_history: &'a [Vector3<f64>],
+    pub body_springs: &'a BodySprings,
     /// The spheres' original ids.
     pub original_ids: &'a [usize],
 }
@@ -291,12 +284,13 @@ pub(crate) struct SavedState {
     pub neighbours: NeighbourList,
     /// The pair springs.
     pub pair_history: Vec<Vector3<f64>>,
-    /// The wall and intruder springs.
-    pub wall_history: Vec<Vector3<f64>>,
+    /// The wall and intruder springs, by sphere then body.
+    pub body_springs: Vec<BodySpring>,
     /// The spheres' original ids.
     pub original_ids: Vec<usize>,
 }
 
+mod body_springs;
 mod forces;
 mod reorder;
 #[cfg(test)]

@@ -4,6 +4,7 @@
 //! update. Blocks are fixed, not per thread, so the result does not depend on
 //! the thread count.
 
+use super::body_springs::{BlockSprings, BodySprings, Rewrite};
 use super::{Particles, Wall};
 use crate::dem::intruder::Intruder;
 use crate::dem::law::{ContactPair, PreparedLaw};
@@ -13,7 +14,7 @@ use rayon::prelude::*;
 use std::ops::Range;
 
 /// Spheres per task.
-const BLOCK: usize = 512;
+pub(super) const BLOCK: usize = 512;
 
 /// One contact's force on its first body and the couple `n × F_t` (the
 /// torque on a sphere of radius r is `−r n × F_t`, for both spheres of a pair).
@@ -147,7 +148,7 @@ struct Block<'a> {
     position: &'a mut [Vector3<f64>],
     velocity: &'a mut [Vector3<f64>],
     angular_velocity: &'a mut [Vector3<f64>],
-    body_springs: &'a mut [Vector3<f64>],
+    body_springs: &'a mut BlockSprings,
 }
 
 /// Sums each sphere's pair forces (`pair_forces`, from [`pairs`]), adds its
@@ -158,16 +159,15 @@ pub(super) fn advance(
     list: &NeighbourList,
     pair_forces: &[PairForce],
     scene: &Scene<'_>,
-    body_springs: &mut [Vector3<f64>],
+    body_springs: &mut BodySprings,
 ) -> Vec<IntruderContact> {
-    let bodies = scene.walls.len() + scene.intruders.len();
     let blocks = blocks(p.len());
     let ends = || blocks.iter().map(|b| b.end);
     let work: Vec<Block<'_>> = pieces(&mut p.position, ends())
         .into_iter()
         .zip(pieces(&mut p.velocity, ends()))
         .zip(pieces(&mut p.angular_velocity, ends()))
-        .zip(pieces(body_springs, ends().map(|e| e * bodies)))
+        .zip(body_springs.blocks_mut())
         .zip(&blocks)
         .map(
             |((((position, velocity), angular_velocity), body_springs), rows)| Block {
@@ -185,37 +185,39 @@ pub(super) fn advance(
         .map(|block| {
             let mut touched = Vec::new();
             let start = block.rows.start;
-            for a in block.rows {
-                let k = a - start;
-                let springs = &mut block.body_springs[k * bodies..(k + 1) * bodies];
-                let mut total = PairForce::default();
-                for &s in list.lower(a) {
-                    let f = &pair_forces[s as usize];
-                    total.force -= f.force;
-                    total.couple += f.couple;
+            block.body_springs.rewrite(|springs| {
+                for a in block.rows {
+                    let k = a - start;
+                    let mut total = PairForce::default();
+                    for &s in list.lower(a) {
+                        let f = &pair_forces[s as usize];
+                        total.force -= f.force;
+                        total.couple += f.couple;
+                    }
+                    for f in &pair_forces[list.slots(a)] {
+                        total.force += f.force;
+                        total.couple += f.couple;
+                    }
+                    let sphere = Sphere {
+                        index: a,
+                        x: block.position[k],
+                        v: block.velocity[k],
+                        w: block.angular_velocity[k],
+                        r: radius[a],
+                        m: mass[a],
+                    };
+                    let PairForce { force, couple } =
+                        bodies_on(&sphere, scene, springs, total, |body, f, point| {
+                            touched.push((body, f, point))
+                        });
+                    let inertia = 0.4 * sphere.m * sphere.r.powi(2);
+                    let torque = couple * -sphere.r;
+                    block.velocity[k] += (force / sphere.m + scene.gravity) * scene.dt;
+                    block.angular_velocity[k] += torque / inertia * scene.dt;
+                    let v = block.velocity[k];
+                    block.position[k] += v * scene.dt;
                 }
-                for f in &pair_forces[list.slots(a)] {
-                    total.force += f.force;
-                    total.couple += f.couple;
-                }
-                let sphere = Sphere {
-                    x: block.position[k],
-                    v: block.velocity[k],
-                    w: block.angular_velocity[k],
-                    r: radius[a],
-                    m: mass[a],
-                };
-                let PairForce { force, couple } =
-                    bodies_on(&sphere, scene, springs, total, |body, f, point| {
-                        touched.push((body, f, point))
-                    });
-                let inertia = 0.4 * sphere.m * sphere.r.powi(2);
-                let torque = couple * -sphere.r;
-                block.velocity[k] += (force / sphere.m + scene.gravity) * scene.dt;
-                block.angular_velocity[k] += torque / inertia * scene.dt;
-                let v = block.velocity[k];
-                block.position[k] += v * scene.dt;
-            }
+            });
             touched
         })
         .collect();
@@ -224,6 +226,7 @@ pub(super) fn advance(
 
 /// A sphere's state at the start of the step.
 struct Sphere {
+    index: usize,
     x: Vector3<f64>,
     v: Vector3<f64>,
     w: Vector3<f64>,
@@ -231,63 +234,68 @@ struct Sphere {
     m: f64,
 }
 
-/// `total` plus the forces of the walls, then of the intruders, on `sphere`;
-/// `springs` holds its wall springs, then its intruder springs; `touch` hears
-/// of each intruder contact.
+/// `total` plus the forces of the walls, then of the intruders, on `sphere`,
+/// carrying their springs through `springs`; `touch` hears of each intruder
+/// contact.
 fn bodies_on(
     sphere: &Sphere,
     scene: &Scene<'_>,
-    springs: &mut [Vector3<f64>],
+    springs: &mut Rewrite<'_>,
     mut total: PairForce,
     mut touch: impl FnMut(usize, Vector3<f64>, Vector3<f64>),
 ) -> PairForce {
-    let Sphere { x, v, w, r, m } = *sphere;
+    let Sphere {
+        index,
+        x,
+        v,
+        w,
+        r,
+        m,
+    } = *sphere;
     let (law, dt) = (scene.law, scene.dt);
+    let a = u32::try_from(index).expect("fewer than 2^32 spheres");
     let mut add = |f: PairForce| {
         total.force += f.force;
         total.couple += f.couple;
     };
-    let (wall_springs, intruder_springs) = springs.split_at_mut(scene.walls.len());
-    for (wall, spring) in scene.walls.iter().zip(wall_springs.iter_mut()) {
+    let mut body = 0u32;
+    for wall in scene.walls {
         let overlap = r - (x - wall.point).dot(&wall.normal);
-        if overlap <= 0.0 {
-            *spring = Vector3::zeros();
-            continue;
+        if overlap > 0.0 {
+            let n = wall.normal;
+            let relative = v - w.cross(&(n * r));
+            let mut spring = springs.take(a, body);
+            add(contact(
+                law,
+                ContactPair::wall(r, m),
+                overlap,
+                n,
+                relative,
+                &mut spring,
+                dt,
+            ));
+            springs.keep(a, body, spring);
         }
-        let n = wall.normal;
-        let relative = v - w.cross(&(n * r));
-        add(contact(
-            law,
-            ContactPair::wall(r, m),
-            overlap,
-            n,
-            relative,
-            spring,
-            dt,
-        ));
+        body += 1;
     }
-    for (k, (body, spring)) in scene
-        .intruders
-        .iter()
-        .zip(intruder_springs.iter_mut())
-        .enumerate()
-    {
-        let Some(c) = body.contact(&x, r) else {
-            *spring = Vector3::zeros();
-            continue;
-        };
-        let relative = v - w.cross(&(c.normal * r)) - body.velocity();
-        let f = contact(
-            law,
-            ContactPair::wall(r, m),
-            c.overlap,
-            c.normal,
-            relative,
-            spring,
-            dt,
-        );
-        touch(k, f.force, c.point);
-        add(f);
+    for (k, intruder) in scene.intruders.iter().enumerate() {
+        if let Some(c) = intruder.contact(&x, r) {
+            let relative = v - w.cross(&(c.normal * r)) - intruder.velocity();
+            let mut spring = springs.take(a, body);
+            let f = contact(
+                law,
+                ContactPair::wall(r, m),
+                c.overlap,
+                c.normal,
+                relative,
+                &mut spring,
+                dt,
+            );
+            springs.keep(a, body, spring);
+            touch(k, f.force, c.point);
+            add(f);
+        }
+        body += 1;
     }
     total
 }

@@ -30,12 +30,7 @@ impl DemWorld {
         permute(&mut p.radius, order);
         permute(&mut p.mass, order);
         permute(&mut self.original_ids, order);
-        let bodies = self.walls.len() + self.intruders.len();
-        let body_springs = &self.wall_history;
-        self.wall_history = order
-            .iter()
-            .flat_map(|&i| body_springs[i * bodies..(i + 1) * bodies].iter().copied())
-            .collect();
+        self.body_springs.reorder(order);
         let fresh = NeighbourList::build(&grid, &p.position, &p.radius, self.skin);
         let (old, old_springs) = (&self.neighbours, &self.pair_history);
         let carried = old.len() == order.len();
