@@ -62,12 +62,16 @@ pub struct ContactPair {
 }
 
 impl ContactPair {
-    /// Two spheres.
+    /// Two spheres (for two equal ones, simply half the radius and mass).
     pub fn spheres(r_i: f64, m_i: f64, r_j: f64, m_j: f64) -> Self {
-        let radius_m = r_i * r_j / (r_i + r_j);
+        let (radius_m, mass_kg) = if r_i == r_j && m_i == m_j {
+            (0.5 * r_i, 0.5 * m_i)
+        } else {
+            (r_i * r_j / (r_i + r_j), m_i * m_j / (m_i + m_j))
+        };
         Self {
             radius_m,
-            mass_kg: m_i * m_j / (m_i + m_j),
+            mass_kg,
             sphere_radius_m: 2.0 * radius_m,
         }
     }
@@ -112,14 +116,20 @@ impl ContactLaw {
 }
 
 /// A contact law with the constants that do not depend on the contact worked
-/// out once (E*, G*, the damping factor of e), for the step's inner loop.
+/// out once (from E*, G* and the damping factor of e), for the step's inner loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreparedLaw {
     law: ContactLaw,
-    /// Material: `E*`, `G*` and `−2 √(5/6) β`.
-    e_star: f64,
-    g_star: f64,
+    /// Material: `k_n = normal_stiffness √(R* δ)`, with `4/3 E*`.
+    normal_stiffness: f64,
+    /// Material: `S_n = normal_s √(R* δ)`, with `2 E*`.
+    normal_s: f64,
+    /// Material: `k_t = S_t = tangential_stiffness √(R* δ)`, with `8 G*`.
+    tangential_stiffness: f64,
+    /// Material: `−2 √(5/6) β`.
     damping_factor: f64,
+    /// Material: `γ_t / γ_n = √(S_t / S_n) = √(4 G* / E*)`.
+    damping_ratio: f64,
 }
 
 impl PreparedLaw {
@@ -144,9 +154,15 @@ impl PreparedLaw {
         };
         Self {
             law,
-            e_star,
-            g_star,
+            normal_stiffness: 4.0 / 3.0 * e_star,
+            normal_s: 2.0 * e_star,
+            tangential_stiffness: 8.0 * g_star,
             damping_factor,
+            damping_ratio: if e_star > 0.0 {
+                (4.0 * g_star / e_star).sqrt()
+            } else {
+                0.0
+            },
         }
     }
 
@@ -172,14 +188,13 @@ impl PreparedLaw {
         let sliding = size > limit;
         if sliding {
             // Slide: cap the force and keep the spring consistent with it.
-            let direction = if size > 0.0 {
-                tangential / size
+            tangential = if size > 0.0 {
+                tangential * (limit / size)
             } else {
                 Vector3::zeros()
             };
-            tangential = direction * limit;
             *history = if kt > 0.0 {
-                -(tangential + gt * slip_mps) / kt
+                (tangential + gt * slip_mps) * (-1.0 / kt)
             } else {
                 Vector3::zeros()
             };
@@ -212,13 +227,12 @@ impl PreparedLaw {
             }
             ContactLaw::Material { .. } => {
                 let root = (pair.radius_m * overlap_m).sqrt();
-                let (s_n, s_t) = (2.0 * self.e_star * root, 8.0 * self.g_star * root);
-                let damping = |s: f64| self.damping_factor * (s * pair.mass_kg).sqrt();
+                let gn = self.damping_factor * (self.normal_s * root * pair.mass_kg).sqrt();
                 (
-                    4.0 / 3.0 * self.e_star * root,
-                    damping(s_n),
-                    s_t,
-                    damping(s_t),
+                    self.normal_stiffness * root,
+                    gn,
+                    self.tangential_stiffness * root,
+                    gn * self.damping_ratio,
                 )
             }
         }

@@ -112,7 +112,7 @@ fn sphere_pair(
         *spring = Vector3::zeros();
         return PairForce::default();
     }
-    let n = d / distance;
+    let n = d * (1.0 / distance);
     // Written so that the pair's two sides would compute exactly negated values.
     let spin = p.angular_velocity[a].cross(&(n * r)) + p.angular_velocity[b].cross(&(n * rb));
     let relative = (p.velocity[a] - p.velocity[b]) - spin;
@@ -212,8 +212,8 @@ pub(super) fn advance(
                         });
                     let inertia = 0.4 * sphere.m * sphere.r.powi(2);
                     let torque = couple * -sphere.r;
-                    block.velocity[k] += (force / sphere.m + scene.gravity) * scene.dt;
-                    block.angular_velocity[k] += torque / inertia * scene.dt;
+                    block.velocity[k] += (force * (1.0 / sphere.m) + scene.gravity) * scene.dt;
+                    block.angular_velocity[k] += torque * (1.0 / inertia) * scene.dt;
                     let v = block.velocity[k];
                     block.position[k] += v * scene.dt;
                 }
