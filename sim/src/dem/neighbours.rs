@@ -35,55 +35,80 @@ fn small(k: usize) -> u32 {
     u32::try_from(k).expect("fewer than 2^32 particles and pairs")
 }
 
-impl NeighbourList {
-    /// Builds the list of pairs closer than `r_i + r_j + skin`; `positions` and
-    /// `radii` are in `grid.order` (the grid was made from the same spheres in
-    /// their former order, with cells at least `2 r_max + skin` wide).
-    pub fn build(grid: &Grid, positions: &[Vector3<f64>], radii: &[f64], skin: f64) -> Self {
-        let n = positions.len();
-        let rows = |from: usize| {
-            let mut lengths = Vec::with_capacity(BLOCK);
-            let mut indices = Vec::new();
-            for a in from..(from + BLOCK).min(n) {
-                let before = indices.len();
-                let c = grid.cell_of(grid.order[a]);
-                let span = |axis: usize| {
-                    c[axis].saturating_sub(1)..=(c[axis] + 1).min(grid.dims[axis] - 1)
-                };
-                for cx in span(0) {
-                    for cy in span(1) {
-                        for cz in span(2) {
-                            let cell = grid.flat([cx, cy, cz]);
-                            let (start, end) = (grid.starts[cell], grid.starts[cell + 1]);
-                            for b in start.max(a + 1)..end {
-                                let reach = radii[a] + radii[b] + skin;
-                                if (positions[b] - positions[a]).norm_squared() < reach * reach {
-                                    indices.push(small(b));
-                                }
-                            }
+/// What a neighbour search looks through.
+struct Search<'a> {
+    grid: &'a Grid,
+    positions: &'a [Vector3<f64>],
+    radii: &'a [f64],
+    skin: f64,
+}
+
+impl Search<'_> {
+    /// Calls `found` with each neighbour of `a` above it, by cell, then index.
+    fn above(&self, a: usize, mut found: impl FnMut(usize)) {
+        let (grid, positions, radii) = (self.grid, self.positions, self.radii);
+        let c = grid.cell_of(grid.order[a]);
+        let span = |axis: usize| c[axis].saturating_sub(1)..=(c[axis] + 1).min(grid.dims[axis] - 1);
+        for cx in span(0) {
+            for cy in span(1) {
+                for cz in span(2) {
+                    let cell = grid.flat([cx, cy, cz]);
+                    let (start, end) = (grid.starts[cell], grid.starts[cell + 1]);
+                    for b in start.max(a + 1)..end {
+                        let reach = radii[a] + radii[b] + self.skin;
+                        if (positions[b] - positions[a]).norm_squared() < reach * reach {
+                            found(b);
                         }
                     }
                 }
-                lengths.push(indices.len() - before);
             }
-            (lengths, indices)
-        };
-        let blocks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
-            .into_par_iter()
-            .map(|b| rows(b * BLOCK))
-            .collect();
-        let mut offsets = Vec::with_capacity(n + 1);
-        offsets.push(0);
-        let total = blocks.iter().map(|(_, block)| block.len()).sum();
-        let mut indices = Vec::with_capacity(total);
-        let mut end = 0;
-        for (lengths, block) in blocks {
-            for len in lengths {
-                end += len;
-                offsets.push(small(end));
-            }
-            indices.extend_from_slice(&block);
         }
+    }
+}
+
+impl NeighbourList {
+    /// Builds the list of pairs closer than `r_i + r_j + skin`; `positions` and
+    /// `radii` are in `grid.order` (the grid was made from the same spheres in
+    /// their former order, with cells at least `2 r_max + skin` wide). The rows
+    /// are counted, then filled in place, so that no task allocates.
+    pub fn build(grid: &Grid, positions: &[Vector3<f64>], radii: &[f64], skin: f64) -> Self {
+        let n = positions.len();
+        let search = Search {
+            grid,
+            positions,
+            radii,
+            skin,
+        };
+        let mut offsets = vec![0u32; n + 1];
+        offsets[1..]
+            .par_chunks_mut(BLOCK)
+            .enumerate()
+            .for_each(|(block, counts)| {
+                for (k, count) in counts.iter_mut().enumerate() {
+                    search.above(block * BLOCK + k, |_| *count += 1);
+                }
+            });
+        for k in 1..offsets.len() {
+            offsets[k] = small(offsets[k] as usize + offsets[k - 1] as usize);
+        }
+        let mut indices = vec![0u32; offsets.last().map_or(0, |&end| end as usize)];
+        let mut rest = indices.as_mut_slice();
+        let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
+        for from in (0..n).step_by(BLOCK) {
+            let len = offsets[(from + BLOCK).min(n)] - offsets[from];
+            let (piece, tail) = std::mem::take(&mut rest).split_at_mut(len as usize);
+            pieces.push((from, piece));
+            rest = tail;
+        }
+        pieces.into_par_iter().for_each(|(from, piece)| {
+            let mut at = 0;
+            for a in from..(from + BLOCK).min(n) {
+                search.above(a, |b| {
+                    piece[at] = small(b);
+                    at += 1;
+                });
+            }
+        });
         Self::from_parts(offsets, indices, positions.to_vec(), skin)
     }
 
@@ -112,15 +137,20 @@ impl NeighbourList {
         for k in 1..lower_offsets.len() {
             lower_offsets[k] += lower_offsets[k - 1];
         }
-        let mut next = lower_offsets.clone();
+        // `lower_offsets[j]` runs ahead as lower row j fills (up to the next
+        // row's start), then is set back from the row before.
         let mut lower_slots = vec![0u32; indices.len()];
         for i in 0..n {
             for s in offsets[i]..offsets[i + 1] {
-                let at = &mut next[indices[s as usize] as usize];
+                let at = &mut lower_offsets[indices[s as usize] as usize];
                 lower_slots[*at as usize] = s;
                 *at += 1;
             }
         }
+        for j in (1..=n).rev() {
+            lower_offsets[j] = lower_offsets[j - 1];
+        }
+        lower_offsets[0] = 0;
         Self {
             offsets,
             indices,
