@@ -184,15 +184,13 @@ impl PreparedLaw {
         let normal = (kn * overlap_m + gn * approach_mps).max(0.0);
         let mut tangential = -kt * *history - gt * slip_mps;
         let limit = self.law.friction() * normal;
-        let size = tangential.norm();
-        let sliding = size > limit;
+        // Compared squared: the square root only for a sliding contact.
+        let size_squared = tangential.norm_squared();
+        let sliding = size_squared > limit * limit;
         if sliding {
-            // Slide: cap the force and keep the spring consistent with it.
-            tangential = if size > 0.0 {
-                tangential * (limit / size)
-            } else {
-                Vector3::zeros()
-            };
+            // Slide: cap the force (`size_squared > 0` here) and keep the
+            // spring consistent with it.
+            tangential *= limit / size_squared.sqrt();
             *history = if kt > 0.0 {
                 (tangential + gt * slip_mps) * (-1.0 / kt)
             } else {
