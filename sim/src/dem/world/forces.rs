@@ -236,7 +236,9 @@ struct Sphere {
 
 /// `total` plus the forces of the walls, then of the intruders, on `sphere`,
 /// carrying their springs through `springs`; `touch` hears of each intruder
-/// contact.
+/// contact. Inlined into the per-sphere loop (a call per sphere spilled and
+/// reloaded the sphere's state).
+#[inline(always)]
 fn bodies_on(
     sphere: &Sphere,
     scene: &Scene<'_>,
