@@ -98,12 +98,14 @@ fn intrusion_writes_forces_summary_and_plot_and_reuses_the_bed() {
     }
 }
 
-fn refused(name: &str, extra: &[&str], expect: &str) {
+fn refused(name: &str, extra: &[&str], expect: &[&str]) {
     let dir = out_dir(name);
     let out = intrude(&dir.join("out"), &dir.join("beds"), extra);
     let said = text(&out);
     assert_eq!(out.status.code(), Some(2), "{said}");
-    assert!(said.contains(expect), "expected `{expect}` in: {said}");
+    for e in expect {
+        assert!(said.contains(e), "expected `{e}` in: {said}");
+    }
     assert!(!said.contains("panicked"), "{said}");
     assert!(!dir.join("out/forces.csv").exists());
 }
@@ -113,12 +115,7 @@ fn too_large_a_time_step_is_refused_with_the_largest_safe_one() {
     refused(
         "intrude-dt",
         &["--set", "step.dt_s=0.0008"],
-        "step.dt_s = 0.0008",
-    );
-    refused(
-        "intrude-dt-safe",
-        &["--set", "step.dt_s=0.0008"],
-        "largest safe dt",
+        &["step.dt_s = 0.0008", "largest safe dt"],
     );
 }
 
@@ -127,17 +124,21 @@ fn bad_intrusion_values_are_refused_naming_the_field() {
     refused(
         "intrude-gamma",
         &["--gamma", "-30"],
-        "intrusion.gamma_deg = -30",
+        &["intrusion.gamma_deg = -30"],
     );
     refused(
         "intrude-radius",
         &["--set", "bed.sphere_radius_m=-0.003"],
-        "bed.sphere_radius_m = -0.003",
+        &["bed.sphere_radius_m = -0.003"],
     );
     refused(
         "intrude-unknown",
         &["--set", "plate.thickness_m=0.01"],
-        "unknown field `thickness_m`",
+        &["unknown field `thickness_m`"],
     );
-    refused("intrude-law", &["--set", "contact.law=\"hooke\""], "hooke");
+    refused(
+        "intrude-law",
+        &["--set", "contact.law=\"hooke\""],
+        &["hooke"],
+    );
 }

@@ -3,7 +3,9 @@
 //! range (their slopes are α_z and α_x); written as PNG and as SVG.
 
 use super::error::ReportError;
-use super::plot::{padded_range, register_font, write_png_and_svg, xy_chart, Figure, FAMILY};
+use super::plot::{
+    draw_legend, padded_range, register_font, write_png_and_svg, xy_chart, Figure, FAMILY,
+};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -95,11 +97,5 @@ fn draw<DB: DrawingBackend>(
                 });
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((FAMILY, 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .draw()
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)
 }
