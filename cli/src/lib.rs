@@ -1,13 +1,14 @@
 //! The granhop launcher and command-line tools: `granhop run` starts the sim,
 //! planner, controller and recorder as separate OS processes and reports the
 //! hops; `granhop plan` prints a plan; `granhop intrude` runs a DEM plate
-//! intrusion; `granhop bench` measures. The processes are
+//! intrusion; `granhop fit-rft` fits the RFT series to α tables; `granhop bench` measures. The processes are
 //! subcommands of the same binary (`granhop sim`, …), thin shells around the
 //! crates' `process` modules, so one `cargo run` builds everything a run needs.
 
 pub mod args;
 pub mod bench;
 pub mod bench_peers;
+pub mod fit_rft_cmd;
 pub mod intrude_cmd;
 pub mod launch;
 pub mod plan_cmd;

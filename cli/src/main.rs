@@ -76,6 +76,25 @@ enum Cmd {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
+    /// Fit the RFT Fourier series (thesis Eq. 3.1–3.2) to α tables of DEM sweeps.
+    FitRft {
+        /// α tables in the layout of data/foot_robot/data1.csv; repeats are averaged.
+        #[arg(required = true)]
+        tables: Vec<PathBuf>,
+        /// Fourier orders to fit, 1 to 3 (e.g. `--order 2` or `--order 1,2,3`).
+        #[arg(long = "order", value_delimiter = ',', default_values_t = [1, 2, 3],
+              value_parser = clap::value_parser!(u32).range(1..=3))]
+        orders: Vec<u32>,
+        /// How the measured half |γ| ≤ π/2 is mirrored onto the rest of −π … π.
+        #[arg(long, value_enum, default_value_t = MirrorArg::Thesis)]
+        mirror: MirrorArg,
+        /// Output folder (default: runs/fit-rft-<first table's name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Compare with this coefficient file (e.g. configs/thesis_rft_order2.toml).
+        #[arg(long)]
+        compare: Option<PathBuf>,
+    },
     /// Benchmarks (figures for docs/PERFORMANCE.md).
     Bench {
         #[command(subcommand)]
@@ -84,6 +103,15 @@ enum Cmd {
     /// One process of a run, on its own (what `granhop run` starts).
     #[command(flatten)]
     Process(granhop::processes::Process),
+}
+
+/// `--mirror`: see `granhop_model::rft_fit::Mirror`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum MirrorArg {
+    /// α(β, ±π − γ) = α(β, γ), as the thesis author's fitting script.
+    Thesis,
+    /// α(−β, ±π − γ) = α(β, γ): the mirror image of plate and motion.
+    Scene,
 }
 
 #[derive(Subcommand)]
@@ -181,6 +209,25 @@ fn main() -> ExitCode {
                 overrides,
             };
             granhop::intrude_cmd::intrude(&request).map(|()| ExitCode::SUCCESS)
+        }
+        Cmd::FitRft {
+            tables,
+            orders,
+            mirror,
+            out,
+            compare,
+        } => {
+            let request = granhop::fit_rft_cmd::FitRequest {
+                out_dir: out.unwrap_or_else(|| granhop::fit_rft_cmd::default_out_dir(&tables[0])),
+                tables,
+                orders,
+                mirror: match mirror {
+                    MirrorArg::Thesis => granhop_model::rft_fit::Mirror::Thesis,
+                    MirrorArg::Scene => granhop_model::rft_fit::Mirror::Scene,
+                },
+                compare,
+            };
+            granhop::fit_rft_cmd::fit_rft(&request).map(|()| ExitCode::SUCCESS)
         }
         Cmd::Process(_) => unreachable!("handled above"),
         Cmd::Bench { which } => match which {

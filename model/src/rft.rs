@@ -2,11 +2,11 @@
 //! Fourier series of thesis Eq. 3.1–3.2, loaded from a coefficient TOML file in
 //! the format of `configs/thesis_rft_order2.toml`.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// One term of the double Fourier series, for the pair `(m, n)`.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FourierTerm {
     /// Index on `2β`.
@@ -28,7 +28,7 @@ pub struct FourierTerm {
 }
 
 /// A fitted RFT model: `α(β, γ) = Σ A cos(2mβ + nγ) + B sin(2mβ + nγ)`.
-#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RftModel {
     /// Fourier order `N`: `|m|, |n| ≤ N`.
@@ -86,6 +86,13 @@ impl RftModel {
         })?;
         model.check(path)?;
         Ok(model)
+    }
+
+    /// The model as a coefficient file, each line of `header` a leading `#` comment.
+    pub fn to_toml(&self, header: &str) -> String {
+        let comments: String = header.lines().map(|l| format!("# {l}\n")).collect();
+        let body = toml::to_string(self).expect("numbers and tables always serialise");
+        format!("{comments}{body}")
     }
 
     fn check(&self, path: &Path) -> Result<(), RftError> {

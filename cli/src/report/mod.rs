@@ -13,6 +13,7 @@
 mod analysis;
 mod com;
 mod error;
+mod error_map;
 mod plan_plot;
 mod plot;
 mod stress_plot;
@@ -24,6 +25,10 @@ pub use analysis::{
     DEFAULT_CONTROLLER_MODE,
 };
 pub use error::ReportError;
+pub use error_map::{
+    plot_error_map, plot_fit_errors, ErrorMap, ErrorPanel, OrderErrors, ERROR_MAP_SIZE,
+    FIT_ERRORS_SIZE,
+};
 pub use plan_plot::{plot_plan, PLAN_PLOT_SIZE};
 pub use plot::{plot_com, PLOT_SIZE};
 pub use stress_plot::{plot_stress, StressLine, StressPlot, STRESS_PLOT_SIZE};
