@@ -53,13 +53,18 @@ pub struct IntrusionSection {
     /// Attack angle β, degrees in [−90, 90]: the plate is turned about y by β,
     /// its leading (−x) edge raised for β > 0 (the thesis's tables' convention).
     pub beta_deg: f64,
-    /// Intrusion angle γ, degrees in (0, 180): the plate moves with
+    /// Intrusion angle γ, degrees: the plate moves with
     /// `v = speed (−cos γ, 0, −sin γ)` (90: straight down; α_x > 0 is a force
-    /// against the horizontal motion, as in the thesis's tables).
+    /// against the horizontal motion, as in the thesis's tables). In (0, 180)
+    /// an intrusion from above the surface; in (−180, 0) an extraction, as the
+    /// thesis author's: the plate is first driven straight down at the same
+    /// speed to `final_depth_m`, then moved along γ until its centre is back at
+    /// the surface, and only that part is sampled.
     pub gamma_deg: f64,
     /// Speed, m/s (thesis: 0.01, 0.03, 0.05).
     pub speed_mps: f64,
-    /// The run ends when the plate centre is this deep below the surface, m.
+    /// An intrusion ends when the plate centre is this deep below the surface;
+    /// an extraction starts from this depth, m.
     pub final_depth_m: f64,
     /// The surface is the plate centre's height at the first `F_z` ≥ this, N
     /// (of a contact that lasts: one followed by a sample window without force

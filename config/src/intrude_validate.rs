@@ -188,12 +188,12 @@ impl IntrudeConfig {
     fn validate_intrusion(&self) -> Result<(), ConfigError> {
         let i = &self.intrusion;
         within("intrusion.beta_deg", i.beta_deg, -90.0, 90.0)?;
-        if !(i.gamma_deg.is_finite() && i.gamma_deg > 0.0 && i.gamma_deg < 180.0) {
+        if !(i.gamma_deg.is_finite() && i.gamma_deg.abs() < 180.0 && i.gamma_deg != 0.0) {
             return Err(invalid(
                 "intrusion.gamma_deg",
                 i.gamma_deg,
-                "must be in (0, 180): the plate must move down into the bed (extraction, \
-                 gamma < 0, starts from a plate already in the bed)",
+                "must be in (0, 180) for an intrusion (the plate moves down into the bed) or in \
+                 (-180, 0) for an extraction (inserted straight down, then moved up along gamma)",
             ));
         }
         positive("intrusion.speed_mps", i.speed_mps)?;
@@ -300,6 +300,10 @@ mod tests {
                 "intrusion.fit_depth_m[1] = 0.5",
             ),
             (&["intrusion.gamma_deg=0.0"], "intrusion.gamma_deg = 0"),
+            (
+                &["intrusion.gamma_deg=-180.0"],
+                "intrusion.gamma_deg = -180",
+            ),
             (&["intrusion.beta_deg=120.0"], "intrusion.beta_deg = 120"),
             (
                 &["intrusion.sample_interval_s=1e-5"],

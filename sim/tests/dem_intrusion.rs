@@ -1,6 +1,7 @@
 //! The intrusion experiment's library parts: a bed settled once and then
 //! loaded from the cache bit for bit, the plate placed clear of the bed, and a
-//! plate asked to go deeper than the bed stopped with a clear error.
+//! plate asked to go deeper than the bed stopped with a clear error, and an
+//! extraction sampled on its way up only.
 
 use granhop_config::{BedSection, ContactSection, IntrusionSection, PlateSection, StepSection};
 use granhop_sim::dem::{drive, place_plate, prepare_bed, IntrusionError};
@@ -14,7 +15,7 @@ fn bed() -> BedSection {
 }
 
 #[test]
-fn a_bed_is_settled_once_then_loaded_and_a_too_deep_run_is_stopped() {
+fn a_bed_is_settled_once_then_loaded_a_too_deep_run_is_stopped_and_a_plate_extracted() {
     let cache = std::env::temp_dir().join(format!("granhop-dem-intrusion-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&cache);
     // The Chapter 2 law (soft enough for a 5 cm drop at 5e-5 s).
@@ -49,7 +50,7 @@ fn a_bed_is_settled_once_then_loaded_and_a_too_deep_run_is_stopped() {
         ..PlateSection::default()
     };
     let placed = place_plate(&loaded.world, bed().box_size_m, &plate, &intrusion);
-    let mut world = loaded.world.with_intruders(vec![placed]);
+    let mut world = loaded.world.clone().with_intruders(vec![placed]);
     world
         .check_intruders()
         .expect("the plate starts above the bed");
@@ -65,5 +66,39 @@ fn a_bed_is_settled_once_then_loaded_and_a_too_deep_run_is_stopped() {
         "{err}"
     );
     assert!(err.to_string().contains("too shallow"), "{err}");
+
+    // An extraction: in straight down, unsampled, then up along γ = −90° to
+    // the surface, the grains above the plate pulling it down.
+    let extraction = IntrusionSection {
+        gamma_deg: -90.0,
+        speed_mps: 0.1,
+        final_depth_m: 0.02,
+        ..IntrusionSection::default()
+    };
+    let placed = place_plate(&loaded.world, bed().box_size_m, &plate, &extraction);
+    let mut world = loaded.world.with_intruders(vec![placed]);
+    let out = drive(&mut world, 0, &extraction, &mut |_| ()).expect("extracts");
+    let depth = |k: usize| out.surface_z_m - out.samples[k].center_m.z;
+    let last = out.samples.len() - 1;
+    assert!(
+        depth(0) > 0.018 && depth(last) <= 0.002,
+        "{} … {}",
+        depth(0),
+        depth(last)
+    );
+    assert!(
+        out.samples
+            .windows(2)
+            .all(|w| w[1].center_m.z > w[0].center_m.z),
+        "only the way up is sampled"
+    );
+    // Past the first few millimetres, where the bed below unloads, the grains
+    // above hold the plate back.
+    let shallow: Vec<f64> = (0..=last)
+        .filter(|&k| depth(k) < 0.015)
+        .map(|k| out.samples[k].force_n.z)
+        .collect();
+    let mean_fz = shallow.iter().sum::<f64>() / shallow.len() as f64;
+    assert!(mean_fz < 0.0, "mean F_z = {mean_fz} N on the way up");
     let _ = std::fs::remove_dir_all(&cache);
 }

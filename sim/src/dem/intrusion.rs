@@ -134,7 +134,13 @@ pub fn place_plate(
     let half = Vector3::from(plate.size_m) / 2.0;
     let top = bed_top(world);
     let gamma = intrusion.gamma_deg.to_radians();
-    let across = (plate.start_gap_m + intrusion.final_depth_m) * gamma.cos() / gamma.sin();
+    // The horizontal run of the sampled path, centred in the box: an intrusion
+    // from the start gap to the final depth, an extraction from it back up.
+    let across = if gamma < 0.0 {
+        intrusion.final_depth_m * gamma.cos() / gamma.sin().abs()
+    } else {
+        (plate.start_gap_m + intrusion.final_depth_m) * gamma.cos() / gamma.sin()
+    };
     let [cx, cy] = plate
         .center_xy_m
         .unwrap_or([(box_size_m[0] + across) / 2.0, box_size_m[1] / 2.0]);
@@ -154,7 +160,9 @@ pub fn place_plate(
 
 /// Drives intruder `plate` of `world` until its centre is
 /// `intrusion.final_depth_m` below the surface, averaging its force over windows
-/// of `intrusion.sample_interval_s`; `progress` hears after every window.
+/// of `intrusion.sample_interval_s`; `progress` hears after every window. An
+/// extraction (γ < 0) first goes straight down to that depth, unsampled, then
+/// along γ until the centre is back at the surface.
 pub fn drive(
     world: &mut DemWorld,
     plate: usize,
@@ -168,8 +176,25 @@ pub fn drive(
     let floor_clearance = FLOOR_CLEARANCE_DIAMETERS
         * 2.0
         * world.particles.radius.iter().copied().fold(0.0, f64::max);
+    let extraction = intrusion.gamma_deg < 0.0;
+    // The way back up, for the progress of an extraction.
+    let rise_path_m = if extraction {
+        intrusion.final_depth_m / intrusion.gamma_deg.to_radians().sin().abs()
+    } else {
+        0.0
+    };
+    let insertion = Vector3::new(0.0, 0.0, -intrusion.speed_mps);
+    world.intruders[plate].motion = Motion::Kinematic {
+        velocity: if extraction {
+            insertion
+        } else {
+            plate_velocity(intrusion)
+        },
+    };
     let expected_descent_m = (start.z - bed_top(world)) + intrusion.final_depth_m;
     let mut surface_z_m: Option<f64> = None;
+    // Where an extraction turned, once it has.
+    let mut turned_at: Option<Vector3<f64>> = None;
     let mut stray_contacts = 0;
     let mut samples = Vec::new();
     let mut steps = 0u64;
@@ -190,7 +215,7 @@ pub fn drive(
             torque += body.torque;
             center += body.center;
         }
-        if !touched && surface_z_m.take().is_some() {
+        if turned_at.is_none() && !touched && surface_z_m.take().is_some() {
             // A whole window without contact: that was a stray sphere, not the bed.
             stray_contacts += 1;
         }
@@ -204,16 +229,31 @@ pub fn drive(
         });
         let now = world.intruders[plate].center;
         let depth_m = surface_z_m.map(|s| s - now.z);
+        let down_m = surface_z_m.map_or(expected_descent_m, |s| {
+            start.z - s + intrusion.final_depth_m
+        });
         progress(DriveProgress {
             depth_m,
             final_depth_m: intrusion.final_depth_m,
-            descent_m: start.z - now.z,
-            expected_descent_m: surface_z_m.map_or(expected_descent_m, |s| {
-                start.z - s + intrusion.final_depth_m
-            }),
+            descent_m: turned_at.map_or(start.z - now.z, |t| start.z - t.z + (now - t).norm()),
+            expected_descent_m: down_m + rise_path_m,
         });
         if let (Some(surface), Some(depth)) = (surface_z_m, depth_m) {
-            if depth >= intrusion.final_depth_m {
+            let finished = match (extraction, turned_at) {
+                (false, _) => depth >= intrusion.final_depth_m,
+                (true, None) => {
+                    if depth >= intrusion.final_depth_m {
+                        turned_at = Some(now);
+                        samples.clear();
+                        world.intruders[plate].motion = Motion::Kinematic {
+                            velocity: plate_velocity(intrusion),
+                        };
+                    }
+                    false
+                }
+                (true, Some(_)) => depth <= 0.0,
+            };
+            if finished {
                 return Ok(Intrusion {
                     samples,
                     surface_z_m: surface,
