@@ -49,7 +49,7 @@ pub fn default_bed_cache() -> PathBuf {
 }
 
 /// The time-step refusal as the config error it is (exit code 2).
-fn setup_error(e: SceneSetupError) -> anyhow::Error {
+pub(crate) fn setup_error(e: SceneSetupError) -> anyhow::Error {
     match e {
         SceneSetupError::TimeStep(t) => ConfigError::Invalid {
             field: "step.dt_s",

@@ -76,6 +76,20 @@ enum Cmd {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
+    /// Run the (β, γ) × seed grid of intrusions (thesis Chapter 3) and write α tables.
+    Sweep {
+        /// Sweep configuration (TOML), e.g. configs/sweep_chapter3.toml.
+        config: PathBuf,
+        /// Output folder (default: runs/<config name>); a rerun skips finished trials.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Settled-bed cache (default: $GRANHOP_BED_CACHE or ~/.cache/granhop/beds).
+        #[arg(long)]
+        bed_cache: Option<PathBuf>,
+        /// Override a sweep value, e.g. `--set workers=2` or `--set seeds=[1]`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
     /// Fit the RFT Fourier series (thesis Eq. 3.1–3.2) to α tables of DEM sweeps.
     FitRft {
         /// α tables in the layout of data/foot_robot/data1.csv; repeats are averaged.
@@ -209,6 +223,30 @@ fn main() -> ExitCode {
                 overrides,
             };
             granhop::intrude_cmd::intrude(&request).map(|()| ExitCode::SUCCESS)
+        }
+        Cmd::Sweep {
+            config,
+            out,
+            bed_cache,
+            overrides,
+        } => {
+            let stem = config
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("sweep");
+            let request = granhop::sweep_cmd::SweepRequest {
+                out_dir: out.unwrap_or_else(|| PathBuf::from("runs").join(stem)),
+                bed_cache: bed_cache.unwrap_or_else(granhop::intrude_cmd::default_bed_cache),
+                config,
+                overrides,
+            };
+            granhop::sweep_cmd::sweep(&request).map(|ok| {
+                if ok {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::FAILURE
+                }
+            })
         }
         Cmd::FitRft {
             tables,

@@ -7,6 +7,7 @@ mod intrude;
 mod intrude_validate;
 mod load;
 mod sections;
+mod sweep;
 mod validate;
 
 pub use dem::{BedSection, ContactSection, Lattice, StepSection};
@@ -14,3 +15,4 @@ pub use intrude::{IntrudeConfig, IntrusionSection, PlateSection};
 pub use intrude_validate::load_intrude;
 pub use load::{load, load_defaults, load_file, ConfigError, ConfigFile};
 pub use sections::*;
+pub use sweep::{load_sweep, SweepConfig, THESIS_BETA_DEG, THESIS_GAMMA_DEG};
