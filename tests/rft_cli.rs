@@ -1,7 +1,7 @@
 //! `granhop sweep` and `granhop fit-rft` end to end: a reduced sweep on a
 //! shrunken small scene writes α tables that a rerun leaves alone and that
 //! `fit-rft` reads; `fit-rft` on the thesis's sweeps writes coefficient files
-//! the run config loads as its ground; bad tables, orders and sweep configs
+//! the run config loads as its ground; `rft-compare` predicts a trial's force; bad tables, orders and sweep configs
 //! are refused naming what is wrong.
 
 mod common;

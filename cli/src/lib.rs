@@ -1,7 +1,8 @@
 //! The granhop launcher and command-line tools: `granhop run` starts the sim,
 //! planner, controller and recorder as separate OS processes and reports the
 //! hops; `granhop plan` prints a plan; `granhop intrude` runs a DEM plate
-//! intrusion; `granhop sweep` runs intrusions over a (β, γ) grid; `granhop fit-rft` fits the RFT series to α tables; `granhop bench` measures. The processes are
+//! intrusion; `granhop sweep` runs intrusions over a (β, γ) grid; `granhop fit-rft` fits the RFT series to α tables; `granhop rft-compare`
+//! checks an RFT model against a DEM intrusion; `granhop bench` measures. The processes are
 //! subcommands of the same binary (`granhop sim`, …), thin shells around the
 //! crates' `process` modules, so one `cargo run` builds everything a run needs.
 
@@ -15,4 +16,5 @@ pub mod plan_cmd;
 pub mod processes;
 pub mod progress;
 pub mod report;
+pub mod rft_compare_cmd;
 pub mod sweep_cmd;

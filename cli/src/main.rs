@@ -109,6 +109,14 @@ enum Cmd {
         #[arg(long)]
         compare: Option<PathBuf>,
     },
+    /// Predict a finished intrusion's force with an RFT model and compare it with the DEM's.
+    RftCompare {
+        /// The output folder of a `granhop intrude` run (its summary.json and forces.csv).
+        run: PathBuf,
+        /// RFT coefficient file, e.g. configs/thesis_rft_order2.toml or a fit-rft output.
+        #[arg(long)]
+        rft: PathBuf,
+    },
     /// Benchmarks (figures for docs/PERFORMANCE.md).
     Bench {
         #[command(subcommand)]
@@ -160,6 +168,13 @@ enum BenchCmd {
 }
 
 fn main() -> ExitCode {
+    // Output piped into `head` and closed early ends the process quietly, as
+    // for any Unix tool, rather than panicking in `println!`.
+    // SAFETY: called first, before any thread exists; SIG_DFL is always valid.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let command = match cli.command {
         Cmd::Process(process) => return process.run(),
@@ -266,6 +281,9 @@ fn main() -> ExitCode {
                 compare,
             };
             granhop::fit_rft_cmd::fit_rft(&request).map(|()| ExitCode::SUCCESS)
+        }
+        Cmd::RftCompare { run, rft } => {
+            granhop::rft_compare_cmd::rft_compare(&run, &rft).map(|()| ExitCode::SUCCESS)
         }
         Cmd::Process(_) => unreachable!("handled above"),
         Cmd::Bench { which } => match which {

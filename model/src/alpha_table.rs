@@ -57,6 +57,14 @@ pub enum AlphaTableError {
     },
 }
 
+/// One parsed block: its header's line number, γ, β and the rows.
+struct Block {
+    header_line: usize,
+    gamma: Vec<f64>,
+    beta: Vec<f64>,
+    rows: Vec<Vec<f64>>,
+}
+
 /// One non-comment line: its number and cells.
 struct Line<'a> {
     number: usize,
@@ -123,7 +131,7 @@ impl Parser<'_> {
         &self,
         lines: &mut std::iter::Peekable<impl Iterator<Item = Line<'l>>>,
         name: &str,
-    ) -> Result<(usize, Vec<f64>, Vec<f64>, Vec<Vec<f64>>), AlphaTableError> {
+    ) -> Result<Block, AlphaTableError> {
         let header = lines.next().expect("caller checked");
         let gamma = self.header(&header)?;
         let (mut beta, mut rows) = (Vec::new(), Vec::new());
@@ -150,7 +158,12 @@ impl Parser<'_> {
         if rows.is_empty() {
             return Err(self.error(header.number, 1, format!("the {name} block has no β rows")));
         }
-        Ok((header.number, gamma, beta, rows))
+        Ok(Block {
+            header_line: header.number,
+            gamma,
+            beta,
+            rows,
+        })
     }
 }
 
@@ -190,11 +203,21 @@ impl AlphaTable {
             }
             Some(_) => {}
         }
-        let (_, gamma, beta, alpha_z) = parser.block(&mut lines, "α_z")?;
+        let Block {
+            gamma,
+            beta,
+            rows: alpha_z,
+            ..
+        } = parser.block(&mut lines, "α_z")?;
         if lines.peek().is_none() {
             return Err(parser.error(last_line, 1, "the α_x block is missing after α_z"));
         }
-        let (x_header, gamma_x, beta_x, alpha_x) = parser.block(&mut lines, "α_x")?;
+        let Block {
+            header_line: x_header,
+            gamma: gamma_x,
+            beta: beta_x,
+            rows: alpha_x,
+        } = parser.block(&mut lines, "α_x")?;
         if let Some(c) = (0..gamma.len().max(gamma_x.len()))
             .find(|&c| gamma.get(c).is_none() || gamma.get(c) != gamma_x.get(c))
         {

@@ -14,6 +14,7 @@ mod analysis;
 mod com;
 mod error;
 mod error_map;
+mod force_compare;
 mod plan_plot;
 mod plot;
 mod stress_plot;
@@ -29,6 +30,7 @@ pub use error_map::{
     plot_error_map, plot_fit_errors, ErrorMap, ErrorPanel, OrderErrors, ERROR_MAP_SIZE,
     FIT_ERRORS_SIZE,
 };
+pub use force_compare::{plot_force_compare, ForceCompare, ForcePair, FORCE_COMPARE_SIZE};
 pub use plan_plot::{plot_plan, PLAN_PLOT_SIZE};
 pub use plot::{plot_com, PLOT_SIZE};
 pub use stress_plot::{plot_stress, StressLine, StressPlot, STRESS_PLOT_SIZE};

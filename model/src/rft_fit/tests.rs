@@ -136,7 +136,7 @@ fn unsupported_orders_and_empty_data_are_refused() {
     let points = sampled(&known_model());
     assert_eq!(fit(&points, 0), Err(FitError::Order(0)));
     assert_eq!(
-        fit(&points, 4).unwrap_err().to_string(),
+        fit(&points, 4).expect_err("order 4").to_string(),
         "Fourier order 4 is not supported: orders 1 to 3"
     );
     assert_eq!(fit(&[], 2), Err(FitError::NoPoints));
