@@ -123,8 +123,8 @@ fn too_large_a_time_step_is_refused_with_the_largest_safe_one() {
 fn bad_intrusion_values_are_refused_naming_the_field() {
     refused(
         "intrude-gamma",
-        &["--gamma", "-30"],
-        &["intrusion.gamma_deg = -30"],
+        &["--gamma", "-180"],
+        &["intrusion.gamma_deg = -180"],
     );
     refused(
         "intrude-radius",
