@@ -227,12 +227,8 @@ fn main() -> ExitCode {
                     .iter()
                     .filter_map(|(key, v)| v.map(|v| format!("{key}={v:?}"))),
             );
-            let stem = config
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("intrude");
             let request = granhop::intrude_cmd::IntrudeRequest {
-                out_dir: out.unwrap_or_else(|| PathBuf::from("runs").join(stem)),
+                out_dir: out_dir(&config, out, "intrude"),
                 bed_cache: bed_cache.unwrap_or_else(granhop::intrude_cmd::default_bed_cache),
                 config,
                 overrides,
@@ -245,12 +241,8 @@ fn main() -> ExitCode {
             bed_cache,
             overrides,
         } => {
-            let stem = config
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("sweep");
             let request = granhop::sweep_cmd::SweepRequest {
-                out_dir: out.unwrap_or_else(|| PathBuf::from("runs").join(stem)),
+                out_dir: out_dir(&config, out, "sweep"),
                 bed_cache: bed_cache.unwrap_or_else(granhop::intrude_cmd::default_bed_cache),
                 config,
                 overrides,
@@ -305,10 +297,20 @@ fn main() -> ExitCode {
     })
 }
 
+/// `out`, else `runs/<config's name>` (`fallback` for a name that is not UTF-8).
+fn out_dir(config: &Path, out: Option<PathBuf>, fallback: &str) -> PathBuf {
+    out.unwrap_or_else(|| {
+        let stem = config
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or(fallback);
+        PathBuf::from("runs").join(stem)
+    })
+}
+
 fn run(config: &Path, out: Option<PathBuf>, overrides: Vec<String>) -> anyhow::Result<ExitCode> {
     let cfg = granhop_config::load(config, &overrides)?;
-    let stem = config.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
-    let out_dir = out.unwrap_or_else(|| PathBuf::from("runs").join(stem));
+    let out_dir = out_dir(config, out, "run");
     let spec = LaunchSpec {
         config: config.to_owned(),
         overrides,

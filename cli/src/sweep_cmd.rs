@@ -58,12 +58,10 @@ fn run_beta(beta_deg: f64) -> f64 {
 }
 
 fn trials(cfg: &SweepConfig, out_dir: &Path) -> Vec<Trial> {
-    let mut betas: Vec<f64> = cfg.beta_deg.iter().map(|&b| run_beta(b)).collect();
-    betas.dedup_by(|a, b| a == b);
-    let mut unique = Vec::new();
-    for b in betas {
-        if !unique.contains(&b) {
-            unique.push(b);
+    let mut unique: Vec<f64> = Vec::new();
+    for beta in cfg.beta_deg.iter().map(|&b| run_beta(b)) {
+        if !unique.contains(&beta) {
+            unique.push(beta);
         }
     }
     cfg.seeds

@@ -102,28 +102,40 @@ pub fn plate_rotation(beta_deg: f64) -> Matrix3<f64> {
 /// part of the bed's surface, m/s.
 pub const RESTING_SPEED_MPS: f64 = 0.01;
 
+/// A rectangle of the floor: x range and y range, m.
+pub type FloorRegion = ([f64; 2], [f64; 2]);
+
 /// The top of the bed: the highest sphere top among the spheres at rest
-/// (all spheres, if none is).
-pub fn bed_top(world: &DemWorld) -> f64 {
+/// (all spheres, if none is) whose centres lie in `region` (anywhere, if
+/// `None` or if none does).
+pub fn bed_top_in(world: &DemWorld, region: Option<FloorRegion>) -> f64 {
     let p = &world.particles;
-    let top = |resting: bool| {
+    let inside = |i: usize| {
+        region.is_none_or(|([x0, x1], [y0, y1])| {
+            let c = p.position[i];
+            (x0..=x1).contains(&c.x) && (y0..=y1).contains(&c.y)
+        })
+    };
+    let top = |resting: bool, within: bool| {
         (0..p.len())
             .filter(|&i| !resting || p.velocity[i].norm() < RESTING_SPEED_MPS)
+            .filter(|&i| !within || inside(i))
             .map(|i| p.position[i].z + p.radius[i])
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let resting = top(true);
-    if resting.is_finite() {
-        resting
-    } else {
-        top(false).max(0.0)
-    }
+    [(true, true), (false, true), (true, false)]
+        .into_iter()
+        .map(|(resting, within)| top(resting, within))
+        .find(|t| t.is_finite())
+        .unwrap_or_else(|| top(false, false).max(0.0))
 }
 
-/// The plate above the bed in `world`: turned about y by β, its lowest point
-/// `plate.start_gap_m` above the [`bed_top`], at `plate.center_xy_m` or by
-/// default where its path (start gap plus final depth down, along γ) is
-/// centred in the box.
+/// The plate above the bed in `world`: turned about y by β, at
+/// `plate.center_xy_m` or by default where its path (start gap plus final
+/// depth down, along γ) is centred in the box, its lowest point
+/// `plate.start_gap_m` above the highest resting sphere under that path (the
+/// bed's edges, heaped against the walls, stand higher than its middle and
+/// would only add descent through the air).
 pub fn place_plate(
     world: &DemWorld,
     box_size_m: [f64; 3],
@@ -132,7 +144,6 @@ pub fn place_plate(
 ) -> Intruder {
     let rotation = plate_rotation(intrusion.beta_deg);
     let half = Vector3::from(plate.size_m) / 2.0;
-    let top = bed_top(world);
     let gamma = intrusion.gamma_deg.to_radians();
     // The horizontal run of the sampled path, centred in the box: an intrusion
     // from the start gap to the final depth, an extraction from it back up.
@@ -144,6 +155,11 @@ pub fn place_plate(
     let [cx, cy] = plate
         .center_xy_m
         .unwrap_or([(box_size_m[0] + across) / 2.0, box_size_m[1] / 2.0]);
+    // Spheres a diameter beyond the plate's reach along the path count too.
+    let margin = 2.0 * world.particles.radius.iter().copied().fold(0.0, f64::max);
+    let reach = half.norm() + margin;
+    let path_x = [cx.min(cx - across) - reach, cx.max(cx - across) + reach];
+    let top = bed_top_in(world, Some((path_x, [cy - reach, cy + reach])));
     let mut placed = Intruder {
         center: Vector3::new(cx, cy, 0.0),
         rotation,
@@ -191,7 +207,15 @@ pub fn drive(
             plate_velocity(intrusion)
         },
     };
-    let expected_descent_m = (start.z - bed_top(world)) + intrusion.final_depth_m;
+    let under = {
+        let body = &world.intruders[plate];
+        let reach = body.half_extents.norm();
+        let c = body.center;
+        ([c.x - reach, c.x + reach], [c.y - reach, c.y + reach])
+    };
+    let expected_descent_m = (world.intruders[plate].lowest_z() - bed_top_in(world, Some(under)))
+        .max(0.0)
+        + intrusion.final_depth_m;
     let mut surface_z_m: Option<f64> = None;
     // Where an extraction turned, once it has.
     let mut turned_at: Option<Vector3<f64>> = None;
