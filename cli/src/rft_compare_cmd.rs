@@ -102,7 +102,10 @@ pub fn rft_compare(run_dir: &Path, coefficients: &Path) -> anyhow::Result<()> {
             forces_path.display()
         );
     }
-    let (z, x) = (difference(&in_range, 1), difference(&in_range, 0));
+    let z = difference(&in_range, 1);
+    // Straight up or down, the RFT gives no F_x: nothing to compare.
+    let horizontal = v.x.abs() > 1e-9 * v.norm();
+    let x = horizontal.then(|| difference(&in_range, 0));
     let mut csv = String::from("depth_m,dem_fx_n,dem_fz_n,rft_fx_n,rft_fz_n\n");
     for s in &samples {
         writeln!(
@@ -129,12 +132,14 @@ pub fn rft_compare(run_dir: &Path, coefficients: &Path) -> anyhow::Result<()> {
         run_dir.join("rft_compare.json"),
         serde_json::to_string_pretty(&json)?,
     )?;
+    let fx_words = x.map_or("no F_x (vertical motion)".to_owned(), |x| {
+        format!("F_x by {:.0} %", x.relative * 100.0)
+    });
     let title = format!(
-        "DEM vs RFT, β = {}°, γ = {}°: F_z differs by {:.0} %, F_x by {:.0} % over {:.1}–{:.1} cm",
+        "DEM vs RFT, β = {}°, γ = {}°: F_z differs by {:.0} %, {fx_words} over {:.1}–{:.1} cm",
         cfg.intrusion.beta_deg,
         cfg.intrusion.gamma_deg,
         z.relative * 100.0,
-        x.relative * 100.0,
         from * 100.0,
         to * 100.0
     );
@@ -146,14 +151,19 @@ pub fn rft_compare(run_dir: &Path, coefficients: &Path) -> anyhow::Result<()> {
         },
         &run_dir.join("rft_compare.png"),
     )?;
+    let fx_line = x.map_or("F_x: none from RFT (vertical motion)".to_owned(), |x| {
+        format!(
+            "F_x: RFT vs DEM {:.1} % (ratio of means {:.3})",
+            x.relative * 100.0,
+            x.ratio_of_means
+        )
+    });
     println!(
-        "F_z: RFT vs DEM {:.1} % (largest pointwise {:.0} %, ratio of means {:.3}); \
-         F_x: {:.1} % (ratio of means {:.3}) over {:.1}–{:.1} cm, {} samples",
+        "F_z: RFT vs DEM {:.1} % (largest pointwise {:.0} %, ratio of means {:.3}); {fx_line}; \
+         over {:.1}–{:.1} cm, {} samples",
         z.relative * 100.0,
         z.max_pointwise * 100.0,
         z.ratio_of_means,
-        x.relative * 100.0,
-        x.ratio_of_means,
         from * 100.0,
         to * 100.0,
         in_range.len()

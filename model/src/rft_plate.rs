@@ -53,7 +53,8 @@ impl RftPlate {
 
     /// The ground's force on the plate `(F_x, F_z)`, N, with its centre
     /// `center_depth_m` below a flat surface and moving at `velocity_xz_mps`.
-    /// A component of the velocity that is zero gets no force.
+    /// A component of the velocity that is zero (below 1e-9 of the speed, as
+    /// `cos 90°` computes) gets no force.
     pub fn force_n(
         &self,
         model: &RftModel,
@@ -66,7 +67,14 @@ impl RftPlate {
         }
         let gamma = intrusion_angle(velocity_xz_mps);
         let integral = self.depth_integral_m3(center_depth_m) * N_PER_M3_PER_N_PER_CM3;
-        let against = |v: f64| if v == 0.0 { 0.0 } else { -v.signum() };
+        let speed = vx.hypot(vz);
+        let against = |v: f64| {
+            if v.abs() <= 1e-9 * speed {
+                0.0
+            } else {
+                -v.signum()
+            }
+        };
         [
             against(vx) * model.alpha_x_n_per_cm3(self.beta_rad, gamma).abs() * integral,
             against(vz) * model.alpha_z_n_per_cm3(self.beta_rad, gamma).abs() * integral,
@@ -109,6 +117,12 @@ mod tests {
         // 0.3 N/cm³ · 25 cm² · 4 cm = 30 N.
         assert!((f[1] - 30.0).abs() < 1e-9, "{f:?}");
         assert_eq!(f[0], 0.0);
+        let rounded = plate(0.0).force_n(
+            &flat_model(),
+            0.04,
+            [-0.03 * 90f64.to_radians().cos(), -0.03],
+        );
+        assert_eq!(rounded[0], 0.0, "cos 90° is not a horizontal motion");
         let up = plate(0.0).force_n(&flat_model(), 0.04, [0.0, 0.03]);
         assert!((up[1] + 30.0).abs() < 1e-9, "extraction pulls down: {up:?}");
     }

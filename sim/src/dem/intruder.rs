@@ -83,8 +83,14 @@ impl Intruder {
 
     /// The contact of a sphere at `x` with radius `r`, if they overlap.
     pub fn contact(&self, x: &Vector3<f64>, r: f64) -> Option<BoxContact> {
-        let local = self.rotation.transpose() * (x - self.center);
         let h = self.half_extents;
+        // Beyond the box's circumscribed sphere: no contact (most spheres).
+        let offset = x - self.center;
+        let reach = r + h.norm();
+        if offset.norm_squared() > reach * reach {
+            return None;
+        }
+        let local = self.rotation.transpose() * offset;
         let closest = Vector3::new(
             local.x.clamp(-h.x, h.x),
             local.y.clamp(-h.y, h.y),
