@@ -142,3 +142,13 @@ fn bad_intrusion_values_are_refused_naming_the_field() {
         &["hooke"],
     );
 }
+
+#[test]
+fn a_path_through_a_side_wall_is_refused_before_the_plate_moves() {
+    let dir = out_dir("intrude-wall");
+    let out = intrude(&dir.join("out"), &dir.join("beds"), &["--gamma", "5"]);
+    let said = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{said}");
+    assert!(said.contains("beyond the box's 0 … 0.05 m"), "{said}");
+    assert!(!dir.join("out/forces.csv").exists());
+}

@@ -8,7 +8,7 @@ use crate::report::{plot_stress, StressLine, StressPlot};
 use anyhow::Context;
 use granhop_config::{ConfigError, IntrudeConfig};
 use granhop_sim::dem::{
-    drive, fit_alpha, place_plate, prepare_bed, DriveProgress, Intrusion, LinearFit,
+    check_path, drive, fit_alpha, place_plate, prepare_bed, DriveProgress, Intrusion, LinearFit,
     SceneSetupError, SettleProgress,
 };
 use serde_json::json;
@@ -100,6 +100,7 @@ pub fn intrude(request: &IntrudeRequest) -> anyhow::Result<()> {
         &cfg.plate,
         &cfg.intrusion,
     );
+    check_path(&plate, cfg.bed.box_size_m, &cfg.plate, &cfg.intrusion)?;
     let mut world = prepared.world.with_intruders(vec![plate]);
     world.check_intruders().context("placing the plate")?;
     let drive_started = Instant::now();

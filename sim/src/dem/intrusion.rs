@@ -80,6 +80,54 @@ pub enum IntrusionError {
         /// The surface, if met.
         surface_z_m: Option<f64>,
     },
+    /// The plate's sampled path would take it through a side wall.
+    #[error(
+        "the plate's path spans x = {from_x_m:.3} … {to_x_m:.3} m, beyond the box's 0 … {box_x_m} m: \
+         at this gamma the final depth needs a longer box (lower intrusion.final_depth_m or \
+         widen bed.box_size_m)"
+    )]
+    PathOutsideBox {
+        /// The plate's lowest x along the path, m.
+        from_x_m: f64,
+        /// Its highest x, m.
+        to_x_m: f64,
+        /// The box's length in x, m.
+        box_x_m: f64,
+    },
+}
+
+/// How far the plate's centre moves in −x over the sampled path: an intrusion
+/// from the start gap to the final depth, an extraction from it back up, m.
+fn horizontal_run(plate: &PlateSection, intrusion: &IntrusionSection) -> f64 {
+    let gamma = intrusion.gamma_deg.to_radians();
+    if gamma < 0.0 {
+        intrusion.final_depth_m * gamma.cos() / gamma.sin().abs()
+    } else {
+        (plate.start_gap_m + intrusion.final_depth_m) * gamma.cos() / gamma.sin()
+    }
+}
+
+/// Checks that the placed plate's path stays between the side walls in x.
+pub fn check_path(
+    placed: &Intruder,
+    box_size_m: [f64; 3],
+    plate: &PlateSection,
+    intrusion: &IntrusionSection,
+) -> Result<(), IntrusionError> {
+    let beta = intrusion.beta_deg.to_radians();
+    let h = placed.half_extents;
+    let half_x = beta.cos().abs() * h.x + beta.sin().abs() * h.z;
+    let end = placed.center.x - horizontal_run(plate, intrusion);
+    let from_x_m = placed.center.x.min(end) - half_x;
+    let to_x_m = placed.center.x.max(end) + half_x;
+    if from_x_m < 0.0 || to_x_m > box_size_m[0] {
+        return Err(IntrusionError::PathOutsideBox {
+            from_x_m,
+            to_x_m,
+            box_x_m: box_size_m[0],
+        });
+    }
+    Ok(())
 }
 
 /// The plate's velocity for intrusion angle γ at `speed`: towards −x and down,
@@ -144,14 +192,8 @@ pub fn place_plate(
 ) -> Intruder {
     let rotation = plate_rotation(intrusion.beta_deg);
     let half = Vector3::from(plate.size_m) / 2.0;
-    let gamma = intrusion.gamma_deg.to_radians();
-    // The horizontal run of the sampled path, centred in the box: an intrusion
-    // from the start gap to the final depth, an extraction from it back up.
-    let across = if gamma < 0.0 {
-        intrusion.final_depth_m * gamma.cos() / gamma.sin().abs()
-    } else {
-        (plate.start_gap_m + intrusion.final_depth_m) * gamma.cos() / gamma.sin()
-    };
+    // The sampled path is centred in the box.
+    let across = horizontal_run(plate, intrusion);
     let [cx, cy] = plate
         .center_xy_m
         .unwrap_or([(box_size_m[0] + across) / 2.0, box_size_m[1] / 2.0]);

@@ -23,8 +23,8 @@ pub use bed::{settle, BedError, BedSpec, SplitMix64};
 pub use checks::{SceneError, StepFault};
 pub use intruder::{Intruder, Motion};
 pub use intrusion::{
-    drive, fit_alpha, place_plate, plate_rotation, plate_velocity, DriveProgress, ForceSample,
-    Intrusion, IntrusionError, LinearFit,
+    check_path, drive, fit_alpha, place_plate, plate_rotation, plate_velocity, DriveProgress,
+    ForceSample, Intrusion, IntrusionError, LinearFit,
 };
 pub use lammps::{read_data, DataBed, DataError};
 pub use law::{ContactLaw, ContactPair, ContactResult, PreparedLaw};
