@@ -7,7 +7,7 @@
 
 use crate::report::{plot_error_map, plot_fit_errors, ErrorMap, ErrorPanel, OrderErrors};
 use anyhow::Context;
-use granhop_model::rft_fit::{error_stats, fit, fit_points, residuals, FitPoint, Mirror, Residual};
+use granhop_model::rft_fit::{error_stats, fit, fit_points, residuals, Mirror, Residual};
 use granhop_model::{AlphaTable, RftModel};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -160,10 +160,7 @@ fn error_map(what: &str, residuals: &[Residual]) -> ErrorMap {
         title: format!("{name}: fitted − data"),
         points: residuals
             .iter()
-            .map(|r| {
-                let p: FitPoint = r.point;
-                (p.beta_rad, p.gamma_rad, pick(r))
-            })
+            .map(|r| (r.point.beta_rad, r.point.gamma_rad, pick(r)))
             .collect(),
     };
     ErrorMap {

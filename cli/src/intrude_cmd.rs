@@ -64,6 +64,8 @@ pub(crate) fn setup_error(e: SceneSetupError) -> anyhow::Error {
 /// Runs the experiment and writes its outputs; prints α.
 pub fn intrude(request: &IntrudeRequest) -> anyhow::Result<()> {
     let cfg: IntrudeConfig = granhop_config::load_intrude(&request.config, &request.overrides)?;
+    // A path through a wall is refused before minutes of settling.
+    check_path(cfg.bed.box_size_m, &cfg.plate, &cfg.intrusion)?;
     let started = Instant::now();
     let mut settle_bar = Progress::new("settling");
     let speed = cfg.intrusion.speed_mps;
@@ -100,7 +102,6 @@ pub fn intrude(request: &IntrudeRequest) -> anyhow::Result<()> {
         &cfg.plate,
         &cfg.intrusion,
     );
-    check_path(&plate, cfg.bed.box_size_m, &cfg.plate, &cfg.intrusion)?;
     let mut world = prepared.world.with_intruders(vec![plate]);
     world.check_intruders().context("placing the plate")?;
     let drive_started = Instant::now();

@@ -66,26 +66,19 @@ enum Cmd {
         /// Plate speed, m/s (overrides intrusion.speed_mps).
         #[arg(long)]
         speed: Option<f64>,
-        /// Output folder (default: runs/<config name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Settled-bed cache (default: $GRANHOP_BED_CACHE or ~/.cache/granhop/beds).
-        #[arg(long)]
-        bed_cache: Option<PathBuf>,
+        #[command(flatten)]
+        place: DemPlace,
         /// Override a config value, e.g. `--set bed.seed=2`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
-    /// Run the (β, γ) × seed grid of intrusions (thesis Chapter 3) and write α tables.
+    /// Run the (β, γ) × seed grid of intrusions (thesis Chapter 3) and write α
+    /// tables; a rerun into the same --out skips the finished trials.
     Sweep {
         /// Sweep configuration (TOML), e.g. configs/sweep_chapter3.toml.
         config: PathBuf,
-        /// Output folder (default: runs/<config name>); a rerun skips finished trials.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Settled-bed cache (default: $GRANHOP_BED_CACHE or ~/.cache/granhop/beds).
-        #[arg(long)]
-        bed_cache: Option<PathBuf>,
+        #[command(flatten)]
+        place: DemPlace,
         /// Override a sweep value, e.g. `--set workers=2` or `--set seeds=[1]`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
@@ -125,6 +118,28 @@ enum Cmd {
     /// One process of a run, on its own (what `granhop run` starts).
     #[command(flatten)]
     Process(granhop::processes::Process),
+}
+
+/// Where a DEM command writes and where it keeps settled beds.
+#[derive(clap::Args)]
+struct DemPlace {
+    /// Output folder (default: runs/<config name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Settled-bed cache (default: $GRANHOP_BED_CACHE or ~/.cache/granhop/beds).
+    #[arg(long)]
+    bed_cache: Option<PathBuf>,
+}
+
+impl DemPlace {
+    /// The output folder and the bed cache, defaults filled in.
+    fn resolve(self, config: &Path, fallback: &str) -> (PathBuf, PathBuf) {
+        (
+            out_dir(config, self.out, fallback),
+            self.bed_cache
+                .unwrap_or_else(granhop::intrude_cmd::default_bed_cache),
+        )
+    }
 }
 
 /// `--mirror`: see `granhop_model::rft_fit::Mirror`.
@@ -213,8 +228,7 @@ fn main() -> ExitCode {
             beta,
             gamma,
             speed,
-            out,
-            bed_cache,
+            place,
             mut overrides,
         } => {
             let flags = [
@@ -227,9 +241,10 @@ fn main() -> ExitCode {
                     .iter()
                     .filter_map(|(key, v)| v.map(|v| format!("{key}={v:?}"))),
             );
+            let (out_dir, bed_cache) = place.resolve(&config, "intrude");
             let request = granhop::intrude_cmd::IntrudeRequest {
-                out_dir: out_dir(&config, out, "intrude"),
-                bed_cache: bed_cache.unwrap_or_else(granhop::intrude_cmd::default_bed_cache),
+                out_dir,
+                bed_cache,
                 config,
                 overrides,
             };
@@ -237,13 +252,13 @@ fn main() -> ExitCode {
         }
         Cmd::Sweep {
             config,
-            out,
-            bed_cache,
+            place,
             overrides,
         } => {
+            let (out_dir, bed_cache) = place.resolve(&config, "sweep");
             let request = granhop::sweep_cmd::SweepRequest {
-                out_dir: out_dir(&config, out, "sweep"),
-                bed_cache: bed_cache.unwrap_or_else(granhop::intrude_cmd::default_bed_cache),
+                out_dir,
+                bed_cache,
                 config,
                 overrides,
             };

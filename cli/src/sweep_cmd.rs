@@ -38,10 +38,15 @@ struct Trial {
     dir: PathBuf,
 }
 
+/// A trial's `summary.json`, if it finished.
+fn trial_summary(trial: &Trial) -> Option<serde_json::Value> {
+    let text = std::fs::read_to_string(trial.dir.join("summary.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
 /// α of a finished trial, N/cm³ (`None`: not finished).
 fn finished_alpha(trial: &Trial) -> Option<(f64, f64)> {
-    let text = std::fs::read_to_string(trial.dir.join("summary.json")).ok()?;
-    let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let summary = trial_summary(trial)?;
     Some((
         summary["alpha_z_n_per_cm3"].as_f64()?,
         summary["alpha_x_n_per_cm3"].as_f64()?,
@@ -129,11 +134,7 @@ pub fn sweep(request: &SweepRequest) -> anyhow::Result<bool> {
     write_tables(&cfg, &all, &request.out_dir)?;
     let trial_times: Vec<f64> = all
         .iter()
-        .filter_map(|t| {
-            let text = std::fs::read_to_string(t.dir.join("summary.json")).ok()?;
-            let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-            v["intrusion_wall_time_s"].as_f64()
-        })
+        .filter_map(|t| trial_summary(t)?["intrusion_wall_time_s"].as_f64())
         .collect();
     let summary = serde_json::json!({
         "config": request.config.display().to_string(),

@@ -3,9 +3,7 @@
 //! the mean absolute error against order of Fig. 3.7; PNG and SVG.
 
 use super::error::ReportError;
-use super::plot::{
-    draw_legend, padded_range, register_font, write_png_and_svg, xy_chart, Figure, FAMILY,
-};
+use super::plot::{draw_legend, padded_range, write_png_and_svg, xy_chart, Figure, FAMILY};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -61,22 +59,13 @@ impl Figure for FitErrorsFigure<'_> {
     }
 }
 
-fn with_font(png: &Path) -> Result<(), ReportError> {
-    register_font().map_err(|detail| ReportError::Plot {
-        path: png.to_owned(),
-        detail,
-    })
-}
-
 /// Draws `map` to `png` and to an SVG beside it.
 pub fn plot_error_map(map: &ErrorMap, png: &Path) -> Result<(), ReportError> {
-    with_font(png)?;
     write_png_and_svg(map, png, ERROR_MAP_SIZE)
 }
 
 /// Draws mean ± sd of the absolute errors against order to `png` and an SVG.
 pub fn plot_fit_errors(orders: &[OrderErrors], png: &Path) -> Result<(), ReportError> {
-    with_font(png)?;
     write_png_and_svg(&FitErrorsFigure(orders), png, FIT_ERRORS_SIZE)
 }
 

@@ -3,9 +3,7 @@
 //! (lines), z and x; written as PNG and as SVG.
 
 use super::error::ReportError;
-use super::plot::{
-    draw_legend, padded_range, register_font, write_png_and_svg, xy_chart, Figure, FAMILY,
-};
+use super::plot::{draw_legend, padded_range, write_png_and_svg, xy_chart, Figure, FAMILY};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -43,10 +41,6 @@ impl Figure for ForceCompare {
 
 /// Draws `plot` to `png` and an SVG beside it.
 pub fn plot_force_compare(plot: &ForceCompare, png: &Path) -> Result<(), ReportError> {
-    register_font().map_err(|detail| ReportError::Plot {
-        path: png.to_owned(),
-        detail,
-    })?;
     write_png_and_svg(plot, png, FORCE_COMPARE_SIZE)
 }
 

@@ -5,7 +5,7 @@
 //! written as PNG and as SVG.
 
 use super::error::ReportError;
-use super::plot::{padded_range, register_font, time_chart, write_png_and_svg, Figure, FAMILY};
+use super::plot::{padded_range, time_chart, write_png_and_svg, Figure, FAMILY};
 use granhop_model::HopperState;
 use granhop_planner::{PlanStatus, Planned};
 use plotters::coord::Shift;
@@ -87,7 +87,6 @@ pub fn plot_plan(planned: &Planned, png: &Path) -> Result<(), ReportError> {
             "the plot path must end in .png (the SVG is written next to it)".to_owned(),
         ));
     }
-    register_font().map_err(|d| plot_error(png, d))?;
     let data = plan_plot_data(planned);
     write_png_and_svg(&data, png, PLAN_PLOT_SIZE)
 }

@@ -23,7 +23,7 @@ const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Registers [`FONT`] with plotters once per process.
-pub(crate) fn register_font() -> Result<(), String> {
+fn register_font() -> Result<(), String> {
     static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {
@@ -53,11 +53,6 @@ pub fn plot_com(
     params: &HopperParams,
     png: &Path,
 ) -> Result<(), ReportError> {
-    let plot_error = |path: &Path, detail: String| ReportError::Plot {
-        path: path.to_owned(),
-        detail,
-    };
-    register_font().map_err(|d| plot_error(png, d))?;
     let plan = last_solved_plan(record)?;
     let t_stop = last_time_s(record);
     let actual: Vec<Point> = record
@@ -101,7 +96,7 @@ impl Figure for PlotData {
 }
 
 /// Writes `figure` as a PNG of `size` pixels at `png` and as an SVG beside it
-/// (same stem, `.svg`).
+/// (same stem, `.svg`), with the embedded font registered first.
 pub(crate) fn write_png_and_svg(
     figure: &impl Figure,
     png: &Path,
@@ -111,6 +106,7 @@ pub(crate) fn write_png_and_svg(
         path: path.to_owned(),
         detail,
     };
+    register_font().map_err(|d| plot_error(png, d))?;
     let root = BitMapBackend::new(png, size).into_drawing_area();
     figure.draw_on(&root).map_err(|d| plot_error(png, d))?;
     root.present().map_err(|e| plot_error(png, e.to_string()))?;

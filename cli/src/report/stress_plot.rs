@@ -3,9 +3,7 @@
 //! range (their slopes are α_z and α_x); written as PNG and as SVG.
 
 use super::error::ReportError;
-use super::plot::{
-    draw_legend, padded_range, register_font, write_png_and_svg, xy_chart, Figure, FAMILY,
-};
+use super::plot::{draw_legend, padded_range, write_png_and_svg, xy_chart, Figure, FAMILY};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -45,10 +43,6 @@ impl Figure for StressPlot {
 
 /// Draws `plot` to `png` and to an SVG beside it.
 pub fn plot_stress(plot: &StressPlot, png: &Path) -> Result<(), ReportError> {
-    register_font().map_err(|detail| ReportError::Plot {
-        path: png.to_owned(),
-        detail,
-    })?;
     write_png_and_svg(plot, png, STRESS_PLOT_SIZE)
 }
 

@@ -107,19 +107,28 @@ fn horizontal_run(plate: &PlateSection, intrusion: &IntrusionSection) -> f64 {
     }
 }
 
-/// Checks that the placed plate's path stays between the side walls in x.
+/// Where the plate's centre starts in x and y: `plate.center_xy_m`, or by
+/// default where its sampled path is centred in the box, m.
+fn start_xy(box_size_m: [f64; 3], plate: &PlateSection, intrusion: &IntrusionSection) -> [f64; 2] {
+    plate.center_xy_m.unwrap_or([
+        (box_size_m[0] + horizontal_run(plate, intrusion)) / 2.0,
+        box_size_m[1] / 2.0,
+    ])
+}
+
+/// Checks, from the config alone (before any bed exists), that the plate's
+/// path stays between the side walls in x.
 pub fn check_path(
-    placed: &Intruder,
     box_size_m: [f64; 3],
     plate: &PlateSection,
     intrusion: &IntrusionSection,
 ) -> Result<(), IntrusionError> {
     let beta = intrusion.beta_deg.to_radians();
-    let h = placed.half_extents;
-    let half_x = beta.cos().abs() * h.x + beta.sin().abs() * h.z;
-    let end = placed.center.x - horizontal_run(plate, intrusion);
-    let from_x_m = placed.center.x.min(end) - half_x;
-    let to_x_m = placed.center.x.max(end) + half_x;
+    let half_x = (beta.cos().abs() * plate.size_m[0] + beta.sin().abs() * plate.size_m[2]) / 2.0;
+    let [start, _] = start_xy(box_size_m, plate, intrusion);
+    let end = start - horizontal_run(plate, intrusion);
+    let from_x_m = start.min(end) - half_x;
+    let to_x_m = start.max(end) + half_x;
     if from_x_m < 0.0 || to_x_m > box_size_m[0] {
         return Err(IntrusionError::PathOutsideBox {
             from_x_m,
@@ -155,14 +164,13 @@ pub type FloorRegion = ([f64; 2], [f64; 2]);
 
 /// The top of the bed: the highest sphere top among the spheres at rest
 /// (all spheres, if none is) whose centres lie in `region` (anywhere, if
-/// `None` or if none does).
-pub fn bed_top_in(world: &DemWorld, region: Option<FloorRegion>) -> f64 {
+/// none does).
+pub fn bed_top_in(world: &DemWorld, region: FloorRegion) -> f64 {
     let p = &world.particles;
+    let ([x0, x1], [y0, y1]) = region;
     let inside = |i: usize| {
-        region.is_none_or(|([x0, x1], [y0, y1])| {
-            let c = p.position[i];
-            (x0..=x1).contains(&c.x) && (y0..=y1).contains(&c.y)
-        })
+        let c = p.position[i];
+        (x0..=x1).contains(&c.x) && (y0..=y1).contains(&c.y)
     };
     let top = |resting: bool, within: bool| {
         (0..p.len())
@@ -192,16 +200,13 @@ pub fn place_plate(
 ) -> Intruder {
     let rotation = plate_rotation(intrusion.beta_deg);
     let half = Vector3::from(plate.size_m) / 2.0;
-    // The sampled path is centred in the box.
     let across = horizontal_run(plate, intrusion);
-    let [cx, cy] = plate
-        .center_xy_m
-        .unwrap_or([(box_size_m[0] + across) / 2.0, box_size_m[1] / 2.0]);
+    let [cx, cy] = start_xy(box_size_m, plate, intrusion);
     // Spheres a diameter beyond the plate's reach along the path count too.
     let margin = 2.0 * world.particles.radius.iter().copied().fold(0.0, f64::max);
     let reach = half.norm() + margin;
     let path_x = [cx.min(cx - across) - reach, cx.max(cx - across) + reach];
-    let top = bed_top_in(world, Some((path_x, [cy - reach, cy + reach])));
+    let top = bed_top_in(world, (path_x, [cy - reach, cy + reach]));
     let mut placed = Intruder {
         center: Vector3::new(cx, cy, 0.0),
         rotation,
@@ -255,7 +260,7 @@ pub fn drive(
         let c = body.center;
         ([c.x - reach, c.x + reach], [c.y - reach, c.y + reach])
     };
-    let expected_descent_m = (world.intruders[plate].lowest_z() - bed_top_in(world, Some(under)))
+    let expected_descent_m = (world.intruders[plate].lowest_z() - bed_top_in(world, under))
         .max(0.0)
         + intrusion.final_depth_m;
     let mut surface_z_m: Option<f64> = None;
