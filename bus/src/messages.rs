@@ -267,8 +267,10 @@ pub mod failure {
     pub const TIME_LIMIT: u8 = 3;
     /// The sim was asked to stop (SIGTERM/SIGINT).
     pub const TERMINATED: u8 = 4;
-    /// The physics step failed (non-finite state, Zeno).
+    /// The physics step failed (non-finite state, Zeno, an escaped grain).
     pub const PHYSICS: u8 = 5;
+    /// The foot came within three sphere diameters of the DEM bed's floor.
+    pub const BED_TOO_SHALLOW: u8 = 6;
 
     /// A short name for a failure code.
     pub fn name(code: u8) -> &'static str {
@@ -279,6 +281,7 @@ pub mod failure {
             TIME_LIMIT => "time limit",
             TERMINATED => "terminated",
             PHYSICS => "physics error",
+            BED_TOO_SHALLOW => "bed too shallow",
             _ => "unknown",
         }
     }

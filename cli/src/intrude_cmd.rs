@@ -3,13 +3,13 @@
 //! the surface to the final depth with a progress bar, and writes
 //! `forces.csv`, `summary.json` and the stress-against-depth plot.
 
+use crate::bed_prep::settled_bed;
 use crate::progress::Progress;
 use crate::report::{plot_stress, StressLine, StressPlot};
 use anyhow::Context;
 use granhop_config::{ConfigError, IntrudeConfig};
 use granhop_sim::dem::{
-    check_path, drive, fit_alpha, place_plate, prepare_bed, DriveProgress, Intrusion, LinearFit,
-    SceneSetupError, SettleProgress,
+    check_path, drive, fit_alpha, place_plate, DriveProgress, Intrusion, LinearFit, SceneSetupError,
 };
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -36,18 +36,6 @@ pub struct IntrudeRequest {
     pub bed_cache: PathBuf,
 }
 
-/// The bed cache when none is named: `$GRANHOP_BED_CACHE`, else
-/// `$HOME/.cache/granhop/beds`, else `.granhop/beds`.
-pub fn default_bed_cache() -> PathBuf {
-    if let Some(dir) = std::env::var_os("GRANHOP_BED_CACHE") {
-        return dir.into();
-    }
-    match std::env::var_os("HOME") {
-        Some(home) => Path::new(&home).join(".cache/granhop/beds"),
-        None => PathBuf::from(".granhop/beds"),
-    }
-}
-
 /// The time-step refusal as the config error it is (exit code 2).
 pub(crate) fn setup_error(e: SceneSetupError) -> anyhow::Error {
     match e {
@@ -67,35 +55,9 @@ pub fn intrude(request: &IntrudeRequest) -> anyhow::Result<()> {
     // A path through a wall is refused before minutes of settling.
     check_path(cfg.bed.box_size_m, &cfg.plate, &cfg.intrusion)?;
     let started = Instant::now();
-    let mut settle_bar = Progress::new("settling");
     let speed = cfg.intrusion.speed_mps;
-    let prepared = prepare_bed(
-        &cfg.bed,
-        &cfg.contact,
-        &cfg.step,
-        speed,
-        &request.bed_cache,
-        &mut |p: SettleProgress| {
-            settle_bar.update(
-                p.steps as f64 / p.max_steps.max(1) as f64,
-                format!(
-                    "step budget used; KE {:.2e} J/sphere (settled below {:.1e})",
-                    p.energy_per_sphere_j, p.threshold_j
-                ),
-            );
-        },
-    )
-    .map_err(setup_error)?;
-    settle_bar.finish();
+    let prepared = settled_bed(&cfg.bed, &cfg.contact, &cfg.step, speed, &request.bed_cache)?;
     let settle_wall_s = started.elapsed().as_secs_f64();
-    match prepared.settled_steps {
-        Some(steps) => eprintln!(
-            "settled {} spheres in {steps} steps ({settle_wall_s:.1} s); cached as {}",
-            prepared.world.particles.len(),
-            prepared.snapshot.display()
-        ),
-        None => eprintln!("loaded the settled bed {}", prepared.snapshot.display()),
-    }
     let plate = place_plate(
         &prepared.world,
         cfg.bed.box_size_m,

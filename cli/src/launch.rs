@@ -25,6 +25,9 @@ pub struct LaunchSpec {
     pub out_dir: PathBuf,
     /// Bus run id.
     pub run_id: String,
+    /// The settled-bed cache the sim loads a DEM bed from
+    /// (`GRANHOP_BED_CACHE` of every process).
+    pub bed_cache: PathBuf,
 }
 
 /// How the processes ended.
@@ -58,7 +61,8 @@ fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
         .arg("--config")
         .arg(&spec.config)
         .arg("--run-id")
-        .arg(&spec.run_id);
+        .arg(&spec.run_id)
+        .env("GRANHOP_BED_CACHE", &spec.bed_cache);
     for o in &spec.overrides {
         cmd.arg("--set").arg(o);
     }

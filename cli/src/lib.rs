@@ -7,6 +7,7 @@
 //! crates' `process` modules, so one `cargo run` builds everything a run needs.
 
 pub mod args;
+pub mod bed_prep;
 pub mod bench;
 pub mod bench_peers;
 pub mod fit_rft_cmd;
@@ -18,3 +19,4 @@ pub mod progress;
 pub mod report;
 pub mod rft_compare_cmd;
 pub mod sweep_cmd;
+pub mod trial_pool;

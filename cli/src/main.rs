@@ -24,9 +24,8 @@ enum Cmd {
     Run {
         /// Run configuration (TOML).
         config: PathBuf,
-        /// Output folder (default: runs/<config name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
+        #[command(flatten)]
+        place: DemPlace,
         /// Override a config value, e.g. `--set hop.impact_velocity_mps=-1`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
@@ -120,7 +119,7 @@ enum Cmd {
     Process(granhop::processes::Process),
 }
 
-/// Where a DEM command writes and where it keeps settled beds.
+/// Where a command writes and where it keeps settled DEM beds.
 #[derive(clap::Args)]
 struct DemPlace {
     /// Output folder (default: runs/<config name>).
@@ -137,7 +136,7 @@ impl DemPlace {
         (
             out_dir(config, self.out, fallback),
             self.bed_cache
-                .unwrap_or_else(granhop::intrude_cmd::default_bed_cache),
+                .unwrap_or_else(granhop_sim::dem::scene::default_bed_cache),
         )
     }
 }
@@ -199,9 +198,12 @@ fn main() -> ExitCode {
     let result = match command {
         Cmd::Run {
             config,
-            out,
+            place,
             overrides,
-        } => run(&config, out, overrides),
+        } => {
+            let (out_dir, bed_cache) = place.resolve(&config, "run");
+            run(&config, out_dir, bed_cache, overrides)
+        }
         Cmd::Plan {
             v0,
             config,
@@ -323,14 +325,24 @@ fn out_dir(config: &Path, out: Option<PathBuf>, fallback: &str) -> PathBuf {
     })
 }
 
-fn run(config: &Path, out: Option<PathBuf>, overrides: Vec<String>) -> anyhow::Result<ExitCode> {
+fn run(
+    config: &Path,
+    out_dir: PathBuf,
+    bed_cache: PathBuf,
+    overrides: Vec<String>,
+) -> anyhow::Result<ExitCode> {
     let cfg = granhop_config::load(config, &overrides)?;
-    let out_dir = out_dir(config, out, "run");
+    if cfg.ground.world == granhop_config::GroundWorld::Dem {
+        // Settled here, with a progress bar, so the sim only loads it.
+        let speed = cfg.hop.impact_velocity_mps.abs();
+        granhop::bed_prep::settled_bed(&cfg.bed, &cfg.contact, &cfg.step, speed, &bed_cache)?;
+    }
     let spec = LaunchSpec {
         config: config.to_owned(),
         overrides,
         out_dir: out_dir.clone(),
         run_id: fresh_run_id(config),
+        bed_cache,
     };
     let flag = interrupt_flag()?;
     let started = std::time::Instant::now();

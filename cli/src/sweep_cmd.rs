@@ -5,15 +5,12 @@
 //! Writes one α table per seed (`alpha_seed<S>.csv`, the layout of
 //! `data/foot_robot/data1.csv`), their mean (`alpha_mean.csv`) and `sweep.json`.
 
-use crate::intrude_cmd::setup_error;
-use crate::progress::Progress;
-use anyhow::Context;
+use crate::bed_prep::settled_bed;
+use crate::trial_pool::Pool;
 use granhop_config::{load_intrude, load_sweep, SweepConfig};
 use granhop_model::AlphaTable;
-use granhop_sim::dem::{prepare_bed, SettleProgress};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// What `granhop sweep` was asked to do.
 #[derive(Clone, Debug)]
@@ -111,22 +108,13 @@ pub fn sweep(request: &SweepRequest) -> anyhow::Result<bool> {
             seed: *seed,
             ..scene.bed.clone()
         };
-        let mut bar = Progress::new("settling");
-        let prepared = prepare_bed(
+        let prepared = settled_bed(
             &bed,
             &scene.contact,
             &scene.step,
             scene.intrusion.speed_mps,
             &request.bed_cache,
-            &mut |p: SettleProgress| {
-                bar.update(
-                    p.steps as f64 / p.max_steps.max(1) as f64,
-                    format!("bed seed {seed}"),
-                );
-            },
-        )
-        .map_err(setup_error)?;
-        bar.finish();
+        )?;
         eprintln!("bed seed {seed}: {}", prepared.snapshot.display());
     }
     let failures = run_trials(&cfg, request, &pending)?;
@@ -172,80 +160,46 @@ pub fn sweep(request: &SweepRequest) -> anyhow::Result<bool> {
     Ok(failures.is_empty())
 }
 
-/// Runs `pending` as child processes, `cfg.workers` at a time; returns the
-/// failed trials and why.
+/// Runs `pending` as `granhop intrude` processes, `cfg.workers` at a time;
+/// returns the failed trials and why.
 fn run_trials(
     cfg: &SweepConfig,
     request: &SweepRequest,
     pending: &[&Trial],
 ) -> anyhow::Result<Vec<(Trial, String)>> {
-    let exe = std::env::current_exe().context("locating the granhop binary")?;
-    let mut queue = pending.iter().copied();
-    let mut running: Vec<(&Trial, Child)> = Vec::new();
-    let mut failures = Vec::new();
-    let mut done = 0usize;
-    let started = Instant::now();
-    let mut bar = Progress::new("sweep");
-    loop {
-        while running.len() < cfg.workers {
-            let Some(trial) = queue.next() else { break };
-            std::fs::create_dir_all(&trial.dir)?;
-            let log = std::fs::File::create(trial.dir.join("log.txt"))?;
-            let child = Command::new(&exe)
-                .arg("intrude")
-                .arg(&cfg.intrude_config)
-                .arg(format!("--beta={}", trial.beta_deg))
-                .arg(format!("--gamma={}", trial.gamma_deg))
-                .args(cfg.scene_overrides.iter().map(|o| format!("--set={o}")))
-                .arg(format!("--set=bed.seed={}", trial.seed))
-                .arg("--out")
-                .arg(&trial.dir)
-                .arg("--bed-cache")
-                .arg(&request.bed_cache)
-                .env("RAYON_NUM_THREADS", cfg.threads_per_trial.to_string())
-                .stdin(Stdio::null())
-                .stdout(log.try_clone()?)
-                .stderr(log)
-                .spawn()
-                .context("starting a trial")?;
-            running.push((trial, child));
-        }
-        if running.is_empty() {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(200));
-        let mut still = Vec::new();
-        for (trial, mut child) in running {
-            match child.try_wait()? {
-                None => still.push((trial, child)),
-                Some(status) => {
-                    done += 1;
-                    if finished_alpha(trial).is_none() {
-                        let why = if status.success() {
-                            "no α was fitted (no samples in the fit range)".to_owned()
-                        } else {
-                            format!("exited with {status}")
-                        };
-                        failures.push((trial.clone(), why));
-                    }
-                    let per_trial = started.elapsed().as_secs_f64() / done as f64;
-                    let left = (pending.len() - done) as f64 * per_trial;
-                    bar.update(
-                        done as f64 / pending.len() as f64,
-                        format!(
-                            "{done} of {} trials, {} failed, about {:.0} min left",
-                            pending.len(),
-                            failures.len(),
-                            left / 60.0
-                        ),
-                    );
-                }
+    let args = |trial: &Trial| {
+        let mut args = vec![
+            "intrude".to_owned(),
+            cfg.intrude_config.display().to_string(),
+            format!("--beta={}", trial.beta_deg),
+            format!("--gamma={}", trial.gamma_deg),
+        ];
+        args.extend(cfg.scene_overrides.iter().map(|o| format!("--set={o}")));
+        args.extend([
+            format!("--set=bed.seed={}", trial.seed),
+            format!("--out={}", trial.dir.display()),
+            format!("--bed-cache={}", request.bed_cache.display()),
+        ]);
+        args
+    };
+    let failed = |trial: &Trial, status: std::process::ExitStatus| {
+        finished_alpha(trial).is_none().then(|| {
+            if status.success() {
+                "no α was fitted (no samples in the fit range)".to_owned()
+            } else {
+                format!("exited with {status}")
             }
-        }
-        running = still;
+        })
+    };
+    Pool {
+        name: "sweep",
+        workers: cfg.workers,
+        threads_per_trial: cfg.threads_per_trial,
+        dir: &|t: &Trial| t.dir.as_path(),
+        args: &args,
+        failed: &failed,
     }
-    bar.finish();
-    Ok(failures)
+    .run(pending)
 }
 
 /// Writes `alpha_seed<S>.csv` for every seed whose trials all finished, and

@@ -3,14 +3,20 @@
 //! checked with errors that name the field and the value.
 
 mod dem;
+mod experiment;
 mod intrude;
 mod intrude_validate;
 mod load;
 mod sections;
 mod sweep;
 mod validate;
+mod validate_dem;
 
 pub use dem::{BedSection, ContactSection, Lattice, StepSection};
+pub use experiment::{
+    load_experiment, ExperimentConfig, TrialSpec, VelocityOverrides, THESIS_FOOT_SIDES_M,
+    THESIS_IMPACT_VELOCITIES_MPS,
+};
 pub use intrude::{IntrudeConfig, IntrusionSection, PlateSection};
 pub use intrude_validate::load_intrude;
 pub use load::{load, load_defaults, load_file, ConfigError, ConfigFile};

@@ -1,5 +1,6 @@
 //! The sections of a run configuration. Defaults are the thesis's values.
 
+use crate::dem::{BedSection, ContactSection, StepSection};
 use granhop_model::HopperParams;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -16,6 +17,12 @@ pub struct RunConfig {
     pub hop: HopSection,
     /// The world's ground (what the sim simulates).
     pub ground: GroundSection,
+    /// The DEM bed (used when `ground.world = "dem"`).
+    pub bed: BedSection,
+    /// The DEM contact law (sphere–sphere, sphere–wall, sphere–foot).
+    pub contact: ContactSection,
+    /// The DEM time step, neighbour skin and gravity.
+    pub step: StepSection,
     /// The planner's problem.
     pub planner: PlannerSection,
     /// The control laws and their gains.
@@ -64,10 +71,27 @@ impl Default for HopSection {
     }
 }
 
-/// The ground: a unidirectional spring `k_g = α_z · foot area`.
+/// What the sim's ground is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GroundWorld {
+    /// The unidirectional spring of the RFT (thesis Eq. 4.1), exact per step.
+    #[default]
+    Rft,
+    /// The foot in a DEM bed of spheres (`[bed]`, `[contact]`, `[step]`).
+    Dem,
+}
+
+/// The ground. The planner always assumes the unidirectional spring
+/// `k_g = α_z · foot area`; the sim simulates it (`world = "rft"`) or a DEM bed
+/// (`world = "dem"`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GroundSection {
+    /// The sim's ground: `"rft"` (default) or `"dem"`.
+    pub world: GroundWorld,
+    /// DEM only: the foot's centre in x and y, m (default: the box's centre).
+    pub foot_center_xy_m: Option<[f64; 2]>,
     /// Stress gradient α_z(β = 0, γ = π/2) in N/cm³ (thesis: 0.25), used unless
     /// `rft_coefficients` is set.
     pub alpha_z_n_per_cm3: f64,
@@ -75,13 +99,15 @@ pub struct GroundSection {
     /// A relative path is relative to the config file.
     pub rft_coefficients: Option<PathBuf>,
     /// World only: the sim's ground is this many times as stiff as the ground the
-    /// planner assumes (default 1).
+    /// planner assumes (default 1; RFT world only).
     pub world_stiffness_scale: f64,
 }
 
 impl Default for GroundSection {
     fn default() -> Self {
         Self {
+            world: GroundWorld::Rft,
+            foot_center_xy_m: None,
             alpha_z_n_per_cm3: 0.25,
             rft_coefficients: None,
             world_stiffness_scale: 1.0,
@@ -170,6 +196,13 @@ pub struct ControllerSection {
     /// speed is below this, in m/s: a yielding foot cannot push the CoM, and pushing
     /// it only drives it deeper, irreversibly (default 1e-3).
     pub held_foot_speed_mps: f64,
+    /// A touchdown after the lift-off starts the next hop only if the CoM
+    /// rises no faster than this, m/s (default 0.05): a foot stopped in its
+    /// hole while the robot still rises has not landed.
+    pub landing_max_com_velocity_mps: f64,
+    /// Without such a touchdown the next hop starts this long after the plan's
+    /// hop duration, s (default 0.05).
+    pub touchdown_timeout_s: f64,
     /// Flight PD on leg length `q_b − q_f`: proportional gain in N/m.
     pub leg_kp_n_per_m: f64,
     /// Flight PD on `q̇_b − q̇_f`: derivative gain in N·s/m.
@@ -185,6 +218,8 @@ impl Default for ControllerSection {
             com_kp_n_per_m: 3000.0,
             com_kd_n_s_per_m: 150.0,
             held_foot_speed_mps: 1e-3,
+            landing_max_com_velocity_mps: 0.05,
+            touchdown_timeout_s: 0.05,
             leg_kp_n_per_m: 800.0,
             leg_kd_n_s_per_m: 20.0,
             stale_state_timeout_s: 0.5,

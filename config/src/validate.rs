@@ -51,7 +51,7 @@ pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<(), Config
 }
 
 /// Whether `a / b` is a whole number (to 1e-9 relative).
-fn is_multiple(a: f64, b: f64) -> bool {
+pub(crate) fn is_multiple(a: f64, b: f64) -> bool {
     let ratio = a / b;
     ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() < 1e-9 * ratio.max(1.0)
 }
@@ -62,7 +62,8 @@ impl RunConfig {
         self.validate_robot()?;
         self.validate_timing()?;
         self.validate_planner()?;
-        self.validate_rest()
+        self.validate_rest()?;
+        self.validate_dem_ground()
     }
 
     fn validate_robot(&self) -> Result<(), ConfigError> {
@@ -241,6 +242,11 @@ impl RunConfig {
         non_negative("controller.com_kp_n_per_m", c.com_kp_n_per_m)?;
         non_negative("controller.com_kd_n_s_per_m", c.com_kd_n_s_per_m)?;
         non_negative("controller.held_foot_speed_mps", c.held_foot_speed_mps)?;
+        non_negative(
+            "controller.landing_max_com_velocity_mps",
+            c.landing_max_com_velocity_mps,
+        )?;
+        non_negative("controller.touchdown_timeout_s", c.touchdown_timeout_s)?;
         non_negative("controller.leg_kp_n_per_m", c.leg_kp_n_per_m)?;
         non_negative("controller.leg_kd_n_s_per_m", c.leg_kd_n_s_per_m)?;
         duration("controller.stale_state_timeout_s", c.stale_state_timeout_s)?;

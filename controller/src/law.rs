@@ -95,22 +95,18 @@ impl Controller {
         let Some((plan, profile)) = self.plan.as_ref().map(|(p, f)| (p.as_ref(), *f)) else {
             return command;
         };
-        if state.touchdown_count > self.touchdowns_seen {
-            let in_flight =
-                !self.hop_started || self.since_hop_start(state) >= profile.lift_off_end_s();
-            self.touchdowns_seen = state.touchdown_count;
-            if in_flight && self.next_hop_allowed() {
-                if self.hop_started {
-                    self.hop_index += 1;
-                }
-                self.hop_started = true;
-                // The hop's clock starts at the first tick at or after touchdown, so
-                // the stance commands are exactly the plan's per-tick sequence and the
-                // stance ends on a tick boundary (a tick straddling the end would mix
-                // the lift-off pull into the last stance tick and lose ground impulse).
-                self.hop_start_ns = state.sim_time_ns;
+        if self.next_hop_starts(state, plan, &profile) && self.next_hop_allowed() {
+            if self.hop_started {
+                self.hop_index += 1;
             }
+            self.hop_started = true;
+            // The hop's clock starts at the first tick at or after touchdown, so
+            // the stance commands are exactly the plan's per-tick sequence and the
+            // stance ends on a tick boundary (a tick straddling the end would mix
+            // the lift-off pull into the last stance tick and lose ground impulse).
+            self.hop_start_ns = state.sim_time_ns;
         }
+        self.touchdowns_seen = self.touchdowns_seen.max(state.touchdown_count);
         command.hop_index = self.hop_index;
         let t = self.since_hop_start(state);
         let (force, ff, fb, phase) = if t < profile.stance_end_s() {
@@ -144,6 +140,28 @@ impl Controller {
         if yielding && state.foot_height_m < -1e-3 && state.ground_force_n.is_finite() {
             self.stiffness_estimate = Some(state.ground_force_n / -state.foot_height_m);
         }
+    }
+
+    /// Whether `state` starts a hop: the first touchdown; later, a touchdown
+    /// after the lift-off with the CoM not rising faster than
+    /// `landing_max_com_velocity_mps` (a foot stopped in its hole while the
+    /// robot still rises has not landed), or, if none came, the plan's hop
+    /// duration plus `touchdown_timeout_s` (then the hop period is the plan's,
+    /// as in the thesis's multi-hop runs).
+    fn next_hop_starts(&self, state: &RobotState, plan: &Plan, profile: &ForceProfile) -> bool {
+        let touchdown = state.touchdown_count > self.touchdowns_seen;
+        if !self.hop_started {
+            return touchdown;
+        }
+        let t = self.since_hop_start(state);
+        let p = &self.params;
+        let com_velocity = (p.body_mass_kg * state.body_velocity_mps
+            + p.foot_mass_kg * state.foot_velocity_mps)
+            / p.total_mass_kg();
+        let landed = touchdown
+            && t >= profile.lift_off_end_s()
+            && com_velocity <= self.settings.landing_max_com_velocity_mps;
+        landed || t >= plan.hop_duration_s + self.settings.touchdown_timeout_s
     }
 
     fn next_hop_allowed(&self) -> bool {

@@ -7,6 +7,7 @@ use granhop_bus::{
     Transport,
 };
 use granhop_config::RunConfig;
+use granhop_sim::HopWorld;
 use std::time::{Duration, Instant};
 
 fn wait_for_subscribers<M: granhop_bus::transport::BusMessage>(bus: &InProcess, topic: Topic) {
@@ -50,9 +51,9 @@ fn stale_state_puts_the_controller_in_safe_mode() {
     wait_for_subscribers::<RobotState>(&bus, Topic::State);
     let states = bus.publisher::<RobotState>(Topic::State).expect("states");
     let world = granhop_sim::RftWorld::new(&RunConfig::default()).expect("world");
-    let counters = granhop_sim::world::Counters::default();
+    let counters = granhop_sim::Counters::default();
     states
-        .publish(&world.state_message(0, &counters))
+        .publish(&counters.stamp(world.robot_state(), 0))
         .expect("state");
     let first: MotorCommand = commands
         .receive_timeout(Duration::from_secs(10))
@@ -70,7 +71,7 @@ fn stale_state_puts_the_controller_in_safe_mode() {
     assert_eq!(safe.force_n, 0.0);
     // A state arriving later is still answered with zero force: safe mode latches.
     states
-        .publish(&world.state_message(1, &counters))
+        .publish(&counters.stamp(world.robot_state(), 1))
         .expect("state");
     let after: MotorCommand = commands
         .receive_timeout(Duration::from_secs(10))

@@ -15,6 +15,9 @@ pub struct HopperParams {
     pub foot_width_m: f64,
     /// Foot length (y) in m (thesis: 0.05).
     pub foot_length_m: f64,
+    /// Foot thickness (z) in m (thesis: 0.1, so that no grains heap on top of
+    /// it); used by the DEM ground only.
+    pub foot_thickness_m: f64,
     /// Body–foot spacing `q_b − q_f` at impact and in flight, in m (thesis: 0.25).
     pub leg_length_m: f64,
     /// Lower stroke limit of `q_b − q_f`, in m (thesis: 0).
@@ -34,6 +37,7 @@ impl Default for HopperParams {
             foot_mass_kg: 0.25,
             foot_width_m: 0.05,
             foot_length_m: 0.05,
+            foot_thickness_m: 0.1,
             leg_length_m: 0.25,
             stroke_min_m: 0.0,
             stroke_max_m: 0.5,

@@ -1,9 +1,13 @@
-//! The world: the monopod on the RFT (unidirectional-spring) ground, advanced one
-//! control tick at a time by a pure step, and the sim process that runs it in
-//! lockstep with the controller over the bus.
+//! The world: the monopod on the RFT (unidirectional-spring) ground or on a
+//! DEM bed, advanced one control tick at a time by a pure step, and the sim
+//! process that runs it in lockstep with the controller over the bus.
 
 pub mod dem;
+pub mod dem_hop;
+pub mod hop_world;
 pub mod process;
 pub mod world;
 
-pub use world::{RftWorld, TickReport};
+pub use dem_hop::DemHopWorld;
+pub use hop_world::{Counters, HopWorld, TickReport, WorldError};
+pub use world::RftWorld;

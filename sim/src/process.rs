@@ -4,13 +4,15 @@
 //! failed. After the run the process stays until asked to stop, so that its last
 //! samples remain readable by the recorder.
 
-use crate::world::{Counters, RftWorld};
+use crate::dem::scene::{default_bed_cache, prepare_bed};
+use crate::dem_hop::DemHopWorld;
+use crate::hop_world::{Counters, HopWorld};
+use crate::world::RftWorld;
 use granhop_bus::{
     failure, run_status, CommandGate, GateOutcome, MotorCommand, Publish, RobotState, Topic,
     Transport,
 };
-use granhop_config::{Fallback, RunConfig};
-use granhop_model::StepError;
+use granhop_config::{Fallback, GroundWorld, RunConfig};
 use std::time::{Duration, Instant};
 
 /// Who must be listening before tick 0.
@@ -41,11 +43,46 @@ const LINGER: Duration = Duration::from_secs(3);
 /// the last samples (a publisher that exits takes unread samples with it).
 const MIN_LINGER: Duration = Duration::from_millis(300);
 
-/// Runs the world in lockstep until the run ends, then lingers until stopped.
+/// Runs the configured world (`ground.world`) in lockstep until the run ends,
+/// then lingers until stopped. A DEM bed is loaded from the bed cache
+/// (`$GRANHOP_BED_CACHE` or `~/.cache/granhop/beds`), settled first if it is
+/// not there.
 pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Result<Outcome> {
+    match cfg.ground.world {
+        GroundWorld::Rft => run_world(bus, cfg, peers, RftWorld::new(cfg)?),
+        GroundWorld::Dem => {
+            let speed = cfg.hop.impact_velocity_mps.abs();
+            let prepared = prepare_bed(
+                &cfg.bed,
+                &cfg.contact,
+                &cfg.step,
+                speed,
+                &default_bed_cache(),
+                &mut |_| {},
+            )?;
+            if let Some(steps) = prepared.settled_steps {
+                tracing::info!(steps, snapshot = %prepared.snapshot.display(), "settled the bed");
+            }
+            let world = DemHopWorld::new(cfg, prepared.world)?;
+            tracing::info!(
+                spheres = world.grains.particles.len(),
+                surface_z_m = world.surface_z_m,
+                "foot placed on the DEM bed"
+            );
+            run_world(bus, cfg, peers, world)
+        }
+    }
+}
+
+/// Runs `world` in lockstep until the run ends, then lingers until stopped.
+fn run_world<T: Transport, W: HopWorld>(
+    bus: &T,
+    cfg: &RunConfig,
+    peers: Peers,
+    mut world: W,
+) -> anyhow::Result<Outcome> {
     let states = bus.publisher::<RobotState>(Topic::State)?;
     let commands = bus.subscriber::<MotorCommand>(Topic::Command)?;
-    let mut world = RftWorld::new(cfg)?;
     let mut counters = Counters::default();
     if !wait_for_peers(bus, cfg, peers)? {
         counters.run_status = run_status::FAILED;
@@ -54,7 +91,7 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
         } else {
             failure::CONTROLLER_SILENT
         };
-        states.publish(&world.state_message(0, &counters))?;
+        states.publish(&counters.stamp(world.robot_state(), 0))?;
         return finish(bus, 0, counters);
     }
     let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
@@ -66,10 +103,10 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
         // (checked every few ticks: the check is a system call).
         if seq % TERMINATION_CHECK_TICKS == 0 && seq > 0 && bus.termination_requested() {
             counters.fallback_active = true;
-            world.applied_force_n = fallback_force(cfg.timing.fallback, &world);
-            return end_failed(bus, &states, &world, seq, counters, failure::TERMINATED);
+            let last = with_fallback(world.robot_state(), cfg.timing.fallback);
+            return end_failed(bus, &states, last, seq, counters, failure::TERMINATED);
         }
-        let state = world.state_message(seq, &counters);
+        let state = counters.stamp(world.robot_state(), seq);
         states.publish(&state)?;
         let timeout = if seq == 0 {
             cfg.timing.startup_timeout_s
@@ -98,13 +135,13 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
                 consecutive_missed += 1;
                 counters.missed += 1;
                 counters.fallback_active = true;
-                fallback_force(cfg.timing.fallback, &world)
+                fallback_force(cfg.timing.fallback, world.applied_force_n())
             }
             None => {
                 // Asked to stop: the motor goes to the fallback and the run is failed.
                 counters.fallback_active = true;
-                world.applied_force_n = fallback_force(cfg.timing.fallback, &world);
-                return end_failed(bus, &states, &world, seq + 1, counters, failure::TERMINATED);
+                let last = with_fallback(world.robot_state(), cfg.timing.fallback);
+                return end_failed(bus, &states, last, seq + 1, counters, failure::TERMINATED);
             }
         };
         counters.rejects = gate.counts();
@@ -113,34 +150,38 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
             return end_failed(
                 bus,
                 &states,
-                &world,
+                world.robot_state(),
                 seq + 1,
                 counters,
                 failure::CONTROLLER_SILENT,
             );
         }
-        let before = world.clone();
         if let Err(e) = world.tick(force) {
             // The tick did not complete: report the world as it was at its start.
-            world = before;
             tracing::error!(seq, error = %e, "physics step failed");
-            let code = match e {
-                StepError::StrokeLimit { .. } => failure::STROKE_LIMIT,
-                _ => failure::PHYSICS,
-            };
-            return end_failed(bus, &states, &world, seq + 1, counters, code);
+            let code = e.failure_code();
+            return end_failed(bus, &states, state, seq + 1, counters, code);
         }
         seq += 1;
-        if world.time_ns > max_time_ns {
-            return end_failed(bus, &states, &world, seq, counters, failure::TIME_LIMIT);
+        let now = world.robot_state();
+        if now.sim_time_ns > max_time_ns {
+            return end_failed(bus, &states, now, seq, counters, failure::TIME_LIMIT);
         }
     }
 }
 
-fn fallback_force(fallback: Fallback, world: &RftWorld) -> f64 {
+fn fallback_force(fallback: Fallback, applied_n: f64) -> f64 {
     match fallback {
         Fallback::ZeroForce => 0.0,
-        Fallback::Hold => world.applied_force_n,
+        Fallback::Hold => applied_n,
+    }
+}
+
+/// `state` with the fallback as its applied force (the motor's last word).
+fn with_fallback(state: RobotState, fallback: Fallback) -> RobotState {
+    RobotState {
+        applied_force_n: fallback_force(fallback, state.applied_force_n),
+        ..state
     }
 }
 
@@ -183,10 +224,11 @@ fn wait_for_peers<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyho
     Ok(false)
 }
 
+/// Publishes `last` as the failed run's final state (tick `seq`) and lingers.
 fn end_failed<T: Transport>(
     bus: &T,
     states: &impl Publish<RobotState>,
-    world: &RftWorld,
+    last: RobotState,
     seq: u64,
     mut counters: Counters,
     code: u8,
@@ -194,7 +236,7 @@ fn end_failed<T: Transport>(
     counters.run_status = run_status::FAILED;
     counters.failure = code;
     tracing::warn!(seq, reason = failure::name(code), "run failed");
-    states.publish(&world.state_message(seq, &counters))?;
+    states.publish(&counters.stamp(last, seq))?;
     finish(bus, seq, counters)
 }
 

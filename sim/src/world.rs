@@ -1,6 +1,7 @@
 //! The RFT world: the hybrid hopper of `granhop_model` with touchdown bookkeeping,
 //! stepped per control tick with the configured number of physics steps.
 
+use crate::hop_world::{HopWorld, TickReport, WorldError};
 use granhop_bus::RobotState;
 use granhop_config::{ConfigError, RunConfig};
 use granhop_model::{GroundPhase, GroundSpring, HopperParams, HopperState, StepError};
@@ -30,13 +31,6 @@ pub struct RftWorld {
     pub applied_force_n: f64,
     /// Mean ground force over the last tick, N.
     pub ground_force_n: f64,
-}
-
-/// What one tick did.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TickReport {
-    /// Whether a touchdown happened during the tick.
-    pub touchdown: bool,
 }
 
 impl RftWorld {
@@ -86,11 +80,16 @@ impl RftWorld {
         self.ground_force_n = impulse / (self.tick_ns as f64 * 1e-9);
         Ok(TickReport { touchdown })
     }
+}
 
-    /// The state message for tick `seq`, with the sim's counters and status.
-    pub fn state_message(&self, seq: u64, counters: &Counters) -> RobotState {
+impl HopWorld for RftWorld {
+    fn tick(&mut self, force_n: f64) -> Result<TickReport, WorldError> {
+        Ok(RftWorld::tick(self, force_n)?)
+    }
+
+    fn robot_state(&self) -> RobotState {
         RobotState {
-            seq,
+            seq: 0,
             sim_time_ns: self.time_ns,
             body_height_m: self.state.body_height_m,
             foot_height_m: self.state.foot_height_m,
@@ -100,31 +99,18 @@ impl RftWorld {
             applied_force_n: self.applied_force_n,
             touchdown_time_ns: self.touchdown_time_ns,
             touchdown_count: self.touchdown_count,
-            missed_commands: counters.missed,
-            rejected_commands: counters.rejected,
+            missed_commands: 0,
+            rejected_commands: 0,
             ground_phase: self.phase as u8,
-            fallback_active: u8::from(counters.fallback_active),
-            run_status: counters.run_status,
-            failure: counters.failure,
+            fallback_active: 0,
+            run_status: 0,
+            failure: 0,
         }
     }
-}
 
-/// The sim's bookkeeping that goes into each state message.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Counters {
-    /// Ticks that missed their deadline.
-    pub missed: u32,
-    /// Commands refused.
-    pub rejected: u32,
-    /// Commands refused, by reason.
-    pub rejects: granhop_bus::RejectCounts,
-    /// Whether the last tick applied the fallback.
-    pub fallback_active: bool,
-    /// Run status code.
-    pub run_status: u8,
-    /// Failure code.
-    pub failure: u8,
+    fn applied_force_n(&self) -> f64 {
+        self.applied_force_n
+    }
 }
 
 #[cfg(test)]

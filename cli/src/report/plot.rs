@@ -34,13 +34,14 @@ fn register_font() -> Result<(), String> {
 }
 
 /// What is drawn.
-struct PlotData {
-    title: String,
-    actual: Vec<Point>,
+pub(crate) struct PlotData {
+    pub title: String,
+    /// The recorded CoM of one or more runs, each with its legend label.
+    pub actual: Vec<(String, Vec<Point>)>,
     /// One trajectory per hop (not joined across hops).
-    desired: Vec<Vec<Point>>,
-    hop_ends: Vec<f64>,
-    time: Range<f64>,
+    pub desired: Vec<Vec<Point>>,
+    pub hop_ends: Vec<f64>,
+    pub time: Range<f64>,
 }
 
 /// Draws the CoM plot of a run to `png` (1200×800) and to an SVG next to it
@@ -53,34 +54,62 @@ pub fn plot_com(
     params: &HopperParams,
     png: &Path,
 ) -> Result<(), ReportError> {
-    let plan = last_solved_plan(record)?;
-    let t_stop = last_time_s(record);
-    let actual: Vec<Point> = record
-        .states
+    let title = format!(
+        "CoM, V0 = {:.2} m/s, controller {}",
+        analysis.plan.v0_mps, analysis.controller
+    );
+    let data = com_plot_data(title, &[("actual".to_owned(), record)], analysis, params)?;
+    write_png_and_svg(&data, png, PLOT_SIZE)
+}
+
+/// The CoM plot of several runs of one plan (e.g. FF and FF+FB) against the
+/// desired trajectory of the first run's hops; `analysis` marks the hop ends.
+pub(crate) fn com_plot_data(
+    title: String,
+    runs: &[(String, &RunRecord)],
+    analysis: &RunAnalysis,
+    params: &HopperParams,
+) -> Result<PlotData, ReportError> {
+    let Some((_, first)) = runs.first() else {
+        return Err(ReportError::NoSolvedPlan {
+            file: "(no run)".to_owned(),
+            plans: 0,
+        });
+    };
+    let plan = last_solved_plan(first)?;
+    let t_stop = runs.iter().map(|(_, r)| last_time_s(r)).fold(0.0, f64::max);
+    let actual: Vec<(String, Vec<Point>)> = runs
         .iter()
-        .map(|s| {
-            let (h, v) = com(s, params);
-            Point { t: time_s(s), h, v }
+        .map(|(label, record)| {
+            let points = record
+                .states
+                .iter()
+                .map(|s| {
+                    let (h, v) = com(s, params);
+                    Point { t: time_s(s), h, v }
+                })
+                .collect();
+            (label.clone(), points)
         })
         .collect();
-    let desired: Vec<Vec<Point>> = hop_starts(&record.commands)
+    let desired: Vec<Vec<Point>> = hop_starts(&first.commands)
         .into_iter()
         .map(|(_, t_k)| desired_hop(plan, params.gravity_mps2, t_k, t_stop))
         .filter(|d| !d.is_empty())
         .collect();
-    let start = actual.first().map_or(0.0, |p| p.t.min(0.0));
+    let start = actual
+        .iter()
+        .filter_map(|(_, points)| points.first())
+        .map(|p| p.t)
+        .fold(0.0, f64::min);
     let end = if t_stop > start { t_stop } else { start + 1.0 };
-    let data = PlotData {
-        title: format!(
-            "CoM, V0 = {:.2} m/s, controller {}",
-            analysis.plan.v0_mps, analysis.controller
-        ),
+    Ok(PlotData {
+        title,
         actual,
         desired,
         hop_ends: analysis.hops.iter().map(|h| h.end_s).collect(),
         time: start..end,
-    };
-    write_png_and_svg(&data, png, PLOT_SIZE)
+    })
 }
 
 /// A picture that can be drawn on any plotters backend.
@@ -158,6 +187,7 @@ fn value_range(data: &PlotData, panel: Panel) -> Range<f64> {
     let values = data
         .actual
         .iter()
+        .flat_map(|(_, points)| points)
         .chain(data.desired.iter().flatten())
         .map(|p| panel.value(p))
         .filter(|v| v.is_finite());
@@ -223,14 +253,17 @@ fn draw_panel<DB: DrawingBackend>(
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let y = value_range(data, panel);
     let mut chart = time_chart(area, data.time.clone(), y.clone(), panel.label())?;
-    let actual_style = BLUE.stroke_width(2);
-    chart
-        .draw_series(LineSeries::new(
-            data.actual.iter().map(|p| (p.t, panel.value(p))),
-            actual_style,
-        ))?
-        .label("actual")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], actual_style));
+    for (k, (label, points)) in data.actual.iter().enumerate() {
+        let style = Palette99::pick(k).stroke_width(2);
+        let style = if k == 0 { BLUE.stroke_width(2) } else { style };
+        chart
+            .draw_series(LineSeries::new(
+                points.iter().map(|p| (p.t, panel.value(p))),
+                style,
+            ))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+    }
     let hop_end_style = BLACK.mix(0.6).filled();
     for (i, &t) in data.hop_ends.iter().enumerate() {
         let line = DottedLineSeries::new(vec![(t, y.start), (t, y.end)], 0, 6, move |c| {

@@ -37,6 +37,18 @@ pub enum SceneSetupError {
     },
 }
 
+/// The bed cache when none is named: `$GRANHOP_BED_CACHE`, else
+/// `$HOME/.cache/granhop/beds`, else `.granhop/beds`.
+pub fn default_bed_cache() -> PathBuf {
+    if let Some(dir) = std::env::var_os("GRANHOP_BED_CACHE") {
+        return dir.into();
+    }
+    match std::env::var_os("HOME") {
+        Some(home) => Path::new(&home).join(".cache/granhop/beds"),
+        None => PathBuf::from(".granhop/beds"),
+    }
+}
+
 /// The bed a config section describes.
 pub fn bed_spec(section: &BedSection) -> BedSpec {
     BedSpec {

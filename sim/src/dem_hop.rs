@@ -1,0 +1,228 @@
+//! The monopod on a DEM bed: the foot is a box in the grains that moves along
+//! z only (no rotation) under the grains' force, gravity and the motor; the
+//! body is a point mass above it, moved by gravity and the motor alone (it
+//! never touches the grains). Each control tick is a whole number of DEM
+//! steps under the tick's motor force (zero-order hold), so a tick is a pure
+//! function of the world and the force, bitwise the same for any thread count.
+//!
+//! Heights are measured from the undisturbed surface under the foot: the top
+//! of the highest resting sphere there when the run starts (where the foot
+//! meets its first grain). A touchdown is counted when the foot, having been
+//! airborne (above that surface, or rising faster than [`AIRBORNE_SPEED_MPS`]
+//! in its hole), comes down to it or turns down in its hole, as on the RFT
+//! ground; the disturbed bed is never re-settled between hops.
+
+use crate::dem::intrusion::bed_top_in;
+use crate::dem::{DemWorld, Intruder, Motion, SceneError};
+use crate::hop_world::{HopWorld, TickReport, WorldError};
+use granhop_bus::RobotState;
+use granhop_config::RunConfig;
+use granhop_model::{GroundPhase, HopperParams};
+use nalgebra::Vector3;
+
+/// A foot rising faster than this, m/s, is airborne even below the surface
+/// (grain noise on a resting foot stays far below it).
+pub const AIRBORNE_SPEED_MPS: f64 = 0.05;
+/// A foot in the bed moving down faster than this, m/s, is reported yielding;
+/// slower, static.
+pub const YIELDING_SPEED_MPS: f64 = 1e-3;
+/// The run stops as "bed too shallow" when the foot's bottom comes within this
+/// many sphere diameters of the floor (as `granhop intrude` does for a plate).
+pub const FLOOR_CLEARANCE_DIAMETERS: f64 = 3.0;
+
+/// The monopod on a DEM bed.
+#[derive(Clone, Debug)]
+pub struct DemHopWorld {
+    /// The grains; intruder 0 is the foot.
+    pub grains: DemWorld,
+    /// Robot parameters.
+    pub params: HopperParams,
+    /// Height of the undisturbed surface under the foot, m above the floor.
+    pub surface_z_m: f64,
+    /// Body height above the surface, m.
+    pub body_height_m: f64,
+    /// Body velocity, m/s.
+    pub body_velocity_mps: f64,
+    /// Sim time, ns.
+    pub time_ns: u64,
+    /// Tick period, ns.
+    pub tick_ns: u64,
+    /// DEM steps per tick.
+    pub substeps: u32,
+    /// Touchdowns so far (the run starts at touchdown 1, t = 0).
+    pub touchdown_count: u32,
+    /// Sim time of the latest touchdown, ns.
+    pub touchdown_time_ns: u64,
+    /// Whether the foot has left the ground since the last touchdown.
+    pub airborne: bool,
+    /// Force applied during the last tick, N.
+    pub applied_force_n: f64,
+    /// Mean vertical grain force on the foot over the last tick, N (up > 0).
+    pub ground_force_n: f64,
+    floor_clearance_m: f64,
+}
+
+impl DemHopWorld {
+    /// The robot at its first touchdown on the settled bed `bed`: the foot's
+    /// bottom on the highest resting sphere under it, the body the leg length
+    /// above, both moving at `hop.impact_velocity_mps`.
+    pub fn new(cfg: &RunConfig, bed: DemWorld) -> Result<Self, SceneError> {
+        let p = cfg.robot;
+        let [bx, by, _] = cfg.bed.box_size_m;
+        let [cx, cy] = cfg.ground.foot_center_xy_m.unwrap_or([bx / 2.0, by / 2.0]);
+        let size = Vector3::new(p.foot_width_m, p.foot_length_m, p.foot_thickness_m);
+        let reach = cfg.bed.sphere_radius_m;
+        let region = (
+            [cx - size.x / 2.0 - reach, cx + size.x / 2.0 + reach],
+            [cy - size.y / 2.0 - reach, cy + size.y / 2.0 + reach],
+        );
+        let surface_z_m = bed_top_in(&bed, region);
+        let v0 = cfg.hop.impact_velocity_mps;
+        let foot = Intruder::axis_aligned(
+            Vector3::new(cx, cy, surface_z_m + size.z / 2.0),
+            size,
+            Motion::DynamicZ {
+                mass_kg: p.foot_mass_kg,
+                velocity_z: v0,
+                external_z_n: 0.0,
+            },
+        );
+        let grains = bed.with_intruders(vec![foot]);
+        grains.check_intruders()?;
+        Ok(Self {
+            grains,
+            params: p,
+            surface_z_m,
+            body_height_m: p.leg_length_m,
+            body_velocity_mps: v0,
+            time_ns: 0,
+            tick_ns: cfg.timing.control_period_ns(),
+            substeps: (cfg.timing.control_period_s() / cfg.step.dt_s).round() as u32,
+            touchdown_count: 1,
+            touchdown_time_ns: 0,
+            airborne: false,
+            applied_force_n: 0.0,
+            ground_force_n: 0.0,
+            floor_clearance_m: FLOOR_CLEARANCE_DIAMETERS * 2.0 * cfg.bed.sphere_radius_m,
+        })
+    }
+
+    /// The foot.
+    pub fn foot(&self) -> &Intruder {
+        &self.grains.intruders[0]
+    }
+
+    /// Foot bottom's height above the surface, m.
+    pub fn foot_height_m(&self) -> f64 {
+        self.foot().lowest_z() - self.surface_z_m
+    }
+
+    /// Foot velocity, m/s.
+    pub fn foot_velocity_mps(&self) -> f64 {
+        self.foot().velocity().z
+    }
+
+    /// The ground phase reported in the state (the grains decide the motion;
+    /// this only names it).
+    pub fn phase(&self) -> GroundPhase {
+        if self.airborne {
+            GroundPhase::Flight
+        } else if self.foot_velocity_mps() < -YIELDING_SPEED_MPS {
+            GroundPhase::Yielding
+        } else {
+            GroundPhase::Static
+        }
+    }
+
+    /// One DEM step under the motor force `force_n`; the touchdown's offset
+    /// into the step as a fraction of it, if one happened.
+    fn step(&mut self, force_n: f64) -> Result<Option<f64>, WorldError> {
+        let (q0, v0) = (self.foot_height_m(), self.foot_velocity_mps());
+        if let Motion::DynamicZ { external_z_n, .. } = &mut self.grains.intruders[0].motion {
+            *external_z_n = -force_n;
+        }
+        self.grains.try_step()?;
+        let dt = self.grains.dt;
+        let body_accel = force_n / self.params.body_mass_kg - self.params.gravity_mps2;
+        self.body_height_m += self.body_velocity_mps * dt + 0.5 * body_accel * dt * dt;
+        self.body_velocity_mps += body_accel * dt;
+        let (q, v) = (self.foot_height_m(), self.foot_velocity_mps());
+        let spacing_m = self.body_height_m - q;
+        if spacing_m <= self.params.stroke_min_m || spacing_m >= self.params.stroke_max_m {
+            return Err(WorldError::StrokeLimit { spacing_m });
+        }
+        let floor_gap_m = self.foot().lowest_z();
+        if floor_gap_m < self.floor_clearance_m {
+            return Err(WorldError::BedTooShallow {
+                depth_m: q,
+                floor_gap_m,
+            });
+        }
+        if self.airborne && q <= 0.0 && v <= 0.0 {
+            self.airborne = false;
+            // Down through the surface, or turning down in the hole.
+            let fraction = if q0 > 0.0 {
+                q0 / (q0 - q)
+            } else if v0 > 0.0 {
+                v0 / (v0 - v)
+            } else {
+                0.0
+            };
+            return Ok(Some(fraction.clamp(0.0, 1.0)));
+        }
+        if q > 0.0 || v > AIRBORNE_SPEED_MPS {
+            self.airborne = true;
+        }
+        Ok(None)
+    }
+}
+
+impl HopWorld for DemHopWorld {
+    fn tick(&mut self, force_n: f64) -> Result<TickReport, WorldError> {
+        if !force_n.is_finite() {
+            return Err(WorldError::NonFiniteForce(force_n));
+        }
+        let dt = self.grains.dt;
+        let mut impulse = 0.0;
+        let mut touchdown = false;
+        for k in 0..self.substeps {
+            let landed = self.step(force_n)?;
+            impulse += self.foot().force.z * dt;
+            if let Some(fraction) = landed {
+                touchdown = true;
+                self.touchdown_count += 1;
+                let within_tick = (f64::from(k) + fraction) * dt * 1e9;
+                self.touchdown_time_ns = self.time_ns + within_tick.round() as u64;
+            }
+        }
+        self.time_ns += self.tick_ns;
+        self.applied_force_n = force_n;
+        self.ground_force_n = impulse / (self.tick_ns as f64 * 1e-9);
+        Ok(TickReport { touchdown })
+    }
+
+    fn robot_state(&self) -> RobotState {
+        RobotState {
+            seq: 0,
+            sim_time_ns: self.time_ns,
+            body_height_m: self.body_height_m,
+            foot_height_m: self.foot_height_m(),
+            body_velocity_mps: self.body_velocity_mps,
+            foot_velocity_mps: self.foot_velocity_mps(),
+            ground_force_n: self.ground_force_n,
+            applied_force_n: self.applied_force_n,
+            touchdown_time_ns: self.touchdown_time_ns,
+            touchdown_count: self.touchdown_count,
+            missed_commands: 0,
+            rejected_commands: 0,
+            ground_phase: self.phase() as u8,
+            fallback_active: 0,
+            run_status: 0,
+            failure: 0,
+        }
+    }
+
+    fn applied_force_n(&self) -> f64 {
+        self.applied_force_n
+    }
+}

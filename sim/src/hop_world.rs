@@ -1,0 +1,103 @@
+//! What the sim process runs: a world of the monopod on some ground, advanced
+//! one control tick at a time under a motor force — the RFT spring
+//! ([`crate::RftWorld`]) or a DEM bed ([`crate::DemHopWorld`]) — and the
+//! bookkeeping the process stamps on each state it publishes.
+
+use granhop_bus::{failure, RobotState};
+use granhop_model::StepError;
+
+/// A world the sim process can run in lockstep. Each tick is a pure function
+/// of the world and the force: no clock, no I/O.
+pub trait HopWorld {
+    /// Advances one control tick under the motor force `force_n`. On an error
+    /// the world is left as the failing step made it; the process reports the
+    /// state from before the tick.
+    fn tick(&mut self, force_n: f64) -> Result<TickReport, WorldError>;
+    /// The robot's state now, without the process's counters (`seq` 0).
+    fn robot_state(&self) -> RobotState;
+    /// The force applied during the last tick, N.
+    fn applied_force_n(&self) -> f64;
+}
+
+/// What one tick did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickReport {
+    /// Whether a touchdown happened during the tick.
+    pub touchdown: bool,
+}
+
+/// Why a tick could not be completed.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// The hopper on the RFT spring (stroke end stop, non-finite, Zeno).
+    #[error(transparent)]
+    Hopper(#[from] StepError),
+    /// The DEM step went wrong (a non-finite or escaped sphere).
+    #[error(transparent)]
+    Grains(#[from] crate::dem::StepFault),
+    /// The leg reached an end stop of its stroke on the DEM bed.
+    #[error("leg stroke limit reached on the DEM bed: q_b - q_f = {spacing_m:.6} m")]
+    StrokeLimit {
+        /// Spacing `q_b − q_f` then, m.
+        spacing_m: f64,
+    },
+    /// The foot came within three sphere diameters of the floor.
+    #[error(
+        "bed too shallow: the foot's bottom is {floor_gap_m:.4} m above the floor at depth {depth_m:.4} m \
+         (a deeper bed, or a slower impact)"
+    )]
+    BedTooShallow {
+        /// The foot's height below the surface, m (< 0).
+        depth_m: f64,
+        /// Its lowest point's height above the floor, m.
+        floor_gap_m: f64,
+    },
+    /// The motor force is not finite.
+    #[error("non-finite motor force {0}")]
+    NonFiniteForce(f64),
+}
+
+impl WorldError {
+    /// The failure code a state message reports for this error.
+    pub fn failure_code(&self) -> u8 {
+        match self {
+            Self::Hopper(StepError::StrokeLimit { .. }) | Self::StrokeLimit { .. } => {
+                failure::STROKE_LIMIT
+            }
+            Self::BedTooShallow { .. } => failure::BED_TOO_SHALLOW,
+            Self::Hopper(_) | Self::Grains(_) | Self::NonFiniteForce(_) => failure::PHYSICS,
+        }
+    }
+}
+
+/// The sim's bookkeeping that goes into each state message.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Ticks that missed their deadline.
+    pub missed: u32,
+    /// Commands refused.
+    pub rejected: u32,
+    /// Commands refused, by reason.
+    pub rejects: granhop_bus::RejectCounts,
+    /// Whether the last tick applied the fallback.
+    pub fallback_active: bool,
+    /// Run status code.
+    pub run_status: u8,
+    /// Failure code.
+    pub failure: u8,
+}
+
+impl Counters {
+    /// `state` as the message of tick `seq`, with these counters and status.
+    pub fn stamp(&self, state: RobotState, seq: u64) -> RobotState {
+        RobotState {
+            seq,
+            missed_commands: self.missed,
+            rejected_commands: self.rejected,
+            fallback_active: u8::from(self.fallback_active),
+            run_status: self.run_status,
+            failure: self.failure,
+            ..state
+        }
+    }
+}
