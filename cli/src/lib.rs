@@ -10,6 +10,8 @@ pub mod args;
 pub mod bed_prep;
 pub mod bench;
 pub mod bench_peers;
+pub mod experiment_cmd;
+pub mod experiment_report;
 pub mod fit_rft_cmd;
 pub mod intrude_cmd;
 pub mod launch;

@@ -82,6 +82,19 @@ enum Cmd {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
+    /// Run the hop grid of thesis Chapter 4 (single hops over V0 × foot size ×
+    /// seed × controller, multi-hop runs over V0 × seed × controller) as
+    /// parallel `granhop run` processes; a rerun into the same --out skips the
+    /// finished trials.
+    Experiment {
+        /// Experiment configuration (TOML), e.g. configs/experiment_chapter4.toml.
+        config: PathBuf,
+        #[command(flatten)]
+        place: DemPlace,
+        /// Override an experiment value, e.g. `--set workers=2` or `--set seeds=[1]`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
     /// Fit the RFT Fourier series (thesis Eq. 3.1–3.2) to α tables of DEM sweeps.
     FitRft {
         /// α tables in the layout of data/foot_robot/data1.csv; repeats are averaged.
@@ -265,6 +278,26 @@ fn main() -> ExitCode {
                 overrides,
             };
             granhop::sweep_cmd::sweep(&request).map(|ok| {
+                if ok {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::FAILURE
+                }
+            })
+        }
+        Cmd::Experiment {
+            config,
+            place,
+            overrides,
+        } => {
+            let (out_dir, bed_cache) = place.resolve(&config, "experiment");
+            let request = granhop::experiment_cmd::ExperimentRequest {
+                out_dir,
+                bed_cache,
+                config,
+                overrides,
+            };
+            granhop::experiment_cmd::experiment(&request).map(|ok| {
                 if ok {
                     ExitCode::SUCCESS
                 } else {

@@ -28,7 +28,7 @@ pub struct ExperimentConfig {
     #[serde(default = "thesis_velocities")]
     pub impact_velocities_mps: Vec<f64>,
     /// Extra overrides for the trials at one impact velocity, e.g. a stronger
-    /// motor for −4 m/s.
+    /// motor for −4 m/s (unused for a velocity not in the grid).
     #[serde(default)]
     pub velocity_overrides: Vec<VelocityOverrides>,
     /// Square foot sides of the single-hop trials, m.
@@ -230,17 +230,6 @@ impl ConfigFile for ExperimentConfig {
             .find(|s| !(s.is_finite() && **s > 0.0 && **s <= 1.0))
         {
             return Err(invalid("foot_sides_m", s, "each side must be in (0, 1] m"));
-        }
-        if let Some(o) = self
-            .velocity_overrides
-            .iter()
-            .find(|o| !self.impact_velocities_mps.contains(&o.impact_velocity_mps))
-        {
-            return Err(invalid(
-                "velocity_overrides.impact_velocity_mps",
-                o.impact_velocity_mps,
-                "is not one of impact_velocities_mps",
-            ));
         }
         if !(1..=256).contains(&self.workers) {
             return Err(invalid("workers", self.workers, "must be in 1 … 256"));

@@ -5,14 +5,13 @@
 //! steps under the tick's motor force (zero-order hold), so a tick is a pure
 //! function of the world and the force, bitwise the same for any thread count.
 //!
-//! Heights are measured from the undisturbed surface under the foot: the top
-//! of the highest resting sphere there when the run starts (where the foot
-//! meets its first grain). A touchdown is counted when the foot, having been
+//! Heights are measured from the undisturbed surface under the foot: the
+//! height at which the foot's bottom, let down from above, meets its first
+//! grain when the run starts. A touchdown is counted when the foot, having been
 //! airborne (above that surface, or rising faster than [`AIRBORNE_SPEED_MPS`]
 //! in its hole), comes down to it or turns down in its hole, as on the RFT
 //! ground; the disturbed bed is never re-settled between hops.
 
-use crate::dem::intrusion::bed_top_in;
 use crate::dem::{DemWorld, Intruder, Motion, SceneError};
 use crate::hop_world::{HopWorld, TickReport, WorldError};
 use granhop_bus::RobotState;
@@ -71,12 +70,8 @@ impl DemHopWorld {
         let [bx, by, _] = cfg.bed.box_size_m;
         let [cx, cy] = cfg.ground.foot_center_xy_m.unwrap_or([bx / 2.0, by / 2.0]);
         let size = Vector3::new(p.foot_width_m, p.foot_length_m, p.foot_thickness_m);
-        let reach = cfg.bed.sphere_radius_m;
-        let region = (
-            [cx - size.x / 2.0 - reach, cx + size.x / 2.0 + reach],
-            [cy - size.y / 2.0 - reach, cy + size.y / 2.0 + reach],
-        );
-        let surface_z_m = bed_top_in(&bed, region);
+        // A nanometre up, so that rounding leaves the foot touching nothing.
+        let surface_z_m = first_contact_height(&bed, [cx, cy], [size.x, size.y]) + 1e-9;
         let v0 = cfg.hop.impact_velocity_mps;
         let foot = Intruder::axis_aligned(
             Vector3::new(cx, cy, surface_z_m + size.z / 2.0),
@@ -225,4 +220,21 @@ impl HopWorld for DemHopWorld {
     fn applied_force_n(&self) -> f64 {
         self.applied_force_n
     }
+}
+
+/// The lowest height of a foot's bottom face (centre `center`, `size` in x
+/// and y) at which it overlaps no sphere of `bed`: the foot let down from
+/// above meets its first grain there (0 on an empty bed).
+pub fn first_contact_height(bed: &DemWorld, center: [f64; 2], size: [f64; 2]) -> f64 {
+    let p = &bed.particles;
+    (0..p.len())
+        .filter_map(|i| {
+            let c = p.position[i];
+            let r = p.radius[i];
+            let dx = ((c.x - center[0]).abs() - size[0] / 2.0).max(0.0);
+            let dy = ((c.y - center[1]).abs() - size[1] / 2.0).max(0.0);
+            let d2 = dx * dx + dy * dy;
+            (d2 < r * r).then(|| c.z + (r * r - d2).sqrt())
+        })
+        .fold(0.0, f64::max)
 }

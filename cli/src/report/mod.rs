@@ -13,6 +13,7 @@
 mod analysis;
 mod com;
 mod error;
+mod error_bars;
 mod error_map;
 mod force_compare;
 mod plan_plot;
@@ -26,13 +27,16 @@ pub use analysis::{
     DEFAULT_CONTROLLER_MODE,
 };
 pub use error::ReportError;
+pub use error_bars::{
+    plot_error_bars, ErrorBarFigure, ErrorBarPanel, ErrorBarSeries, ERROR_BARS_SIZE,
+};
 pub use error_map::{
     plot_error_map, plot_fit_errors, ErrorMap, ErrorPanel, OrderErrors, ERROR_MAP_SIZE,
     FIT_ERRORS_SIZE,
 };
 pub use force_compare::{plot_force_compare, ForceCompare, ForcePair, FORCE_COMPARE_SIZE};
 pub use plan_plot::{plot_plan, PLAN_PLOT_SIZE};
-pub use plot::{plot_com, PLOT_SIZE};
+pub use plot::{plot_com, plot_com_runs, PLOT_SIZE};
 pub use stress_plot::{plot_stress, StressLine, StressPlot, STRESS_PLOT_SIZE};
 pub use table::format_hop_table;
 pub use write::{write_hops_csv, write_summary_json, HOPS_CSV_HEADER};

@@ -34,14 +34,14 @@ fn register_font() -> Result<(), String> {
 }
 
 /// What is drawn.
-pub(crate) struct PlotData {
-    pub title: String,
+struct PlotData {
+    title: String,
     /// The recorded CoM of one or more runs, each with its legend label.
-    pub actual: Vec<(String, Vec<Point>)>,
+    actual: Vec<(String, Vec<Point>)>,
     /// One trajectory per hop (not joined across hops).
-    pub desired: Vec<Vec<Point>>,
-    pub hop_ends: Vec<f64>,
-    pub time: Range<f64>,
+    desired: Vec<Vec<Point>>,
+    hop_ends: Vec<f64>,
+    time: Range<f64>,
 }
 
 /// Draws the CoM plot of a run to `png` (1200×800) and to an SVG next to it
@@ -62,9 +62,23 @@ pub fn plot_com(
     write_png_and_svg(&data, png, PLOT_SIZE)
 }
 
+/// Draws the CoM of several recorded runs of one plan (e.g. FF and FF+FB,
+/// thesis Fig. 4.6 and 4.9) against the first run's desired trajectory, to
+/// `png` and an SVG beside it.
+pub fn plot_com_runs(
+    title: String,
+    runs: &[(String, &RunRecord)],
+    analysis: &RunAnalysis,
+    params: &HopperParams,
+    png: &Path,
+) -> Result<(), ReportError> {
+    let data = com_plot_data(title, runs, analysis, params)?;
+    write_png_and_svg(&data, png, PLOT_SIZE)
+}
+
 /// The CoM plot of several runs of one plan (e.g. FF and FF+FB) against the
 /// desired trajectory of the first run's hops; `analysis` marks the hop ends.
-pub(crate) fn com_plot_data(
+fn com_plot_data(
     title: String,
     runs: &[(String, &RunRecord)],
     analysis: &RunAnalysis,

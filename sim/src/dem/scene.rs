@@ -186,8 +186,11 @@ pub fn prepare_bed(
             threshold_j,
         })
     })?;
-    // Written beside, then renamed: a crash never leaves a half-written bed.
-    let partial = snapshot.with_extension("snap.partial");
+    // Written beside, then renamed: a crash never leaves a half-written bed,
+    // and processes settling the same bed at once never share a partial file.
+    static PARTIALS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = PARTIALS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let partial = snapshot.with_extension(format!("snap.partial-{}-{n}", std::process::id()));
     world.save_snapshot(&partial, key)?;
     std::fs::rename(&partial, &snapshot).map_err(|source| SnapshotError::Io {
         path: snapshot.clone(),
