@@ -79,6 +79,21 @@ fn lockstep_dem_runs_are_byte_identical_for_any_thread_count() {
     .expect("json");
     assert_eq!(summary["status"], "finished", "{summary}");
     assert_eq!(summary["hops"].as_array().map(Vec::len), Some(1));
+
+    // The first stance against the RFT spring under the same motor forces.
+    let compared = granhop(&["stance-compare", dir.join("a").to_str().expect("utf-8")]);
+    assert!(compared.status.success(), "{}", text(&compared));
+    let cmp: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("a/stance_compare.json")).expect("json"),
+    )
+    .expect("json");
+    // k_g = 0.25 N/cm³ × 4 cm² × 100 = 100 N/m.
+    let planned = cmp["planner_stiffness_n_per_m"].as_f64().expect("k_g");
+    assert!((planned - 100.0).abs() < 1e-9, "{cmp}");
+    let dem = cmp["dem_yielding_stiffness_n_per_m"].as_f64().expect("fit");
+    assert!(dem > 0.0 && dem.is_finite(), "{cmp}");
+    assert_eq!(cmp["stance_ticks"], 300, "{cmp}");
+    assert!(dir.join("a/stance_compare.png").exists());
 }
 
 #[test]

@@ -84,32 +84,58 @@ impl Iceoryx {
         BusError,
     > {
         let q = qos(topic);
-        self.node
-            .service_builder(&self.name(topic)?)
-            .publish_subscribe::<M>()
-            .enable_safe_overflow(false)
-            .history_size(q.history)
-            .subscriber_max_buffer_size(q.buffer)
-            .subscriber_max_borrowed_samples(4)
-            .max_publishers(MAX_PUBLISHERS)
-            .max_subscribers(MAX_SUBSCRIBERS)
-            .max_nodes(MAX_NODES)
-            .open_or_create()
-            .map_err(|e| open_error("publish-subscribe service", &topic.to_string(), e))
+        let name = self.name(topic)?;
+        retry_open(|| {
+            self.node
+                .service_builder(&name)
+                .publish_subscribe::<M>()
+                .enable_safe_overflow(false)
+                .history_size(q.history)
+                .subscriber_max_buffer_size(q.buffer)
+                .subscriber_max_borrowed_samples(4)
+                .max_publishers(MAX_PUBLISHERS)
+                .max_subscribers(MAX_SUBSCRIBERS)
+                .max_nodes(MAX_NODES)
+                .open_or_create()
+        })
+        .map_err(|e| open_error("publish-subscribe service", &topic.to_string(), e))
     }
 
     fn event(
         &self,
         topic: Topic,
     ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
-        self.node
-            .service_builder(&self.name(topic)?)
-            .event()
-            .max_notifiers(MAX_PUBLISHERS)
-            .max_listeners(MAX_SUBSCRIBERS)
-            .max_nodes(MAX_NODES)
-            .open_or_create()
-            .map_err(|e| open_error("event service", &topic.to_string(), e))
+        let name = self.name(topic)?;
+        retry_open(|| {
+            self.node
+                .service_builder(&name)
+                .event()
+                .max_notifiers(MAX_PUBLISHERS)
+                .max_listeners(MAX_SUBSCRIBERS)
+                .max_nodes(MAX_NODES)
+                .open_or_create()
+        })
+        .map_err(|e| open_error("event service", &topic.to_string(), e))
+    }
+}
+
+/// Tries to open a service this many times before giving up.
+const OPEN_ATTEMPTS: u32 = 20;
+
+/// `open` again, a few milliseconds apart, while it fails: iceoryx2's
+/// `open_or_create` can fail transiently while another process creates the
+/// same service or cleans up dead nodes (eclipse-iceoryx/iceoryx2#108, #1578),
+/// seen as `DoesNotExist` when many runs start at once.
+fn retry_open<T, E>(mut open: impl FnMut() -> Result<T, E>) -> Result<T, E> {
+    let mut attempt = 1;
+    loop {
+        match open() {
+            Err(_) if attempt < OPEN_ATTEMPTS => {
+                attempt += 1;
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+            result => return result,
+        }
     }
 }
 

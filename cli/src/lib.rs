@@ -20,5 +20,6 @@ pub mod processes;
 pub mod progress;
 pub mod report;
 pub mod rft_compare_cmd;
+pub mod stance_compare_cmd;
 pub mod sweep_cmd;
 pub mod trial_pool;

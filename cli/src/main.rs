@@ -122,6 +122,12 @@ enum Cmd {
         #[arg(long)]
         rft: PathBuf,
     },
+    /// Compare a DEM run's first stance with the RFT spring under the same motor
+    /// forces, and the planner's k_g with the stiffness the grains show.
+    StanceCompare {
+        /// The output folder of a `granhop run` on DEM ground (its run.mcap).
+        run: PathBuf,
+    },
     /// Benchmarks (figures for docs/PERFORMANCE.md).
     Bench {
         #[command(subcommand)]
@@ -326,6 +332,9 @@ fn main() -> ExitCode {
         }
         Cmd::RftCompare { run, rft } => {
             granhop::rft_compare_cmd::rft_compare(&run, &rft).map(|()| ExitCode::SUCCESS)
+        }
+        Cmd::StanceCompare { run } => {
+            granhop::stance_compare_cmd::stance_compare(&run).map(|()| ExitCode::SUCCESS)
         }
         Cmd::Process(_) => unreachable!("handled above"),
         Cmd::Bench { which } => match which {

@@ -18,6 +18,7 @@ mod error_map;
 mod force_compare;
 mod plan_plot;
 mod plot;
+mod stance_force;
 mod stress_plot;
 mod table;
 mod write;
@@ -37,6 +38,7 @@ pub use error_map::{
 pub use force_compare::{plot_force_compare, ForceCompare, ForcePair, FORCE_COMPARE_SIZE};
 pub use plan_plot::{plot_plan, PLAN_PLOT_SIZE};
 pub use plot::{plot_com, plot_com_runs, PLOT_SIZE};
+pub use stance_force::{plot_stance_force, StanceForce, StanceSample, STANCE_FORCE_SIZE};
 pub use stress_plot::{plot_stress, StressLine, StressPlot, STRESS_PLOT_SIZE};
 pub use table::format_hop_table;
 pub use write::{write_hops_csv, write_summary_json, HOPS_CSV_HEADER};
