@@ -2,6 +2,7 @@
 //! processes on one run id, watches them, stops them cleanly at the end, on a
 //! failure or on Ctrl-C, then analyses the recording.
 
+use crate::progress::Progress;
 use anyhow::{bail, Context};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
@@ -28,6 +29,9 @@ pub struct LaunchSpec {
     /// The settled-bed cache the sim loads a DEM bed from
     /// (`GRANHOP_BED_CACHE` of every process).
     pub bed_cache: PathBuf,
+    /// The sim time the run should take, s: the sim's progress lines drive a
+    /// bar against it (`None`: they are printed as they come).
+    pub expected_sim_time_s: Option<f64>,
 }
 
 /// How the processes ended.
@@ -82,14 +86,27 @@ fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
         .spawn()
         .with_context(|| format!("starting {name}"))?;
     let last_error = Arc::new(Mutex::new(String::new()));
+    let expected = spec.expected_sim_time_s;
     let reader = child.stderr.take().map(|stderr| {
         let last = Arc::clone(&last_error);
         std::thread::spawn(move || {
+            let mut bar = None;
             for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                let progress = line.strip_prefix(granhop_sim::process::PROGRESS_PREFIX);
+                if let (Some(t), Some(total)) =
+                    (progress.and_then(|t| t.parse::<f64>().ok()), expected)
+                {
+                    bar.get_or_insert_with(|| Progress::new("simulating"))
+                        .update(t / total, format!("sim time {t:.2} of about {total:.2} s"));
+                    continue;
+                }
                 eprintln!("[{name}] {line}");
                 if line.contains("error") || line.contains("ERROR") {
                     *last.lock().unwrap_or_else(PoisonError::into_inner) = line;
                 }
+            }
+            if let Some(bar) = bar {
+                bar.finish();
             }
         })
     });

@@ -374,10 +374,15 @@ fn run(
     overrides: Vec<String>,
 ) -> anyhow::Result<ExitCode> {
     let cfg = granhop_config::load(config, &overrides)?;
+    let mut expected_sim_time_s = None;
     if cfg.ground.world == granhop_config::GroundWorld::Dem {
         // Settled here, with a progress bar, so the sim only loads it.
         let speed = cfg.hop.impact_velocity_mps.abs();
         granhop::bed_prep::settled_bed(&cfg.bed, &cfg.contact, &cfg.step, speed, &bed_cache)?;
+        // The bar's length: the planned hops (the planner process answers the same).
+        expected_sim_time_s = granhop_planner::plan_for(&cfg, cfg.hop.impact_velocity_mps)
+            .ok()
+            .map(|p| f64::from(cfg.run.hops) * p.hop_duration_s());
     }
     let spec = LaunchSpec {
         config: config.to_owned(),
@@ -385,6 +390,7 @@ fn run(
         out_dir: out_dir.clone(),
         run_id: fresh_run_id(config),
         bed_cache,
+        expected_sim_time_s,
     };
     let flag = interrupt_flag()?;
     let started = std::time::Instant::now();

@@ -39,6 +39,11 @@ const TERMINATION_CHECK_TICKS: u64 = 16;
 const WAIT_SLICE: Duration = Duration::from_millis(20);
 /// How long the process stays after the run if nobody stops it.
 const LINGER: Duration = Duration::from_secs(3);
+/// Wall time between the progress lines a slow (DEM) run prints.
+const PROGRESS_INTERVAL: Duration = Duration::from_secs(1);
+/// The start of a progress line on stderr (`granhop run` turns them into a bar).
+pub const PROGRESS_PREFIX: &str = "progress sim_time_s=";
+
 /// How long it stays at least, even when asked to stop, so the recorder can read
 /// the last samples (a publisher that exits takes unread samples with it).
 const MIN_LINGER: Duration = Duration::from_millis(300);
@@ -98,7 +103,13 @@ fn run_world<T: Transport, W: HopWorld>(
     let max_time_ns = (cfg.run.max_sim_time_s * 1e9) as u64;
     let mut consecutive_missed = 0;
     let mut seq = 0;
+    let mut last_progress = Instant::now();
     loop {
+        if last_progress.elapsed() >= PROGRESS_INTERVAL {
+            last_progress = Instant::now();
+            let t = world.robot_state().sim_time_ns as f64 * 1e-9;
+            eprintln!("{PROGRESS_PREFIX}{t:.3}");
+        }
         // A stop request is seen even while the controller answers every tick
         // (checked every few ticks: the check is a system call).
         if seq % TERMINATION_CHECK_TICKS == 0 && seq > 0 && bus.termination_requested() {
