@@ -231,16 +231,7 @@ impl ConfigFile for ExperimentConfig {
         {
             return Err(invalid("foot_sides_m", s, "each side must be in (0, 1] m"));
         }
-        if !(1..=256).contains(&self.workers) {
-            return Err(invalid("workers", self.workers, "must be in 1 … 256"));
-        }
-        if !(1..=256).contains(&self.threads_per_trial) {
-            return Err(invalid(
-                "threads_per_trial",
-                self.threads_per_trial,
-                "must be in 1 … 256",
-            ));
-        }
+        crate::validate::trial_pool(self.workers, self.threads_per_trial)?;
         // Every trial's run config must load, now rather than in a child.
         for trial in self.trials() {
             let overrides = self.trial_overrides(&trial)?;

@@ -109,16 +109,7 @@ impl ConfigFile for SweepConfig {
         if self.seeds.is_empty() {
             return Err(invalid("seeds", "[]", "must list at least one bed seed"));
         }
-        if !(1..=256).contains(&self.workers) {
-            return Err(invalid("workers", self.workers, "must be in 1 … 256"));
-        }
-        if !(1..=256).contains(&self.threads_per_trial) {
-            return Err(invalid(
-                "threads_per_trial",
-                self.threads_per_trial,
-                "must be in 1 … 256",
-            ));
-        }
+        crate::validate::trial_pool(self.workers, self.threads_per_trial)?;
         // The scene must load too, now rather than in every trial.
         crate::load_intrude(&self.intrude_config, &self.scene_overrides).map(|_| ())
     }

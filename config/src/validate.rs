@@ -24,6 +24,21 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), ConfigErro
     }
 }
 
+/// `workers` and `threads_per_trial` of a grid of trial processes: 1 … 256 each.
+pub(crate) fn trial_pool(workers: usize, threads_per_trial: usize) -> Result<(), ConfigError> {
+    if !(1..=256).contains(&workers) {
+        return Err(invalid("workers", workers, "must be in 1 … 256"));
+    }
+    if !(1..=256).contains(&threads_per_trial) {
+        return Err(invalid(
+            "threads_per_trial",
+            threads_per_trial,
+            "must be in 1 … 256",
+        ));
+    }
+    Ok(())
+}
+
 /// Longest duration a time setting may have, in s (a day): longer ones are
 /// mistakes, and would overflow clocks.
 const MAX_DURATION_S: f64 = 86_400.0;

@@ -13,10 +13,10 @@
 //! ground; the disturbed bed is never re-settled between hops.
 
 use crate::dem::{DemWorld, Intruder, Motion, SceneError};
-use crate::hop_world::{HopWorld, TickReport, WorldError};
+use crate::hop_world::{HopWorld, RobotReport, TickReport, WorldError};
 use granhop_bus::RobotState;
 use granhop_config::RunConfig;
-use granhop_model::{GroundPhase, HopperParams};
+use granhop_model::{GroundPhase, HopperParams, HopperState};
 use nalgebra::Vector3;
 
 /// A foot rising faster than this, m/s, is airborne even below the surface
@@ -197,24 +197,21 @@ impl HopWorld for DemHopWorld {
     }
 
     fn robot_state(&self) -> RobotState {
-        RobotState {
-            seq: 0,
-            sim_time_ns: self.time_ns,
-            body_height_m: self.body_height_m,
-            foot_height_m: self.foot_height_m(),
-            body_velocity_mps: self.body_velocity_mps,
-            foot_velocity_mps: self.foot_velocity_mps(),
+        RobotReport {
+            time_ns: self.time_ns,
+            robot: HopperState {
+                body_height_m: self.body_height_m,
+                foot_height_m: self.foot_height_m(),
+                body_velocity_mps: self.body_velocity_mps,
+                foot_velocity_mps: self.foot_velocity_mps(),
+            },
             ground_force_n: self.ground_force_n,
             applied_force_n: self.applied_force_n,
             touchdown_time_ns: self.touchdown_time_ns,
             touchdown_count: self.touchdown_count,
-            missed_commands: 0,
-            rejected_commands: 0,
-            ground_phase: self.phase() as u8,
-            fallback_active: 0,
-            run_status: 0,
-            failure: 0,
+            phase: self.phase(),
         }
+        .message()
     }
 
     fn applied_force_n(&self) -> f64 {

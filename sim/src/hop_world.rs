@@ -4,7 +4,7 @@
 //! bookkeeping the process stamps on each state it publishes.
 
 use granhop_bus::{failure, RobotState};
-use granhop_model::StepError;
+use granhop_model::{GroundPhase, HopperState, StepError};
 
 /// A world the sim process can run in lockstep. Each tick is a pure function
 /// of the world and the force: no clock, no I/O.
@@ -17,6 +17,51 @@ pub trait HopWorld {
     fn robot_state(&self) -> RobotState;
     /// The force applied during the last tick, N.
     fn applied_force_n(&self) -> f64;
+}
+
+/// What a world knows of the robot now; [`RobotReport::message`] makes the
+/// state message of it (`seq` and the process's counters zero).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotReport {
+    /// Sim time, ns.
+    pub time_ns: u64,
+    /// Heights (from the surface) and velocities.
+    pub robot: HopperState,
+    /// Mean ground force on the foot over the last tick, N.
+    pub ground_force_n: f64,
+    /// Force applied during the last tick, N.
+    pub applied_force_n: f64,
+    /// Sim time of the latest touchdown, ns.
+    pub touchdown_time_ns: u64,
+    /// Touchdowns so far.
+    pub touchdown_count: u32,
+    /// Ground phase now.
+    pub phase: GroundPhase,
+}
+
+impl RobotReport {
+    /// The state message, before the process stamps it.
+    pub fn message(&self) -> RobotState {
+        let r = &self.robot;
+        RobotState {
+            seq: 0,
+            sim_time_ns: self.time_ns,
+            body_height_m: r.body_height_m,
+            foot_height_m: r.foot_height_m,
+            body_velocity_mps: r.body_velocity_mps,
+            foot_velocity_mps: r.foot_velocity_mps,
+            ground_force_n: self.ground_force_n,
+            applied_force_n: self.applied_force_n,
+            touchdown_time_ns: self.touchdown_time_ns,
+            touchdown_count: self.touchdown_count,
+            missed_commands: 0,
+            rejected_commands: 0,
+            ground_phase: self.phase as u8,
+            fallback_active: 0,
+            run_status: 0,
+            failure: 0,
+        }
+    }
 }
 
 /// What one tick did.

@@ -1,7 +1,7 @@
 //! The RFT world: the hybrid hopper of `granhop_model` with touchdown bookkeeping,
 //! stepped per control tick with the configured number of physics steps.
 
-use crate::hop_world::{HopWorld, TickReport, WorldError};
+use crate::hop_world::{HopWorld, RobotReport, TickReport, WorldError};
 use granhop_bus::RobotState;
 use granhop_config::{ConfigError, RunConfig};
 use granhop_model::{GroundPhase, GroundSpring, HopperParams, HopperState, StepError};
@@ -88,24 +88,16 @@ impl HopWorld for RftWorld {
     }
 
     fn robot_state(&self) -> RobotState {
-        RobotState {
-            seq: 0,
-            sim_time_ns: self.time_ns,
-            body_height_m: self.state.body_height_m,
-            foot_height_m: self.state.foot_height_m,
-            body_velocity_mps: self.state.body_velocity_mps,
-            foot_velocity_mps: self.state.foot_velocity_mps,
+        RobotReport {
+            time_ns: self.time_ns,
+            robot: self.state,
             ground_force_n: self.ground_force_n,
             applied_force_n: self.applied_force_n,
             touchdown_time_ns: self.touchdown_time_ns,
             touchdown_count: self.touchdown_count,
-            missed_commands: 0,
-            rejected_commands: 0,
-            ground_phase: self.phase as u8,
-            fallback_active: 0,
-            run_status: 0,
-            failure: 0,
+            phase: self.phase,
         }
+        .message()
     }
 
     fn applied_force_n(&self) -> f64 {
