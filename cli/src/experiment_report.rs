@@ -4,8 +4,9 @@
 //! single hops over all impact velocities and seeds, per foot size),
 //! `v0_errors.csv` and `error_vs_v0.png` (Fig. 4.7, the reference foot),
 //! `multi_hop_errors.csv` and `multi_hop_errors.png` (Fig. 4.10: terminal CoM
-//! errors after the multi-hop runs), CoM trajectories of FF against FF+FB
-//! (`com_hops<N>_v0_<V0>.png`, Fig. 4.6 and 4.9) and `experiment.json`.
+//! errors after the multi-hop runs), CoM trajectories of FF+FB and FF against
+//! the plan laid on FF+FB's hops (`com_hops<N>_v0_<V0>.png`, Fig. 4.6 and
+//! 4.9) and `experiment.json`.
 
 use crate::experiment_cmd::{controller_name, Trial};
 use crate::report::{
@@ -372,7 +373,7 @@ fn write_com_plots(
     let hop_counts = [1, cfg.multi_hops].into_iter().filter(|&h| h > 0);
     for hops in hop_counts {
         for &v0 in &cfg.impact_velocities_mps {
-            let runs: Vec<&Outcome<'_>> = outcomes
+            let mut runs: Vec<&Outcome<'_>> = outcomes
                 .iter()
                 .filter(|o| {
                     let s = &o.trial.spec;
@@ -383,6 +384,8 @@ fn write_com_plots(
                         && o.hops_done > 0
                 })
                 .collect();
+            // FF+FB first: the desired trajectory and hop ends drawn are its hops'.
+            runs.sort_by_key(|o| o.trial.spec.controller != ControllerMode::FeedforwardFeedback);
             let mut records = Vec::new();
             let mut first = None;
             for o in runs {
@@ -403,7 +406,7 @@ fn write_com_plots(
             let runs: Vec<(String, &granhop_recorder::RunRecord)> =
                 records.iter().map(|(l, r)| (l.clone(), r)).collect();
             plot_com_runs(
-                format!("CoM, {hops} hop(s), V0 = {v0} m/s, seed {seed}: FF against FF+FB"),
+                format!("CoM, {hops} hop(s), V0 = {v0} m/s, seed {seed}: FF+FB and FF (plan on FF+FB's hops)"),
                 &runs,
                 &analysis,
                 &robot,
