@@ -9,8 +9,8 @@ use crate::bed_prep::settled_bed;
 use crate::experiment_report::write_results;
 use crate::trial_pool::Pool;
 use granhop_config::{
-    load_experiment, BedSection, ContactSection, ControllerMode, ExperimentConfig, GroundWorld,
-    RunConfig, StepSection, TrialSpec,
+    load_experiment, BedSection, ContactSection, ExperimentConfig, GroundWorld, RunConfig,
+    StepSection, TrialSpec,
 };
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -47,19 +47,9 @@ impl Trial {
     }
 }
 
-/// A controller's short name in folder names and tables.
-pub fn controller_name(mode: ControllerMode) -> &'static str {
-    match mode {
-        ControllerMode::Feedforward => "ff",
-        ControllerMode::FeedforwardFeedback => "ff+fb",
-    }
-}
-
 fn trial_dir(out_dir: &Path, spec: &TrialSpec) -> PathBuf {
-    let controller = match spec.controller {
-        ControllerMode::Feedforward => "ff",
-        ControllerMode::FeedforwardFeedback => "fffb",
-    };
+    // `+` kept out of folder names.
+    let controller = spec.controller.name().replace('+', "");
     out_dir
         .join("trials")
         .join(format!("hops{}", spec.hops))

@@ -8,7 +8,7 @@
 //! the plan laid on FF+FB's hops (`com_hops<N>_v0_<V0>.png`, Fig. 4.6 and
 //! 4.9) and `experiment.json`.
 
-use crate::experiment_cmd::{controller_name, Trial};
+use crate::experiment_cmd::Trial;
 use crate::report::{
     analyse_file, plot_com_runs, plot_error_bars, ErrorBarFigure, ErrorBarPanel, ErrorBarSeries,
 };
@@ -162,7 +162,7 @@ fn write_trials_csv(path: &Path, outcomes: &[Outcome<'_>]) -> anyhow::Result<()>
                 s.impact_velocity_mps.to_string(),
                 s.foot_side_m.to_string(),
                 s.seed.to_string(),
-                controller_name(s.controller).to_owned(),
+                s.controller.name().to_owned(),
                 o.status.clone(),
                 o.failure.clone(),
                 o.hops_done.to_string(),
@@ -225,7 +225,7 @@ fn foot_errors(cfg: &ExperimentConfig, single: &[&Outcome<'_>]) -> Vec<Vec<Strin
             let max = etas.iter().copied().fold(f64::NAN, f64::max);
             rows.push(vec![
                 side.to_string(),
-                controller_name(mode).to_owned(),
+                mode.name().to_owned(),
                 of.len().to_string(),
                 etas.len().to_string(),
                 mean.to_string(),
@@ -263,7 +263,7 @@ fn v0_errors(
             let (mb, sb) = mean_sd(&b).unwrap_or((f64::NAN, f64::NAN));
             rows.push(vec![
                 v0.to_string(),
-                controller_name(mode).to_owned(),
+                mode.name().to_owned(),
                 of.len().to_string(),
                 ma.to_string(),
                 sa.to_string(),

@@ -92,12 +92,12 @@ fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
         std::thread::spawn(move || {
             let mut bar = None;
             for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-                let progress = line.strip_prefix(granhop_sim::process::PROGRESS_PREFIX);
-                if let (Some(t), Some(total)) =
-                    (progress.and_then(|t| t.parse::<f64>().ok()), expected)
-                {
-                    bar.get_or_insert_with(|| Progress::new("simulating"))
-                        .update(t / total, format!("sim time {t:.2} of about {total:.2} s"));
+                // Progress lines feed the bar (when the run's length is known), never the log.
+                if let Some(t) = line.strip_prefix(granhop_sim::process::PROGRESS_PREFIX) {
+                    if let (Ok(t), Some(total)) = (t.parse::<f64>(), expected) {
+                        bar.get_or_insert_with(|| Progress::new("simulating"))
+                            .update(t / total, format!("sim time {t:.2} of about {total:.2} s"));
+                    }
                     continue;
                 }
                 eprintln!("[{name}] {line}");

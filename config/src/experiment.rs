@@ -114,10 +114,7 @@ impl ExperimentConfig {
         let base: crate::RunConfig = crate::load::load_file(&self.run_config, &out)?;
         let scale = (trial.foot_side_m / self.reference_foot_side_m).powi(2);
         let (r, c) = (&base.robot, &base.controller);
-        let mode = match trial.controller {
-            ControllerMode::Feedforward => "ff",
-            ControllerMode::FeedforwardFeedback => "ff+fb",
-        };
+        let mode = trial.controller.name();
         out.extend([
             format!("run.hops={}", trial.hops),
             format!("hop.impact_velocity_mps={:?}", trial.impact_velocity_mps),

@@ -182,6 +182,16 @@ pub enum ControllerMode {
     FeedforwardFeedback,
 }
 
+impl ControllerMode {
+    /// The mode's name in configs and tables: `"ff"` or `"ff+fb"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Feedforward => "ff",
+            Self::FeedforwardFeedback => "ff+fb",
+        }
+    }
+}
+
 /// The controller's laws and gains.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -39,8 +39,9 @@ const TERMINATION_CHECK_TICKS: u64 = 16;
 const WAIT_SLICE: Duration = Duration::from_millis(20);
 /// How long the process stays after the run if nobody stops it.
 const LINGER: Duration = Duration::from_secs(3);
-/// Wall time between the progress lines a slow (DEM) run prints.
-const PROGRESS_INTERVAL: Duration = Duration::from_secs(1);
+/// Ticks between the progress lines the sim prints (by sim time, not the
+/// wall clock, so the loop reads no clock for them).
+const PROGRESS_TICKS: u64 = 100;
 /// The start of a progress line on stderr (`granhop run` turns them into a bar).
 pub const PROGRESS_PREFIX: &str = "progress sim_time_s=";
 
@@ -103,10 +104,8 @@ fn run_world<T: Transport, W: HopWorld>(
     let max_time_ns = (cfg.run.max_sim_time_s * 1e9) as u64;
     let mut consecutive_missed = 0;
     let mut seq = 0;
-    let mut last_progress = Instant::now();
     loop {
-        if last_progress.elapsed() >= PROGRESS_INTERVAL {
-            last_progress = Instant::now();
+        if seq % PROGRESS_TICKS == 0 && seq > 0 {
             let t = world.robot_state().sim_time_ns as f64 * 1e-9;
             eprintln!("{PROGRESS_PREFIX}{t:.3}");
         }
