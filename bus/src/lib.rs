@@ -1,7 +1,10 @@
 //! The bus every granhop process shares: plain-data messages, topic names, the
-//! shared QoS, the [`Transport`] trait family with its iceoryx2 and in-process
-//! implementations, and the lockstep command gate.
+//! shared QoS, the [`Transport`] trait family with its iceoryx2 (shared memory),
+//! Zenoh (network, with the [`wire`] byte form) and in-process implementations,
+//! and the lockstep command gate.
 
+pub mod any_bus;
+pub mod bridge;
 pub mod iceoryx;
 pub mod in_process;
 pub mod lockstep;
@@ -9,9 +12,13 @@ pub mod messages;
 mod schema;
 pub mod topic;
 pub mod transport;
+pub mod wire;
+pub mod zenoh_bus;
+pub mod zenoh_config;
 
 pub use lockstep::{CommandGate, GateOutcome, RejectCounts, RejectReason};
 pub use messages::*;
 pub use schema::{JsonField, Schema};
 pub use topic::Topic;
+pub use any_bus::AnyBus;
 pub use transport::{BusError, Publish, Subscribe, Transport};

@@ -4,6 +4,7 @@
 //! by reason and never applied.
 
 use crate::transport::{BusError, Subscribe};
+use crate::wire::WireRejects;
 use crate::MotorCommand;
 use std::time::Instant;
 
@@ -31,12 +32,15 @@ pub struct RejectCounts {
     pub stale: u32,
     /// See [`RejectReason::Future`].
     pub future: u32,
+    /// Bytes that were not a command at all (wrong version, type or length),
+    /// refused by the transport before the gate saw them.
+    pub wire: WireRejects,
 }
 
 impl RejectCounts {
     /// All refusals.
     pub fn total(&self) -> u32 {
-        self.non_finite + self.out_of_range + self.stale + self.future
+        self.non_finite + self.out_of_range + self.stale + self.future + self.wire.total()
     }
 
     fn count(&mut self, reason: RejectReason) {
@@ -117,7 +121,9 @@ impl CommandGate {
     ) -> Result<GateOutcome, BusError> {
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
-            let Some(command) = commands.receive_timeout(left)? else {
+            let received = commands.receive_timeout(left)?;
+            self.counts.wire = commands.wire_rejects();
+            let Some(command) = received else {
                 return Ok(GateOutcome::Missed);
             };
             match self.check(&command, seq, sim_time_ns) {

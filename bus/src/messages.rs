@@ -9,6 +9,7 @@
 #![allow(unsafe_code)]
 
 use crate::schema::{object_schema, JsonField, Schema};
+use crate::wire::{Wire, WireField};
 use iceoryx2::prelude::ZeroCopySend;
 use serde_json::{Map, Value};
 
@@ -24,6 +25,7 @@ macro_rules! bus_message {
     (
         $(#[doc = $doc:literal])*
         #[type_name($type_name:literal)]
+        #[wire_id($wire_id:literal)]
         pub struct $name:ident {
             $( $(#[doc = $field_doc:literal])* pub $field:ident : $ty:ty, )*
         }
@@ -57,12 +59,32 @@ macro_rules! bus_message {
                 })
             }
         }
+
+        impl Wire for $name {
+            const TYPE_ID: u16 = $wire_id;
+            const PAYLOAD_LEN: usize = 0 $( + <$ty as WireField>::LEN )*;
+
+            fn put_payload(&self, out: &mut Vec<u8>) {
+                $( WireField::put(&self.$field, out); )*
+            }
+
+            fn take_payload(bytes: &[u8]) -> Self {
+                let mut at = 0;
+                $(
+                    let $field = <$ty as WireField>::take(&bytes[at..]);
+                    at += <$ty as WireField>::LEN;
+                )*
+                debug_assert_eq!(at, Self::PAYLOAD_LEN);
+                Self { $( $field, )* }
+            }
+        }
     };
 }
 
 bus_message! {
     /// The robot's measured state after tick `seq`, published by the sim.
     #[type_name("granhop.RobotState")]
+    #[wire_id(1)]
     pub struct RobotState {
         /// Tick index, from 0.
         pub seq: u64,
@@ -102,6 +124,7 @@ bus_message! {
 bus_message! {
     /// The controller's motor command answering state `seq`.
     #[type_name("granhop.MotorCommand")]
+    #[wire_id(2)]
     pub struct MotorCommand {
         /// The `seq` of the state this command answers.
         pub seq: u64,
@@ -130,6 +153,7 @@ bus_message! {
 bus_message! {
     /// A request for a stance plan, controller → planner.
     #[type_name("granhop.PlanRequest")]
+    #[wire_id(3)]
     pub struct PlanRequest {
         /// Request number.
         pub seq: u64,
@@ -143,6 +167,7 @@ bus_message! {
 bus_message! {
     /// A stance plan and the lift-off that follows it (thesis §4.3.1).
     #[type_name("granhop.Plan")]
+    #[wire_id(4)]
     pub struct Plan {
         /// Plan number.
         pub seq: u64,

@@ -34,6 +34,11 @@ impl Topic {
         }
     }
 
+    /// The topic whose [`Topic::leaf`] is `leaf`.
+    pub fn from_leaf(leaf: &str) -> Option<Topic> {
+        Topic::ALL.into_iter().find(|t| t.leaf() == leaf)
+    }
+
     /// The full service name for a run.
     pub fn service_name(self, run_id: &str) -> String {
         format!("granhop/{run_id}/{}", self.leaf())

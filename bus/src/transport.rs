@@ -1,13 +1,14 @@
 //! The transport trait family: each process picks an implementation at its edge.
 
+use crate::wire::{Wire, WireRejects};
 use crate::{Schema, Topic};
 use iceoryx2::prelude::ZeroCopySend;
 use std::fmt::Debug;
 use std::time::Duration;
 
 /// A message type the bus can carry.
-pub trait BusMessage: Schema + Copy + Debug + ZeroCopySend + Send + 'static {}
-impl<T: Schema + Copy + Debug + ZeroCopySend + Send + 'static> BusMessage for T {}
+pub trait BusMessage: Schema + Wire + Copy + Debug + ZeroCopySend + Send + 'static {}
+impl<T: Schema + Wire + Copy + Debug + ZeroCopySend + Send + 'static> BusMessage for T {}
 
 /// A failure of the bus itself (not of a message's content).
 #[derive(Debug, thiserror::Error)]
@@ -22,6 +23,9 @@ pub enum BusError {
         /// The transport's error.
         detail: String,
     },
+    /// The transport's settings are unusable.
+    #[error("{0}")]
+    Config(String),
     /// Sending failed.
     #[error("cannot send on {topic}: {detail}")]
     Send {
@@ -59,6 +63,12 @@ pub trait Subscribe<M> {
     /// The next message, waiting at most `timeout` (blocking; an implementation
     /// may poll briefly first, as the iceoryx2 one does).
     fn receive_timeout(&self, timeout: Duration) -> Result<Option<M>, BusError>;
+    /// Received bytes refused before they became a message (wrong version, type
+    /// or length), by reason: always zero where messages cannot be malformed
+    /// (shared memory carries the typed struct itself).
+    fn wire_rejects(&self) -> WireRejects {
+        WireRejects::default()
+    }
 }
 
 /// A bus: makes publishers and subscribers for the topics of one run.

@@ -3,6 +3,8 @@
 
 use granhop_bus::iceoryx::Iceoryx;
 use granhop_bus::in_process::InProcess;
+use granhop_bus::zenoh_bus::Zenoh;
+use granhop_bus::zenoh_config::ZenohSettings;
 use granhop_bus::{PlanRequest, Publish, Subscribe, Topic, Transport};
 use std::time::Duration;
 
@@ -83,6 +85,14 @@ fn wakes_a_blocked_receiver_from_another_thread<T: Transport, P: Transport>(
         let publisher = peer
             .publisher::<PlanRequest>(Topic::Command)
             .expect("publisher");
+        // As the sim does before tick 0: wait until the subscriber is seen.
+        while peer
+            .subscriber_count::<PlanRequest>(Topic::Command)
+            .expect("count")
+            < 1
+        {
+            std::thread::sleep(Duration::from_millis(5));
+        }
         std::thread::sleep(Duration::from_millis(20));
         publisher.publish(&request(3)).expect("publish");
         // A publisher that goes away takes its undelivered samples with it (iceoryx2):
@@ -120,4 +130,53 @@ fn iceoryx2_conforms() {
     let id = run_id("ipc");
     let bus = Iceoryx::new(&id).expect("node");
     conforms(&bus, move || Iceoryx::new(&id).expect("peer node"));
+}
+
+/// A free TCP port on the loopback interface (bound, read, released).
+fn free_port() -> u16 {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    listener.local_addr().expect("address").port()
+}
+
+#[test]
+fn zenoh_conforms_between_two_peers_over_tcp() {
+    let id = run_id("zenoh");
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let listening = ZenohSettings {
+        listen: vec![endpoint.clone()],
+        ..ZenohSettings::default()
+    };
+    let bus = Zenoh::open(&id, listening.to_config().expect("config")).expect("session");
+    let connecting = ZenohSettings {
+        connect: vec![endpoint],
+        ..ZenohSettings::default()
+    };
+    conforms(&bus, move || {
+        Zenoh::open(&id, connecting.to_config().expect("config")).expect("peer session")
+    });
+}
+
+#[test]
+fn zenoh_refuses_bytes_that_are_not_the_topic_type() {
+    let id = run_id("zenoh-bytes");
+    let bus = Zenoh::open(&id, ZenohSettings::default().to_config().expect("config"))
+        .expect("session");
+    let requests = bus
+        .subscriber::<PlanRequest>(Topic::PlanRequest)
+        .expect("subscriber");
+    // A plan on the request topic: a well-formed message of the wrong type.
+    let plans = bus
+        .publisher::<granhop_bus::Plan>(Topic::PlanRequest)
+        .expect("publisher");
+    plans.publish(&granhop_bus::Plan::zeroed()).expect("publish");
+    let good = bus
+        .publisher::<PlanRequest>(Topic::PlanRequest)
+        .expect("publisher");
+    good.publish(&request(1)).expect("publish");
+    let got = requests
+        .receive_timeout(Duration::from_secs(5))
+        .expect("receive");
+    assert_eq!(got, Some(request(1)));
+    let rejects = requests.wire_rejects();
+    assert_eq!((rejects.wrong_type, rejects.total()), (1, 1));
 }

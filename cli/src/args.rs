@@ -1,5 +1,6 @@
 //! Arguments shared by every process binary, and their common start-up.
 
+use crate::transport_args::TransportArgs;
 use clap::Args;
 use granhop_config::{ConfigError, RunConfig};
 use std::path::PathBuf;
@@ -17,6 +18,9 @@ pub struct ProcessArgs {
     /// Override a config value, e.g. `--set hop.impact_velocity_mps=-1` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
+    /// The bus to use.
+    #[command(flatten)]
+    pub transport: TransportArgs,
 }
 
 /// Exit code for a refused configuration.
@@ -55,12 +59,12 @@ fn exit_with(process: &str, result: anyhow::Result<()>) -> ExitCode {
     }
 }
 
-/// The whole life of a process binary: logging, config (exit 2 if refused), an
-/// iceoryx2 node on the run id, then `body`; its error becomes exit code 1.
+/// The whole life of a process binary: logging, config (exit 2 if refused), the
+/// chosen bus on the run id, then `body`; its error becomes exit code 1.
 pub fn run_process(
     name: &str,
     args: &ProcessArgs,
-    body: impl FnOnce(&granhop_bus::iceoryx::Iceoryx, &RunConfig) -> anyhow::Result<()>,
+    body: impl FnOnce(&granhop_bus::AnyBus, &RunConfig) -> anyhow::Result<()>,
 ) -> ExitCode {
     init_logging(name);
     let cfg = match load_config(args) {
@@ -69,7 +73,8 @@ pub fn run_process(
     };
     exit_with(
         name,
-        granhop_bus::iceoryx::Iceoryx::new(&args.run_id)
+        args.transport
+            .open(&args.run_id)
             .map_err(Into::into)
             .and_then(|bus| body(&bus, &cfg)),
     )

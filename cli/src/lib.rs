@@ -8,6 +8,7 @@
 
 pub mod args;
 pub mod bed_prep;
+pub mod bridge_cmd;
 pub mod bench;
 pub mod bench_peers;
 pub mod experiment_cmd;
@@ -23,3 +24,4 @@ pub mod rft_compare_cmd;
 pub mod stance_compare_cmd;
 pub mod sweep_cmd;
 pub mod trial_pool;
+pub mod transport_args;

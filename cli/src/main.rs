@@ -128,6 +128,21 @@ enum Cmd {
         /// The output folder of a `granhop run` on DEM ground (its run.mcap).
         run: PathBuf,
     },
+    /// Forward topics between this machine's iceoryx2 bus and Zenoh, so
+    /// processes of a run can be on other machines (docs/REMOTE.md).
+    Bridge {
+        /// Run id whose topics are bridged.
+        #[arg(long)]
+        run_id: String,
+        /// Topics forwarded from iceoryx2 to Zenoh (comma-separated).
+        #[arg(long, default_value = "state")]
+        to_zenoh: String,
+        /// Topics forwarded from Zenoh to iceoryx2 (comma-separated).
+        #[arg(long, default_value = "command")]
+        from_zenoh: String,
+        #[command(flatten)]
+        zenoh: granhop::transport_args::ZenohArgs,
+    },
     /// Benchmarks (figures for docs/PERFORMANCE.md).
     Bench {
         #[command(subcommand)]
@@ -336,6 +351,19 @@ fn main() -> ExitCode {
         Cmd::StanceCompare { run } => {
             granhop::stance_compare_cmd::stance_compare(&run).map(|()| ExitCode::SUCCESS)
         }
+        Cmd::Bridge {
+            run_id,
+            to_zenoh,
+            from_zenoh,
+            zenoh,
+        } => (|| {
+            let spec = granhop::bridge_cmd::BridgeSpec {
+                run_id,
+                to_zenoh: granhop::bridge_cmd::parse_topics(&to_zenoh)?,
+                from_zenoh: granhop::bridge_cmd::parse_topics(&from_zenoh)?,
+            };
+            granhop::bridge_cmd::run(&spec, &zenoh).map(|()| ExitCode::SUCCESS)
+        })(),
         Cmd::Process(_) => unreachable!("handled above"),
         Cmd::Bench { which } => match which {
             BenchCmd::Planner { v0, runs } => {

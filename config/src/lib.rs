@@ -19,6 +19,6 @@ pub use experiment::{
 };
 pub use intrude::{IntrudeConfig, IntrusionSection, PlateSection};
 pub use intrude_validate::load_intrude;
-pub use load::{load, load_defaults, load_file, ConfigError, ConfigFile};
+pub use load::{load, load_defaults, load_file, load_text, ConfigError, ConfigFile};
 pub use sections::*;
 pub use sweep::{load_sweep, SweepConfig, THESIS_BETA_DEG, THESIS_GAMMA_DEG};

@@ -85,14 +85,25 @@ pub fn load_file<T: ConfigFile>(path: &Path, overrides: &[String]) -> Result<T, 
         path: path.to_owned(),
         source,
     })?;
+    let base = path.parent().unwrap_or_else(|| Path::new("."));
+    load_text(&text, path, base, overrides)
+}
+
+/// [`load_file`] for a configuration held in `text` (e.g. the resolved config a
+/// recording carries), named `origin` in errors, relative paths taken from `base`.
+pub fn load_text<T: ConfigFile>(
+    text: &str,
+    origin: &Path,
+    base: &Path,
+    overrides: &[String],
+) -> Result<T, ConfigError> {
     let table: toml::Table = text
         .parse()
         .map_err(|e: toml::de::Error| ConfigError::Parse {
-            path: path.to_owned(),
+            path: origin.to_owned(),
             message: e.to_string(),
         })?;
-    let base = path.parent().unwrap_or_else(|| Path::new("."));
-    from_table(table, path, base, overrides)
+    from_table(table, origin, base, overrides)
 }
 
 /// The default run configuration (the thesis's values) with `overrides`

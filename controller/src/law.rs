@@ -1,7 +1,7 @@
 //! The control law and its phase logic, a pure function of the messages seen.
 
 use crate::profile::{desired_com, ForceProfile};
-use granhop_bus::{control_phase, MotorCommand, Plan, RobotState};
+use granhop_bus::{control_phase, run_status, MotorCommand, Plan, RobotState};
 use granhop_config::{ControllerMode, ControllerSection};
 use granhop_model::{HopperParams, HopperState};
 
@@ -71,8 +71,12 @@ impl Controller {
         self.safe
     }
 
-    /// The command answering `state`.
+    /// The command answering `state`. A state of a run that is over (finished or
+    /// failed) latches safe mode first.
     pub fn on_state(&mut self, state: &RobotState) -> MotorCommand {
+        if state.run_status != run_status::RUNNING {
+            self.enter_safe_mode();
+        }
         let mut command = MotorCommand {
             seq: state.seq,
             sim_time_ns: state.sim_time_ns,

@@ -4,7 +4,7 @@
 use crate::law::Controller;
 use anyhow::{bail, Context};
 use granhop_bus::{
-    run_status, MotorCommand, Plan, PlanRequest, Publish, RobotState, Subscribe, Topic, Transport,
+    MotorCommand, Plan, PlanRequest, Publish, RobotState, Subscribe, Topic, Transport,
 };
 use granhop_config::RunConfig;
 use std::time::{Duration, Instant};
@@ -39,9 +39,6 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                 last_state = received;
                 started = true;
                 last_seq = state.seq;
-                if state.run_status != run_status::RUNNING {
-                    law.enter_safe_mode();
-                }
                 let command = law.on_state(&state);
                 commands.publish(&command)?;
                 if command.run_complete == 1 && !finished {

@@ -10,11 +10,19 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     let requests = bus.subscriber::<PlanRequest>(Topic::PlanRequest)?;
     let plans = bus.publisher::<Plan>(Topic::Plan)?;
     let mut seq = 0;
+    let mut answered: Option<PlanRequest> = None;
     while !bus.termination_requested() {
         let Some(request) = requests.receive_timeout(Duration::from_millis(50))? else {
             plans.refresh()?;
             continue;
         };
+        // A network transport hands its last request to late subscribers again
+        // (its form of history): the same request is answered once.
+        if answered == Some(request) {
+            tracing::debug!(seq = request.seq, "request already answered");
+            continue;
+        }
+        answered = Some(request);
         let v0 = request.impact_velocity_mps;
         if !(v0.is_finite() && v0 <= 0.0) {
             tracing::warn!(

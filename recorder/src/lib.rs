@@ -7,11 +7,16 @@
 //! - [`reader`]: [`read_run`], the recording back as bus messages, tolerating a
 //!   file whose recorder was killed.
 //! - [`process`]: [`process::run`], the recorder's loop over a [`granhop_bus::Transport`].
+//! - [`replay`]: a recording published on the bus again with its timing.
+//! - [`reexecute`]: recorded states fed to the controller law, its commands
+//!   compared bit for bit with the recorded ones.
 
 pub mod layout;
 pub mod mcap_writer;
 pub mod process;
 pub mod reader;
+pub mod reexecute;
+pub mod replay;
 
 pub use layout::TopicCounts;
 pub use mcap_writer::{RunInfo, RunWriter, WriteError};

@@ -259,6 +259,9 @@ fn finish<T: Transport>(bus: &T, ticks: u64, counters: Counters) -> anyhow::Resu
         rejected_out_of_range = r.out_of_range,
         rejected_stale = r.stale,
         rejected_future = r.future,
+        rejected_wrong_version = r.wire.wrong_version,
+        rejected_wrong_type = r.wire.wrong_type,
+        rejected_wrong_length = r.wire.wrong_length,
         "run over"
     );
     let start = Instant::now();

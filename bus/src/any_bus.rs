@@ -1,0 +1,105 @@
+//! One transport type for process shells that choose theirs at start-up
+//! (`--transport iceoryx|zenoh`): each call goes to the chosen one.
+
+use crate::iceoryx::{Iceoryx, IceoryxPublisher, IceoryxSubscriber};
+use crate::transport::{BusError, BusMessage, Publish, Subscribe, Transport};
+use crate::wire::WireRejects;
+use crate::zenoh_bus::{Zenoh, ZenohPublisher, ZenohSubscriber};
+use crate::Topic;
+use std::time::Duration;
+
+/// Either transport.
+pub enum AnyBus {
+    /// Shared memory, on this machine.
+    Iceoryx(Iceoryx),
+    /// Zenoh, across machines.
+    Zenoh(Zenoh),
+}
+
+/// A publisher of [`AnyBus`].
+pub enum AnyPublisher<M: BusMessage> {
+    /// See [`AnyBus::Iceoryx`].
+    Iceoryx(IceoryxPublisher<M>),
+    /// See [`AnyBus::Zenoh`].
+    Zenoh(ZenohPublisher<M>),
+}
+
+/// A subscriber of [`AnyBus`].
+pub enum AnySubscriber<M: BusMessage> {
+    /// See [`AnyBus::Iceoryx`].
+    Iceoryx(IceoryxSubscriber<M>),
+    /// See [`AnyBus::Zenoh`].
+    Zenoh(ZenohSubscriber<M>),
+}
+
+impl<M: BusMessage> Publish<M> for AnyPublisher<M> {
+    fn publish(&self, message: &M) -> Result<(), BusError> {
+        match self {
+            Self::Iceoryx(p) => p.publish(message),
+            Self::Zenoh(p) => p.publish(message),
+        }
+    }
+
+    fn refresh(&self) -> Result<(), BusError> {
+        match self {
+            Self::Iceoryx(p) => p.refresh(),
+            Self::Zenoh(p) => p.refresh(),
+        }
+    }
+}
+
+impl<M: BusMessage> Subscribe<M> for AnySubscriber<M> {
+    fn try_receive(&self) -> Result<Option<M>, BusError> {
+        match self {
+            Self::Iceoryx(s) => s.try_receive(),
+            Self::Zenoh(s) => s.try_receive(),
+        }
+    }
+
+    fn receive_timeout(&self, timeout: Duration) -> Result<Option<M>, BusError> {
+        match self {
+            Self::Iceoryx(s) => s.receive_timeout(timeout),
+            Self::Zenoh(s) => s.receive_timeout(timeout),
+        }
+    }
+
+    fn wire_rejects(&self) -> WireRejects {
+        match self {
+            Self::Iceoryx(s) => s.wire_rejects(),
+            Self::Zenoh(s) => s.wire_rejects(),
+        }
+    }
+}
+
+impl Transport for AnyBus {
+    type Publisher<M: BusMessage> = AnyPublisher<M>;
+    type Subscriber<M: BusMessage> = AnySubscriber<M>;
+
+    fn publisher<M: BusMessage>(&self, topic: Topic) -> Result<AnyPublisher<M>, BusError> {
+        Ok(match self {
+            Self::Iceoryx(b) => AnyPublisher::Iceoryx(b.publisher(topic)?),
+            Self::Zenoh(b) => AnyPublisher::Zenoh(b.publisher(topic)?),
+        })
+    }
+
+    fn subscriber<M: BusMessage>(&self, topic: Topic) -> Result<AnySubscriber<M>, BusError> {
+        Ok(match self {
+            Self::Iceoryx(b) => AnySubscriber::Iceoryx(b.subscriber(topic)?),
+            Self::Zenoh(b) => AnySubscriber::Zenoh(b.subscriber(topic)?),
+        })
+    }
+
+    fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
+        match self {
+            Self::Iceoryx(b) => b.subscriber_count::<M>(topic),
+            Self::Zenoh(b) => b.subscriber_count::<M>(topic),
+        }
+    }
+
+    fn termination_requested(&self) -> bool {
+        match self {
+            Self::Iceoryx(b) => b.termination_requested(),
+            Self::Zenoh(b) => b.termination_requested(),
+        }
+    }
+}

@@ -1,0 +1,245 @@
+//! The byte form of a message on a network transport: an 8-byte header (wire
+//! version, type id, payload length; little-endian) and then every field in
+//! declaration order, little-endian, without padding. Everything received is
+//! untrusted: [`decode`] checks the header against the expected type before
+//! reading a field.
+
+use crate::messages::WIRE_VERSION;
+
+/// Bytes before the payload: version (u16), type id (u16), payload length (u32).
+pub const HEADER_LEN: usize = 8;
+
+/// A field type with a fixed-size little-endian form.
+pub trait WireField: Sized {
+    /// Bytes of the encoded field.
+    const LEN: usize;
+    /// Appends the field's bytes.
+    fn put(&self, out: &mut Vec<u8>);
+    /// Reads the field from the first [`Self::LEN`] bytes of `bytes`, which the
+    /// caller has checked are there.
+    fn take(bytes: &[u8]) -> Self;
+}
+
+macro_rules! wire_number {
+    ($($t:ty),*) => {$(
+        impl WireField for $t {
+            const LEN: usize = std::mem::size_of::<$t>();
+            fn put(&self, out: &mut Vec<u8>) {
+                out.extend_from_slice(&self.to_le_bytes());
+            }
+            fn take(bytes: &[u8]) -> Self {
+                let mut raw = [0u8; std::mem::size_of::<$t>()];
+                raw.copy_from_slice(&bytes[..Self::LEN]);
+                <$t>::from_le_bytes(raw)
+            }
+        }
+    )*};
+}
+wire_number!(u8, u32, u64, f64);
+
+impl<T: WireField + Copy + Default, const N: usize> WireField for [T; N] {
+    const LEN: usize = T::LEN * N;
+    fn put(&self, out: &mut Vec<u8>) {
+        for item in self {
+            item.put(out);
+        }
+    }
+    fn take(bytes: &[u8]) -> Self {
+        let mut out = [T::default(); N];
+        for (i, slot) in out.iter_mut().enumerate() {
+            *slot = T::take(&bytes[i * T::LEN..]);
+        }
+        out
+    }
+}
+
+/// A message with a byte form (generated with the message's field list).
+pub trait Wire: Sized {
+    /// The message's type id in the header.
+    const TYPE_ID: u16;
+    /// Bytes of the payload (every field, no padding).
+    const PAYLOAD_LEN: usize;
+    /// Appends the payload's bytes.
+    fn put_payload(&self, out: &mut Vec<u8>);
+    /// Reads a payload of exactly [`Self::PAYLOAD_LEN`] bytes.
+    fn take_payload(bytes: &[u8]) -> Self;
+}
+
+/// Why received bytes were not a message of the expected type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum WireError {
+    /// Fewer bytes than a header.
+    #[error("{0} bytes, shorter than the {HEADER_LEN}-byte header")]
+    Truncated(usize),
+    /// A wire version this build does not speak.
+    #[error("wire version {found}, expected {WIRE_VERSION}")]
+    WrongVersion {
+        /// The version in the header.
+        found: u16,
+    },
+    /// Another message type than the topic carries.
+    #[error("type id {found}, expected {expected}")]
+    WrongType {
+        /// The type id in the header.
+        found: u16,
+        /// The topic's type id.
+        expected: u16,
+    },
+    /// A payload length that differs from the header's or from the type's.
+    #[error("payload of {actual} bytes (header says {declared}, the type has {expected})")]
+    WrongLength {
+        /// The length in the header.
+        declared: u32,
+        /// Bytes after the header.
+        actual: usize,
+        /// The type's payload length.
+        expected: usize,
+    },
+}
+
+/// The header and payload of `message`.
+pub fn encode<M: Wire>(message: &M) -> Vec<u8> {
+    let mut out = Vec::with_capacity(HEADER_LEN + M::PAYLOAD_LEN);
+    out.extend_from_slice(&WIRE_VERSION.to_le_bytes());
+    out.extend_from_slice(&M::TYPE_ID.to_le_bytes());
+    out.extend_from_slice(&(M::PAYLOAD_LEN as u32).to_le_bytes());
+    message.put_payload(&mut out);
+    out
+}
+
+/// The message in `bytes`, after checking version, type and both lengths.
+pub fn decode<M: Wire>(bytes: &[u8]) -> Result<M, WireError> {
+    if bytes.len() < HEADER_LEN {
+        return Err(WireError::Truncated(bytes.len()));
+    }
+    let version = u16::from_le_bytes([bytes[0], bytes[1]]);
+    if version != WIRE_VERSION {
+        return Err(WireError::WrongVersion { found: version });
+    }
+    let type_id = u16::from_le_bytes([bytes[2], bytes[3]]);
+    if type_id != M::TYPE_ID {
+        return Err(WireError::WrongType {
+            found: type_id,
+            expected: M::TYPE_ID,
+        });
+    }
+    let declared = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
+    let payload = &bytes[HEADER_LEN..];
+    if declared as usize != M::PAYLOAD_LEN || payload.len() != M::PAYLOAD_LEN {
+        return Err(WireError::WrongLength {
+            declared,
+            actual: payload.len(),
+            expected: M::PAYLOAD_LEN,
+        });
+    }
+    Ok(M::take_payload(payload))
+}
+
+/// Received bytes refused by [`decode`], by reason.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WireRejects {
+    /// [`WireError::WrongVersion`].
+    pub wrong_version: u32,
+    /// [`WireError::WrongType`].
+    pub wrong_type: u32,
+    /// [`WireError::Truncated`] and [`WireError::WrongLength`].
+    pub wrong_length: u32,
+}
+
+impl WireRejects {
+    /// Counts one refusal.
+    pub fn count(&mut self, error: WireError) {
+        let slot = match error {
+            WireError::WrongVersion { .. } => &mut self.wrong_version,
+            WireError::WrongType { .. } => &mut self.wrong_type,
+            WireError::Truncated(_) | WireError::WrongLength { .. } => &mut self.wrong_length,
+        };
+        *slot = slot.saturating_add(1);
+    }
+
+    /// All refusals.
+    pub fn total(&self) -> u32 {
+        self.wrong_version + self.wrong_type + self.wrong_length
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{MotorCommand, Plan, RobotState};
+
+    fn command() -> MotorCommand {
+        MotorCommand {
+            seq: 7,
+            sim_time_ns: 7_000_000,
+            force_n: -12.5,
+            feedforward_n: f64::NAN,
+            feedback_n: 1e-300,
+            hop_index: 2,
+            late_ticks: 1,
+            control_phase: 3,
+            run_complete: 0,
+        }
+    }
+
+    #[test]
+    fn round_trip_keeps_every_bit() {
+        let c = command();
+        let back: MotorCommand = decode(&encode(&c)).expect("decodes");
+        assert_eq!(back.feedforward_n.to_bits(), c.feedforward_n.to_bits());
+        assert_eq!(
+            MotorCommand {
+                feedforward_n: 0.0,
+                ..back
+            },
+            MotorCommand {
+                feedforward_n: 0.0,
+                ..c
+            }
+        );
+        let mut plan = Plan::zeroed();
+        plan.motor_force_n[1023] = 4.25;
+        plan.sample_count = 1024;
+        let bytes = encode(&plan);
+        assert_eq!(bytes.len(), HEADER_LEN + Plan::PAYLOAD_LEN);
+        assert_eq!(decode::<Plan>(&bytes).expect("decodes"), plan);
+    }
+
+    #[test]
+    fn the_layout_is_fixed_little_endian_without_padding() {
+        // MotorCommand: 5 × 8 + 2 × 4 + 2 × 1 bytes (the struct itself is padded to 56).
+        assert_eq!(MotorCommand::PAYLOAD_LEN, 50);
+        let bytes = encode(&command());
+        assert_eq!(&bytes[..8], &[1, 0, 2, 0, 50, 0, 0, 0]);
+        assert_eq!(&bytes[8..16], &7u64.to_le_bytes());
+        assert_eq!(&bytes[24..32], &(-12.5f64).to_le_bytes());
+    }
+
+    #[test]
+    fn bad_headers_are_refused_by_reason() {
+        let good = encode(&command());
+        let mut rejects = WireRejects::default();
+        let mut wrong_version = good.clone();
+        wrong_version[0] = 9;
+        let cases: [Vec<u8>; 5] = [
+            wrong_version,
+            encode(&Plan::zeroed()),
+            good[..good.len() - 1].to_vec(),
+            good[..3].to_vec(),
+            [good.clone(), vec![0]].concat(),
+        ];
+        for bytes in &cases {
+            let error = decode::<MotorCommand>(bytes).expect_err("refused");
+            rejects.count(error);
+        }
+        assert_eq!(
+            rejects,
+            WireRejects {
+                wrong_version: 1,
+                wrong_type: 1,
+                wrong_length: 3
+            }
+        );
+        assert!(decode::<RobotState>(&good).is_err());
+    }
+}

@@ -1,0 +1,283 @@
+//! The Zenoh transport, for peers on other machines: each message travels as
+//! its byte form ([`crate::wire`]) on the key `granhop/<run-id>/<topic>`, and is
+//! decoded and checked on receipt; bytes that are not a message of the topic's
+//! type are counted by reason and dropped. Everything is sent reliably (Zenoh's
+//! default) with blocking congestion control: lossless, as on shared memory. Each
+//! subscriber declares a liveliness token, which is how publishers count
+//! subscribers and hand the last message of a history topic to late joiners.
+
+use crate::iceoryx::qos;
+use crate::transport::{BusError, BusMessage, Publish, Subscribe, Transport};
+use crate::wire::{self, WireRejects};
+use crate::Topic;
+use std::marker::PhantomData;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, TryRecvError};
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
+use std::time::Duration;
+use zenoh::qos::CongestionControl;
+use zenoh::{Config, Session, Wait};
+
+/// How long a subscriber count waits for the liveliness replies.
+const COUNT_TIMEOUT: Duration = Duration::from_secs(1);
+
+/// A Zenoh session for one process of one run.
+#[derive(Clone)]
+pub struct Zenoh {
+    session: Session,
+    run_id: String,
+    tokens: Arc<AtomicU64>,
+}
+
+impl Zenoh {
+    /// Opens a session with `config` for the run `run_id`. SIGINT/SIGTERM are
+    /// caught and reported by [`Transport::termination_requested`].
+    pub fn open(run_id: &str, config: Config) -> Result<Self, BusError> {
+        check_key_chunk(run_id)?;
+        let session = zenoh::open(config)
+            .wait()
+            .map_err(|e| open_error("zenoh session", run_id, e))?;
+        termination_flag();
+        Ok(Self {
+            session,
+            run_id: run_id.to_owned(),
+            tokens: Arc::new(AtomicU64::new(0)),
+        })
+    }
+
+    /// The session's Zenoh id (names it in logs and access-control rules).
+    pub fn zid(&self) -> String {
+        self.session.zid().to_string()
+    }
+
+    fn key(&self, topic: Topic) -> String {
+        topic.service_name(&self.run_id)
+    }
+
+    fn liveliness_key(&self, topic: Topic) -> String {
+        format!("granhop-subscribers/{}/{}", self.run_id, topic.leaf())
+    }
+
+    fn count_subscribers(&self, topic: Topic) -> Result<usize, BusError> {
+        let key = format!("{}/**", self.liveliness_key(topic));
+        let replies = self
+            .session
+            .liveliness()
+            .get(&key)
+            .timeout(COUNT_TIMEOUT)
+            .wait()
+            .map_err(|e| open_error("liveliness query", &topic.to_string(), e))?;
+        let mut count = 0;
+        while let Ok(reply) = replies.recv() {
+            count += usize::from(reply.result().is_ok());
+        }
+        Ok(count)
+    }
+}
+
+/// A run id must be one plain key-expression chunk: no `/`, wildcards or `$`.
+fn check_key_chunk(run_id: &str) -> Result<(), BusError> {
+    let bad = run_id.is_empty()
+        || run_id
+            .chars()
+            .any(|c| matches!(c, '/' | '*' | '$' | '?' | '#') || c.is_whitespace());
+    if bad {
+        return Err(BusError::Open {
+            what: "zenoh key",
+            topic: run_id.to_owned(),
+            detail: "a run id must be non-empty without '/', '*', '$', '?', '#' or spaces".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The process's stop flag, set by SIGINT/SIGTERM (installed once).
+fn termination_flag() -> &'static AtomicBool {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let f = flag.clone();
+        // Another handler may own the signals already (then it reports them).
+        if let Err(e) = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst)) {
+            tracing::debug!(error = %e, "no signal handler of our own");
+        }
+        flag
+    })
+}
+
+fn open_error(what: &'static str, topic: &str, e: impl std::fmt::Display) -> BusError {
+    BusError::Open {
+        what,
+        topic: topic.to_owned(),
+        detail: e.to_string(),
+    }
+}
+
+/// A Zenoh publisher. On a topic with history it keeps its last message and
+/// sends it again when new subscribers have appeared ([`Publish::refresh`]).
+pub struct ZenohPublisher<M: BusMessage> {
+    topic: Topic,
+    bus: Zenoh,
+    publisher: zenoh::pubsub::Publisher<'static>,
+    last: Mutex<Option<Vec<u8>>>,
+    subscribers_at_last_send: AtomicUsize,
+    _message: PhantomData<M>,
+}
+
+impl<M: BusMessage> ZenohPublisher<M> {
+    fn put(&self, bytes: Vec<u8>) -> Result<(), BusError> {
+        self.publisher
+            .put(bytes)
+            .wait()
+            .map_err(|e| BusError::Send {
+                topic: self.topic.to_string(),
+                detail: e.to_string(),
+            })
+    }
+
+    fn keeps_history(&self) -> bool {
+        qos(self.topic).history > 0
+    }
+}
+
+impl<M: BusMessage> Publish<M> for ZenohPublisher<M> {
+    fn publish(&self, message: &M) -> Result<(), BusError> {
+        let bytes = wire::encode(message);
+        if self.keeps_history() {
+            let seen = self.bus.count_subscribers(self.topic)?;
+            self.subscribers_at_last_send.store(seen, Ordering::SeqCst);
+            *self.last.lock().unwrap_or_else(PoisonError::into_inner) = Some(bytes.clone());
+        }
+        self.put(bytes)
+    }
+
+    fn refresh(&self) -> Result<(), BusError> {
+        if !self.keeps_history() {
+            return Ok(());
+        }
+        let last = self
+            .last
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .clone();
+        let Some(bytes) = last else {
+            return Ok(());
+        };
+        let seen = self.bus.count_subscribers(self.topic)?;
+        if seen > self.subscribers_at_last_send.swap(seen, Ordering::SeqCst) {
+            self.put(bytes)?;
+        }
+        Ok(())
+    }
+}
+
+/// A Zenoh subscriber: samples are decoded on arrival into an unbounded queue
+/// (nothing is dropped), refusals counted by reason.
+pub struct ZenohSubscriber<M: BusMessage> {
+    topic: Topic,
+    queue: Receiver<M>,
+    rejects: Arc<Mutex<WireRejects>>,
+    _subscriber: zenoh::pubsub::Subscriber<()>,
+    _token: zenoh::liveliness::LivelinessToken,
+}
+
+impl<M: BusMessage> Subscribe<M> for ZenohSubscriber<M> {
+    fn try_receive(&self) -> Result<Option<M>, BusError> {
+        match self.queue.try_recv() {
+            Ok(m) => Ok(Some(m)),
+            Err(TryRecvError::Empty) => Ok(None),
+            Err(TryRecvError::Disconnected) => Err(self.closed()),
+        }
+    }
+
+    fn receive_timeout(&self, timeout: Duration) -> Result<Option<M>, BusError> {
+        match self.queue.recv_timeout(timeout) {
+            Ok(m) => Ok(Some(m)),
+            Err(RecvTimeoutError::Timeout) => Ok(None),
+            Err(RecvTimeoutError::Disconnected) => Err(self.closed()),
+        }
+    }
+
+    fn wire_rejects(&self) -> WireRejects {
+        *self.rejects.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
+impl<M: BusMessage> ZenohSubscriber<M> {
+    fn closed(&self) -> BusError {
+        BusError::Receive {
+            topic: self.topic.to_string(),
+            detail: "the zenoh session closed".into(),
+        }
+    }
+}
+
+impl Transport for Zenoh {
+    type Publisher<M: BusMessage> = ZenohPublisher<M>;
+    type Subscriber<M: BusMessage> = ZenohSubscriber<M>;
+
+    fn publisher<M: BusMessage>(&self, topic: Topic) -> Result<ZenohPublisher<M>, BusError> {
+        let publisher = self
+            .session
+            .declare_publisher(self.key(topic))
+            .congestion_control(CongestionControl::Block)
+            .wait()
+            .map_err(|e| open_error("zenoh publisher", &topic.to_string(), e))?;
+        Ok(ZenohPublisher {
+            topic,
+            bus: self.clone(),
+            publisher,
+            last: Mutex::new(None),
+            subscribers_at_last_send: AtomicUsize::new(0),
+            _message: PhantomData,
+        })
+    }
+
+    fn subscriber<M: BusMessage>(&self, topic: Topic) -> Result<ZenohSubscriber<M>, BusError> {
+        let (sender, queue) = channel();
+        let rejects = Arc::new(Mutex::new(WireRejects::default()));
+        let counted = rejects.clone();
+        let key = self.key(topic);
+        let subscriber = self
+            .session
+            .declare_subscriber(&key)
+            .callback(move |sample| {
+                match wire::decode::<M>(&sample.payload().to_bytes()) {
+                    // A receiver that is gone has nobody left to tell.
+                    Ok(message) => drop(sender.send(message)),
+                    Err(e) => {
+                        tracing::debug!(key = %sample.key_expr(), error = %e, "refused bytes");
+                        counted
+                            .lock()
+                            .unwrap_or_else(PoisonError::into_inner)
+                            .count(e);
+                    }
+                }
+            })
+            .wait()
+            .map_err(|e| open_error("zenoh subscriber", &topic.to_string(), e))?;
+        let n = self.tokens.fetch_add(1, Ordering::SeqCst);
+        let token_key = format!("{}/{}-{n}", self.liveliness_key(topic), self.zid());
+        let token = self
+            .session
+            .liveliness()
+            .declare_token(token_key)
+            .wait()
+            .map_err(|e| open_error("zenoh liveliness token", &topic.to_string(), e))?;
+        Ok(ZenohSubscriber {
+            topic,
+            queue,
+            rejects,
+            _subscriber: subscriber,
+            _token: token,
+        })
+    }
+
+    fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
+        self.count_subscribers(topic)
+    }
+
+    fn termination_requested(&self) -> bool {
+        termination_flag().load(Ordering::SeqCst)
+    }
+}

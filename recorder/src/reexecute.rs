@@ -1,0 +1,133 @@
+//! Deterministic re-execution: the recorded states are fed to the controller
+//! law (the recorded one, or a modified one) and its commands compared with the
+//! recorded commands bit for bit. The tool to check a changed controller
+//! against a recorded hop: equality, or the first tick where they part.
+
+use crate::reader::RunRecord;
+use granhop_bus::wire::encode;
+use granhop_bus::{MotorCommand, Plan};
+use granhop_config::RunConfig;
+use granhop_controller::Controller;
+use std::collections::{HashMap, VecDeque};
+
+/// The first command that differs from the recording.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    /// The tick (`seq` of the state answered).
+    pub tick: u64,
+    /// Sim time of that state, s.
+    pub sim_time_s: f64,
+    /// The first field that differs.
+    pub field: String,
+    /// Its recorded value.
+    pub recorded: String,
+    /// Its re-executed value.
+    pub reexecuted: String,
+}
+
+/// What a re-execution found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reexecution {
+    /// States fed to the controller.
+    pub states: usize,
+    /// Recorded commands compared (states the recording has no answer to are
+    /// fed but not compared).
+    pub compared: usize,
+    /// `None`: every compared command is bitwise equal.
+    pub divergence: Option<Divergence>,
+}
+
+/// Why a recording cannot be re-executed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReexecuteError {
+    /// No solved plan in the recording.
+    #[error("the recording has no solved plan for the controller to use")]
+    NoPlan,
+    /// No states.
+    #[error("the recording has no robot states")]
+    NoStates,
+}
+
+/// Feeds `record`'s states to a controller made from `cfg` with the
+/// recording's plan, and compares its commands with the recorded ones.
+pub fn reexecute(record: &RunRecord, cfg: &RunConfig) -> Result<Reexecution, ReexecuteError> {
+    let plan: &Plan = record
+        .plans
+        .iter()
+        .find(|p| p.status == Plan::SOLVED)
+        .ok_or(ReexecuteError::NoPlan)?;
+    if record.states.is_empty() {
+        return Err(ReexecuteError::NoStates);
+    }
+    let mut law = Controller::new(
+        cfg.controller.clone(),
+        cfg.robot,
+        cfg.timing.control_period_s(),
+        cfg.run.hops,
+    );
+    law.set_plan(plan);
+    // The recorded answers to each state, in the order they were recorded.
+    let mut answers: HashMap<(u64, u64), VecDeque<&MotorCommand>> = HashMap::new();
+    for c in &record.commands {
+        answers.entry((c.seq, c.sim_time_ns)).or_default().push_back(c);
+    }
+    let mut compared = 0;
+    for state in &record.states {
+        let command = law.on_state(state);
+        let Some(recorded) = answers
+            .get_mut(&(state.seq, state.sim_time_ns))
+            .and_then(VecDeque::pop_front)
+        else {
+            continue;
+        };
+        compared += 1;
+        if encode(recorded) != encode(&command) {
+            return Ok(Reexecution {
+                states: record.states.len(),
+                compared,
+                divergence: Some(first_difference(recorded, &command)),
+            });
+        }
+    }
+    Ok(Reexecution {
+        states: record.states.len(),
+        compared,
+        divergence: None,
+    })
+}
+
+/// A command's fields in declaration order, as (name, bits, shown value).
+fn fields(c: &MotorCommand) -> [(&'static str, u64, String); 9] {
+    let float = |v: f64| (v.to_bits(), format!("{v:e}"));
+    let int = |v: u64| (v, v.to_string());
+    let all = [
+        ("seq", int(c.seq)),
+        ("sim_time_ns", int(c.sim_time_ns)),
+        ("force_n", float(c.force_n)),
+        ("feedforward_n", float(c.feedforward_n)),
+        ("feedback_n", float(c.feedback_n)),
+        ("hop_index", int(c.hop_index.into())),
+        ("late_ticks", int(c.late_ticks.into())),
+        ("control_phase", int(c.control_phase.into())),
+        ("run_complete", int(c.run_complete.into())),
+    ];
+    all.map(|(name, (bits, shown))| (name, bits, shown))
+}
+
+/// The first field (in declaration order) whose bits differ.
+fn first_difference(recorded: &MotorCommand, reexecuted: &MotorCommand) -> Divergence {
+    let (a, b) = (fields(recorded), fields(reexecuted));
+    let (recorded_field, reexecuted_field) = a
+        .iter()
+        .zip(&b)
+        .find(|(x, y)| x.1 != y.1)
+        // Called only for commands whose bytes differ, so some field does.
+        .unwrap_or((&a[2], &b[2]));
+    Divergence {
+        tick: recorded.seq,
+        sim_time_s: recorded.sim_time_ns as f64 * 1e-9,
+        field: recorded_field.0.to_owned(),
+        recorded: recorded_field.2.clone(),
+        reexecuted: reexecuted_field.2.clone(),
+    }
+}
