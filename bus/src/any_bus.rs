@@ -96,6 +96,13 @@ impl Transport for AnyBus {
         }
     }
 
+    fn publisher_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
+        match self {
+            Self::Iceoryx(b) => b.publisher_count::<M>(topic),
+            Self::Zenoh(b) => b.publisher_count::<M>(topic),
+        }
+    }
+
     fn termination_requested(&self) -> bool {
         match self {
             Self::Iceoryx(b) => b.termination_requested(),

@@ -1,8 +1,9 @@
 //! Forwarding one topic from one bus to another (the `granhop bridge`
-//! process runs one of these per topic and direction). A forwarder subscribes
-//! on its source only once its destination has a subscriber, so that a remote
-//! peer appears to the local processes as a local subscriber would: the sim
-//! does not start before the remote controller listens.
+//! process runs one of these per topic and direction). A forwarder opens its
+//! ports only once the source has a publisher and the destination a
+//! subscriber, so that remote peers appear to local processes as local ones
+//! would: the sim, which waits for a command publisher and state subscribers,
+//! does not start before the remote controller is there.
 
 use crate::transport::{BusError, BusMessage, Publish, Subscribe, Transport};
 use crate::wire::WireRejects;
@@ -30,15 +31,18 @@ pub fn forward<M: BusMessage, S: Transport, D: Transport>(
     stop: &dyn Fn() -> bool,
     on_progress: &mut dyn FnMut(Forwarded),
 ) -> Result<Forwarded, BusError> {
-    let publisher = destination.publisher::<M>(topic)?;
     let mut done = Forwarded::default();
-    while destination.subscriber_count::<M>(topic)? == 0 {
+    while source.publisher_count::<M>(topic)? == 0 || destination.subscriber_count::<M>(topic)? == 0
+    {
         if stop() {
             return Ok(done);
         }
         std::thread::sleep(POLL);
     }
+    // Subscribed first: once the destination sees this publisher (and the sim
+    // starts), nothing sent on the source is missed.
     let subscriber = source.subscriber::<M>(topic)?;
+    let publisher = destination.publisher::<M>(topic)?;
     while !stop() {
         match subscriber.receive_timeout(POLL)? {
             Some(message) => {
@@ -88,7 +92,7 @@ mod tests {
         let publisher = source
             .publisher::<PlanRequest>(Topic::PlanRequest)
             .expect("publisher");
-        // The forwarder subscribes on the source once it sees the listener.
+        // The forwarder subscribes on the source once it sees both ends.
         while source
             .subscriber_count::<PlanRequest>(Topic::PlanRequest)
             .expect("count")

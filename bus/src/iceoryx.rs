@@ -298,6 +298,13 @@ impl Transport for Iceoryx {
             .number_of_subscribers())
     }
 
+    fn publisher_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
+        Ok(self
+            .pub_sub::<M>(topic)?
+            .dynamic_config()
+            .number_of_publishers())
+    }
+
     fn termination_requested(&self) -> bool {
         self.node.wait(Duration::ZERO).is_err()
     }

@@ -16,6 +16,7 @@ type Letter = Box<dyn Any + Send>;
 #[derive(Clone, Default)]
 pub struct InProcess {
     topics: Arc<Mutex<HashMap<Topic, Vec<Sender<Letter>>>>>,
+    publishers: Arc<Mutex<HashMap<Topic, usize>>>,
     stop: Arc<AtomicBool>,
 }
 
@@ -36,6 +37,25 @@ pub struct InProcessPublisher {
 pub struct InProcessSubscriber {
     topic: Topic,
     receiver: Receiver<Letter>,
+}
+
+impl InProcess {
+    fn publishers_on(&self, topic: Topic, change: impl FnOnce(&mut usize)) -> usize {
+        let mut all = self
+            .publishers
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        let count = all.entry(topic).or_default();
+        change(count);
+        *count
+    }
+}
+
+impl Drop for InProcessPublisher {
+    fn drop(&mut self) {
+        self.bus
+            .publishers_on(self.topic, |n| *n = n.saturating_sub(1));
+    }
 }
 
 impl<M: BusMessage> Publish<M> for InProcessPublisher {
@@ -89,6 +109,7 @@ impl Transport for InProcess {
     type Subscriber<M: BusMessage> = InProcessSubscriber;
 
     fn publisher<M: BusMessage>(&self, topic: Topic) -> Result<InProcessPublisher, BusError> {
+        self.publishers_on(topic, |n| *n += 1);
         Ok(InProcessPublisher {
             topic,
             bus: self.clone(),
@@ -113,6 +134,10 @@ impl Transport for InProcess {
             .unwrap_or_else(PoisonError::into_inner)
             .get(&topic)
             .map_or(0, Vec::len))
+    }
+
+    fn publisher_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
+        Ok(self.publishers_on(topic, |_| {}))
     }
 
     fn termination_requested(&self) -> bool {

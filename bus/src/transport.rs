@@ -83,6 +83,9 @@ pub trait Transport {
     fn subscriber<M: BusMessage>(&self, topic: Topic) -> Result<Self::Subscriber<M>, BusError>;
     /// How many subscribers `topic` has now (to wait for peers before tick 0).
     fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError>;
+    /// How many publishers `topic` has now (the sim waits for the controller's
+    /// command publisher, not just for any subscriber of its state).
+    fn publisher_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError>;
     /// Whether this process was asked to stop (SIGINT/SIGTERM).
     fn termination_requested(&self) -> bool;
 }

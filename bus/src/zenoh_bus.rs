@@ -3,8 +3,10 @@
 //! decoded and checked on receipt; bytes that are not a message of the topic's
 //! type are counted by reason and dropped. Everything is sent reliably (Zenoh's
 //! default) with blocking congestion control: lossless, as on shared memory. Each
-//! subscriber declares a liveliness token, which is how publishers count
-//! subscribers and hand the last message of a history topic to late joiners.
+//! publisher and subscriber declares a liveliness token
+//! (`granhop-publishers|granhop-subscribers/<run-id>/<topic>/<id>`): that is how
+//! ports are counted, and how a publisher of a history topic sees late joiners
+//! to hand its last message to.
 
 use crate::iceoryx::qos;
 use crate::transport::{BusError, BusMessage, Publish, Subscribe, Transport};
@@ -16,6 +18,7 @@ use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, TryRecvError};
 use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 use std::time::Duration;
 use zenoh::qos::CongestionControl;
+use zenoh::liveliness::LivelinessToken;
 use zenoh::{Config, Session, Wait};
 
 /// How long a subscriber count waits for the liveliness replies.
@@ -54,12 +57,24 @@ impl Zenoh {
         topic.service_name(&self.run_id)
     }
 
-    fn liveliness_key(&self, topic: Topic) -> String {
-        format!("granhop-subscribers/{}/{}", self.run_id, topic.leaf())
+    fn liveliness_key(&self, role: Role, topic: Topic) -> String {
+        format!("{}/{}/{}", role.prefix(), self.run_id, topic.leaf())
     }
 
-    fn count_subscribers(&self, topic: Topic) -> Result<usize, BusError> {
-        let key = format!("{}/**", self.liveliness_key(topic));
+    /// A liveliness token announcing a port of `role` on `topic`.
+    fn announce(&self, role: Role, topic: Topic) -> Result<LivelinessToken, BusError> {
+        let n = self.tokens.fetch_add(1, Ordering::SeqCst);
+        let key = format!("{}/{}-{n}", self.liveliness_key(role, topic), self.zid());
+        self.session
+            .liveliness()
+            .declare_token(key)
+            .wait()
+            .map_err(|e| open_error("zenoh liveliness token", &topic.to_string(), e))
+    }
+
+    /// Ports of `role` on `topic` that are alive now, anywhere.
+    fn count(&self, role: Role, topic: Topic) -> Result<usize, BusError> {
+        let key = format!("{}/**", self.liveliness_key(role, topic));
         let replies = self
             .session
             .liveliness()
@@ -72,6 +87,22 @@ impl Zenoh {
             count += usize::from(reply.result().is_ok());
         }
         Ok(count)
+    }
+}
+
+/// Which kind of port a liveliness token announces.
+#[derive(Clone, Copy)]
+enum Role {
+    Publisher,
+    Subscriber,
+}
+
+impl Role {
+    fn prefix(self) -> &'static str {
+        match self {
+            Role::Publisher => "granhop-publishers",
+            Role::Subscriber => "granhop-subscribers",
+        }
     }
 }
 
@@ -121,6 +152,7 @@ pub struct ZenohPublisher<M: BusMessage> {
     publisher: zenoh::pubsub::Publisher<'static>,
     last: Mutex<Option<Vec<u8>>>,
     subscribers_at_last_send: AtomicUsize,
+    _token: LivelinessToken,
     _message: PhantomData<M>,
 }
 
@@ -144,7 +176,7 @@ impl<M: BusMessage> Publish<M> for ZenohPublisher<M> {
     fn publish(&self, message: &M) -> Result<(), BusError> {
         let bytes = wire::encode(message);
         if self.keeps_history() {
-            let seen = self.bus.count_subscribers(self.topic)?;
+            let seen = self.bus.count(Role::Subscriber, self.topic)?;
             self.subscribers_at_last_send.store(seen, Ordering::SeqCst);
             *self.last.lock().unwrap_or_else(PoisonError::into_inner) = Some(bytes.clone());
         }
@@ -163,7 +195,7 @@ impl<M: BusMessage> Publish<M> for ZenohPublisher<M> {
         let Some(bytes) = last else {
             return Ok(());
         };
-        let seen = self.bus.count_subscribers(self.topic)?;
+        let seen = self.bus.count(Role::Subscriber, self.topic)?;
         if seen > self.subscribers_at_last_send.swap(seen, Ordering::SeqCst) {
             self.put(bytes)?;
         }
@@ -178,7 +210,7 @@ pub struct ZenohSubscriber<M: BusMessage> {
     queue: Receiver<M>,
     rejects: Arc<Mutex<WireRejects>>,
     _subscriber: zenoh::pubsub::Subscriber<()>,
-    _token: zenoh::liveliness::LivelinessToken,
+    _token: LivelinessToken,
 }
 
 impl<M: BusMessage> Subscribe<M> for ZenohSubscriber<M> {
@@ -229,6 +261,7 @@ impl Transport for Zenoh {
             publisher,
             last: Mutex::new(None),
             subscribers_at_last_send: AtomicUsize::new(0),
+            _token: self.announce(Role::Publisher, topic)?,
             _message: PhantomData,
         })
     }
@@ -256,25 +289,21 @@ impl Transport for Zenoh {
             })
             .wait()
             .map_err(|e| open_error("zenoh subscriber", &topic.to_string(), e))?;
-        let n = self.tokens.fetch_add(1, Ordering::SeqCst);
-        let token_key = format!("{}/{}-{n}", self.liveliness_key(topic), self.zid());
-        let token = self
-            .session
-            .liveliness()
-            .declare_token(token_key)
-            .wait()
-            .map_err(|e| open_error("zenoh liveliness token", &topic.to_string(), e))?;
         Ok(ZenohSubscriber {
             topic,
             queue,
             rejects,
             _subscriber: subscriber,
-            _token: token,
+            _token: self.announce(Role::Subscriber, topic)?,
         })
     }
 
     fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
-        self.count_subscribers(topic)
+        self.count(Role::Subscriber, topic)
+    }
+
+    fn publisher_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
+        self.count(Role::Publisher, topic)
     }
 
     fn termination_requested(&self) -> bool {

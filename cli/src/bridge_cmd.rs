@@ -10,6 +10,8 @@ use anyhow::{bail, Context};
 use granhop_bus::bridge::{forward, Forwarded};
 use granhop_bus::iceoryx::Iceoryx;
 use granhop_bus::{MotorCommand, Plan, PlanRequest, RobotState, Topic, Transport};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Which topics go which way.
@@ -48,6 +50,9 @@ pub fn run(spec: &BridgeSpec, zenoh: &ZenohArgs) -> anyhow::Result<()> {
         bail!("no topics to bridge (give --to-zenoh and/or --from-zenoh)");
     }
     let session = zenoh.open(&spec.run_id)?;
+    // One stop flag for all forwarders: whichever signal handler owns SIGTERM
+    // (iceoryx2's or ours), the first forwarder to see the request tells the rest.
+    let stopping = Arc::new(AtomicBool::new(false));
     tracing::info!(zid = %session.zid(), run_id = %spec.run_id, "bridge up");
     let directions = spec
         .to_zenoh
@@ -58,9 +63,15 @@ pub fn run(spec: &BridgeSpec, zenoh: &ZenohArgs) -> anyhow::Result<()> {
         .map(|(topic, outward)| {
             let session = session.clone();
             let run_id = spec.run_id.clone();
+            let stopping = stopping.clone();
             let worker = std::thread::spawn(move || -> anyhow::Result<Forwarded> {
                 let local = Iceoryx::new(&run_id)?;
-                let stop = || local.termination_requested() || session.termination_requested();
+                let stop = || {
+                    if local.termination_requested() || session.termination_requested() {
+                        stopping.store(true, Ordering::SeqCst);
+                    }
+                    stopping.load(Ordering::SeqCst)
+                };
                 Ok(if outward {
                     forward_topic(topic, &local, &session, &stop)?
                 } else {

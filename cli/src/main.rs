@@ -143,6 +143,15 @@ enum Cmd {
         #[command(flatten)]
         zenoh: granhop::transport_args::ZenohArgs,
     },
+    /// The hop table, hops.csv, summary.json and com.png of a recording (as
+    /// `granhop run` writes them), e.g. of a run started process by process.
+    Report {
+        /// The recording.
+        mcap: PathBuf,
+        /// Output folder (default: the recording's folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Benchmarks (figures for docs/PERFORMANCE.md).
     Bench {
         #[command(subcommand)]
@@ -364,6 +373,19 @@ fn main() -> ExitCode {
             };
             granhop::bridge_cmd::run(&spec, &zenoh).map(|()| ExitCode::SUCCESS)
         })(),
+        Cmd::Report { mcap, out } => {
+            let out = out.unwrap_or_else(|| {
+                mcap.parent()
+                    .map_or_else(|| PathBuf::from("."), Path::to_owned)
+            });
+            granhop::report_cmd::report_run(&mcap, &out).map(|finished| {
+                if finished {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::FAILURE
+                }
+            })
+        }
         Cmd::Process(_) => unreachable!("handled above"),
         Cmd::Bench { which } => match which {
             BenchCmd::Planner { v0, runs } => {
@@ -426,14 +448,13 @@ fn run(
     let wall_s = started.elapsed().as_secs_f64();
     let mcap = out_dir.join("run.mcap");
     let analysed = report::analyse_file(&mcap, &cfg.robot).and_then(|(record, analysis)| {
-        report::write_hops_csv(&out_dir.join("hops.csv"), &analysis)?;
         let extra = serde_json::json!({
             "run_id": spec.run_id,
             "config": config.display().to_string(),
             "wall_time_s": wall_s,
             "ending": format!("{ending:?}"),
         });
-        report::write_summary_json(&out_dir.join("summary.json"), &analysis, extra)?;
+        granhop::report_cmd::write_tables(&out_dir, &analysis, extra)?;
         Ok((record, analysis))
     });
     match (&ending, analysed) {
@@ -468,5 +489,16 @@ fn run(
             );
             Ok(ExitCode::from(130))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    #[test]
+    fn every_subcommand_has_consistent_arguments() {
+        Cli::command().debug_assert();
     }
 }

@@ -24,30 +24,30 @@ pub struct ZenohArgs {
     /// Zenoh JSON5 config file (TLS, `transport.auth`, `access_control`; see
     /// docs/REMOTE.md); the other `--zenoh-*` options override it.
     #[arg(long = "zenoh-config", value_name = "FILE.json5")]
-    pub config: Option<PathBuf>,
+    pub zenoh_config: Option<PathBuf>,
     /// Zenoh mode (default: the file's, or `peer`).
     #[arg(long = "zenoh-mode", value_parser = ["peer", "client", "router"])]
-    pub mode: Option<String>,
+    pub zenoh_mode: Option<String>,
     /// Endpoint to listen on, e.g. `tcp/0.0.0.0:7447` (repeatable).
     #[arg(long = "zenoh-listen", value_name = "ENDPOINT")]
-    pub listen: Vec<String>,
+    pub zenoh_listen: Vec<String>,
     /// Endpoint to connect to, e.g. `tls/10.0.0.1:7447` (repeatable).
     #[arg(long = "zenoh-connect", value_name = "ENDPOINT")]
-    pub connect: Vec<String>,
+    pub zenoh_connect: Vec<String>,
     /// Also find peers by UDP multicast scouting (off: only explicit endpoints).
     #[arg(long = "zenoh-multicast-scouting")]
-    pub multicast_scouting: bool,
+    pub zenoh_multicast_scouting: bool,
 }
 
 impl ZenohArgs {
     /// The session settings.
     pub fn settings(&self) -> ZenohSettings {
         ZenohSettings {
-            config_file: self.config.clone(),
-            mode: self.mode.clone(),
-            listen: self.listen.clone(),
-            connect: self.connect.clone(),
-            multicast_scouting: self.multicast_scouting,
+            config_file: self.zenoh_config.clone(),
+            mode: self.zenoh_mode.clone(),
+            listen: self.zenoh_listen.clone(),
+            connect: self.zenoh_connect.clone(),
+            multicast_scouting: self.zenoh_multicast_scouting,
         }
     }
 

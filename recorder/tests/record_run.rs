@@ -111,6 +111,9 @@ impl Transport for Stoppable {
     fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
         self.bus.subscriber_count::<M>(topic)
     }
+    fn publisher_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
+        self.bus.publisher_count::<M>(topic)
+    }
     fn termination_requested(&self) -> bool {
         self.stop.load(Ordering::SeqCst)
     }

@@ -217,7 +217,8 @@ fn await_or_stop<T: Transport>(
     }
 }
 
-/// Waits until the controller (and the recorder, if expected) subscribe.
+/// Waits until the controller (and the recorder, if expected) subscribe and
+/// someone publishes commands.
 fn wait_for_peers<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Result<bool> {
     let need_state = 1 + usize::from(peers.recorder);
     // The sim's own command subscriber counts too.
@@ -225,7 +226,8 @@ fn wait_for_peers<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyho
     let deadline = Instant::now() + Duration::from_secs_f64(cfg.timing.startup_timeout_s);
     while Instant::now() < deadline && !bus.termination_requested() {
         let ready = bus.subscriber_count::<RobotState>(Topic::State)? >= need_state
-            && bus.subscriber_count::<MotorCommand>(Topic::Command)? >= need_command;
+            && bus.subscriber_count::<MotorCommand>(Topic::Command)? >= need_command
+            && bus.publisher_count::<MotorCommand>(Topic::Command)? >= 1;
         if ready {
             return Ok(true);
         }

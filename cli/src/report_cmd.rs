@@ -1,0 +1,54 @@
+//! `granhop report <run.mcap>`: the hop table, `hops.csv`, `summary.json` and
+//! `com.png` of any recording — the same as `granhop run` writes, for runs
+//! whose processes were started by hand (on several machines, say).
+
+use crate::report;
+use anyhow::Context;
+use granhop_config::RunConfig;
+use granhop_recorder::read_run;
+use std::path::Path;
+
+/// Writes `hops.csv` and `summary.json` (with `extra` merged in) of an analysed run.
+pub fn write_tables(
+    out_dir: &Path,
+    analysis: &report::RunAnalysis,
+    extra: serde_json::Value,
+) -> Result<(), report::ReportError> {
+    report::write_hops_csv(&out_dir.join("hops.csv"), analysis)?;
+    report::write_summary_json(&out_dir.join("summary.json"), analysis, extra)
+}
+
+/// The run config a recording carries (its `granhop` metadata).
+pub fn recorded_config(mcap: &Path) -> anyhow::Result<RunConfig> {
+    let record = read_run(mcap)?;
+    let text = record
+        .metadata
+        .get("config")
+        .with_context(|| format!("{} carries no run config", mcap.display()))?;
+    let cfg = granhop_config::load_text(text, mcap, Path::new("."), &[])
+        .with_context(|| format!("the run config recorded in {}", mcap.display()))?;
+    Ok(cfg)
+}
+
+/// Analyses `mcap` into `out_dir`; whether the run finished.
+pub fn report_run(mcap: &Path, out_dir: &Path) -> anyhow::Result<bool> {
+    let cfg = recorded_config(mcap)?;
+    let (record, analysis) = report::analyse_file(mcap, &cfg.robot)?;
+    std::fs::create_dir_all(out_dir)
+        .with_context(|| format!("creating {}", out_dir.display()))?;
+    let extra = serde_json::json!({
+        "run_id": record.metadata.get("run_id"),
+        "recording": mcap.display().to_string(),
+    });
+    write_tables(out_dir, &analysis, extra)?;
+    report::plot_com(&record, &analysis, &cfg.robot, &out_dir.join("com.png"))?;
+    println!("{}", report::format_hop_table(&analysis));
+    println!(
+        "wrote {}/{{summary.json, hops.csv, com.png}}",
+        out_dir.display()
+    );
+    if analysis.status != "finished" {
+        eprintln!("run {}: {}", analysis.status, analysis.failure);
+    }
+    Ok(analysis.status == "finished")
+}
