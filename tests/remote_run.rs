@@ -7,8 +7,11 @@
 
 mod common;
 
-use common::remote::{field, log_fields, Helper, RemoteRun, Side};
-use common::{config, granhop, out_dir, text};
+use common::remote::{
+    field, local_hops, log_fields, reported_hops, sum_fields, Helper, RemoteRun, Side,
+    GATE_REJECTS, WIRE_REJECTS,
+};
+use common::{config, out_dir};
 use std::time::Duration;
 
 /// A free TCP port on the loopback interface (bound, read, released).
@@ -17,32 +20,20 @@ fn free_port() -> u16 {
     listener.local_addr().expect("address").port()
 }
 
-/// `hops.csv` of `granhop report` on a recording (or of `granhop run`).
-fn hops_of(dir: &std::path::Path) -> String {
-    std::fs::read_to_string(dir.join("hops.csv")).expect("hops.csv")
-}
-
 #[test]
 fn five_hops_over_zenoh_equal_the_local_run_and_malformed_commands_are_refused() {
     let dir = out_dir("remote-run");
     let cfg = config("five_hops_rft.toml");
-    let local_dir = dir.join("local");
-    let local = granhop(&[
-        "run",
-        cfg.to_str().expect("utf-8"),
-        "--out",
-        local_dir.to_str().expect("utf-8"),
-    ]);
-    assert!(local.status.success(), "{}", text(&local));
+    let local = local_hops(&dir.join("local"), &cfg, &[]);
 
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
     let sim_side = Side {
-        prefix: vec![],
         zenoh: vec!["--zenoh-listen".into(), endpoint.clone()],
+        ..Side::default()
     };
     let remote_side = Side {
-        prefix: vec![],
         zenoh: vec!["--zenoh-connect".into(), endpoint.clone()],
+        ..Side::default()
     };
     let remote_dir = dir.join("remote");
     let mut helpers = Vec::new();
@@ -72,58 +63,31 @@ fn five_hops_over_zenoh_equal_the_local_run_and_malformed_commands_are_refused()
     });
     let (sim, clean, remote_dir) = run.finish(Duration::from_secs(120));
     assert!(clean, "a process did not stop on SIGTERM");
-    let sim = sim.expect("the sim ended");
     let rogue = helpers.pop().expect("rogue").rest(Duration::from_secs(30));
     let viewer = helpers.pop().expect("viewer").rest(Duration::from_secs(30));
-    let logs = |name: &str| {
-        std::fs::read_to_string(remote_dir.join(format!("{name}.log"))).unwrap_or_default()
-    };
+    let sim_log = remote_dir.join("sim.log");
     assert!(
-        sim.success(),
-        "sim: {sim}\n{}\nbridge:\n{}",
-        logs("sim"),
-        logs("bridge")
+        sim.expect("the sim ended").success(),
+        "{}",
+        std::fs::read_to_string(&sim_log).unwrap_or_default()
     );
 
     // The hops are the local run's, to the last digit.
-    let report = granhop(&[
-        "report",
-        remote_dir.join("run.mcap").to_str().expect("utf-8"),
-    ]);
-    assert!(report.status.success(), "{}", text(&report));
-    assert_eq!(hops_of(&remote_dir), hops_of(&local_dir));
+    assert_eq!(reported_hops(&remote_dir), local);
 
     // Every malformed message was refused: the bridge refused the bytes that
     // are not commands, the sim's gate the commands with NaN forces.
     let sent: serde_json::Value =
         serde_json::from_str(rogue.last().expect("rogue's report")).expect("JSON");
-    assert_eq!(sent["connected"], true, "{rogue:?}");
-    let bridge_lines = logs("bridge");
-    let command_line = bridge_lines
-        .lines()
-        .find(|l| l.contains("topic=command") && l.contains("forwarded"))
-        .expect("the bridge's command line");
-    let refused_bytes: u64 = ["rejected_wrong_version", "rejected_wrong_type", "rejected_wrong_length"]
-        .iter()
-        .map(|k| {
-            command_line
-                .split_whitespace()
-                .find_map(|w| w.strip_prefix(&format!("{k}=")))
-                .and_then(|v| v.parse::<u64>().ok())
-                .unwrap_or_else(|| panic!("{k} in {command_line}"))
-        })
-        .sum();
-    let malformed = ["random", "wrong_version", "wrong_length"]
-        .iter()
-        .map(|k| sent[k].as_u64().expect("count"))
-        .sum::<u64>();
-    assert_eq!(refused_bytes, malformed, "{command_line}");
-    let sim_counts = log_fields(&remote_dir.join("sim.log"), "run over");
-    let gate_refused: u64 = ["rejected_non_finite", "rejected_stale", "rejected_future", "rejected_out_of_range"]
-        .iter()
-        .map(|k| field(&sim_counts, k))
-        .sum();
-    assert_eq!(gate_refused, sent["nan"].as_u64().expect("nan count"), "{sim_counts:?}");
+    assert_eq!((&sent["connected"], &sent["matched"]), (&true.into(), &true.into()), "{rogue:?}");
+    let count = |k: &str| sent[k].as_u64().expect("count");
+    let bridge_log = remote_dir.join("bridge.log");
+    assert_eq!(
+        sum_fields(&bridge_log, &["forwarded", "topic=command"], &WIRE_REJECTS),
+        count("random") + count("wrong_version") + count("wrong_length")
+    );
+    assert_eq!(sum_fields(&sim_log, &["run over"], &GATE_REJECTS), count("nan"));
+    let sim_counts = log_fields(&sim_log, &["run over"]);
     assert_eq!(field(&sim_counts, "missed"), 0);
 
     // The Python client printed every state, through the bridge.

@@ -15,8 +15,25 @@ pub struct Side {
     /// A command prefix (e.g. `ip netns exec granhop-a`), empty for none.
     pub prefix: Vec<String>,
     /// Zenoh options for this side's processes (`--zenoh-listen …` for the
-    /// bridge, `--zenoh-connect …` for the remote processes, configs).
+    /// bridge, `--zenoh-connect …` for the remote processes).
     pub zenoh: Vec<String>,
+    /// A folder of `scripts/remote_credentials.sh`: each process then also
+    /// takes `--zenoh-config <folder>/<bridge|planner|controller>.json5`.
+    pub credentials: Option<PathBuf>,
+}
+
+impl Side {
+    /// The Zenoh options of the process `role`.
+    fn zenoh_args(&self, role: &str) -> Vec<String> {
+        let mut args = self.zenoh.clone();
+        if let Some(dir) = &self.credentials {
+            args.extend([
+                "--zenoh-config".to_owned(),
+                dir.join(format!("{role}.json5")).display().to_string(),
+            ]);
+        }
+        args
+    }
 }
 
 /// A process of the run, its stderr going to a log file.
@@ -84,14 +101,14 @@ pub fn stop(p: &mut Spawned) -> bool {
     false
 }
 
-/// The `key=value` fields of the last line of `log` containing `message`.
-pub fn log_fields(log: &Path, message: &str) -> BTreeMap<String, String> {
+/// The `key=value` fields of the last line of `log` holding all of `markers`.
+pub fn log_fields(log: &Path, markers: &[&str]) -> BTreeMap<String, String> {
     let text = std::fs::read_to_string(log).unwrap_or_default();
     let line = text
         .lines()
         .rev()
-        .find(|l| l.contains(message))
-        .unwrap_or_else(|| panic!("no {message:?} line in {}:\n{text}", log.display()));
+        .find(|l| markers.iter().all(|m| l.contains(m)))
+        .unwrap_or_else(|| panic!("no line with {markers:?} in {}:\n{text}", log.display()));
     line.split_whitespace()
         .filter_map(|w| w.split_once('='))
         .map(|(k, v)| (k.to_owned(), v.trim_matches('"').to_owned()))
@@ -223,10 +240,13 @@ impl RemoteRun {
         .iter()
         .map(|s| s.to_string())
         .collect();
-        bridge_args.extend(local.zenoh.iter().cloned());
+        bridge_args.extend(local.zenoh_args("bridge"));
         let mcap = dir.join("run.mcap").display().to_string();
-        let mut remote_args = vec!["--transport".to_owned(), "zenoh".to_owned()];
-        remote_args.extend(remote.zenoh.iter().cloned());
+        let remote_args = |role: &str| -> Vec<String> {
+            let mut args = vec!["--transport".to_owned(), "zenoh".to_owned()];
+            args.extend(remote.zenoh_args(role));
+            args
+        };
         let mut processes = vec![
             spawn(dir, "bridge", &local.prefix, &bridge_args),
             spawn(dir, "sim", &local.prefix, &with(&["sim", "--wait-for-recorder"], &[])),
@@ -234,8 +254,13 @@ impl RemoteRun {
         ];
         meanwhile(&run_id);
         processes.extend([
-            spawn(dir, "planner", &remote.prefix, &with(&["planner"], &remote_args)),
-            spawn(dir, "controller", &remote.prefix, &with(&["controller"], &remote_args)),
+            spawn(dir, "planner", &remote.prefix, &with(&["planner"], &remote_args("planner"))),
+            spawn(
+                dir,
+                "controller",
+                &remote.prefix,
+                &with(&["controller"], &remote_args("controller")),
+            ),
         ]);
         Self {
             run_id,
@@ -268,3 +293,48 @@ impl RemoteRun {
         (sim, clean, self.dir)
     }
 }
+
+/// `hops.csv` of `granhop run <config>` into `dir` on this machine.
+pub fn local_hops(dir: &Path, config: &Path, overrides: &[&str]) -> String {
+    let mut args = vec![
+        "run".to_owned(),
+        config.display().to_string(),
+        "--out".to_owned(),
+        dir.display().to_string(),
+    ];
+    for o in overrides {
+        args.extend(["--set".to_owned(), (*o).to_owned()]);
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = super::granhop(&refs);
+    assert!(out.status.success(), "{}", super::text(&out));
+    std::fs::read_to_string(dir.join("hops.csv")).expect("hops.csv")
+}
+
+/// `hops.csv` of `granhop report` on the recording in `dir`.
+pub fn reported_hops(dir: &Path) -> String {
+    let mcap = dir.join("run.mcap").display().to_string();
+    let out = super::granhop(&["report", &mcap]);
+    assert!(out.status.success(), "{}", super::text(&out));
+    std::fs::read_to_string(dir.join("hops.csv")).expect("hops.csv")
+}
+
+/// The sum of the numeric `keys` in the last line of `log` holding all of `markers`.
+pub fn sum_fields(log: &Path, markers: &[&str], keys: &[&str]) -> u64 {
+    let fields = log_fields(log, markers);
+    keys.iter().map(|k| field(&fields, k)).sum()
+}
+
+/// The bridge's refusals of bytes that were not commands.
+pub const WIRE_REJECTS: [&str; 3] = [
+    "rejected_wrong_version",
+    "rejected_wrong_type",
+    "rejected_wrong_length",
+];
+/// The sim gate's refusals of well-formed commands.
+pub const GATE_REJECTS: [&str; 4] = [
+    "rejected_non_finite",
+    "rejected_stale",
+    "rejected_future",
+    "rejected_out_of_range",
+];

@@ -69,9 +69,13 @@ def main() -> int:
         if latest is None:
             continue
         seq, sim_time_ns = latest
+        # Read no more states: a subscriber that stops reading would hold up the
+        # publisher (blocking congestion control), which is not this test's attack.
+        states.undeclare()
         # Aim where it counts: wait until the sim side's command subscriber is seen.
         while not publisher.matching_status.matching and time.monotonic() < deadline:
             time.sleep(0.001)
+        sent["matched"] = publisher.matching_status.matching
         if args.send == "malformed":
             for _ in range(args.each):
                 publisher.put(os.urandom(37))

@@ -1,0 +1,223 @@
+//! Two machines on one host: network namespaces joined by a veth pair
+//! (`scripts/netns.sh up`, which `.ci/run` does; the test reads
+//! `GRANHOP_NETNS=<ns-a>,<ns-b>,<address of a>,<veth in a>`). The sim, recorder
+//! and bridge run in the first, planner and controller in the second, over
+//! Zenoh with TLS, user/password authentication and access control
+//! (`scripts/remote_credentials.sh`). Checked, one after the other (they share
+//! the namespaces and the port):
+//! - five hops equal the local run's, while a peer authenticated as a mere
+//!   viewer publishes valid-looking commands (access control drops them), a
+//!   peer without credentials cannot connect, and a buggy authorised peer's
+//!   malformed commands are refused and counted;
+//! - with netem delay and loss on the link the hops are still the same (where
+//!   the kernel has netem);
+//! - with the link cut mid-run the sim applies its fallback and fails the run
+//!   as `controller silent`, the controller goes to safe mode, nothing hangs.
+
+mod common;
+
+use common::remote::{
+    field, local_hops, log_fields, reported_hops, sum_fields, Helper, RemoteRun, Side,
+    GATE_REJECTS, WIRE_REJECTS,
+};
+use common::{config, out_dir, root};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+struct Namespaces {
+    a: String,
+    b: String,
+    address: String,
+    veth: String,
+}
+
+fn namespaces() -> Option<Namespaces> {
+    let spec = std::env::var("GRANHOP_NETNS").ok()?;
+    let parts: Vec<&str> = spec.split(',').collect();
+    let [a, b, address, veth] = parts[..] else {
+        panic!("GRANHOP_NETNS={spec}: expected <ns-a>,<ns-b>,<address of a>,<veth in a>");
+    };
+    Some(Namespaces {
+        a: a.into(),
+        b: b.into(),
+        address: address.into(),
+        veth: veth.into(),
+    })
+}
+
+fn in_ns(ns: &str) -> Vec<String> {
+    ["ip", "netns", "exec", ns].map(String::from).to_vec()
+}
+
+/// `ip <args>`, which must succeed.
+fn ip(args: &[&str]) {
+    let status = Command::new("ip").args(args).status().expect("iproute2");
+    assert!(status.success(), "ip {args:?}");
+}
+
+/// `tc <args>` in namespace `ns`.
+fn tc(ns: &str, args: &[&str]) -> bool {
+    Command::new("ip")
+        .args(["netns", "exec", ns, "tc"])
+        .args(args)
+        .status()
+        .expect("tc (iproute2)")
+        .success()
+}
+
+fn credentials(dir: &Path, address: &str) -> PathBuf {
+    let creds = dir.join("credentials");
+    let status = Command::new(root().join("scripts/remote_credentials.sh"))
+        .arg(&creds)
+        .arg(address)
+        .status()
+        .expect("scripts/remote_credentials.sh (openssl)");
+    assert!(status.success(), "making credentials");
+    creds
+}
+
+fn sides(ns: &Namespaces, creds: &Path) -> (Side, Side) {
+    let side = |name: &str| Side {
+        prefix: in_ns(name),
+        credentials: Some(creds.to_owned()),
+        ..Side::default()
+    };
+    (side(&ns.a), side(&ns.b))
+}
+
+fn secure_run_with_intruders(ns: &Namespaces, dir: &Path, local: &str) {
+    let creds = credentials(dir, &ns.address);
+    let (sim_side, remote_side) = sides(ns, &creds);
+    let run_dir = dir.join("secure");
+    let endpoint = format!("tls/{}:7447", ns.address);
+    let mut intruders = Vec::new();
+    let cfg = config("five_hops_rft.toml");
+    let run = RemoteRun::start(&run_dir, &cfg, &[], &sim_side, &remote_side, |run_id| {
+        let rogue = |name: &str, identity: Option<&str>, send: &str| {
+            let mut args: Vec<String> = [
+                "--run-id", run_id, "--connect", &endpoint, "--send", send, "--each", "5",
+            ]
+            .map(String::from)
+            .to_vec();
+            if let Some(who) = identity {
+                args.extend(["--config".into(), creds.join(format!("{who}.json5")).display().to_string()]);
+            }
+            let log = run_dir.join(format!("{name}.log"));
+            let mut h = Helper::python(&in_ns(&ns.b), "tests/support/rogue_peer.py", &args, &log);
+            h.wait_for_line("ready");
+            h
+        };
+        intruders.push(rogue("viewer", Some("viewer"), "valid"));
+        intruders.push(rogue("stranger", None, "valid"));
+        intruders.push(rogue("buggy", Some("controller"), "malformed"));
+    });
+    let (sim, clean, run_dir) = run.finish(Duration::from_secs(120));
+    assert!(clean, "a process did not stop on SIGTERM");
+    let reports: Vec<serde_json::Value> = intruders
+        .into_iter()
+        .map(|h| {
+            let lines = h.rest(Duration::from_secs(30));
+            serde_json::from_str(lines.last().expect("a report")).expect("JSON")
+        })
+        .collect();
+    let sim_log = run_dir.join("sim.log");
+    assert!(
+        sim.expect("the sim ended").success(),
+        "{}",
+        std::fs::read_to_string(&sim_log).unwrap_or_default()
+    );
+    assert_eq!(reported_hops(&run_dir), local, "hops differ from the local run");
+
+    let [viewer, stranger, buggy] = &reports[..] else {
+        panic!("{reports:?}")
+    };
+    // The viewer got in and saw the command subscriber, but may not publish.
+    assert_eq!((&viewer["connected"], &viewer["matched"]), (&true.into(), &true.into()), "{viewer}");
+    assert_eq!(viewer["valid"], 5);
+    // No credentials, no session.
+    assert_eq!(stranger["connected"], false, "{stranger}");
+    // The authorised but buggy peer's malformed commands: refused by reason.
+    let count = |k: &str| buggy[k].as_u64().expect("count");
+    let bridge_log = run_dir.join("bridge.log");
+    assert_eq!(
+        sum_fields(&bridge_log, &["forwarded", "topic=command"], &WIRE_REJECTS),
+        count("random") + count("wrong_version") + count("wrong_length")
+    );
+    assert_eq!(sum_fields(&sim_log, &["run over"], &GATE_REJECTS), count("nan"));
+    // Nothing else reached the sim: one command per tick, plus the NaN ones.
+    let sim_counts = log_fields(&sim_log, &["run over"]);
+    let forwarded = log_fields(&bridge_log, &["forwarded", "topic=command"]);
+    assert_eq!(
+        field(&forwarded, "messages"),
+        field(&sim_counts, "ticks") + count("nan")
+    );
+}
+
+fn run_through_a_bad_link(ns: &Namespaces, dir: &Path, local: &str) {
+    let creds = dir.join("credentials");
+    let (sim_side, remote_side) = sides(ns, &creds);
+    let netem = ["qdisc", "add", "dev", &ns.veth, "root", "netem", "delay", "1ms", "loss", "0.5%"];
+    if !tc(&ns.a, &netem) {
+        // Some kernels (this project's CI VM among them) have no netem qdisc;
+        // the cut link below is the fault every kernel can make.
+        eprintln!("netem phase skipped: this kernel has no netem qdisc");
+        return;
+    }
+    let cfg = config("five_hops_rft.toml");
+    let overrides = ["timing.tick_deadline_s=2"];
+    let run = RemoteRun::start(&dir.join("netem"), &cfg, &overrides, &sim_side, &remote_side, |_| {});
+    let (sim, clean, run_dir) = run.finish(Duration::from_secs(300));
+    tc(&ns.a, &["qdisc", "del", "dev", &ns.veth, "root"]);
+    assert!(clean, "a process did not stop on SIGTERM");
+    assert!(sim.expect("the sim ended").success());
+    assert_eq!(reported_hops(&run_dir), local, "hops differ from the local run");
+}
+
+fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
+    let creds = dir.join("credentials");
+    let (sim_side, remote_side) = sides(ns, &creds);
+    let cfg = config("five_hops_rft.toml");
+    let run_dir = dir.join("cut");
+    let mut run = RemoteRun::start(&run_dir, &cfg, &[], &sim_side, &remote_side, |_| {});
+    // Cut the link once the hops are under way.
+    let sim_log = run_dir.join("sim.log");
+    let started = Instant::now();
+    while !std::fs::read_to_string(&sim_log)
+        .unwrap_or_default()
+        .contains("progress sim_time_s=0.5")
+    {
+        assert!(started.elapsed() < Duration::from_secs(60), "the run did not start");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    ip(&["-n", &ns.a, "link", "set", &ns.veth, "down"]);
+    let sim = common::remote::wait_at_most(&mut run.process("sim").child, Duration::from_secs(60));
+    ip(&["-n", &ns.a, "link", "set", &ns.veth, "up"]);
+    let (_, clean, run_dir) = run.finish(Duration::from_secs(1));
+    assert!(clean, "a process hung after the link was cut");
+    assert!(sim.is_some(), "the sim hung after the link was cut");
+    let sim_text = std::fs::read_to_string(run_dir.join("sim.log")).unwrap_or_default();
+    assert!(sim_text.contains("reason=\"controller silent\""), "{sim_text}");
+    let controller = std::fs::read_to_string(run_dir.join("controller.log")).unwrap_or_default();
+    assert!(controller.contains("safe mode"), "{controller}");
+    // The recording is readable and says the run failed.
+    let mcap = run_dir.join("run.mcap").display().to_string();
+    let report = common::granhop(&["report", &mcap]);
+    assert!(!report.status.success());
+    assert!(common::text(&report).contains("controller silent"), "{}", common::text(&report));
+}
+
+#[test]
+fn five_hops_across_namespaces_over_tls_survive_intruders_and_link_faults() {
+    let Some(ns) = namespaces() else {
+        eprintln!(
+            "skipped: no GRANHOP_NETNS (as root: eval export GRANHOP_NETNS=$(scripts/netns.sh up))"
+        );
+        return;
+    };
+    let dir = out_dir("netns-run");
+    let local = local_hops(&dir.join("local"), &config("five_hops_rft.toml"), &[]);
+    secure_run_with_intruders(&ns, &dir, &local);
+    run_through_a_bad_link(&ns, &dir, &local);
+    run_with_the_link_cut(&ns, &dir);
+}
