@@ -20,6 +20,7 @@ pub mod plan_cmd;
 pub mod processes;
 pub mod progress;
 pub mod report;
+pub mod replay_cmd;
 pub mod report_cmd;
 pub mod rft_compare_cmd;
 pub mod stance_compare_cmd;

@@ -152,6 +152,48 @@ enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Publish a recording on the bus again with its timing (to drive a
+    /// controller, a bridge or a viewer), or, with --reexecute, feed its states
+    /// to the controller law and compare the commands bit for bit.
+    Replay {
+        /// The recording.
+        mcap: PathBuf,
+        /// Run id to publish under (required unless --reexecute).
+        #[arg(long, required_unless_present = "reexecute")]
+        run_id: Option<String>,
+        /// Playback speed: 1 = recorded timing, 0 = as fast as subscribers take it.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Start at this log time, s.
+        #[arg(long)]
+        from: Option<f64>,
+        /// End at this log time, s.
+        #[arg(long)]
+        to: Option<f64>,
+        /// Topics to republish (comma-separated).
+        #[arg(long, default_value = "state,command,plan_request,plan")]
+        topics: String,
+        /// Topics that must have a subscriber before the first message (comma-separated).
+        #[arg(long, default_value = "state")]
+        wait_for: String,
+        /// How long to wait for them, s.
+        #[arg(long, default_value_t = 30.0)]
+        wait_timeout: f64,
+        /// Re-execute instead: recorded states through the controller law,
+        /// commands compared bit for bit with the recorded ones.
+        #[arg(long)]
+        reexecute: bool,
+        /// With --reexecute: the run config whose controller to use (default:
+        /// the one recorded).
+        #[arg(long, requires = "reexecute")]
+        controller_config: Option<PathBuf>,
+        /// With --reexecute: override a config value, e.g.
+        /// `--set controller.com_kp_n_per_m=3100`.
+        #[arg(long = "set", value_name = "KEY=VALUE", requires = "reexecute")]
+        overrides: Vec<String>,
+        #[command(flatten)]
+        transport: granhop::transport_args::TransportArgs,
+    },
     /// Benchmarks (figures for docs/PERFORMANCE.md).
     Bench {
         #[command(subcommand)]
@@ -386,6 +428,50 @@ fn main() -> ExitCode {
                 }
             })
         }
+        Cmd::Replay {
+            mcap,
+            run_id,
+            speed,
+            from,
+            to,
+            topics,
+            wait_for,
+            wait_timeout,
+            reexecute,
+            controller_config,
+            overrides,
+            transport,
+        } => (|| {
+            if reexecute {
+                let equal = granhop::replay_cmd::run_reexecute(
+                    &mcap,
+                    controller_config.as_deref(),
+                    &overrides,
+                )?;
+                return Ok(if equal {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::FAILURE
+                });
+            }
+            if !(speed.is_finite() && speed >= 0.0) {
+                anyhow::bail!("--speed {speed}: must be 0 (as fast as possible) or positive");
+            }
+            let request = granhop::replay_cmd::ReplayRequest {
+                mcap,
+                run_id: run_id.unwrap_or_default(),
+                options: granhop_recorder::replay::ReplayOptions {
+                    speed,
+                    from_s: from,
+                    to_s: to,
+                    topics: granhop::bridge_cmd::parse_topics(&topics)?,
+                },
+                wait_for: granhop::bridge_cmd::parse_topics(&wait_for)?,
+                wait_timeout: std::time::Duration::from_secs_f64(wait_timeout.max(0.0)),
+                transport,
+            };
+            granhop::replay_cmd::run_replay(&request).map(|()| ExitCode::SUCCESS)
+        })(),
         Cmd::Process(_) => unreachable!("handled above"),
         Cmd::Bench { which } => match which {
             BenchCmd::Planner { v0, runs } => {

@@ -5,7 +5,7 @@
 use crate::report;
 use anyhow::Context;
 use granhop_config::RunConfig;
-use granhop_recorder::read_run;
+use granhop_recorder::{read_run, RunRecord};
 use std::path::Path;
 
 /// Writes `hops.csv` and `summary.json` (with `extra` merged in) of an analysed run.
@@ -18,21 +18,25 @@ pub fn write_tables(
     report::write_summary_json(&out_dir.join("summary.json"), analysis, extra)
 }
 
-/// The run config a recording carries (its `granhop` metadata).
-pub fn recorded_config(mcap: &Path) -> anyhow::Result<RunConfig> {
-    let record = read_run(mcap)?;
+/// The run config `record` (read from `mcap`) carries in its `granhop`
+/// metadata, with `overrides` applied.
+pub fn recorded_config(
+    record: &RunRecord,
+    mcap: &Path,
+    overrides: &[String],
+) -> anyhow::Result<RunConfig> {
     let text = record
         .metadata
         .get("config")
         .with_context(|| format!("{} carries no run config", mcap.display()))?;
-    let cfg = granhop_config::load_text(text, mcap, Path::new("."), &[])
+    let cfg = granhop_config::load_text(text, mcap, Path::new("."), overrides)
         .with_context(|| format!("the run config recorded in {}", mcap.display()))?;
     Ok(cfg)
 }
 
 /// Analyses `mcap` into `out_dir`; whether the run finished.
 pub fn report_run(mcap: &Path, out_dir: &Path) -> anyhow::Result<bool> {
-    let cfg = recorded_config(mcap)?;
+    let cfg = recorded_config(&read_run(mcap)?, mcap, &[])?;
     let (record, analysis) = report::analyse_file(mcap, &cfg.robot)?;
     std::fs::create_dir_all(out_dir)
         .with_context(|| format!("creating {}", out_dir.display()))?;

@@ -1,0 +1,161 @@
+//! `granhop replay`: a recorded five-hop run republished on iceoryx2 as fast
+//! as the subscribers take it arrives whole and unchanged, a time window
+//! replays only its messages, the replayed states drive a real controller
+//! process to the recorded commands, and `--reexecute` finds the recorded
+//! controller bitwise equal and a changed gain divergent.
+
+mod common;
+
+use common::remote::{spawn, stop, wait_at_most};
+use common::{config, granhop, out_dir, text};
+use granhop_bus::iceoryx::Iceoryx;
+use granhop_bus::{MotorCommand, RobotState, Subscribe, Topic, Transport};
+use granhop_recorder::read_run;
+use std::path::Path;
+use std::time::Duration;
+
+fn record(dir: &Path) -> std::path::PathBuf {
+    let cfg = config("five_hops_rft.toml");
+    let run = granhop(&[
+        "run",
+        cfg.to_str().expect("utf-8"),
+        "--out",
+        dir.to_str().expect("utf-8"),
+    ]);
+    assert!(run.status.success(), "{}", text(&run));
+    dir.join("run.mcap")
+}
+
+/// Receives on `sub` until nothing has come for a while.
+fn drain<M: granhop_bus::transport::BusMessage>(sub: &impl Subscribe<M>) -> Vec<M> {
+    let mut got = Vec::new();
+    while let Some(m) = sub.receive_timeout(Duration::from_secs(5)).expect("receive") {
+        got.push(m);
+    }
+    got
+}
+
+/// Receives on both at once (a publisher that exits takes its unread samples
+/// along, so neither may wait for the other) until both are quiet.
+fn drain_both(
+    states: &impl Subscribe<RobotState>,
+    commands: &impl Subscribe<MotorCommand>,
+) -> (Vec<RobotState>, Vec<MotorCommand>) {
+    let (mut s, mut c) = (Vec::new(), Vec::new());
+    let mut quiet_since = std::time::Instant::now();
+    while quiet_since.elapsed() < Duration::from_secs(5) {
+        let before = s.len() + c.len();
+        while let Some(m) = states.try_receive().expect("receive") {
+            s.push(m);
+        }
+        while let Some(m) = commands.try_receive().expect("receive") {
+            c.push(m);
+        }
+        if s.len() + c.len() > before {
+            quiet_since = std::time::Instant::now();
+        } else {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+    (s, c)
+}
+
+#[test]
+fn replay_republishes_every_message_and_drives_a_controller() {
+    let dir = out_dir("replay");
+    let mcap = record(&dir.join("run"));
+    let recorded = read_run(&mcap).expect("recording");
+    let mcap_arg = mcap.display().to_string();
+
+    // As fast as possible: every state and command, unchanged, in order.
+    let run_id = format!("replay-all-{}", std::process::id());
+    let bus = Iceoryx::new(&run_id).expect("node");
+    let states = bus.subscriber::<RobotState>(Topic::State).expect("sub");
+    let commands = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
+    let args: Vec<String> = ["replay", &mcap_arg, "--run-id", &run_id, "--speed", "0"]
+        .map(String::from)
+        .to_vec();
+    let mut replayer = spawn(&dir, "replay-all", &[], &args);
+    let (got_states, got_commands) = drain_both(&states, &commands);
+    assert!(wait_at_most(&mut replayer.child, Duration::from_secs(30)).is_some_and(|s| s.success()));
+    assert_eq!(got_states, recorded.states);
+    assert_eq!(got_commands, recorded.commands);
+
+    // A window: only the states logged between 1.0 and 1.5 s.
+    let run_id = format!("replay-window-{}", std::process::id());
+    let bus = Iceoryx::new(&run_id).expect("node");
+    let states = bus.subscriber::<RobotState>(Topic::State).expect("sub");
+    let args: Vec<String> = [
+        "replay", &mcap_arg, "--run-id", &run_id, "--speed", "0", "--from", "1.0", "--to", "1.5",
+        "--topics", "state",
+    ]
+    .map(String::from)
+    .to_vec();
+    let mut replayer = spawn(&dir, "replay-window", &[], &args);
+    let window = drain(&states);
+    assert!(wait_at_most(&mut replayer.child, Duration::from_secs(30)).is_some_and(|s| s.success()));
+    let expected: Vec<RobotState> = recorded
+        .states
+        .iter()
+        .filter(|s| (1_000_000_000..=1_500_000_000).contains(&s.sim_time_ns))
+        .copied()
+        .collect();
+    assert_eq!(window.len(), 501);
+    assert_eq!(window, expected);
+
+    // The recorded states and plan drive a controller process: it answers
+    // with the recorded commands (lockstep runs are deterministic).
+    let run_id = format!("replay-controller-{}", std::process::id());
+    let cfg = config("five_hops_rft.toml").display().to_string();
+    let bus = Iceoryx::new(&run_id).expect("node");
+    let commands = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
+    let controller_args: Vec<String> = [
+        "controller", "--config", &cfg, "--run-id", &run_id,
+        // Replayed states come as fast as they are taken: no wall-clock staleness.
+        "--set", "controller.stale_state_timeout_s=60",
+    ]
+    .map(String::from)
+    .to_vec();
+    let mut controller = spawn(&dir, "controller", &[], &controller_args);
+    let args: Vec<String> = [
+        "replay", &mcap_arg, "--run-id", &run_id, "--speed", "0", "--topics", "state,plan",
+        "--wait-for", "state,plan",
+    ]
+    .map(String::from)
+    .to_vec();
+    let mut replayer = spawn(&dir, "replay-controller", &[], &args);
+    let answered = drain(&commands);
+    assert!(wait_at_most(&mut replayer.child, Duration::from_secs(30)).is_some_and(|s| s.success()));
+    assert!(stop(&mut controller), "the controller did not stop on SIGTERM");
+    assert_eq!(answered.len(), recorded.commands.len());
+    assert_eq!(answered, recorded.commands);
+}
+
+#[test]
+fn reexecution_finds_the_recorded_controller_equal_and_a_changed_gain_divergent() {
+    let dir = out_dir("reexecute");
+    let mcap = record(&dir);
+    let mcap = mcap.to_str().expect("utf-8");
+    let same = granhop(&["replay", "--reexecute", mcap]);
+    assert!(same.status.success(), "{}", text(&same));
+    assert!(text(&same).contains("bitwise equal: 2196 commands compared over 2196 states"));
+
+    let changed = granhop(&[
+        "replay", "--reexecute", mcap, "--set", "controller.com_kp_n_per_m=3100",
+    ]);
+    assert_eq!(changed.status.code(), Some(1), "{}", text(&changed));
+    let verdict = text(&changed);
+    assert!(verdict.contains("diverges at tick "), "{verdict}");
+    let tick: u64 = verdict
+        .split("diverges at tick ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|t| t.parse().ok())
+        .expect("a tick");
+    // The gain acts from the first stance tick with a tracking error, not at 0.
+    assert!(tick > 0 && tick < 2196, "{verdict}");
+
+    let bad = granhop(&["replay", "--reexecute", mcap, "--set", "controller.kp=1"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", text(&bad));
+    assert!(text(&bad).contains("unknown field `kp`"), "{}", text(&bad));
+}
