@@ -7,6 +7,7 @@ pub mod any_bus;
 pub mod bridge;
 pub mod iceoryx;
 pub mod in_process;
+pub mod latency;
 pub mod lockstep;
 pub mod messages;
 mod schema;
@@ -16,7 +17,7 @@ pub mod wire;
 pub mod zenoh_bus;
 pub mod zenoh_config;
 
-pub use lockstep::{CommandGate, GateOutcome, RejectCounts, RejectReason};
+pub use lockstep::{CommandGate, GateOutcome, RejectCounts, RejectReason, Timeliness};
 pub use messages::*;
 pub use schema::{JsonField, Schema};
 pub use topic::Topic;

@@ -54,6 +54,15 @@ impl RejectCounts {
     }
 }
 
+/// Whether a command accepted in real-time mode answers the current tick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Timeliness {
+    /// It answers the state of this tick.
+    OnTime,
+    /// It answers an earlier state (arrived after that tick ended).
+    Late,
+}
+
 /// What waiting for a tick's command produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GateOutcome {
@@ -97,6 +106,45 @@ impl CommandGate {
         if command.seq > seq {
             return Err(RejectReason::Future);
         }
+        self.check_content(command)
+    }
+
+    /// Checks `command` in real-time mode, where the sim holds the newest valid
+    /// command (`held_seq`) and a late answer to an earlier state still
+    /// replaces an older one.
+    pub fn check_realtime(
+        &self,
+        command: &MotorCommand,
+        seq: u64,
+        sim_time_ns: u64,
+        held_seq: Option<u64>,
+    ) -> Result<Timeliness, RejectReason> {
+        if command.seq > seq {
+            return Err(RejectReason::Future);
+        }
+        let outdated = held_seq.is_some_and(|held| command.seq <= held);
+        if outdated || (command.seq == seq && command.sim_time_ns != sim_time_ns) {
+            return Err(RejectReason::Stale);
+        }
+        self.check_content(command)?;
+        Ok(if command.seq == seq {
+            Timeliness::OnTime
+        } else {
+            Timeliness::Late
+        })
+    }
+
+    /// Counts a refusal found by [`CommandGate::check_realtime`].
+    pub fn refuse(&mut self, reason: RejectReason) {
+        self.counts.count(reason);
+    }
+
+    /// Records the transport's refusals of received bytes.
+    pub fn note_wire_rejects(&mut self, rejects: WireRejects) {
+        self.counts.wire = rejects;
+    }
+
+    fn check_content(&self, command: &MotorCommand) -> Result<(), RejectReason> {
         let forces = [command.force_n, command.feedforward_n, command.feedback_n];
         if forces.iter().any(|f| !f.is_finite()) {
             return Err(RejectReason::NonFinite);
@@ -122,7 +170,7 @@ impl CommandGate {
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
             let received = commands.receive_timeout(left)?;
-            self.counts.wire = commands.wire_rejects();
+            self.note_wire_rejects(commands.wire_rejects());
             let Some(command) = received else {
                 return Ok(GateOutcome::Missed);
             };

@@ -71,6 +71,7 @@ pub fn run_process(
         Ok(c) => c,
         Err(code) => return code,
     };
+    crate::realtime_os::apply(name, &cfg.timing);
     exit_with(
         name,
         args.transport

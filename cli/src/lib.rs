@@ -20,6 +20,7 @@ pub mod plan_cmd;
 pub mod processes;
 pub mod progress;
 pub mod report;
+pub mod realtime_os;
 pub mod replay_cmd;
 pub mod report_cmd;
 pub mod rft_compare_cmd;

@@ -243,6 +243,10 @@ impl Default for ControllerSection {
 pub enum ClockMode {
     /// Publish state(k), wait for command(k), step: deterministic (DESIGN.md §3).
     Lockstep,
+    /// Ticks paced to the wall clock; the newest valid command is held (zero-
+    /// order hold); late and missing commands are counted, as a motor driver
+    /// would (RFT ground only: the DEM world is slower than real time).
+    RealTime,
 }
 
 /// What the sim applies when no valid command arrives in time.
@@ -264,7 +268,7 @@ pub struct TimingSection {
     /// Physics step in s; the control period must be a whole multiple of it
     /// (default 1e-3: one step per tick; the RFT world is exact per step).
     pub physics_dt_s: f64,
-    /// Clock mode (only `lockstep` so far).
+    /// Clock mode: `lockstep` (default) or `real-time`.
     pub mode: ClockMode,
     /// Wall-clock deadline for the command of each tick, in s.
     pub tick_deadline_s: f64,
@@ -274,6 +278,13 @@ pub struct TimingSection {
     pub max_missed_ticks: u32,
     /// What the sim applies on a missed or rejected command.
     pub fallback: Fallback,
+    /// Real-time mode: the CPU the sim process runs on (none: any).
+    pub sim_cpu: Option<usize>,
+    /// Real-time mode: the CPU the controller process runs on (none: any).
+    pub controller_cpu: Option<usize>,
+    /// Real-time mode: SCHED_FIFO priority (1–99) of sim and controller, 0 for
+    /// the normal scheduler; needs CAP_SYS_NICE (else a warning, and normal).
+    pub realtime_priority: u8,
 }
 
 impl Default for TimingSection {
@@ -286,6 +297,9 @@ impl Default for TimingSection {
             startup_timeout_s: 20.0,
             max_missed_ticks: 4,
             fallback: Fallback::ZeroForce,
+            sim_cpu: None,
+            controller_cpu: None,
+            realtime_priority: 0,
         }
     }
 }

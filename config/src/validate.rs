@@ -1,6 +1,6 @@
 //! Range checks on a parsed configuration.
 
-use crate::{ConfigError, RunConfig};
+use crate::{ClockMode, ConfigError, GroundWorld, RunConfig};
 use granhop_model::{GroundSpring, RftModel};
 
 pub(crate) fn invalid(
@@ -145,6 +145,33 @@ impl RunConfig {
         duration("timing.startup_timeout_s", t.startup_timeout_s)?;
         if t.max_missed_ticks == 0 {
             return Err(invalid("timing.max_missed_ticks", 0, "must be >= 1"));
+        }
+        if t.realtime_priority > 99 {
+            return Err(invalid(
+                "timing.realtime_priority",
+                t.realtime_priority,
+                "must be 0 (normal scheduling) or a SCHED_FIFO priority 1..=99",
+            ));
+        }
+        let cpus = std::thread::available_parallelism().map_or(1, usize::from);
+        for (field, cpu) in [
+            ("timing.sim_cpu", t.sim_cpu),
+            ("timing.controller_cpu", t.controller_cpu),
+        ] {
+            if let Some(cpu) = cpu.filter(|&c| c >= cpus) {
+                return Err(invalid(
+                    field,
+                    cpu,
+                    format!("this machine has CPUs 0..={}", cpus - 1),
+                ));
+            }
+        }
+        if t.mode == ClockMode::RealTime && self.ground.world == GroundWorld::Dem {
+            return Err(invalid(
+                "timing.mode",
+                "real-time",
+                "the DEM world runs slower than real time; use lockstep, or ground.world = \"rft\"",
+            ));
         }
         Ok(())
     }

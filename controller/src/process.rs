@@ -6,7 +6,8 @@ use anyhow::{bail, Context};
 use granhop_bus::{
     MotorCommand, Plan, PlanRequest, Publish, RobotState, Subscribe, Topic, Transport,
 };
-use granhop_config::RunConfig;
+use granhop_bus::latency::LatencyHistogram;
+use granhop_config::{ClockMode, RunConfig};
 use std::time::{Duration, Instant};
 
 /// Runs the controller until asked to stop or the run ends.
@@ -31,7 +32,11 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     let mut last_seq = 0;
     let mut started = false;
     let mut finished = false;
-    let mut late_ticks = 0u64;
+    let mut late_ticks = 0u32;
+    let mut latency = LatencyHistogram::default();
+    // Only in real-time mode do the commands carry the late ticks: in lockstep
+    // the payloads must not depend on wall time.
+    let realtime = cfg.timing.mode == ClockMode::RealTime;
     while !bus.termination_requested() {
         match states.receive_timeout(stale.min(Duration::from_millis(50)))? {
             Some(state) => {
@@ -39,15 +44,19 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                 last_state = received;
                 started = true;
                 last_seq = state.seq;
-                let command = law.on_state(&state);
+                let mut command = law.on_state(&state);
+                if realtime {
+                    command.late_ticks = late_ticks;
+                }
                 commands.publish(&command)?;
+                let answered = Instant::now();
+                latency.record(answered - received);
                 if command.run_complete == 1 && !finished {
                     finished = true;
                     tracing::info!(seq = state.seq, "hops complete");
                 }
-                if Instant::now() > received + period {
-                    // Logged, not sent: in lockstep the payloads must not depend on wall time.
-                    late_ticks += 1;
+                if answered > received + period {
+                    late_ticks = late_ticks.saturating_add(1);
                 }
             }
             None if started
@@ -65,7 +74,9 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     }
     tracing::info!(
         late_ticks,
-        "ticks on which the controller took longer than its control period"
+        answers = latency.len(),
+        latency = %latency.summary(),
+        "tick latency, state received to command sent (late: longer than the control period)"
     );
     Ok(())
 }

@@ -6,6 +6,7 @@ pub mod dem;
 pub mod dem_hop;
 pub mod hop_world;
 pub mod process;
+mod realtime;
 pub mod world;
 
 pub use dem_hop::DemHopWorld;

@@ -12,7 +12,7 @@ use granhop_bus::{
     failure, run_status, CommandGate, GateOutcome, MotorCommand, Publish, RobotState, Topic,
     Transport,
 };
-use granhop_config::{Fallback, GroundWorld, RunConfig};
+use granhop_config::{ClockMode, Fallback, GroundWorld, RunConfig};
 use std::time::{Duration, Instant};
 
 /// Who must be listening before tick 0.
@@ -34,14 +34,14 @@ pub struct Outcome {
 }
 
 /// Ticks between checks for a stop request while commands keep coming.
-const TERMINATION_CHECK_TICKS: u64 = 16;
+pub(crate) const TERMINATION_CHECK_TICKS: u64 = 16;
 /// Longest slice of a blocking wait, so a stop request is seen promptly.
-const WAIT_SLICE: Duration = Duration::from_millis(20);
+pub(crate) const WAIT_SLICE: Duration = Duration::from_millis(20);
 /// How long the process stays after the run if nobody stops it.
 const LINGER: Duration = Duration::from_secs(3);
 /// Ticks between the progress lines the sim prints (by sim time, not the
 /// wall clock, so the loop reads no clock for them).
-const PROGRESS_TICKS: u64 = 100;
+pub(crate) const PROGRESS_TICKS: u64 = 100;
 /// The start of a progress line on stderr (`granhop run` turns them into a bar).
 pub const PROGRESS_PREFIX: &str = "progress sim_time_s=";
 
@@ -80,7 +80,8 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
     }
 }
 
-/// Runs `world` in lockstep until the run ends, then lingers until stopped.
+/// Runs `world` in the configured clock mode until the run ends, then lingers
+/// until stopped.
 fn run_world<T: Transport, W: HopWorld>(
     bus: &T,
     cfg: &RunConfig,
@@ -99,6 +100,9 @@ fn run_world<T: Transport, W: HopWorld>(
         };
         states.publish(&counters.stamp(world.robot_state(), 0))?;
         return finish(bus, 0, counters);
+    }
+    if cfg.timing.mode == ClockMode::RealTime {
+        return crate::realtime::run_ticks(bus, cfg, &mut world, &states, &commands, counters);
     }
     let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
     let max_time_ns = (cfg.run.max_sim_time_s * 1e9) as u64;
@@ -180,7 +184,7 @@ fn run_world<T: Transport, W: HopWorld>(
     }
 }
 
-fn fallback_force(fallback: Fallback, applied_n: f64) -> f64 {
+pub(crate) fn fallback_force(fallback: Fallback, applied_n: f64) -> f64 {
     match fallback {
         Fallback::ZeroForce => 0.0,
         Fallback::Hold => applied_n,
@@ -188,7 +192,7 @@ fn fallback_force(fallback: Fallback, applied_n: f64) -> f64 {
 }
 
 /// `state` with the fallback as its applied force (the motor's last word).
-fn with_fallback(state: RobotState, fallback: Fallback) -> RobotState {
+pub(crate) fn with_fallback(state: RobotState, fallback: Fallback) -> RobotState {
     RobotState {
         applied_force_n: fallback_force(fallback, state.applied_force_n),
         ..state
@@ -237,7 +241,7 @@ fn wait_for_peers<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyho
 }
 
 /// Publishes `last` as the failed run's final state (tick `seq`) and lingers.
-fn end_failed<T: Transport>(
+pub(crate) fn end_failed<T: Transport>(
     bus: &T,
     states: &impl Publish<RobotState>,
     last: RobotState,
@@ -252,7 +256,7 @@ fn end_failed<T: Transport>(
     finish(bus, seq, counters)
 }
 
-fn finish<T: Transport>(bus: &T, ticks: u64, counters: Counters) -> anyhow::Result<Outcome> {
+pub(crate) fn finish<T: Transport>(bus: &T, ticks: u64, counters: Counters) -> anyhow::Result<Outcome> {
     let r = counters.rejects;
     tracing::info!(
         ticks,

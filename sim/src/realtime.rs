@@ -1,0 +1,143 @@
+//! Real-time mode (DESIGN.md §3): ticks paced to the wall clock at the control
+//! rate. At each tick the sim publishes the state, takes commands until the
+//! tick ends (or until the one answering this state arrives), and steps the
+//! world with the newest valid command held (zero-order hold), as a motor
+//! driver would. A tick without a fresh command is a missed command; one
+//! answering an earlier state is late (and still replaces an older one). Too
+//! many missed ticks in a row apply the fallback and fail the run.
+
+use crate::hop_world::{Counters, HopWorld};
+use crate::process::{
+    end_failed, fallback_force, finish, with_fallback, Outcome, PROGRESS_PREFIX, PROGRESS_TICKS,
+    TERMINATION_CHECK_TICKS,
+};
+use granhop_bus::latency::LatencyHistogram;
+use granhop_bus::{
+    failure, run_status, CommandGate, MotorCommand, Publish, RobotState, Subscribe, Timeliness,
+    Transport,
+};
+use granhop_config::RunConfig;
+use std::time::{Duration, Instant};
+
+/// What real-time mode counts besides the [`Counters`].
+#[derive(Clone, Debug, Default)]
+struct Deadlines {
+    /// How late each tick started against the wall clock.
+    tick_start: LatencyHistogram,
+    /// Commands that answered an earlier state (applied, late).
+    late_commands: u64,
+    /// Ticks whose own work (receive, step) ran past the tick's end.
+    overruns: u64,
+}
+
+/// Sleeps short of `target`, then spins to it (a sleep alone overshoots).
+fn wait_until(target: Instant) {
+    const SPIN: Duration = Duration::from_micros(200);
+    let now = Instant::now();
+    if target > now + SPIN {
+        std::thread::sleep(target - now - SPIN);
+    }
+    while Instant::now() < target {
+        std::hint::spin_loop();
+    }
+}
+
+/// Runs the ticks of a started run in real time until it ends.
+pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
+    bus: &T,
+    cfg: &RunConfig,
+    world: &mut W,
+    states: &impl Publish<RobotState>,
+    commands: &impl Subscribe<MotorCommand>,
+    mut counters: Counters,
+) -> anyhow::Result<Outcome> {
+    let period = Duration::from_secs_f64(cfg.timing.control_period_s());
+    let max_time_ns = (cfg.run.max_sim_time_s * 1e9) as u64;
+    let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
+    let mut held: Option<MotorCommand> = None;
+    let mut deadlines = Deadlines::default();
+    let mut consecutive_missed = 0;
+    let start = Instant::now();
+    let mut seq: u64 = 0;
+    let outcome = loop {
+        let tick_start = start + period * u32::try_from(seq).unwrap_or(u32::MAX);
+        wait_until(tick_start);
+        deadlines
+            .tick_start
+            .record(Instant::now().saturating_duration_since(tick_start));
+        if seq % PROGRESS_TICKS == 0 && seq > 0 {
+            let t = world.robot_state().sim_time_ns as f64 * 1e-9;
+            eprintln!("{PROGRESS_PREFIX}{t:.3}");
+        }
+        if seq % TERMINATION_CHECK_TICKS == 0 && seq > 0 && bus.termination_requested() {
+            counters.fallback_active = true;
+            let last = with_fallback(world.robot_state(), cfg.timing.fallback);
+            break end_failed(bus, states, last, seq, counters, failure::TERMINATED)?;
+        }
+        let state = counters.stamp(world.robot_state(), seq);
+        states.publish(&state)?;
+        let tick_end = tick_start + period;
+        let mut fresh = false;
+        while !fresh {
+            let left = tick_end.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            let Some(command) = commands.receive_timeout(left)? else {
+                break;
+            };
+            match gate.check_realtime(&command, seq, state.sim_time_ns, held.map(|h| h.seq)) {
+                Ok(timeliness) => {
+                    fresh = timeliness == Timeliness::OnTime;
+                    deadlines.late_commands += u64::from(timeliness == Timeliness::Late);
+                    held = Some(command);
+                }
+                Err(reason) => gate.refuse(reason),
+            }
+        }
+        gate.note_wire_rejects(commands.wire_rejects());
+        counters.rejects = gate.counts();
+        counters.rejected = counters.rejects.total();
+        if fresh {
+            consecutive_missed = 0;
+        } else {
+            consecutive_missed += 1;
+            counters.missed += 1;
+        }
+        if consecutive_missed >= cfg.timing.max_missed_ticks {
+            counters.fallback_active = true;
+            let last = with_fallback(world.robot_state(), cfg.timing.fallback);
+            break end_failed(bus, states, last, seq + 1, counters, failure::CONTROLLER_SILENT)?;
+        }
+        let force = match held {
+            Some(c) if c.run_complete == 1 => {
+                counters.run_status = run_status::FINISHED;
+                break finish(bus, seq + 1, counters)?;
+            }
+            Some(c) => c.force_n,
+            None => fallback_force(cfg.timing.fallback, world.applied_force_n()),
+        };
+        counters.fallback_active = held.is_none();
+        if let Err(e) = world.tick(force) {
+            tracing::error!(seq, error = %e, "physics step failed");
+            break end_failed(bus, states, state, seq + 1, counters, e.failure_code())?;
+        }
+        if Instant::now() > tick_end {
+            deadlines.overruns += 1;
+        }
+        seq += 1;
+        let now = world.robot_state();
+        if now.sim_time_ns > max_time_ns {
+            break end_failed(bus, states, now, seq, counters, failure::TIME_LIMIT)?;
+        }
+    };
+    tracing::info!(
+        ticks = outcome.ticks,
+        missed_commands = counters.missed,
+        late_commands = deadlines.late_commands,
+        overruns = deadlines.overruns,
+        tick_start_late = %deadlines.tick_start.summary(),
+        "real-time ticks"
+    );
+    Ok(outcome)
+}
