@@ -57,6 +57,25 @@ fn control_period_not_a_multiple_of_the_physics_step_is_refused() {
 }
 
 #[test]
+fn real_time_settings_out_of_range_are_refused() {
+    refused(
+        "rt-priority",
+        "[timing]\nmode = \"real-time\"\nrealtime_priority = 120\n",
+        "timing.realtime_priority = 120",
+    );
+    refused(
+        "rt-cpu",
+        "[timing]\nmode = \"real-time\"\nsim_cpu = 4096\n",
+        "timing.sim_cpu = 4096",
+    );
+    refused(
+        "rt-dem",
+        "[ground]\nworld = \"dem\"\n[timing]\nmode = \"real-time\"\n",
+        "timing.mode = real-time",
+    );
+}
+
+#[test]
 fn positive_impact_velocity_is_refused() {
     refused(
         "positive-v0",

@@ -14,10 +14,11 @@ use std::time::{Duration, Instant};
 #[allow(clippy::zombie_processes)]
 fn start_long_run(
     name: &str,
+    config_name: &str,
     stderr: Stdio,
 ) -> (std::process::Child, std::path::PathBuf, serde_json::Value) {
     let out = out_dir(name);
-    let cfg = config("five_hops_rft.toml");
+    let cfg = config(config_name);
     let mut launcher = Command::new(env!("CARGO_BIN_EXE_granhop"))
         .args([
             "run",
@@ -51,13 +52,15 @@ fn start_long_run(
 /// Python reader's view of the recording.
 fn kill_mid_run(
     victim: &str,
+    config_name: &str,
 ) -> (
     std::process::ExitStatus,
     String,
     Duration,
     serde_json::Value,
 ) {
-    let (mut launcher, out, pids) = start_long_run(&format!("kill-{victim}"), Stdio::piped());
+    let name = format!("kill-{victim}-{}", config_name.trim_end_matches(".toml"));
+    let (mut launcher, out, pids) = start_long_run(&name, config_name, Stdio::piped());
     let pid = pids[victim].as_i64().expect("pid") as libc::pid_t;
     // SAFETY: kill(2) on the pid of a child of the launcher that is still running.
     #[allow(unsafe_code)]
@@ -85,7 +88,7 @@ fn kill_mid_run(
 
 #[test]
 fn killed_controller_gets_the_fallback_and_the_run_reports_it() {
-    let (status, stderr, took, py) = kill_mid_run("controller");
+    let (status, stderr, took, py) = kill_mid_run("controller", "five_hops_rft.toml");
     eprintln!("launcher exited {took:?} after the controller was killed");
     assert!(!status.success());
     assert!(
@@ -99,8 +102,24 @@ fn killed_controller_gets_the_fallback_and_the_run_reports_it() {
 }
 
 #[test]
+fn in_real_time_a_killed_controller_gets_the_fallback_within_the_missed_tick_limit() {
+    let (status, stderr, _, py) = kill_mid_run("controller", "realtime_rft.toml");
+    assert!(!status.success());
+    assert!(stderr.contains("controller was killed by signal 9"), "{stderr}");
+    let last = &py["last"]["/state"];
+    // Failed, with the fallback applied: as controller silent (1) once the
+    // missed-tick limit passed, or as terminated (4) when the launcher, which
+    // saw the controller die, stopped the sim first.
+    assert_eq!(last["run_status"], 2, "{last}");
+    assert!(matches!(last["failure"].as_u64(), Some(1 | 4)), "{last}");
+    assert_eq!(last["fallback_active"], 1, "{last}");
+    // The sim kept the wall clock: the silent ticks were counted as missed.
+    assert!(last["missed_commands"].as_u64().expect("missed") >= 1, "{last}");
+}
+
+#[test]
 fn killed_sim_stops_the_run_and_leaves_a_readable_recording() {
-    let (status, stderr, took, py) = kill_mid_run("sim");
+    let (status, stderr, took, py) = kill_mid_run("sim", "five_hops_rft.toml");
     eprintln!("launcher exited {took:?} after the sim was killed");
     assert!(!status.success());
     assert!(
@@ -113,7 +132,7 @@ fn killed_sim_stops_the_run_and_leaves_a_readable_recording() {
 
 #[test]
 fn ctrl_c_stops_every_process_and_closes_the_recording() {
-    let (mut launcher, out, pids) = start_long_run("ctrl-c", Stdio::null());
+    let (mut launcher, out, pids) = start_long_run("ctrl-c", "five_hops_rft.toml", Stdio::null());
     let launcher_pid = libc::pid_t::try_from(launcher.id()).expect("pid");
     // SAFETY: kill(2) on our own running child.
     #[allow(unsafe_code)]
