@@ -3,6 +3,8 @@
 
 use granhop_bus::iceoryx::Iceoryx;
 use granhop_bus::in_process::InProcess;
+use granhop_bus::zenoh_bus::Zenoh;
+use granhop_bus::zenoh_config::ZenohSettings;
 use granhop_bus::{MotorCommand, Publish, RobotState, Subscribe, Topic, Transport};
 use granhop_config::RunConfig;
 use std::time::{Duration, Instant};
@@ -16,6 +18,8 @@ pub struct Percentiles {
     pub p90_us: f64,
     /// 99th percentile.
     pub p99_us: f64,
+    /// 99.9th percentile.
+    pub p999_us: f64,
 }
 
 fn percentiles(mut samples: Vec<Duration>) -> Percentiles {
@@ -28,6 +32,7 @@ fn percentiles(mut samples: Vec<Duration>) -> Percentiles {
         p50_us: at(0.5),
         p90_us: at(0.9),
         p99_us: at(0.99),
+        p999_us: at(0.999),
     }
 }
 
@@ -89,44 +94,55 @@ fn state(seq: u64) -> RobotState {
     }
 }
 
-/// Round trips state → command → back, with an echo peer on its own thread and
-/// bus node; blocking waits on both sides.
-fn round_trips<T: Transport, P: Transport>(
-    bus: &T,
-    open_peer: impl FnOnce() -> P + Send + 'static,
-    ticks: usize,
-) -> anyhow::Result<Percentiles> {
+/// Answers every state on `peer` with a command, until no state has come for
+/// two seconds (or a stop request): the far end of a round-trip benchmark.
+pub fn echo<P: Transport>(peer: &P, ready: impl FnOnce()) -> anyhow::Result<u64> {
+    let sub = peer.subscriber::<RobotState>(Topic::State)?;
+    let publisher = peer.publisher::<MotorCommand>(Topic::Command)?;
+    ready();
+    let mut answered = 0;
+    let mut started = false;
+    while !peer.termination_requested() {
+        let wait = if started { 2 } else { 30 };
+        let Some(s) = sub.receive_timeout(Duration::from_secs(wait))? else {
+            break;
+        };
+        started = true;
+        publisher.publish(&MotorCommand {
+            seq: s.seq,
+            sim_time_ns: s.sim_time_ns,
+            force_n: 1.0,
+            feedforward_n: 1.0,
+            feedback_n: 0.0,
+            hop_index: 0,
+            late_ticks: 0,
+            control_phase: 1,
+            run_complete: 0,
+        })?;
+        answered += 1;
+    }
+    Ok(answered)
+}
+
+/// Round trips state → command → back against an echo peer (a thread with its
+/// own bus node, or another process); blocking waits on both sides. The first
+/// exchange is repeated until answered (the peers' ports find each other),
+/// then `ticks` are timed.
+fn time_round_trips<T: Transport>(bus: &T, ticks: usize) -> anyhow::Result<Percentiles> {
     let states = bus.publisher::<RobotState>(Topic::State)?;
     let commands = bus.subscriber::<MotorCommand>(Topic::Command)?;
-    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
-    let echo = std::thread::spawn(move || -> anyhow::Result<()> {
-        let peer = open_peer();
-        let sub = peer.subscriber::<RobotState>(Topic::State)?;
-        let publisher = peer.publisher::<MotorCommand>(Topic::Command)?;
-        let _ = ready_tx.send(());
-        for _ in 0..ticks {
-            let Some(s) = sub.receive_timeout(Duration::from_secs(5))? else {
-                anyhow::bail!("echo peer: no state");
-            };
-            publisher.publish(&MotorCommand {
-                seq: s.seq,
-                sim_time_ns: s.sim_time_ns,
-                force_n: 1.0,
-                feedforward_n: 1.0,
-                feedback_n: 0.0,
-                hop_index: 0,
-                late_ticks: 0,
-                control_phase: 1,
-                run_complete: 0,
-            })?;
+    let connect_by = Instant::now() + Duration::from_secs(30);
+    loop {
+        states.publish(&state(u64::from(u32::MAX)))?;
+        if commands.receive_timeout(Duration::from_millis(100))?.is_some() {
+            break;
         }
-        // Keep the publisher alive until the last command is read.
-        std::thread::sleep(Duration::from_millis(200));
-        Ok(())
-    });
-    ready_rx.recv_timeout(Duration::from_secs(10))?;
-    // Let the peer's ports connect.
-    std::thread::sleep(Duration::from_millis(50));
+        if Instant::now() > connect_by {
+            anyhow::bail!("no echo peer answered within 30 s");
+        }
+    }
+    // Answers to repeated first states may still come.
+    while commands.receive_timeout(Duration::from_millis(200))?.is_some() {}
     let mut samples = Vec::with_capacity(ticks);
     for k in 0..ticks {
         let t = Instant::now();
@@ -136,13 +152,56 @@ fn round_trips<T: Transport, P: Transport>(
             other => anyhow::bail!("round trip {k}: got {other:?}"),
         }
     }
-    echo.join()
-        .map_err(|_| anyhow::anyhow!("echo thread panicked"))??;
     Ok(percentiles(samples))
 }
 
-/// Lockstep round trip over iceoryx2, beside the in-process channel transport.
-pub fn round_trip(ticks: usize) -> anyhow::Result<()> {
+/// [`time_round_trips`] with the echo peer on a thread of this process.
+fn round_trips<T: Transport, P: Transport>(
+    bus: &T,
+    open_peer: impl FnOnce() -> P + Send + 'static,
+    ticks: usize,
+) -> anyhow::Result<Percentiles> {
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    let peer = std::thread::spawn(move || -> anyhow::Result<u64> {
+        let peer = open_peer();
+        echo(&peer, move || {
+            let _ = ready_tx.send(());
+        })
+    });
+    ready_rx.recv_timeout(Duration::from_secs(10))?;
+    let timed = time_round_trips(bus, ticks)?;
+    peer.join()
+        .map_err(|_| anyhow::anyhow!("echo thread panicked"))??;
+    Ok(timed)
+}
+
+/// Where the far end of the cross-namespace round trip runs.
+#[derive(Clone, Debug)]
+pub struct RemoteEcho {
+    /// The command prefix that puts a process on the other side, e.g.
+    /// `ip netns exec granhop-b`.
+    pub prefix: Vec<String>,
+    /// The Zenoh endpoint this process listens on and the echo connects to.
+    pub endpoint: String,
+}
+
+/// A free TCP port on the loopback interface.
+fn free_port() -> anyhow::Result<u16> {
+    Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
+}
+
+/// Zenoh settings listening on, or connecting to, `endpoint`.
+fn zenoh_at(endpoint: &str, listen: bool) -> ZenohSettings {
+    ZenohSettings {
+        listen: if listen { vec![endpoint.to_owned()] } else { vec![] },
+        connect: if listen { vec![] } else { vec![endpoint.to_owned()] },
+        ..ZenohSettings::default()
+    }
+}
+
+/// Lockstep round trip over iceoryx2 and Zenoh (TCP loopback, and across
+/// network namespaces with `remote`), beside the in-process channel transport.
+pub fn round_trip(ticks: usize, remote: Option<&RemoteEcho>) -> anyhow::Result<()> {
     let mut rows = Vec::new();
     for (name, spin) in [
         (
@@ -154,23 +213,54 @@ pub fn round_trip(ticks: usize) -> anyhow::Result<()> {
         let id = format!("bench-rt-{}-{}", std::process::id(), spin.as_micros());
         let ipc = Iceoryx::new(&id)?.with_spin(spin);
         let peer = move || Iceoryx::new(&id).expect("peer node").with_spin(spin);
-        rows.push((name, round_trips(&ipc, peer, ticks)?));
+        rows.push((name.to_owned(), round_trips(&ipc, peer, ticks)?));
+    }
+    let id = format!("bench-rt-{}-zenoh", std::process::id());
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+    let zenoh = Zenoh::open(&id, zenoh_at(&endpoint, true).to_config()?)?;
+    let peer_config = zenoh_at(&endpoint, false).to_config()?;
+    let peer = move || Zenoh::open(&id, peer_config).expect("peer session");
+    rows.push(("Zenoh, TCP loopback".to_owned(), round_trips(&zenoh, peer, ticks)?));
+    if let Some(remote) = remote {
+        rows.push((
+            format!("Zenoh, TCP to `{}`", remote.prefix.join(" ")),
+            across(remote, ticks)?,
+        ));
     }
     let local = InProcess::default();
     let peer = local.clone();
     let channel = round_trips(&local, move || peer, ticks)?;
-    rows.push(("in-process channel (baseline)", channel));
-    println!("state → command round trip, {ticks} ticks, two threads with their own bus nodes:");
+    rows.push(("in-process channel (baseline)".to_owned(), channel));
+    println!("state → command round trip, {ticks} ticks, echo peer on its own bus node:");
     for (name, p) in &rows {
         println!(
-            "  {name:<34} p50 {:>7.1} µs  p90 {:>7.1} µs  p99 {:>7.1} µs  (p50 {:.2}× baseline)",
+            "  {name:<40} p50 {:>7.1} µs  p99 {:>7.1} µs  p99.9 {:>7.1} µs  (p50 {:.1}× baseline)",
             p.p50_us,
-            p.p90_us,
             p.p99_us,
+            p.p999_us,
             p.p50_us / channel.p50_us
         );
     }
     Ok(())
+}
+
+/// Round trips against `granhop bench echo` started behind `remote.prefix`.
+fn across(remote: &RemoteEcho, ticks: usize) -> anyhow::Result<Percentiles> {
+    let id = format!("bench-rt-{}-across", std::process::id());
+    let bus = Zenoh::open(&id, zenoh_at(&remote.endpoint, true).to_config()?)?;
+    let (program, rest) = remote
+        .prefix
+        .split_first()
+        .ok_or_else(|| anyhow::anyhow!("an empty command prefix"))?;
+    let mut echo = std::process::Command::new(program)
+        .args(rest)
+        .arg(std::env::current_exe()?)
+        .args(["bench", "echo", "--run-id", &id, "--transport", "zenoh"])
+        .args(["--zenoh-connect", &remote.endpoint])
+        .spawn()?;
+    let timed = time_round_trips(&bus, ticks);
+    let _ = echo.wait();
+    timed
 }
 
 /// DEM throughput on a bench-kit bed (`../shared/bench/dem-peers/beds/*.data.gz`)

@@ -11,6 +11,7 @@ pub mod bed_prep;
 pub mod bridge_cmd;
 pub mod bench;
 pub mod bench_peers;
+pub mod bench_replay;
 pub mod experiment_cmd;
 pub mod experiment_report;
 pub mod fit_rft_cmd;

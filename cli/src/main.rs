@@ -258,11 +258,34 @@ enum BenchCmd {
         #[arg(long, value_name = "KIT")]
         peers: Option<PathBuf>,
     },
-    /// Lockstep state → command round trip over iceoryx2.
+    /// Lockstep state → command round trip over iceoryx2 and Zenoh (TCP
+    /// loopback; with --echo-prefix, across network namespaces too).
     RoundTrip {
         /// Round trips.
         #[arg(long, default_value_t = 20000)]
         ticks: usize,
+        /// Run the far end behind this command prefix, e.g. "ip netns exec
+        /// granhop-b" (this process must then run where --listen is).
+        #[arg(long, requires = "listen", value_name = "COMMAND")]
+        echo_prefix: Option<String>,
+        /// The Zenoh endpoint to listen on for the far end, e.g. tcp/10.77.0.1:17501.
+        #[arg(long, requires = "echo_prefix", value_name = "ENDPOINT")]
+        listen: Option<String>,
+    },
+    /// The far end of a round-trip benchmark: answers each state with a command.
+    #[command(hide = true)]
+    Echo {
+        /// Run id.
+        #[arg(long)]
+        run_id: String,
+        #[command(flatten)]
+        transport: granhop::transport_args::TransportArgs,
+    },
+    /// Replay timing: a recording replayed at 1× to a subscriber on iceoryx2,
+    /// the inter-arrival times against the recorded ones.
+    Replay {
+        /// The recording (e.g. runs/five_hops_rft/run.mcap).
+        mcap: PathBuf,
     },
 }
 
@@ -480,8 +503,27 @@ fn main() -> ExitCode {
             BenchCmd::Dem { bed, steps, peers } => {
                 granhop::bench::dem(&bed, steps, peers.as_deref()).map(|()| ExitCode::SUCCESS)
             }
-            BenchCmd::RoundTrip { ticks } => {
-                granhop::bench::round_trip(ticks).map(|()| ExitCode::SUCCESS)
+            BenchCmd::RoundTrip {
+                ticks,
+                echo_prefix,
+                listen,
+            } => {
+                let remote = echo_prefix.zip(listen).map(|(prefix, endpoint)| {
+                    granhop::bench::RemoteEcho {
+                        prefix: prefix.split_whitespace().map(String::from).collect(),
+                        endpoint,
+                    }
+                });
+                granhop::bench::round_trip(ticks, remote.as_ref()).map(|()| ExitCode::SUCCESS)
+            }
+            BenchCmd::Echo { run_id, transport } => (|| {
+                let bus = transport.open(&run_id)?;
+                let answered = granhop::bench::echo(&bus, || {})?;
+                eprintln!("echo: answered {answered} states");
+                Ok(ExitCode::SUCCESS)
+            })(),
+            BenchCmd::Replay { mcap } => {
+                granhop::bench_replay::replay_timing(&mcap).map(|()| ExitCode::SUCCESS)
             }
         },
     };
