@@ -105,7 +105,10 @@ fn killed_controller_gets_the_fallback_and_the_run_reports_it() {
 fn in_real_time_a_killed_controller_gets_the_fallback_within_the_missed_tick_limit() {
     let (status, stderr, _, py) = kill_mid_run("controller", "realtime_rft.toml");
     assert!(!status.success());
-    assert!(stderr.contains("controller was killed by signal 9"), "{stderr}");
+    assert!(
+        stderr.contains("controller was killed by signal 9"),
+        "{stderr}"
+    );
     let last = &py["last"]["/state"];
     // Failed, with the fallback applied: as controller silent (1) once the
     // missed-tick limit passed, or as terminated (4) when the launcher, which
@@ -114,7 +117,10 @@ fn in_real_time_a_killed_controller_gets_the_fallback_within_the_missed_tick_lim
     assert!(matches!(last["failure"].as_u64(), Some(1 | 4)), "{last}");
     assert_eq!(last["fallback_active"], 1, "{last}");
     // The sim kept the wall clock: the silent ticks were counted as missed.
-    assert!(last["missed_commands"].as_u64().expect("missed") >= 1, "{last}");
+    assert!(
+        last["missed_commands"].as_u64().expect("missed") >= 1,
+        "{last}"
+    );
 }
 
 #[test]

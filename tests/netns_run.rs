@@ -96,12 +96,22 @@ fn secure_run_with_intruders(ns: &Namespaces, dir: &Path, local: &str) {
     let run = RemoteRun::start(&run_dir, &cfg, &[], &sim_side, &remote_side, |run_id| {
         let rogue = |name: &str, identity: Option<&str>, send: &str| {
             let mut args: Vec<String> = [
-                "--run-id", run_id, "--connect", &endpoint, "--send", send, "--each", "5",
+                "--run-id",
+                run_id,
+                "--connect",
+                &endpoint,
+                "--send",
+                send,
+                "--each",
+                "5",
             ]
             .map(String::from)
             .to_vec();
             if let Some(who) = identity {
-                args.extend(["--config".into(), creds.join(format!("{who}.json5")).display().to_string()]);
+                args.extend([
+                    "--config".into(),
+                    creds.join(format!("{who}.json5")).display().to_string(),
+                ]);
             }
             let log = run_dir.join(format!("{name}.log"));
             let mut h = Helper::python(&in_ns(&ns.b), "tests/support/rogue_peer.py", &args, &log);
@@ -127,13 +137,21 @@ fn secure_run_with_intruders(ns: &Namespaces, dir: &Path, local: &str) {
         "{}",
         std::fs::read_to_string(&sim_log).unwrap_or_default()
     );
-    assert_eq!(reported_hops(&run_dir), local, "hops differ from the local run");
+    assert_eq!(
+        reported_hops(&run_dir),
+        local,
+        "hops differ from the local run"
+    );
 
     let [viewer, stranger, buggy] = &reports[..] else {
         panic!("{reports:?}")
     };
     // The viewer got in and saw the command subscriber, but may not publish.
-    assert_eq!((&viewer["connected"], &viewer["matched"]), (&true.into(), &true.into()), "{viewer}");
+    assert_eq!(
+        (&viewer["connected"], &viewer["matched"]),
+        (&true.into(), &true.into()),
+        "{viewer}"
+    );
     assert_eq!(viewer["valid"], 5);
     // No credentials, no session.
     assert_eq!(stranger["connected"], false, "{stranger}");
@@ -144,7 +162,10 @@ fn secure_run_with_intruders(ns: &Namespaces, dir: &Path, local: &str) {
         sum_fields(&bridge_log, &["forwarded", "topic=command"], &WIRE_REJECTS),
         count("random") + count("wrong_version") + count("wrong_length")
     );
-    assert_eq!(sum_fields(&sim_log, &["run over"], &GATE_REJECTS), count("nan"));
+    assert_eq!(
+        sum_fields(&sim_log, &["run over"], &GATE_REJECTS),
+        count("nan")
+    );
     // Nothing else reached the sim: one command per tick, plus the NaN ones.
     let sim_counts = log_fields(&sim_log, &["run over"]);
     let forwarded = log_fields(&bridge_log, &["forwarded", "topic=command"]);
@@ -157,7 +178,9 @@ fn secure_run_with_intruders(ns: &Namespaces, dir: &Path, local: &str) {
 fn run_through_a_bad_link(ns: &Namespaces, dir: &Path, local: &str) {
     let creds = dir.join("credentials");
     let (sim_side, remote_side) = sides(ns, &creds);
-    let netem = ["qdisc", "add", "dev", &ns.veth, "root", "netem", "delay", "1ms", "loss", "0.5%"];
+    let netem = [
+        "qdisc", "add", "dev", &ns.veth, "root", "netem", "delay", "1ms", "loss", "0.5%",
+    ];
     if !tc(&ns.a, &netem) {
         // Some kernels (this project's CI VM among them) have no netem qdisc;
         // the cut link below is the fault every kernel can make.
@@ -166,12 +189,23 @@ fn run_through_a_bad_link(ns: &Namespaces, dir: &Path, local: &str) {
     }
     let cfg = config("five_hops_rft.toml");
     let overrides = ["timing.tick_deadline_s=2"];
-    let run = RemoteRun::start(&dir.join("netem"), &cfg, &overrides, &sim_side, &remote_side, |_| {});
+    let run = RemoteRun::start(
+        &dir.join("netem"),
+        &cfg,
+        &overrides,
+        &sim_side,
+        &remote_side,
+        |_| {},
+    );
     let (sim, clean, run_dir) = run.finish(Duration::from_secs(300));
     tc(&ns.a, &["qdisc", "del", "dev", &ns.veth, "root"]);
     assert!(clean, "a process did not stop on SIGTERM");
     assert!(sim.expect("the sim ended").success());
-    assert_eq!(reported_hops(&run_dir), local, "hops differ from the local run");
+    assert_eq!(
+        reported_hops(&run_dir),
+        local,
+        "hops differ from the local run"
+    );
 }
 
 fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
@@ -187,7 +221,10 @@ fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
         .unwrap_or_default()
         .contains("progress sim_time_s=0.5")
     {
-        assert!(started.elapsed() < Duration::from_secs(60), "the run did not start");
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the run did not start"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
     ip(&["-n", &ns.a, "link", "set", &ns.veth, "down"]);
@@ -197,14 +234,21 @@ fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
     assert!(clean, "a process hung after the link was cut");
     assert!(sim.is_some(), "the sim hung after the link was cut");
     let sim_text = std::fs::read_to_string(run_dir.join("sim.log")).unwrap_or_default();
-    assert!(sim_text.contains("reason=\"controller silent\""), "{sim_text}");
+    assert!(
+        sim_text.contains("reason=\"controller silent\""),
+        "{sim_text}"
+    );
     let controller = std::fs::read_to_string(run_dir.join("controller.log")).unwrap_or_default();
     assert!(controller.contains("safe mode"), "{controller}");
     // The recording is readable and says the run failed.
     let mcap = run_dir.join("run.mcap").display().to_string();
     let report = common::granhop(&["report", &mcap]);
     assert!(!report.status.success());
-    assert!(common::text(&report).contains("controller silent"), "{}", common::text(&report));
+    assert!(
+        common::text(&report).contains("controller silent"),
+        "{}",
+        common::text(&report)
+    );
 }
 
 #[test]

@@ -79,14 +79,21 @@ fn five_hops_over_zenoh_equal_the_local_run_and_malformed_commands_are_refused()
     // are not commands, the sim's gate the commands with NaN forces.
     let sent: serde_json::Value =
         serde_json::from_str(rogue.last().expect("rogue's report")).expect("JSON");
-    assert_eq!((&sent["connected"], &sent["matched"]), (&true.into(), &true.into()), "{rogue:?}");
+    assert_eq!(
+        (&sent["connected"], &sent["matched"]),
+        (&true.into(), &true.into()),
+        "{rogue:?}"
+    );
     let count = |k: &str| sent[k].as_u64().expect("count");
     let bridge_log = remote_dir.join("bridge.log");
     assert_eq!(
         sum_fields(&bridge_log, &["forwarded", "topic=command"], &WIRE_REJECTS),
         count("random") + count("wrong_version") + count("wrong_length")
     );
-    assert_eq!(sum_fields(&sim_log, &["run over"], &GATE_REJECTS), count("nan"));
+    assert_eq!(
+        sum_fields(&sim_log, &["run over"], &GATE_REJECTS),
+        count("nan")
+    );
     let sim_counts = log_fields(&sim_log, &["run over"]);
     assert_eq!(field(&sim_counts, "missed"), 0);
 

@@ -29,7 +29,10 @@ fn record(dir: &Path) -> std::path::PathBuf {
 /// Receives on `sub` until nothing has come for a while.
 fn drain<M: granhop_bus::transport::BusMessage>(sub: &impl Subscribe<M>) -> Vec<M> {
     let mut got = Vec::new();
-    while let Some(m) = sub.receive_timeout(Duration::from_secs(5)).expect("receive") {
+    while let Some(m) = sub
+        .receive_timeout(Duration::from_secs(5))
+        .expect("receive")
+    {
         got.push(m);
     }
     got
@@ -110,23 +113,39 @@ fn replay_republishes_every_message_and_drives_a_controller() {
     let bus = Iceoryx::new(&run_id).expect("node");
     let commands = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
     let controller_args: Vec<String> = [
-        "controller", "--config", &cfg, "--run-id", &run_id,
+        "controller",
+        "--config",
+        &cfg,
+        "--run-id",
+        &run_id,
         // Replayed states come as fast as they are taken: no wall-clock staleness.
-        "--set", "controller.stale_state_timeout_s=60",
+        "--set",
+        "controller.stale_state_timeout_s=60",
     ]
     .map(String::from)
     .to_vec();
     let mut controller = spawn(&dir, "controller", &[], &controller_args);
     let args: Vec<String> = [
-        "replay", &mcap_arg, "--run-id", &run_id, "--speed", "0", "--topics", "state,plan",
-        "--wait-for", "state,plan",
+        "replay",
+        &mcap_arg,
+        "--run-id",
+        &run_id,
+        "--speed",
+        "0",
+        "--topics",
+        "state,plan",
+        "--wait-for",
+        "state,plan",
     ]
     .map(String::from)
     .to_vec();
     let mut replayer = spawn(&dir, "replay-controller", &[], &args);
     let answered = drain(&commands);
     assert!(wait_at_most(&mut replayer.child, Duration::from_secs(30)).is_some_and(|s| s.success()));
-    assert!(stop(&mut controller), "the controller did not stop on SIGTERM");
+    assert!(
+        stop(&mut controller),
+        "the controller did not stop on SIGTERM"
+    );
     assert_eq!(answered.len(), recorded.commands.len());
     assert_eq!(answered, recorded.commands);
 }
@@ -141,7 +160,11 @@ fn reexecution_finds_the_recorded_controller_equal_and_a_changed_gain_divergent(
     assert!(text(&same).contains("bitwise equal: 2196 commands compared over 2196 states"));
 
     let changed = granhop(&[
-        "replay", "--reexecute", mcap, "--set", "controller.com_kp_n_per_m=3100",
+        "replay",
+        "--reexecute",
+        mcap,
+        "--set",
+        "controller.com_kp_n_per_m=3100",
     ]);
     assert_eq!(changed.status.code(), Some(1), "{}", text(&changed));
     let verdict = text(&changed);

@@ -17,9 +17,9 @@ pub mod wire;
 pub mod zenoh_bus;
 pub mod zenoh_config;
 
+pub use any_bus::AnyBus;
 pub use lockstep::{CommandGate, GateOutcome, RejectCounts, RejectReason, Timeliness};
 pub use messages::*;
 pub use schema::{JsonField, Schema};
 pub use topic::Topic;
-pub use any_bus::AnyBus;
 pub use transport::{BusError, Publish, Subscribe, Transport};

@@ -209,6 +209,15 @@ mod tests {
     fn the_layout_is_fixed_little_endian_without_padding() {
         // MotorCommand: 5 × 8 + 2 × 4 + 2 × 1 bytes (the struct itself is padded to 56).
         assert_eq!(MotorCommand::PAYLOAD_LEN, 50);
+        // The lengths docs/REMOTE.md and docs/python/state_client.py state.
+        assert_eq!(
+            (
+                RobotState::PAYLOAD_LEN,
+                crate::PlanRequest::PAYLOAD_LEN,
+                Plan::PAYLOAD_LEN
+            ),
+            (88, 24, 41_157)
+        );
         let bytes = encode(&command());
         assert_eq!(&bytes[..8], &[1, 0, 2, 0, 50, 0, 0, 0]);
         assert_eq!(&bytes[8..16], &7u64.to_le_bytes());

@@ -159,8 +159,8 @@ fn zenoh_conforms_between_two_peers_over_tcp() {
 #[test]
 fn zenoh_refuses_bytes_that_are_not_the_topic_type() {
     let id = run_id("zenoh-bytes");
-    let bus = Zenoh::open(&id, ZenohSettings::default().to_config().expect("config"))
-        .expect("session");
+    let bus =
+        Zenoh::open(&id, ZenohSettings::default().to_config().expect("config")).expect("session");
     let requests = bus
         .subscriber::<PlanRequest>(Topic::PlanRequest)
         .expect("subscriber");
@@ -168,7 +168,9 @@ fn zenoh_refuses_bytes_that_are_not_the_topic_type() {
     let plans = bus
         .publisher::<granhop_bus::Plan>(Topic::PlanRequest)
         .expect("publisher");
-    plans.publish(&granhop_bus::Plan::zeroed()).expect("publish");
+    plans
+        .publish(&granhop_bus::Plan::zeroed())
+        .expect("publish");
     let good = bus
         .publisher::<PlanRequest>(Topic::PlanRequest)
         .expect("publisher");

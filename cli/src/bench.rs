@@ -134,7 +134,10 @@ fn time_round_trips<T: Transport>(bus: &T, ticks: usize) -> anyhow::Result<Perce
     let connect_by = Instant::now() + Duration::from_secs(30);
     loop {
         states.publish(&state(u64::from(u32::MAX)))?;
-        if commands.receive_timeout(Duration::from_millis(100))?.is_some() {
+        if commands
+            .receive_timeout(Duration::from_millis(100))?
+            .is_some()
+        {
             break;
         }
         if Instant::now() > connect_by {
@@ -142,7 +145,10 @@ fn time_round_trips<T: Transport>(bus: &T, ticks: usize) -> anyhow::Result<Perce
         }
     }
     // Answers to repeated first states may still come.
-    while commands.receive_timeout(Duration::from_millis(200))?.is_some() {}
+    while commands
+        .receive_timeout(Duration::from_millis(200))?
+        .is_some()
+    {}
     let mut samples = Vec::with_capacity(ticks);
     for k in 0..ticks {
         let t = Instant::now();
@@ -187,14 +193,24 @@ pub struct RemoteEcho {
 
 /// A free TCP port on the loopback interface.
 fn free_port() -> anyhow::Result<u16> {
-    Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
+    Ok(std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port())
 }
 
 /// Zenoh settings listening on, or connecting to, `endpoint`.
 fn zenoh_at(endpoint: &str, listen: bool) -> ZenohSettings {
     ZenohSettings {
-        listen: if listen { vec![endpoint.to_owned()] } else { vec![] },
-        connect: if listen { vec![] } else { vec![endpoint.to_owned()] },
+        listen: if listen {
+            vec![endpoint.to_owned()]
+        } else {
+            vec![]
+        },
+        connect: if listen {
+            vec![]
+        } else {
+            vec![endpoint.to_owned()]
+        },
         ..ZenohSettings::default()
     }
 }
@@ -220,7 +236,10 @@ pub fn round_trip(ticks: usize, remote: Option<&RemoteEcho>) -> anyhow::Result<(
     let zenoh = Zenoh::open(&id, zenoh_at(&endpoint, true).to_config()?)?;
     let peer_config = zenoh_at(&endpoint, false).to_config()?;
     let peer = move || Zenoh::open(&id, peer_config).expect("peer session");
-    rows.push(("Zenoh, TCP loopback".to_owned(), round_trips(&zenoh, peer, ticks)?));
+    rows.push((
+        "Zenoh, TCP loopback".to_owned(),
+        round_trips(&zenoh, peer, ticks)?,
+    ));
     if let Some(remote) = remote {
         rows.push((
             format!("Zenoh, TCP to `{}`", remote.prefix.join(" ")),

@@ -73,7 +73,10 @@ pub fn replay_timing(mcap: &Path) -> anyhow::Result<()> {
     );
     let show = |name: &str, mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
-        let at = |q: f64| v.get(((v.len().max(1) - 1) as f64 * q).round() as usize).copied();
+        let at = |q: f64| {
+            v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
+                .copied()
+        };
         let f = |x: Option<f64>| x.map_or("-".to_owned(), |x| format!("{x:.1}"));
         println!(
             "  {name:<52} p50 {:>7} µs  p99 {:>7} µs  p99.9 {:>7} µs  max {:>7} µs",
@@ -84,6 +87,9 @@ pub fn replay_timing(mcap: &Path) -> anyhow::Result<()> {
         );
     };
     show("|arrival gap − recorded gap|, at the subscriber", errors_us);
-    show("replayer's lateness against its schedule (baseline)", lateness_us);
+    show(
+        "replayer's lateness against its schedule (baseline)",
+        lateness_us,
+    );
     Ok(())
 }

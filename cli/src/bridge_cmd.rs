@@ -124,9 +124,15 @@ fn forward_topic<S: Transport, D: Transport>(
         }
     };
     let done = match topic {
-        Topic::State => forward::<RobotState, _, _>(topic, source, destination, stop, &mut on_progress),
-        Topic::Command => forward::<MotorCommand, _, _>(topic, source, destination, stop, &mut on_progress),
-        Topic::PlanRequest => forward::<PlanRequest, _, _>(topic, source, destination, stop, &mut on_progress),
+        Topic::State => {
+            forward::<RobotState, _, _>(topic, source, destination, stop, &mut on_progress)
+        }
+        Topic::Command => {
+            forward::<MotorCommand, _, _>(topic, source, destination, stop, &mut on_progress)
+        }
+        Topic::PlanRequest => {
+            forward::<PlanRequest, _, _>(topic, source, destination, stop, &mut on_progress)
+        }
         Topic::Plan => forward::<Plan, _, _>(topic, source, destination, stop, &mut on_progress),
     }?;
     Ok(done)

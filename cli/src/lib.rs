@@ -8,10 +8,10 @@
 
 pub mod args;
 pub mod bed_prep;
-pub mod bridge_cmd;
 pub mod bench;
 pub mod bench_peers;
 pub mod bench_replay;
+pub mod bridge_cmd;
 pub mod experiment_cmd;
 pub mod experiment_report;
 pub mod fit_rft_cmd;
@@ -20,12 +20,12 @@ pub mod launch;
 pub mod plan_cmd;
 pub mod processes;
 pub mod progress;
-pub mod report;
 pub mod realtime_os;
 pub mod replay_cmd;
+pub mod report;
 pub mod report_cmd;
 pub mod rft_compare_cmd;
 pub mod stance_compare_cmd;
 pub mod sweep_cmd;
-pub mod trial_pool;
 pub mod transport_args;
+pub mod trial_pool;

@@ -508,12 +508,13 @@ fn main() -> ExitCode {
                 echo_prefix,
                 listen,
             } => {
-                let remote = echo_prefix.zip(listen).map(|(prefix, endpoint)| {
-                    granhop::bench::RemoteEcho {
-                        prefix: prefix.split_whitespace().map(String::from).collect(),
-                        endpoint,
-                    }
-                });
+                let remote =
+                    echo_prefix
+                        .zip(listen)
+                        .map(|(prefix, endpoint)| granhop::bench::RemoteEcho {
+                            prefix: prefix.split_whitespace().map(String::from).collect(),
+                            endpoint,
+                        });
                 granhop::bench::round_trip(ticks, remote.as_ref()).map(|()| ExitCode::SUCCESS)
             }
             BenchCmd::Echo { run_id, transport } => (|| {

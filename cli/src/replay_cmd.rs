@@ -46,18 +46,30 @@ pub fn run_replay(request: &ReplayRequest) -> anyhow::Result<()> {
     let bus = request.transport.open(&request.run_id)?;
     wait_for_subscribers(&bus, &request.wait_for, request.wait_timeout)?;
     let mut progress = Progress::new("replaying");
-    let summary = replay(&bus, &messages, request.options.speed, &mut |done, total| {
-        if done % 256 == 0 || done == total {
-            progress.update(done as f64 / total as f64, format!("{done}/{total} messages"));
-        }
-    })?;
+    let summary = replay(
+        &bus,
+        &messages,
+        request.options.speed,
+        &mut |done, total| {
+            if done % 256 == 0 || done == total {
+                progress.update(
+                    done as f64 / total as f64,
+                    format!("{done}/{total} messages"),
+                );
+            }
+        },
+    )?;
     progress.finish();
     let sent: Vec<String> = Topic::ALL
         .iter()
         .zip(summary.sent)
         .map(|(t, n)| format!("{t} {n}"))
         .collect();
-    println!("replayed {} messages ({})", summary.total(), sent.join(", "));
+    println!(
+        "replayed {} messages ({})",
+        summary.total(),
+        sent.join(", ")
+    );
     if !summary.lateness_s.is_empty() {
         let mut late = summary.lateness_s.clone();
         late.sort_by(f64::total_cmp);

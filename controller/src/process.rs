@@ -3,10 +3,10 @@
 
 use crate::law::Controller;
 use anyhow::{bail, Context};
+use granhop_bus::latency::LatencyHistogram;
 use granhop_bus::{
     MotorCommand, Plan, PlanRequest, Publish, RobotState, Subscribe, Topic, Transport,
 };
-use granhop_bus::latency::LatencyHistogram;
 use granhop_config::{ClockMode, RunConfig};
 use std::time::{Duration, Instant};
 

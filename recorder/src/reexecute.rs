@@ -69,7 +69,10 @@ pub fn reexecute(record: &RunRecord, cfg: &RunConfig) -> Result<Reexecution, Ree
     // The recorded answers to each state, in the order they were recorded.
     let mut answers: HashMap<(u64, u64), VecDeque<&MotorCommand>> = HashMap::new();
     for c in &record.commands {
-        answers.entry((c.seq, c.sim_time_ns)).or_default().push_back(c);
+        answers
+            .entry((c.seq, c.sim_time_ns))
+            .or_default()
+            .push_back(c);
     }
     let mut compared = 0;
     for state in &record.states {

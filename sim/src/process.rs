@@ -256,7 +256,11 @@ pub(crate) fn end_failed<T: Transport>(
     finish(bus, seq, counters)
 }
 
-pub(crate) fn finish<T: Transport>(bus: &T, ticks: u64, counters: Counters) -> anyhow::Result<Outcome> {
+pub(crate) fn finish<T: Transport>(
+    bus: &T,
+    ticks: u64,
+    counters: Counters,
+) -> anyhow::Result<Outcome> {
     let r = counters.rejects;
     tracing::info!(
         ticks,

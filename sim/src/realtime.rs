@@ -107,7 +107,14 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
         if consecutive_missed >= cfg.timing.max_missed_ticks {
             counters.fallback_active = true;
             let last = with_fallback(world.robot_state(), cfg.timing.fallback);
-            break end_failed(bus, states, last, seq + 1, counters, failure::CONTROLLER_SILENT)?;
+            break end_failed(
+                bus,
+                states,
+                last,
+                seq + 1,
+                counters,
+                failure::CONTROLLER_SILENT,
+            )?;
         }
         let force = match held {
             Some(c) if c.run_complete == 1 => {

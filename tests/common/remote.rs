@@ -164,7 +164,10 @@ impl Helper {
         let stdout = child.stdout.take().expect("piped stdout");
         let (sender, lines) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
-            for line in std::io::BufReader::new(stdout).lines().map_while(Result::ok) {
+            for line in std::io::BufReader::new(stdout)
+                .lines()
+                .map_while(Result::ok)
+            {
                 if sender.send(line).is_err() {
                     break;
                 }
@@ -249,12 +252,27 @@ impl RemoteRun {
         };
         let mut processes = vec![
             spawn(dir, "bridge", &local.prefix, &bridge_args),
-            spawn(dir, "sim", &local.prefix, &with(&["sim", "--wait-for-recorder"], &[])),
-            spawn(dir, "recorder", &local.prefix, &with(&["recorder", "--out", &mcap], &[])),
+            spawn(
+                dir,
+                "sim",
+                &local.prefix,
+                &with(&["sim", "--wait-for-recorder"], &[]),
+            ),
+            spawn(
+                dir,
+                "recorder",
+                &local.prefix,
+                &with(&["recorder", "--out", &mcap], &[]),
+            ),
         ];
         meanwhile(&run_id);
         processes.extend([
-            spawn(dir, "planner", &remote.prefix, &with(&["planner"], &remote_args("planner"))),
+            spawn(
+                dir,
+                "planner",
+                &remote.prefix,
+                &with(&["planner"], &remote_args("planner")),
+            ),
             spawn(
                 dir,
                 "controller",
