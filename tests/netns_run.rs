@@ -17,8 +17,7 @@
 mod common;
 
 use common::remote::{
-    field, local_hops, log_fields, reported_hops, sum_fields, Helper, RemoteRun, Side,
-    GATE_REJECTS, WIRE_REJECTS,
+    assert_malformed_refused, field, local_hops, log_fields, reported_hops, Helper, RemoteRun, Side,
 };
 use common::{config, out_dir, root};
 use std::path::{Path, PathBuf};
@@ -156,16 +155,9 @@ fn secure_run_with_intruders(ns: &Namespaces, dir: &Path, local: &str) {
     // No credentials, no session.
     assert_eq!(stranger["connected"], false, "{stranger}");
     // The authorised but buggy peer's malformed commands: refused by reason.
+    assert_malformed_refused(&run_dir, buggy);
     let count = |k: &str| buggy[k].as_u64().expect("count");
     let bridge_log = run_dir.join("bridge.log");
-    assert_eq!(
-        sum_fields(&bridge_log, &["forwarded", "topic=command"], &WIRE_REJECTS),
-        count("random") + count("wrong_version") + count("wrong_length")
-    );
-    assert_eq!(
-        sum_fields(&sim_log, &["run over"], &GATE_REJECTS),
-        count("nan")
-    );
     // Nothing else reached the sim: one command per tick, plus the NaN ones.
     let sim_counts = log_fields(&sim_log, &["run over"]);
     let forwarded = log_fields(&bridge_log, &["forwarded", "topic=command"]);

@@ -8,8 +8,7 @@
 mod common;
 
 use common::remote::{
-    field, local_hops, log_fields, reported_hops, sum_fields, Helper, RemoteRun, Side,
-    GATE_REJECTS, WIRE_REJECTS,
+    assert_malformed_refused, field, local_hops, log_fields, reported_hops, Helper, RemoteRun, Side,
 };
 use common::{config, out_dir};
 use std::time::Duration;
@@ -84,16 +83,7 @@ fn five_hops_over_zenoh_equal_the_local_run_and_malformed_commands_are_refused()
         (&true.into(), &true.into()),
         "{rogue:?}"
     );
-    let count = |k: &str| sent[k].as_u64().expect("count");
-    let bridge_log = remote_dir.join("bridge.log");
-    assert_eq!(
-        sum_fields(&bridge_log, &["forwarded", "topic=command"], &WIRE_REJECTS),
-        count("random") + count("wrong_version") + count("wrong_length")
-    );
-    assert_eq!(
-        sum_fields(&sim_log, &["run over"], &GATE_REJECTS),
-        count("nan")
-    );
+    assert_malformed_refused(&remote_dir, &sent);
     let sim_counts = log_fields(&sim_log, &["run over"]);
     assert_eq!(field(&sim_counts, "missed"), 0);
 

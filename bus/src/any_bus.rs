@@ -18,16 +18,16 @@ pub enum AnyBus {
 
 /// A publisher of [`AnyBus`].
 pub enum AnyPublisher<M: BusMessage> {
-    /// See [`AnyBus::Iceoryx`].
-    Iceoryx(IceoryxPublisher<M>),
+    /// See [`AnyBus::Iceoryx`] (ports are boxed: they differ much in size).
+    Iceoryx(Box<IceoryxPublisher<M>>),
     /// See [`AnyBus::Zenoh`].
-    Zenoh(ZenohPublisher<M>),
+    Zenoh(Box<ZenohPublisher<M>>),
 }
 
 /// A subscriber of [`AnyBus`].
 pub enum AnySubscriber<M: BusMessage> {
-    /// See [`AnyBus::Iceoryx`].
-    Iceoryx(IceoryxSubscriber<M>),
+    /// See [`AnyBus::Iceoryx`] (boxed, as the publisher).
+    Iceoryx(Box<IceoryxSubscriber<M>>),
     /// See [`AnyBus::Zenoh`].
     Zenoh(ZenohSubscriber<M>),
 }
@@ -77,14 +77,14 @@ impl Transport for AnyBus {
 
     fn publisher<M: BusMessage>(&self, topic: Topic) -> Result<AnyPublisher<M>, BusError> {
         Ok(match self {
-            Self::Iceoryx(b) => AnyPublisher::Iceoryx(b.publisher(topic)?),
-            Self::Zenoh(b) => AnyPublisher::Zenoh(b.publisher(topic)?),
+            Self::Iceoryx(b) => AnyPublisher::Iceoryx(Box::new(b.publisher(topic)?)),
+            Self::Zenoh(b) => AnyPublisher::Zenoh(Box::new(b.publisher(topic)?)),
         })
     }
 
     fn subscriber<M: BusMessage>(&self, topic: Topic) -> Result<AnySubscriber<M>, BusError> {
         Ok(match self {
-            Self::Iceoryx(b) => AnySubscriber::Iceoryx(b.subscriber(topic)?),
+            Self::Iceoryx(b) => AnySubscriber::Iceoryx(Box::new(b.subscriber(topic)?)),
             Self::Zenoh(b) => AnySubscriber::Zenoh(b.subscriber(topic)?),
         })
     }

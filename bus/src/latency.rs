@@ -1,9 +1,23 @@
-//! Latency histograms for real-time mode: how late the sim's ticks start and
-//! how long the controller takes to answer, in log-spaced buckets, with
-//! percentiles from the samples kept.
+//! Wall-clock pacing for real-time mode and replay: [`sleep_until`], and
+//! latency histograms (how late the sim's ticks start, how long the
+//! controller takes to answer) in log-spaced buckets, with percentiles from
+//! the samples kept.
 
 use std::fmt::Write;
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+/// Sleeps to shortly before `target`, then spins to it: a sleep alone
+/// overshoots by tens of microseconds.
+pub fn sleep_until(target: Instant) {
+    const SPIN: Duration = Duration::from_micros(200);
+    let now = Instant::now();
+    if target > now + SPIN {
+        std::thread::sleep(target - now - SPIN);
+    }
+    while Instant::now() < target {
+        std::hint::spin_loop();
+    }
+}
 
 /// Upper bounds of the buckets, µs (the last bucket is everything above).
 pub const BUCKET_BOUNDS_US: [u64; 10] = [5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000];

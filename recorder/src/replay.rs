@@ -4,6 +4,7 @@
 //! controller, a bridge or a viewer can be driven from a recording.
 
 use crate::reader::RunRecord;
+use granhop_bus::latency::sleep_until;
 use granhop_bus::{
     BusError, MotorCommand, Plan, PlanRequest, Publish, RobotState, Topic, Transport,
 };
@@ -107,19 +108,6 @@ impl ReplaySummary {
     }
 }
 
-/// Sleeps short of `target`, then spins to it: a sleep alone overshoots by
-/// tens of microseconds.
-fn wait_until(target: Instant) {
-    const SPIN: Duration = Duration::from_micros(300);
-    let now = Instant::now();
-    if target > now + SPIN {
-        std::thread::sleep(target - now - SPIN);
-    }
-    while Instant::now() < target {
-        std::hint::spin_loop();
-    }
-}
-
 /// Publishes `messages` on `bus`, paced by `speed` (see [`ReplayOptions`]);
 /// `on_sent(done, total)` is called after each message.
 pub fn replay<T: Transport>(
@@ -145,7 +133,7 @@ pub fn replay<T: Transport>(
         if speed > 0.0 {
             let offset_s = (message.log_time_ns() - first_ns) as f64 * 1e-9 / speed;
             let target = start + Duration::from_secs_f64(offset_s);
-            wait_until(target);
+            sleep_until(target);
             summary
                 .lateness_s
                 .push(Instant::now().duration_since(target).as_secs_f64());

@@ -34,14 +34,14 @@ pub struct Outcome {
 }
 
 /// Ticks between checks for a stop request while commands keep coming.
-pub(crate) const TERMINATION_CHECK_TICKS: u64 = 16;
+const TERMINATION_CHECK_TICKS: u64 = 16;
 /// Longest slice of a blocking wait, so a stop request is seen promptly.
 pub(crate) const WAIT_SLICE: Duration = Duration::from_millis(20);
 /// How long the process stays after the run if nobody stops it.
 const LINGER: Duration = Duration::from_secs(3);
 /// Ticks between the progress lines the sim prints (by sim time, not the
 /// wall clock, so the loop reads no clock for them).
-pub(crate) const PROGRESS_TICKS: u64 = 100;
+const PROGRESS_TICKS: u64 = 100;
 /// The start of a progress line on stderr (`granhop run` turns them into a bar).
 pub const PROGRESS_PREFIX: &str = "progress sim_time_s=";
 
@@ -109,16 +109,8 @@ fn run_world<T: Transport, W: HopWorld>(
     let mut consecutive_missed = 0;
     let mut seq = 0;
     loop {
-        if seq % PROGRESS_TICKS == 0 && seq > 0 {
-            let t = world.robot_state().sim_time_ns as f64 * 1e-9;
-            eprintln!("{PROGRESS_PREFIX}{t:.3}");
-        }
-        // A stop request is seen even while the controller answers every tick
-        // (checked every few ticks: the check is a system call).
-        if seq % TERMINATION_CHECK_TICKS == 0 && seq > 0 && bus.termination_requested() {
-            counters.fallback_active = true;
-            let last = with_fallback(world.robot_state(), cfg.timing.fallback);
-            return end_failed(bus, &states, last, seq, counters, failure::TERMINATED);
+        if let Some(stopped) = progress_or_stop(bus, cfg, &world, &states, seq, &mut counters)? {
+            return Ok(stopped);
         }
         let state = counters.stamp(world.robot_state(), seq);
         states.publish(&state)?;
@@ -182,6 +174,30 @@ fn run_world<T: Transport, W: HopWorld>(
             return end_failed(bus, &states, now, seq, counters, failure::TIME_LIMIT);
         }
     }
+}
+
+/// Every tick's housekeeping in either clock mode: a progress line every
+/// [`PROGRESS_TICKS`], and a stop request seen even while the controller
+/// answers every tick (checked every few ticks: the check is a system call),
+/// which ends the run as failed with the fallback applied.
+pub(crate) fn progress_or_stop<T: Transport, W: HopWorld>(
+    bus: &T,
+    cfg: &RunConfig,
+    world: &W,
+    states: &impl Publish<RobotState>,
+    seq: u64,
+    counters: &mut Counters,
+) -> anyhow::Result<Option<Outcome>> {
+    if seq % PROGRESS_TICKS == 0 && seq > 0 {
+        let t = world.robot_state().sim_time_ns as f64 * 1e-9;
+        eprintln!("{PROGRESS_PREFIX}{t:.3}");
+    }
+    if seq % TERMINATION_CHECK_TICKS == 0 && seq > 0 && bus.termination_requested() {
+        counters.fallback_active = true;
+        let last = with_fallback(world.robot_state(), cfg.timing.fallback);
+        return end_failed(bus, states, last, seq, *counters, failure::TERMINATED).map(Some);
+    }
+    Ok(None)
 }
 
 pub(crate) fn fallback_force(fallback: Fallback, applied_n: f64) -> f64 {

@@ -8,10 +8,9 @@
 
 use crate::hop_world::{Counters, HopWorld};
 use crate::process::{
-    end_failed, fallback_force, finish, with_fallback, Outcome, PROGRESS_PREFIX, PROGRESS_TICKS,
-    TERMINATION_CHECK_TICKS,
+    end_failed, fallback_force, finish, progress_or_stop, with_fallback, Outcome,
 };
-use granhop_bus::latency::LatencyHistogram;
+use granhop_bus::latency::{sleep_until, LatencyHistogram};
 use granhop_bus::{
     failure, run_status, CommandGate, MotorCommand, Publish, RobotState, Subscribe, Timeliness,
     Transport,
@@ -28,18 +27,6 @@ struct Deadlines {
     late_commands: u64,
     /// Ticks whose own work (receive, step) ran past the tick's end.
     overruns: u64,
-}
-
-/// Sleeps short of `target`, then spins to it (a sleep alone overshoots).
-fn wait_until(target: Instant) {
-    const SPIN: Duration = Duration::from_micros(200);
-    let now = Instant::now();
-    if target > now + SPIN {
-        std::thread::sleep(target - now - SPIN);
-    }
-    while Instant::now() < target {
-        std::hint::spin_loop();
-    }
 }
 
 /// Runs the ticks of a started run in real time until it ends.
@@ -61,18 +48,12 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
     let mut seq: u64 = 0;
     let outcome = loop {
         let tick_start = start + period * u32::try_from(seq).unwrap_or(u32::MAX);
-        wait_until(tick_start);
+        sleep_until(tick_start);
         deadlines
             .tick_start
             .record(Instant::now().saturating_duration_since(tick_start));
-        if seq % PROGRESS_TICKS == 0 && seq > 0 {
-            let t = world.robot_state().sim_time_ns as f64 * 1e-9;
-            eprintln!("{PROGRESS_PREFIX}{t:.3}");
-        }
-        if seq % TERMINATION_CHECK_TICKS == 0 && seq > 0 && bus.termination_requested() {
-            counters.fallback_active = true;
-            let last = with_fallback(world.robot_state(), cfg.timing.fallback);
-            break end_failed(bus, states, last, seq, counters, failure::TERMINATED)?;
+        if let Some(stopped) = progress_or_stop(bus, cfg, world, states, seq, &mut counters)? {
+            break stopped;
         }
         let state = counters.stamp(world.robot_state(), seq);
         states.publish(&state)?;

@@ -356,3 +356,22 @@ pub const GATE_REJECTS: [&str; 4] = [
     "rejected_future",
     "rejected_out_of_range",
 ];
+
+/// Checks that every malformed message a `rogue_peer.py --send malformed`
+/// reported (`sent`) was refused: the bridge refused the bytes that are not
+/// commands, the sim's gate the commands with NaN forces.
+pub fn assert_malformed_refused(run_dir: &Path, sent: &serde_json::Value) {
+    let count = |k: &str| sent[k].as_u64().expect("count");
+    assert_eq!(
+        sum_fields(
+            &run_dir.join("bridge.log"),
+            &["forwarded", "topic=command"],
+            &WIRE_REJECTS
+        ),
+        count("random") + count("wrong_version") + count("wrong_length")
+    );
+    assert_eq!(
+        sum_fields(&run_dir.join("sim.log"), &["run over"], &GATE_REJECTS),
+        count("nan")
+    );
+}
