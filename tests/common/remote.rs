@@ -250,8 +250,18 @@ impl RemoteRun {
             args.extend(remote.zenoh_args(role));
             args
         };
+        let bridge = spawn(dir, "bridge", &local.prefix, &bridge_args);
+        // Remote clients connect once: the bridge must listen first.
+        let listening_by = Instant::now() + Duration::from_secs(30);
+        while !std::fs::read_to_string(&bridge.log)
+            .unwrap_or_default()
+            .contains("bridge up")
+        {
+            assert!(Instant::now() < listening_by, "the bridge did not come up");
+            std::thread::sleep(Duration::from_millis(5));
+        }
         let mut processes = vec![
-            spawn(dir, "bridge", &local.prefix, &bridge_args),
+            bridge,
             spawn(
                 dir,
                 "sim",
