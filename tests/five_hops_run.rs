@@ -99,3 +99,38 @@ fn lockstep_runs_are_reproducible_message_for_message() {
     }
     assert_eq!(a.commands, b.commands);
 }
+
+#[test]
+fn a_real_time_run_finishes_its_hops_and_reports_its_deadlines() {
+    let out = out_dir("real-time");
+    let cfg = config("realtime_rft.toml");
+    let run = granhop(&[
+        "run",
+        cfg.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    let said = text(&run);
+    assert!(run.status.success(), "{said}");
+    let hops = csv::Reader::from_path(out.join("hops.csv"))
+        .expect("hops.csv")
+        .records()
+        .count();
+    assert_eq!(hops, 5);
+    // The sim's deadline figures and the controller's latency histogram.
+    // (Field names, not `name=value`: the log may colour them.)
+    for line in [
+        "real-time ticks",
+        "missed_commands",
+        "tick_start_late",
+        "p99.9=",
+    ] {
+        assert!(said.contains(line), "no `{line}` in:\n{said}");
+    }
+    // Sim time followed the wall clock: 2.2 s of hops took at least 2.2 s.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    let ticks = summary["ticks"].as_f64().expect("ticks");
+    assert!(summary["wall_time_s"].as_f64().expect("wall time") >= ticks * 1e-3);
+}

@@ -2,7 +2,8 @@
 //! rate. At each tick the sim publishes the state, takes commands until the
 //! tick ends (or until the one answering this state arrives), and steps the
 //! world with the newest valid command held (zero-order hold), as a motor
-//! driver would. A tick without a fresh command is a missed command; one
+//! driver would. The clock starts when the first command arrives (tick 0
+//! waits for it up to `timing.startup_timeout_s`). A tick without a fresh command is a missed command; one
 //! answering an earlier state is late (and still replaces an older one). Too
 //! many missed ticks in a row apply the fallback and fail the run.
 
@@ -44,7 +45,7 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
     let mut held: Option<MotorCommand> = None;
     let mut deadlines = Deadlines::default();
     let mut consecutive_missed = 0;
-    let start = Instant::now();
+    let mut start = Instant::now();
     let mut seq: u64 = 0;
     let outcome = loop {
         let tick_start = start + period * u32::try_from(seq).unwrap_or(u32::MAX);
@@ -57,7 +58,13 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
         }
         let state = counters.stamp(world.robot_state(), seq);
         states.publish(&state)?;
-        let tick_end = tick_start + period;
+        // Tick 0 waits for the controller's first answer (as a motor driver
+        // is armed before it runs); the wall clock starts with it.
+        let tick_end = if seq == 0 {
+            Instant::now() + Duration::from_secs_f64(cfg.timing.startup_timeout_s)
+        } else {
+            tick_start + period
+        };
         let mut fresh = false;
         while !fresh {
             let left = tick_end.saturating_duration_since(Instant::now());
@@ -75,6 +82,9 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
                 }
                 Err(reason) => gate.refuse(reason),
             }
+        }
+        if seq == 0 && fresh {
+            start = Instant::now();
         }
         gate.note_wire_rejects(commands.wire_rejects());
         counters.rejects = gate.counts();
@@ -110,7 +120,7 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
             tracing::error!(seq, error = %e, "physics step failed");
             break end_failed(bus, states, state, seq + 1, counters, e.failure_code())?;
         }
-        if Instant::now() > tick_end {
+        if seq > 0 && Instant::now() > tick_end {
             deadlines.overruns += 1;
         }
         seq += 1;
