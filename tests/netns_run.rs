@@ -11,6 +11,8 @@
 //!   malformed commands are refused and counted;
 //! - with netem delay and loss on the link the hops are still the same (where
 //!   the kernel has netem);
+//! - with the link down for a second within generous deadlines the run waits
+//!   and resumes, with the same hops;
 //! - with the link cut mid-run the sim applies its fallback and fails the run
 //!   as `controller silent`, the controller goes to safe mode, nothing hangs.
 
@@ -200,14 +202,9 @@ fn run_through_a_bad_link(ns: &Namespaces, dir: &Path, local: &str) {
     );
 }
 
-fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
-    let creds = dir.join("credentials");
-    let (sim_side, remote_side) = sides(ns, &creds);
-    let cfg = config("five_hops_rft.toml");
-    let run_dir = dir.join("cut");
-    let mut run = RemoteRun::start(&run_dir, &cfg, &[], &sim_side, &remote_side, |_| {});
-    // Cut the link once the hops are under way.
-    let sim_log = run_dir.join("sim.log");
+/// Waits until the sim of `run` has simulated half a second, then runs `fault`.
+fn once_hopping(run: &RemoteRun, fault: impl FnOnce()) {
+    let sim_log = run.dir.join("sim.log");
     let started = Instant::now();
     while !std::fs::read_to_string(&sim_log)
         .unwrap_or_default()
@@ -219,7 +216,50 @@ fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
         );
         std::thread::sleep(Duration::from_millis(5));
     }
-    ip(&["-n", &ns.a, "link", "set", &ns.veth, "down"]);
+    fault();
+}
+
+/// A one-second outage within generous deadlines: the lockstep run waits and
+/// resumes, and its hops are still the local run's.
+fn run_through_a_short_outage(ns: &Namespaces, dir: &Path, local: &str) {
+    let creds = dir.join("credentials");
+    let (sim_side, remote_side) = sides(ns, &creds);
+    let cfg = config("five_hops_rft.toml");
+    let overrides = [
+        "timing.tick_deadline_s=10",
+        "controller.stale_state_timeout_s=20",
+    ];
+    let run = RemoteRun::start(
+        &dir.join("outage"),
+        &cfg,
+        &overrides,
+        &sim_side,
+        &remote_side,
+        |_| {},
+    );
+    once_hopping(&run, || {
+        ip(&["-n", &ns.a, "link", "set", &ns.veth, "down"]);
+        std::thread::sleep(Duration::from_secs(1));
+        ip(&["-n", &ns.a, "link", "set", &ns.veth, "up"]);
+    });
+    let (sim, clean, run_dir) = run.finish(Duration::from_secs(120));
+    assert!(clean, "a process did not stop on SIGTERM");
+    assert!(sim.expect("the sim ended").success());
+    assert_eq!(
+        reported_hops(&run_dir),
+        local,
+        "hops differ from the local run"
+    );
+}
+
+fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
+    let creds = dir.join("credentials");
+    let (sim_side, remote_side) = sides(ns, &creds);
+    let cfg = config("five_hops_rft.toml");
+    let run_dir = dir.join("cut");
+    let mut run = RemoteRun::start(&run_dir, &cfg, &[], &sim_side, &remote_side, |_| {});
+    // Cut the link once the hops are under way.
+    once_hopping(&run, || ip(&["-n", &ns.a, "link", "set", &ns.veth, "down"]));
     let sim = common::remote::wait_at_most(&mut run.process("sim").child, Duration::from_secs(60));
     ip(&["-n", &ns.a, "link", "set", &ns.veth, "up"]);
     let (_, clean, run_dir) = run.finish(Duration::from_secs(1));
@@ -255,5 +295,6 @@ fn five_hops_across_namespaces_over_tls_survive_intruders_and_link_faults() {
     let local = local_hops(&dir.join("local"), &config("five_hops_rft.toml"), &[]);
     secure_run_with_intruders(&ns, &dir, &local);
     run_through_a_bad_link(&ns, &dir, &local);
+    run_through_a_short_outage(&ns, &dir, &local);
     run_with_the_link_cut(&ns, &dir);
 }

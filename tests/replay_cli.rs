@@ -1,12 +1,13 @@
 //! `granhop replay`: a recorded five-hop run republished on iceoryx2 as fast
-//! as the subscribers take it arrives whole and unchanged, a time window
-//! replays only its messages, the replayed states drive a real controller
-//! process to the recorded commands, and `--reexecute` finds the recorded
+//! as the subscribers take it arrives whole and unchanged (the replayer stays
+//! until told to stop, so nothing is lost to a slow reader), a time window
+//! replays only its messages, the replayed states (at 1×) drive a real
+//! controller process to the recorded commands, and `--reexecute` finds the recorded
 //! controller bitwise equal and a changed gain divergent.
 
 mod common;
 
-use common::remote::{spawn, stop, wait_at_most};
+use common::remote::{spawn, stop};
 use common::{config, granhop, out_dir, text};
 use granhop_bus::iceoryx::Iceoryx;
 use granhop_bus::{MotorCommand, RobotState, Subscribe, Topic, Transport};
@@ -46,7 +47,7 @@ fn drain_both(
 ) -> (Vec<RobotState>, Vec<MotorCommand>) {
     let (mut s, mut c) = (Vec::new(), Vec::new());
     let mut quiet_since = std::time::Instant::now();
-    while quiet_since.elapsed() < Duration::from_secs(5) {
+    while quiet_since.elapsed() < Duration::from_secs(10) {
         let before = s.len() + c.len();
         while let Some(m) = states.try_receive().expect("receive") {
             s.push(m);
@@ -75,12 +76,14 @@ fn replay_republishes_every_message_and_drives_a_controller() {
     let bus = Iceoryx::new(&run_id).expect("node");
     let states = bus.subscriber::<RobotState>(Topic::State).expect("sub");
     let commands = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
-    let args: Vec<String> = ["replay", &mcap_arg, "--run-id", &run_id, "--speed", "0"]
-        .map(String::from)
-        .to_vec();
+    let args: Vec<String> = [
+        "replay", &mcap_arg, "--run-id", &run_id, "--speed", "0", "--linger", "120",
+    ]
+    .map(String::from)
+    .to_vec();
     let mut replayer = spawn(&dir, "replay-all", &[], &args);
     let (got_states, got_commands) = drain_both(&states, &commands);
-    assert!(wait_at_most(&mut replayer.child, Duration::from_secs(30)).is_some_and(|s| s.success()));
+    assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
     assert_eq!(got_states, recorded.states);
     assert_eq!(got_commands, recorded.commands);
 
@@ -90,13 +93,13 @@ fn replay_republishes_every_message_and_drives_a_controller() {
     let states = bus.subscriber::<RobotState>(Topic::State).expect("sub");
     let args: Vec<String> = [
         "replay", &mcap_arg, "--run-id", &run_id, "--speed", "0", "--from", "1.0", "--to", "1.5",
-        "--topics", "state",
+        "--topics", "state", "--linger", "120",
     ]
     .map(String::from)
     .to_vec();
     let mut replayer = spawn(&dir, "replay-window", &[], &args);
     let window = drain(&states);
-    assert!(wait_at_most(&mut replayer.child, Duration::from_secs(30)).is_some_and(|s| s.success()));
+    assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
     let expected: Vec<RobotState> = recorded
         .states
         .iter()
@@ -141,12 +144,18 @@ fn replay_republishes_every_message_and_drives_a_controller() {
     .to_vec();
     let mut replayer = spawn(&dir, "replay-controller", &[], &args);
     let answered = drain(&commands);
-    assert!(wait_at_most(&mut replayer.child, Duration::from_secs(30)).is_some_and(|s| s.success()));
+    assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
     assert!(
         stop(&mut controller),
         "the controller did not stop on SIGTERM"
     );
-    assert_eq!(answered.len(), recorded.commands.len());
+    let missing: Vec<u64> = recorded
+        .commands
+        .iter()
+        .map(|c| c.seq)
+        .filter(|seq| !answered.iter().any(|a| a.seq == *seq))
+        .collect();
+    assert!(missing.is_empty(), "no answer to states {missing:?}");
     assert_eq!(answered, recorded.commands);
 }
 

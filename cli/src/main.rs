@@ -179,6 +179,10 @@ enum Cmd {
         /// How long to wait for them, s.
         #[arg(long, default_value_t = 30.0)]
         wait_timeout: f64,
+        /// How long to stay after the last message, s (SIGINT/SIGTERM ends it
+        /// sooner): subscribers that lag behind can still read what was sent.
+        #[arg(long, default_value_t = 3.0)]
+        linger: f64,
         /// Re-execute instead: recorded states through the controller law,
         /// commands compared bit for bit with the recorded ones.
         #[arg(long)]
@@ -460,6 +464,7 @@ fn main() -> ExitCode {
             topics,
             wait_for,
             wait_timeout,
+            linger,
             reexecute,
             controller_config,
             overrides,
@@ -491,6 +496,7 @@ fn main() -> ExitCode {
                 },
                 wait_for: granhop::bridge_cmd::parse_topics(&wait_for)?,
                 wait_timeout: std::time::Duration::from_secs_f64(wait_timeout.max(0.0)),
+                linger: std::time::Duration::from_secs_f64(linger.max(0.0)),
                 transport,
             };
             granhop::replay_cmd::run_replay(&request).map(|()| ExitCode::SUCCESS)

@@ -24,13 +24,13 @@ pub struct ReplayRequest {
     pub wait_for: Vec<Topic>,
     /// How long to wait for them.
     pub wait_timeout: Duration,
+    /// How long to stay after the last message (until SIGINT/SIGTERM at most),
+    /// so slow subscribers can still read it: a shared-memory publisher that
+    /// exits takes its unread samples along.
+    pub linger: Duration,
     /// The bus.
     pub transport: TransportArgs,
 }
-
-/// How long the replayer stays after the last message, so subscribers can
-/// read it (a shared-memory publisher that exits takes unread samples along).
-const LINGER: Duration = Duration::from_secs(1);
 
 /// Replays `request.mcap`; prints what was sent and how late, against the
 /// schedule, messages left.
@@ -84,7 +84,7 @@ pub fn run_replay(request: &ReplayRequest) -> anyhow::Result<()> {
     if summary.stopped {
         bail!("stopped before the end of the recording");
     }
-    let until = Instant::now() + LINGER;
+    let until = Instant::now() + request.linger;
     while Instant::now() < until && !bus.termination_requested() {
         std::thread::sleep(Duration::from_millis(10));
     }
