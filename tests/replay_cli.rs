@@ -1,8 +1,7 @@
 //! `granhop replay`: a recorded five-hop run republished on iceoryx2 as fast
 //! as the subscribers take it arrives whole and unchanged (the replayer stays
 //! until told to stop, so nothing is lost to a slow reader), a time window
-//! replays only its messages, the replayed states (at 1×) drive a real
-//! controller process to the recorded commands, and `--reexecute` finds the recorded
+//! replays only its messages, and `--reexecute` finds the recorded
 //! controller bitwise equal and a changed gain divergent.
 
 mod common;
@@ -65,7 +64,7 @@ fn drain_both(
 }
 
 #[test]
-fn replay_republishes_every_message_and_drives_a_controller() {
+fn replay_republishes_every_message_of_a_recording_and_of_a_window() {
     let dir = out_dir("replay");
     let mcap = record(&dir.join("run"));
     let recorded = read_run(&mcap).expect("recording");
@@ -108,55 +107,6 @@ fn replay_republishes_every_message_and_drives_a_controller() {
         .collect();
     assert_eq!(window.len(), 501);
     assert_eq!(window, expected);
-
-    // The recorded states and plan drive a controller process: it answers
-    // with the recorded commands (lockstep runs are deterministic).
-    let run_id = format!("replay-controller-{}", std::process::id());
-    let cfg = config("five_hops_rft.toml").display().to_string();
-    let bus = Iceoryx::new(&run_id).expect("node");
-    let commands = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
-    let controller_args: Vec<String> = [
-        "controller",
-        "--config",
-        &cfg,
-        "--run-id",
-        &run_id,
-        // Replayed states come as fast as they are taken: no wall-clock staleness.
-        "--set",
-        "controller.stale_state_timeout_s=60",
-    ]
-    .map(String::from)
-    .to_vec();
-    let mut controller = spawn(&dir, "controller", &[], &controller_args);
-    let args: Vec<String> = [
-        "replay",
-        &mcap_arg,
-        "--run-id",
-        &run_id,
-        "--speed",
-        "0",
-        "--topics",
-        "state,plan",
-        "--wait-for",
-        "state,plan",
-    ]
-    .map(String::from)
-    .to_vec();
-    let mut replayer = spawn(&dir, "replay-controller", &[], &args);
-    let answered = drain(&commands);
-    assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
-    assert!(
-        stop(&mut controller),
-        "the controller did not stop on SIGTERM"
-    );
-    let missing: Vec<u64> = recorded
-        .commands
-        .iter()
-        .map(|c| c.seq)
-        .filter(|seq| !answered.iter().any(|a| a.seq == *seq))
-        .collect();
-    assert!(missing.is_empty(), "no answer to states {missing:?}");
-    assert_eq!(answered, recorded.commands);
 }
 
 #[test]

@@ -116,10 +116,21 @@ pub fn replay<T: Transport>(
     speed: f64,
     on_sent: &mut dyn FnMut(usize, usize),
 ) -> Result<ReplaySummary, BusError> {
-    let states = bus.publisher::<RobotState>(Topic::State)?;
-    let commands = bus.publisher::<MotorCommand>(Topic::Command)?;
-    let requests = bus.publisher::<PlanRequest>(Topic::PlanRequest)?;
-    let plans = bus.publisher::<Plan>(Topic::Plan)?;
+    // Publishers only for the topics replayed: a replayer of states must not
+    // look like a command publisher (the sim waits for one before tick 0).
+    let has = |topic: Topic| messages.iter().any(|m| m.topic() == topic);
+    let states = has(Topic::State)
+        .then(|| bus.publisher::<RobotState>(Topic::State))
+        .transpose()?;
+    let commands = has(Topic::Command)
+        .then(|| bus.publisher::<MotorCommand>(Topic::Command))
+        .transpose()?;
+    let requests = has(Topic::PlanRequest)
+        .then(|| bus.publisher::<PlanRequest>(Topic::PlanRequest))
+        .transpose()?;
+    let plans = has(Topic::Plan)
+        .then(|| bus.publisher::<Plan>(Topic::Plan))
+        .transpose()?;
     let mut summary = ReplaySummary::default();
     let Some(first) = messages.first() else {
         return Ok(summary);
@@ -139,11 +150,13 @@ pub fn replay<T: Transport>(
                 .push(Instant::now().duration_since(target).as_secs_f64());
         }
         match message {
-            Recorded::State(m) => states.publish(m)?,
-            Recorded::Command(m) => commands.publish(m)?,
-            Recorded::PlanRequest(m) => requests.publish(m)?,
-            Recorded::Plan(m) => plans.publish(m)?,
+            // Each publisher exists when its topic has messages.
+            Recorded::State(m) => states.as_ref().map(|p| p.publish(m)),
+            Recorded::Command(m) => commands.as_ref().map(|p| p.publish(m)),
+            Recorded::PlanRequest(m) => requests.as_ref().map(|p| p.publish(m)),
+            Recorded::Plan(m) => plans.as_ref().map(|p| p.publish(m)),
         }
+        .transpose()?;
         let slot = Topic::ALL
             .iter()
             .position(|t| *t == message.topic())
