@@ -170,8 +170,6 @@ fn secure_run_with_intruders(ns: &Namespaces, dir: &Path, local: &str) {
 }
 
 fn run_through_a_bad_link(ns: &Namespaces, dir: &Path, local: &str) {
-    let creds = dir.join("credentials");
-    let (sim_side, remote_side) = sides(ns, &creds);
     let netem = [
         "qdisc", "add", "dev", &ns.veth, "root", "netem", "delay", "1ms", "loss", "0.5%",
     ];
@@ -181,24 +179,46 @@ fn run_through_a_bad_link(ns: &Namespaces, dir: &Path, local: &str) {
         eprintln!("netem phase skipped: this kernel has no netem qdisc");
         return;
     }
+    same_hops_despite(
+        ns,
+        dir,
+        "netem",
+        &["timing.tick_deadline_s=2"],
+        local,
+        |_| {},
+    );
+    tc(&ns.a, &["qdisc", "del", "dev", &ns.veth, "root"]);
+}
+
+/// A five-hop run across the namespaces with `overrides`, `during` applied
+/// while it runs: every process stops on SIGTERM, the sim ends the run
+/// cleanly, and the hops are the local run's.
+fn same_hops_despite(
+    ns: &Namespaces,
+    dir: &Path,
+    name: &str,
+    overrides: &[&str],
+    local: &str,
+    during: impl FnOnce(&RemoteRun),
+) {
+    let (sim_side, remote_side) = sides(ns, &dir.join("credentials"));
     let cfg = config("five_hops_rft.toml");
-    let overrides = ["timing.tick_deadline_s=2"];
     let run = RemoteRun::start(
-        &dir.join("netem"),
+        &dir.join(name),
         &cfg,
-        &overrides,
+        overrides,
         &sim_side,
         &remote_side,
         |_| {},
     );
+    during(&run);
     let (sim, clean, run_dir) = run.finish(Duration::from_secs(300));
-    tc(&ns.a, &["qdisc", "del", "dev", &ns.veth, "root"]);
-    assert!(clean, "a process did not stop on SIGTERM");
+    assert!(clean, "{name}: a process did not stop on SIGTERM");
     assert!(sim.expect("the sim ended").success());
     assert_eq!(
         reported_hops(&run_dir),
         local,
-        "hops differ from the local run"
+        "{name}: hops differ from the local run"
     );
 }
 
@@ -222,34 +242,17 @@ fn once_hopping(run: &RemoteRun, fault: impl FnOnce()) {
 /// A one-second outage within generous deadlines: the lockstep run waits and
 /// resumes, and its hops are still the local run's.
 fn run_through_a_short_outage(ns: &Namespaces, dir: &Path, local: &str) {
-    let creds = dir.join("credentials");
-    let (sim_side, remote_side) = sides(ns, &creds);
-    let cfg = config("five_hops_rft.toml");
     let overrides = [
         "timing.tick_deadline_s=10",
         "controller.stale_state_timeout_s=20",
     ];
-    let run = RemoteRun::start(
-        &dir.join("outage"),
-        &cfg,
-        &overrides,
-        &sim_side,
-        &remote_side,
-        |_| {},
-    );
-    once_hopping(&run, || {
-        ip(&["-n", &ns.a, "link", "set", &ns.veth, "down"]);
-        std::thread::sleep(Duration::from_secs(1));
-        ip(&["-n", &ns.a, "link", "set", &ns.veth, "up"]);
+    same_hops_despite(ns, dir, "outage", &overrides, local, |run| {
+        once_hopping(run, || {
+            ip(&["-n", &ns.a, "link", "set", &ns.veth, "down"]);
+            std::thread::sleep(Duration::from_secs(1));
+            ip(&["-n", &ns.a, "link", "set", &ns.veth, "up"]);
+        });
     });
-    let (sim, clean, run_dir) = run.finish(Duration::from_secs(120));
-    assert!(clean, "a process did not stop on SIGTERM");
-    assert!(sim.expect("the sim ended").success());
-    assert_eq!(
-        reported_hops(&run_dir),
-        local,
-        "hops differ from the local run"
-    );
 }
 
 fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
