@@ -1,7 +1,8 @@
 //! `granhop replay`: a recorded five-hop run republished on iceoryx2 as fast
 //! as the subscribers take it arrives whole and unchanged (the replayer stays
 //! until told to stop, so nothing is lost to a slow reader), a time window
-//! replays only its messages, and `--reexecute` finds the recorded
+//! replays only its messages, the states replayed at 1× drive a controller
+//! process to exactly the recorded commands, and `--reexecute` finds the recorded
 //! controller bitwise equal and a changed gain divergent.
 
 mod common;
@@ -107,6 +108,78 @@ fn replay_republishes_every_message_of_a_recording_and_of_a_window() {
         .collect();
     assert_eq!(window.len(), 501);
     assert_eq!(window, expected);
+}
+
+/// Waits until `log` holds `line` (a process says it is ready).
+fn wait_for_log(log: &Path, line: &str) {
+    let by = std::time::Instant::now() + Duration::from_secs(30);
+    while !std::fs::read_to_string(log)
+        .unwrap_or_default()
+        .contains(line)
+    {
+        assert!(
+            std::time::Instant::now() < by,
+            "no `{line}` in {}",
+            log.display()
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+#[test]
+fn replayed_states_drive_a_controller_process_to_the_recorded_commands() {
+    let dir = out_dir("replay-controller");
+    let mcap = record(&dir.join("run"));
+    let recorded = read_run(&mcap).expect("recording");
+    let run_id = format!("replay-controller-{}", std::process::id());
+    let cfg = config("five_hops_rft.toml").display().to_string();
+    let common = |process: &str| -> Vec<String> {
+        [process, "--config", &cfg, "--run-id", &run_id]
+            .map(String::from)
+            .to_vec()
+    };
+    // A recorder process takes the controller's answers down.
+    let got = dir.join("answers.mcap").display().to_string();
+    let mut recorder_args = common("recorder");
+    recorder_args.extend(["--out".to_owned(), got.clone()]);
+    let mut recorder = spawn(&dir, "recorder", &[], &recorder_args);
+    wait_for_log(&recorder.log, "recording");
+    let mut controller_args = common("controller");
+    // Replayed states come when the replay sends them: no wall-clock staleness.
+    controller_args.extend(["--set".into(), "controller.stale_state_timeout_s=60".into()]);
+    let mut controller = spawn(&dir, "controller", &[], &controller_args);
+    let mcap_arg = mcap.display().to_string();
+    let args: Vec<String> = [
+        "replay",
+        &mcap_arg,
+        "--run-id",
+        &run_id,
+        "--speed",
+        "1",
+        "--topics",
+        "state,plan",
+        "--wait-for",
+        "state,plan",
+        "--linger",
+        "120",
+    ]
+    .map(String::from)
+    .to_vec();
+    let mut replayer = spawn(&dir, "replayer", &[], &args);
+    // The recorder stops by itself once the controller says its hops are done.
+    let ended = common::remote::wait_at_most(&mut recorder.child, Duration::from_secs(120));
+    assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
+    assert!(
+        stop(&mut controller),
+        "the controller did not stop on SIGTERM"
+    );
+    assert!(
+        ended.is_some_and(|s| s.success()),
+        "the recorder did not finish"
+    );
+    let answered = read_run(Path::new(&got)).expect("answers");
+    assert_eq!(answered.commands.len(), recorded.commands.len());
+    assert_eq!(answered.commands, recorded.commands);
 }
 
 #[test]
