@@ -10,9 +10,18 @@
 set -euo pipefail
 out=${1:?usage: $0 <out-dir> <bridge-ip>}
 ip=${2:?usage: $0 <out-dir> <bridge-ip>}
+if [ -e "$out" ] && [ -n "$(ls -A "$out" 2>/dev/null)" ]; then
+  echo "$out exists and is not empty: refusing to overwrite credentials" >&2
+  exit 2
+fi
+# Everything is made in a folder of its own and moved into place at the end:
+# a failure leaves no half-made credentials behind.
 mkdir -p "$out"
-out=$(cd "$out" && pwd)
-cd "$out"
+final=$(cd "$out" && pwd)
+work=$(mktemp -d "$final.partial.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+out=$final
+cd "$work"
 
 openssl req -x509 -newkey rsa:2048 -nodes -days 365 -subj "/CN=granhop-ca" \
   -keyout ca.key -out ca.pem 2>/dev/null
@@ -87,4 +96,8 @@ cat > bridge.json5 <<JSON
 }
 JSON
 chmod 600 bridge.json5
+cd /
+rmdir "$final"
+mv "$work" "$final"
+trap - EXIT
 echo "wrote $out/{ca.pem,bridge.pem,bridge.key,users.txt,bridge.json5,controller.json5,planner.json5,viewer.json5}"

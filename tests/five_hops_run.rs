@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{config, granhop, out_dir, python_read, text};
+use common::{config, granhop, out_dir, python_read, run_config, text};
 
 #[test]
 fn five_hops_as_four_processes_are_recorded_losslessly() {
@@ -103,13 +103,7 @@ fn lockstep_runs_are_reproducible_message_for_message() {
 #[test]
 fn a_real_time_run_finishes_its_hops_and_reports_its_deadlines() {
     let out = out_dir("real-time");
-    let cfg = config("realtime_rft.toml");
-    let run = granhop(&[
-        "run",
-        cfg.to_str().expect("utf-8"),
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
+    let run = run_config(&config("realtime_rft.toml"), &out, &[]);
     let said = text(&run);
     assert!(run.status.success(), "{said}");
     let hops = csv::Reader::from_path(out.join("hops.csv"))

@@ -19,12 +19,13 @@
 mod common;
 
 use common::remote::{
-    assert_malformed_refused, field, local_hops, log_fields, reported_hops, Helper, RemoteRun, Side,
+    assert_malformed_refused, field, local_hops, log_fields, reported_hops, wait_for_log, Helper,
+    RemoteRun, Side,
 };
 use common::{config, out_dir, root};
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 struct Namespaces {
     a: String,
@@ -224,18 +225,7 @@ fn same_hops_despite(
 
 /// Waits until the sim of `run` has simulated half a second, then runs `fault`.
 fn once_hopping(run: &RemoteRun, fault: impl FnOnce()) {
-    let sim_log = run.dir.join("sim.log");
-    let started = Instant::now();
-    while !std::fs::read_to_string(&sim_log)
-        .unwrap_or_default()
-        .contains("progress sim_time_s=0.5")
-    {
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "the run did not start"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_for_log(&run.dir.join("sim.log"), "progress sim_time_s=0.5");
     fault();
 }
 

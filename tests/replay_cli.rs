@@ -7,8 +7,8 @@
 
 mod common;
 
-use common::remote::{spawn, stop};
-use common::{config, granhop, out_dir, text};
+use common::remote::{spawn, stop, wait_at_most, wait_for_log};
+use common::{config, granhop, out_dir, run_config, text};
 use granhop_bus::iceoryx::Iceoryx;
 use granhop_bus::{MotorCommand, RobotState, Subscribe, Topic, Transport};
 use granhop_recorder::read_run;
@@ -16,38 +16,39 @@ use std::path::Path;
 use std::time::Duration;
 
 fn record(dir: &Path) -> std::path::PathBuf {
-    let cfg = config("five_hops_rft.toml");
-    let run = granhop(&[
-        "run",
-        cfg.to_str().expect("utf-8"),
-        "--out",
-        dir.to_str().expect("utf-8"),
-    ]);
+    let run = run_config(&config("five_hops_rft.toml"), dir, &[]);
     assert!(run.status.success(), "{}", text(&run));
     dir.join("run.mcap")
 }
 
-/// Receives on `sub` until nothing has come for a while.
-fn drain<M: granhop_bus::transport::BusMessage>(sub: &impl Subscribe<M>) -> Vec<M> {
-    let mut got = Vec::new();
-    while let Some(m) = sub
-        .receive_timeout(Duration::from_secs(5))
-        .expect("receive")
-    {
-        got.push(m);
+/// How long a reader waits for the next message before it gives up (a hang
+/// guard: a replay that stops short fails the comparison after it).
+const HANG_GUARD: Duration = Duration::from_secs(60);
+
+/// Receives `n` messages on `sub` (fewer if the stream stops).
+fn receive_n<M: granhop_bus::transport::BusMessage>(sub: &impl Subscribe<M>, n: usize) -> Vec<M> {
+    let mut got = Vec::with_capacity(n);
+    while got.len() < n {
+        match sub.receive_timeout(HANG_GUARD).expect("receive") {
+            Some(m) => got.push(m),
+            None => break,
+        }
     }
     got
 }
 
-/// Receives on both at once (a publisher that exits takes its unread samples
-/// along, so neither may wait for the other) until both are quiet.
-fn drain_both(
+/// Receives `n_states` states and `n_commands` commands, from both at once (a
+/// publisher that exits takes its unread samples along, so neither may wait
+/// for the other); fewer if the streams stop.
+fn receive_both(
     states: &impl Subscribe<RobotState>,
+    n_states: usize,
     commands: &impl Subscribe<MotorCommand>,
+    n_commands: usize,
 ) -> (Vec<RobotState>, Vec<MotorCommand>) {
     let (mut s, mut c) = (Vec::new(), Vec::new());
-    let mut quiet_since = std::time::Instant::now();
-    while quiet_since.elapsed() < Duration::from_secs(10) {
+    let mut last_progress = std::time::Instant::now();
+    while (s.len() < n_states || c.len() < n_commands) && last_progress.elapsed() < HANG_GUARD {
         let before = s.len() + c.len();
         while let Some(m) = states.try_receive().expect("receive") {
             s.push(m);
@@ -56,7 +57,7 @@ fn drain_both(
             c.push(m);
         }
         if s.len() + c.len() > before {
-            quiet_since = std::time::Instant::now();
+            last_progress = std::time::Instant::now();
         } else {
             std::thread::sleep(Duration::from_millis(1));
         }
@@ -82,7 +83,12 @@ fn replay_republishes_every_message_of_a_recording_and_of_a_window() {
     .map(String::from)
     .to_vec();
     let mut replayer = spawn(&dir, "replay-all", &[], &args);
-    let (got_states, got_commands) = drain_both(&states, &commands);
+    let (got_states, got_commands) = receive_both(
+        &states,
+        recorded.states.len(),
+        &commands,
+        recorded.commands.len(),
+    );
     assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
     assert_eq!(got_states, recorded.states);
     assert_eq!(got_commands, recorded.commands);
@@ -98,32 +104,21 @@ fn replay_republishes_every_message_of_a_recording_and_of_a_window() {
     .map(String::from)
     .to_vec();
     let mut replayer = spawn(&dir, "replay-window", &[], &args);
-    let window = drain(&states);
-    assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
     let expected: Vec<RobotState> = recorded
         .states
         .iter()
         .filter(|s| (1_000_000_000..=1_500_000_000).contains(&s.sim_time_ns))
         .copied()
         .collect();
+    let window = receive_n(&states, expected.len());
+    // Nothing after the window's last state (the replayer lingers meanwhile).
+    let after = states
+        .receive_timeout(Duration::from_millis(500))
+        .expect("receive");
+    assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
+    assert_eq!(after, None, "a state past the window was replayed");
     assert_eq!(window.len(), 501);
     assert_eq!(window, expected);
-}
-
-/// Waits until `log` holds `line` (a process says it is ready).
-fn wait_for_log(log: &Path, line: &str) {
-    let by = std::time::Instant::now() + Duration::from_secs(30);
-    while !std::fs::read_to_string(log)
-        .unwrap_or_default()
-        .contains(line)
-    {
-        assert!(
-            std::time::Instant::now() < by,
-            "no `{line}` in {}",
-            log.display()
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
 }
 
 #[test]
@@ -167,7 +162,7 @@ fn replayed_states_drive_a_controller_process_to_the_recorded_commands() {
     .to_vec();
     let mut replayer = spawn(&dir, "replayer", &[], &args);
     // The recorder stops by itself once the controller says its hops are done.
-    let ended = common::remote::wait_at_most(&mut recorder.child, Duration::from_secs(120));
+    let ended = wait_at_most(&mut recorder.child, Duration::from_secs(120));
     assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
     assert!(
         stop(&mut controller),

@@ -37,9 +37,9 @@ impl Zenoh {
     /// caught and reported by [`Transport::termination_requested`].
     pub fn open(run_id: &str, config: Config) -> Result<Self, BusError> {
         check_key_chunk(run_id)?;
-        let session = zenoh::open(config)
-            .wait()
-            .map_err(|e| open_error("zenoh session", run_id, e))?;
+        let session = zenoh::open(config).wait().map_err(|e| {
+            BusError::Config(format!("cannot open the zenoh session of run {run_id}: {e}"))
+        })?;
         termination_flag();
         Ok(Self {
             session,
@@ -113,11 +113,10 @@ fn check_key_chunk(run_id: &str) -> Result<(), BusError> {
             .chars()
             .any(|c| matches!(c, '/' | '*' | '$' | '?' | '#') || c.is_whitespace());
     if bad {
-        return Err(BusError::Open {
-            what: "zenoh key",
-            topic: run_id.to_owned(),
-            detail: "a run id must be non-empty without '/', '*', '$', '?', '#' or spaces".into(),
-        });
+        return Err(BusError::Config(format!(
+            "run id {run_id:?}: must be non-empty, without '/', '*', '$', '?', '#' or spaces \
+             (it is a chunk of the zenoh keys)"
+        )));
     }
     Ok(())
 }

@@ -14,6 +14,35 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+/// `granhop bridge`'s arguments.
+#[derive(clap::Args, Debug)]
+pub struct BridgeArgs {
+    /// Run id whose topics are bridged.
+    #[arg(long)]
+    pub run_id: String,
+    /// Topics forwarded from iceoryx2 to Zenoh (comma-separated).
+    #[arg(long, default_value = "state")]
+    pub to_zenoh: String,
+    /// Topics forwarded from Zenoh to iceoryx2 (comma-separated).
+    #[arg(long, default_value = "command")]
+    pub from_zenoh: String,
+    /// The Zenoh session.
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+}
+
+impl BridgeArgs {
+    /// Runs the bridge until SIGINT/SIGTERM.
+    pub fn run(self) -> anyhow::Result<()> {
+        let spec = BridgeSpec {
+            run_id: self.run_id,
+            to_zenoh: parse_topics(&self.to_zenoh)?,
+            from_zenoh: parse_topics(&self.from_zenoh)?,
+        };
+        run(&spec, &self.zenoh)
+    }
+}
+
 /// Which topics go which way.
 #[derive(Clone, Debug)]
 pub struct BridgeSpec {

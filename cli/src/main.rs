@@ -130,19 +130,7 @@ enum Cmd {
     },
     /// Forward topics between this machine's iceoryx2 bus and Zenoh, so
     /// processes of a run can be on other machines (docs/REMOTE.md).
-    Bridge {
-        /// Run id whose topics are bridged.
-        #[arg(long)]
-        run_id: String,
-        /// Topics forwarded from iceoryx2 to Zenoh (comma-separated).
-        #[arg(long, default_value = "state")]
-        to_zenoh: String,
-        /// Topics forwarded from Zenoh to iceoryx2 (comma-separated).
-        #[arg(long, default_value = "command")]
-        from_zenoh: String,
-        #[command(flatten)]
-        zenoh: granhop::transport_args::ZenohArgs,
-    },
+    Bridge(granhop::bridge_cmd::BridgeArgs),
     /// The hop table, hops.csv, summary.json and com.png of a recording (as
     /// `granhop run` writes them), e.g. of a run started process by process.
     Report {
@@ -155,49 +143,7 @@ enum Cmd {
     /// Publish a recording on the bus again with its timing (to drive a
     /// controller, a bridge or a viewer), or, with --reexecute, feed its states
     /// to the controller law and compare the commands bit for bit.
-    Replay {
-        /// The recording.
-        mcap: PathBuf,
-        /// Run id to publish under (required unless --reexecute).
-        #[arg(long, required_unless_present = "reexecute")]
-        run_id: Option<String>,
-        /// Playback speed: 1 = recorded timing, 0 = as fast as subscribers take it.
-        #[arg(long, default_value_t = 1.0)]
-        speed: f64,
-        /// Start at this log time, s.
-        #[arg(long)]
-        from: Option<f64>,
-        /// End at this log time, s.
-        #[arg(long)]
-        to: Option<f64>,
-        /// Topics to republish (comma-separated).
-        #[arg(long, default_value = "state,command,plan_request,plan")]
-        topics: String,
-        /// Topics that must have a subscriber before the first message (comma-separated).
-        #[arg(long, default_value = "state")]
-        wait_for: String,
-        /// How long to wait for them, s.
-        #[arg(long, default_value_t = 30.0)]
-        wait_timeout: f64,
-        /// How long to stay after the last message, s (SIGINT/SIGTERM ends it
-        /// sooner): subscribers that lag behind can still read what was sent.
-        #[arg(long, default_value_t = 3.0)]
-        linger: f64,
-        /// Re-execute instead: recorded states through the controller law,
-        /// commands compared bit for bit with the recorded ones.
-        #[arg(long)]
-        reexecute: bool,
-        /// With --reexecute: the run config whose controller to use (default:
-        /// the one recorded).
-        #[arg(long, requires = "reexecute")]
-        controller_config: Option<PathBuf>,
-        /// With --reexecute: override a config value, e.g.
-        /// `--set controller.com_kp_n_per_m=3100`.
-        #[arg(long = "set", value_name = "KEY=VALUE", requires = "reexecute")]
-        overrides: Vec<String>,
-        #[command(flatten)]
-        transport: granhop::transport_args::TransportArgs,
-    },
+    Replay(granhop::replay_cmd::ReplayArgs),
     /// Benchmarks (figures for docs/PERFORMANCE.md).
     Bench {
         #[command(subcommand)]
@@ -429,19 +375,7 @@ fn main() -> ExitCode {
         Cmd::StanceCompare { run } => {
             granhop::stance_compare_cmd::stance_compare(&run).map(|()| ExitCode::SUCCESS)
         }
-        Cmd::Bridge {
-            run_id,
-            to_zenoh,
-            from_zenoh,
-            zenoh,
-        } => (|| {
-            let spec = granhop::bridge_cmd::BridgeSpec {
-                run_id,
-                to_zenoh: granhop::bridge_cmd::parse_topics(&to_zenoh)?,
-                from_zenoh: granhop::bridge_cmd::parse_topics(&from_zenoh)?,
-            };
-            granhop::bridge_cmd::run(&spec, &zenoh).map(|()| ExitCode::SUCCESS)
-        })(),
+        Cmd::Bridge(args) => args.run().map(|()| ExitCode::SUCCESS),
         Cmd::Report { mcap, out } => {
             let out = out.unwrap_or_else(|| {
                 mcap.parent()
@@ -455,52 +389,7 @@ fn main() -> ExitCode {
                 }
             })
         }
-        Cmd::Replay {
-            mcap,
-            run_id,
-            speed,
-            from,
-            to,
-            topics,
-            wait_for,
-            wait_timeout,
-            linger,
-            reexecute,
-            controller_config,
-            overrides,
-            transport,
-        } => (|| {
-            if reexecute {
-                let equal = granhop::replay_cmd::run_reexecute(
-                    &mcap,
-                    controller_config.as_deref(),
-                    &overrides,
-                )?;
-                return Ok(if equal {
-                    ExitCode::SUCCESS
-                } else {
-                    ExitCode::FAILURE
-                });
-            }
-            if !(speed.is_finite() && speed >= 0.0) {
-                anyhow::bail!("--speed {speed}: must be 0 (as fast as possible) or positive");
-            }
-            let request = granhop::replay_cmd::ReplayRequest {
-                mcap,
-                run_id: run_id.unwrap_or_default(),
-                options: granhop_recorder::replay::ReplayOptions {
-                    speed,
-                    from_s: from,
-                    to_s: to,
-                    topics: granhop::bridge_cmd::parse_topics(&topics)?,
-                },
-                wait_for: granhop::bridge_cmd::parse_topics(&wait_for)?,
-                wait_timeout: std::time::Duration::from_secs_f64(wait_timeout.max(0.0)),
-                linger: std::time::Duration::from_secs_f64(linger.max(0.0)),
-                transport,
-            };
-            granhop::replay_cmd::run_replay(&request).map(|()| ExitCode::SUCCESS)
-        })(),
+        Cmd::Replay(args) => args.run(),
         Cmd::Process(_) => unreachable!("handled above"),
         Cmd::Bench { which } => match which {
             BenchCmd::Planner { v0, runs } => {

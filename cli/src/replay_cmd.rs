@@ -2,6 +2,7 @@
 //! (driving a controller, a bridge or a viewer), or, with `--reexecute`, its
 //! states fed to the controller law and the commands compared bit for bit.
 
+use crate::bridge_cmd::parse_topics;
 use crate::progress::Progress;
 use crate::transport_args::TransportArgs;
 use anyhow::bail;
@@ -10,7 +11,94 @@ use granhop_recorder::read_run;
 use granhop_recorder::reexecute::reexecute;
 use granhop_recorder::replay::{replay, timeline, ReplayOptions};
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 use std::time::{Duration, Instant};
+
+/// `granhop replay`'s arguments.
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// The recording.
+    pub mcap: PathBuf,
+    /// Run id to publish under (required unless --reexecute).
+    #[arg(long, required_unless_present = "reexecute")]
+    pub run_id: Option<String>,
+    /// Playback speed: 1 = recorded timing, 0 = as fast as subscribers take it.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub speed: f64,
+    /// Start at this log time, s.
+    #[arg(long, allow_negative_numbers = true)]
+    pub from: Option<f64>,
+    /// End at this log time, s.
+    #[arg(long, allow_negative_numbers = true)]
+    pub to: Option<f64>,
+    /// Topics to republish (comma-separated).
+    #[arg(long, default_value = "state,command,plan_request,plan")]
+    pub topics: String,
+    /// Topics that must have a subscriber before the first message (comma-separated).
+    #[arg(long, default_value = "state")]
+    pub wait_for: String,
+    /// How long to wait for them, s.
+    #[arg(long, default_value_t = 30.0)]
+    pub wait_timeout: f64,
+    /// How long to stay after the last message, s (SIGINT/SIGTERM ends it
+    /// sooner): subscribers that lag behind can still read what was sent.
+    #[arg(long, default_value_t = 3.0)]
+    pub linger: f64,
+    /// Re-execute instead: recorded states through the controller law,
+    /// commands compared bit for bit with the recorded ones.
+    #[arg(long)]
+    pub reexecute: bool,
+    /// With --reexecute: the run config whose controller to use (default:
+    /// the one recorded).
+    #[arg(long, requires = "reexecute")]
+    pub controller_config: Option<PathBuf>,
+    /// With --reexecute: override a config value, e.g.
+    /// `--set controller.com_kp_n_per_m=3100`.
+    #[arg(long = "set", value_name = "KEY=VALUE", requires = "reexecute")]
+    pub overrides: Vec<String>,
+    /// The bus.
+    #[command(flatten)]
+    pub transport: TransportArgs,
+}
+
+impl ReplayArgs {
+    /// Replays, or re-executes: exit 0 on success (re-execution: bitwise
+    /// equal), 1 on a divergence.
+    pub fn run(self) -> anyhow::Result<ExitCode> {
+        if self.reexecute {
+            let equal = run_reexecute(
+                &self.mcap,
+                self.controller_config.as_deref(),
+                &self.overrides,
+            )?;
+            return Ok(if equal {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            });
+        }
+        let speed = self.speed;
+        if !(speed.is_finite() && speed >= 0.0) {
+            bail!("--speed {speed}: must be 0 (as fast as possible) or positive");
+        }
+        let seconds = |s: f64| Duration::from_secs_f64(s.max(0.0));
+        let request = ReplayRequest {
+            run_id: self.run_id.unwrap_or_default(),
+            options: ReplayOptions {
+                speed,
+                from_s: self.from,
+                to_s: self.to,
+                topics: parse_topics(&self.topics)?,
+            },
+            wait_for: parse_topics(&self.wait_for)?,
+            wait_timeout: seconds(self.wait_timeout),
+            linger: seconds(self.linger),
+            mcap: self.mcap,
+            transport: self.transport,
+        };
+        run_replay(&request).map(|()| ExitCode::SUCCESS)
+    }
+}
 
 /// What to replay, where.
 pub struct ReplayRequest {

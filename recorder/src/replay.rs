@@ -5,6 +5,7 @@
 
 use crate::reader::RunRecord;
 use granhop_bus::latency::sleep_until;
+use granhop_bus::transport::BusMessage;
 use granhop_bus::{
     BusError, MotorCommand, Plan, PlanRequest, Publish, RobotState, Topic, Transport,
 };
@@ -108,6 +109,20 @@ impl ReplaySummary {
     }
 }
 
+/// A publisher on `topic` if `messages` has any on it: a replayer of states
+/// must not look like a command publisher (the sim waits for one before tick 0).
+fn publisher_if_replayed<M: BusMessage, T: Transport>(
+    bus: &T,
+    messages: &[Recorded<'_>],
+    topic: Topic,
+) -> Result<Option<T::Publisher<M>>, BusError> {
+    messages
+        .iter()
+        .any(|m| m.topic() == topic)
+        .then(|| bus.publisher::<M>(topic))
+        .transpose()
+}
+
 /// Publishes `messages` on `bus`, paced by `speed` (see [`ReplayOptions`]);
 /// `on_sent(done, total)` is called after each message.
 pub fn replay<T: Transport>(
@@ -116,21 +131,10 @@ pub fn replay<T: Transport>(
     speed: f64,
     on_sent: &mut dyn FnMut(usize, usize),
 ) -> Result<ReplaySummary, BusError> {
-    // Publishers only for the topics replayed: a replayer of states must not
-    // look like a command publisher (the sim waits for one before tick 0).
-    let has = |topic: Topic| messages.iter().any(|m| m.topic() == topic);
-    let states = has(Topic::State)
-        .then(|| bus.publisher::<RobotState>(Topic::State))
-        .transpose()?;
-    let commands = has(Topic::Command)
-        .then(|| bus.publisher::<MotorCommand>(Topic::Command))
-        .transpose()?;
-    let requests = has(Topic::PlanRequest)
-        .then(|| bus.publisher::<PlanRequest>(Topic::PlanRequest))
-        .transpose()?;
-    let plans = has(Topic::Plan)
-        .then(|| bus.publisher::<Plan>(Topic::Plan))
-        .transpose()?;
+    let states = publisher_if_replayed::<RobotState, T>(bus, messages, Topic::State)?;
+    let commands = publisher_if_replayed::<MotorCommand, T>(bus, messages, Topic::Command)?;
+    let requests = publisher_if_replayed::<PlanRequest, T>(bus, messages, Topic::PlanRequest)?;
+    let plans = publisher_if_replayed::<Plan, T>(bus, messages, Topic::Plan)?;
     let mut summary = ReplaySummary::default();
     let Some(first) = messages.first() else {
         return Ok(summary);

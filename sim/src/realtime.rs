@@ -39,7 +39,8 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
     commands: &impl Subscribe<MotorCommand>,
     mut counters: Counters,
 ) -> anyhow::Result<Outcome> {
-    let period = Duration::from_secs_f64(cfg.timing.control_period_s());
+    let period_ns = cfg.timing.control_period_ns();
+    let period = Duration::from_nanos(period_ns);
     let max_time_ns = (cfg.run.max_sim_time_s * 1e9) as u64;
     let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
     let mut held: Option<MotorCommand> = None;
@@ -48,7 +49,7 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
     let mut start = Instant::now();
     let mut seq: u64 = 0;
     let outcome = loop {
-        let tick_start = start + period * u32::try_from(seq).unwrap_or(u32::MAX);
+        let tick_start = start + Duration::from_nanos(period_ns.saturating_mul(seq));
         sleep_until(tick_start);
         deadlines
             .tick_start

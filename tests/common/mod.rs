@@ -34,6 +34,21 @@ pub fn granhop(args: &[&str]) -> Output {
         .expect("run granhop")
 }
 
+/// `granhop run <config> --out <out> [--set …]` to completion.
+pub fn run_config(config: &Path, out: &Path, overrides: &[&str]) -> Output {
+    let mut args = vec![
+        "run".to_owned(),
+        config.display().to_string(),
+        "--out".to_owned(),
+        out.display().to_string(),
+    ];
+    for o in overrides {
+        args.extend(["--set".to_owned(), (*o).to_owned()]);
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    granhop(&refs)
+}
+
 /// The recording as the Python `mcap` package reads it (see tests/python/read_mcap.py).
 pub fn python_read(mcap: &Path) -> serde_json::Value {
     let script = root().join("tests/python/read_mcap.py");

@@ -88,6 +88,20 @@ pub fn wait_at_most(child: &mut Child, limit: Duration) -> Option<ExitStatus> {
     }
 }
 
+/// Waits until `log` holds `line` (a process says it got somewhere); a
+/// process that never says so within a minute fails the test rather than
+/// hang it.
+pub fn wait_for_log(log: &Path, line: &str) {
+    let give_up = Instant::now() + Duration::from_secs(60);
+    while !std::fs::read_to_string(log)
+        .unwrap_or_default()
+        .contains(line)
+    {
+        assert!(Instant::now() < give_up, "no `{line}` in {}", log.display());
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 /// SIGTERM, then up to 10 s for the process to exit (SIGKILL after): whether
 /// it exited on its own.
 pub fn stop(p: &mut Spawned) -> bool {
@@ -252,14 +266,7 @@ impl RemoteRun {
         };
         let bridge = spawn(dir, "bridge", &local.prefix, &bridge_args);
         // Remote clients connect once: the bridge must listen first.
-        let listening_by = Instant::now() + Duration::from_secs(30);
-        while !std::fs::read_to_string(&bridge.log)
-            .unwrap_or_default()
-            .contains("bridge up")
-        {
-            assert!(Instant::now() < listening_by, "the bridge did not come up");
-            std::thread::sleep(Duration::from_millis(5));
-        }
+        wait_for_log(&bridge.log, "bridge up");
         let mut processes = vec![
             bridge,
             spawn(
@@ -324,17 +331,7 @@ impl RemoteRun {
 
 /// `hops.csv` of `granhop run <config>` into `dir` on this machine.
 pub fn local_hops(dir: &Path, config: &Path, overrides: &[&str]) -> String {
-    let mut args = vec![
-        "run".to_owned(),
-        config.display().to_string(),
-        "--out".to_owned(),
-        dir.display().to_string(),
-    ];
-    for o in overrides {
-        args.extend(["--set".to_owned(), (*o).to_owned()]);
-    }
-    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-    let out = super::granhop(&refs);
+    let out = super::run_config(config, dir, overrides);
     assert!(out.status.success(), "{}", super::text(&out));
     std::fs::read_to_string(dir.join("hops.csv")).expect("hops.csv")
 }
