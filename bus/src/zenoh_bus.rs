@@ -38,7 +38,9 @@ impl Zenoh {
     pub fn open(run_id: &str, config: Config) -> Result<Self, BusError> {
         check_key_chunk(run_id)?;
         let session = zenoh::open(config).wait().map_err(|e| {
-            BusError::Config(format!("cannot open the zenoh session of run {run_id}: {e}"))
+            BusError::Config(format!(
+                "cannot open the zenoh session of run {run_id}: {e}"
+            ))
         })?;
         termination_flag();
         Ok(Self {
