@@ -25,16 +25,35 @@ fn record(dir: &Path) -> std::path::PathBuf {
 /// guard: a replay that stops short fails the comparison after it).
 const HANG_GUARD: Duration = Duration::from_secs(60);
 
-/// Receives `n` messages on `sub` (fewer if the stream stops).
+/// Receives `n` messages on `sub` (fewer if the stream stops). Short waits in
+/// a loop: a wait may end early on a signal (SIGCHLD from another test's
+/// children), which is not the end of the stream.
 fn receive_n<M: granhop_bus::transport::BusMessage>(sub: &impl Subscribe<M>, n: usize) -> Vec<M> {
     let mut got = Vec::with_capacity(n);
-    while got.len() < n {
-        match sub.receive_timeout(HANG_GUARD).expect("receive") {
-            Some(m) => got.push(m),
-            None => break,
+    let mut last_progress = std::time::Instant::now();
+    while got.len() < n && last_progress.elapsed() < HANG_GUARD {
+        if let Some(m) = sub
+            .receive_timeout(Duration::from_millis(100))
+            .expect("receive")
+        {
+            got.push(m);
+            last_progress = std::time::Instant::now();
         }
     }
     got
+}
+
+/// Whether anything arrives on `sub` within half a second (polled to the end
+/// of it, whatever signals come).
+fn anything_more<M: granhop_bus::transport::BusMessage>(sub: &impl Subscribe<M>) -> Option<M> {
+    let until = std::time::Instant::now() + Duration::from_millis(500);
+    while std::time::Instant::now() < until {
+        if let Some(m) = sub.try_receive().expect("receive") {
+            return Some(m);
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    None
 }
 
 /// Receives `n_states` states and `n_commands` commands, from both at once (a
@@ -112,9 +131,7 @@ fn replay_republishes_every_message_of_a_recording_and_of_a_window() {
         .collect();
     let window = receive_n(&states, expected.len());
     // Nothing after the window's last state (the replayer lingers meanwhile).
-    let after = states
-        .receive_timeout(Duration::from_millis(500))
-        .expect("receive");
+    let after = anything_more(&states);
     assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
     assert_eq!(after, None, "a state past the window was replayed");
     assert_eq!(window.len(), 501);
