@@ -44,9 +44,9 @@ pub fn qos(topic: Topic) -> Qos {
 
 /// An iceoryx2 node for one process of one run.
 pub struct Iceoryx {
-    node: Node<ipc::Service>,
-    run_id: String,
-    spin: Duration,
+    pub(crate) node: Node<ipc::Service>,
+    pub(crate) run_id: String,
+    pub(crate) spin: Duration,
 }
 
 impl Iceoryx {
@@ -70,10 +70,7 @@ impl Iceoryx {
     }
 
     fn name(&self, topic: Topic) -> Result<ServiceName, BusError> {
-        let name = topic.service_name(&self.run_id);
-        name.as_str()
-            .try_into()
-            .map_err(|e| open_error("service name", &name, e))
+        service_name(&topic.service_name(&self.run_id))
     }
 
     fn pub_sub<M: BusMessage>(
@@ -101,11 +98,10 @@ impl Iceoryx {
         .map_err(|e| open_error("publish-subscribe service", &topic.to_string(), e))
     }
 
-    fn event(
+    pub(crate) fn event(
         &self,
-        topic: Topic,
+        name: &ServiceName,
     ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
-        let name = self.name(topic)?;
         retry_open(|| {
             self.node
                 .service_builder(&name)
@@ -115,8 +111,14 @@ impl Iceoryx {
                 .max_nodes(MAX_NODES)
                 .open_or_create()
         })
-        .map_err(|e| open_error("event service", &topic.to_string(), e))
+        .map_err(|e| open_error("event service", name.as_str(), e))
     }
+}
+
+/// `name` as an iceoryx2 service name.
+pub(crate) fn service_name(name: &str) -> Result<ServiceName, BusError> {
+    name.try_into()
+        .map_err(|e| open_error("service name", name, e))
 }
 
 /// Tries to open a service this many times before giving up.
@@ -126,7 +128,7 @@ const OPEN_ATTEMPTS: u32 = 20;
 /// `open_or_create` can fail transiently while another process creates the
 /// same service or cleans up dead nodes (eclipse-iceoryx/iceoryx2#108, #1578),
 /// seen as `DoesNotExist` when many runs start at once.
-fn retry_open<T, E>(mut open: impl FnMut() -> Result<T, E>) -> Result<T, E> {
+pub(crate) fn retry_open<T, E>(mut open: impl FnMut() -> Result<T, E>) -> Result<T, E> {
     let mut attempt = 1;
     loop {
         match open() {
@@ -139,7 +141,7 @@ fn retry_open<T, E>(mut open: impl FnMut() -> Result<T, E>) -> Result<T, E> {
     }
 }
 
-fn open_error(what: &'static str, topic: &str, e: impl std::fmt::Debug) -> BusError {
+pub(crate) fn open_error(what: &'static str, topic: &str, e: impl std::fmt::Debug) -> BusError {
     BusError::Open {
         what,
         topic: topic.to_owned(),
@@ -218,31 +220,48 @@ impl<M: BusMessage> Subscribe<M> for IceoryxSubscriber<M> {
     }
 
     fn receive_timeout(&self, timeout: Duration) -> Result<Option<M>, BusError> {
-        let start = Instant::now();
-        let deadline = start + timeout;
-        // Poll briefly before blocking: in lockstep the answer usually comes within
-        // microseconds, and waking a blocked thread costs tens of them here.
-        let spin_until = start + self.spin.min(timeout);
-        while Instant::now() < spin_until {
-            if let Some(m) = self.try_receive()? {
-                return Ok(Some(m));
-            }
-            std::hint::spin_loop();
+        poll_then_wait(
+            self.spin,
+            timeout,
+            &self.listener,
+            || self.try_receive(),
+            |e| self.receive_error(e),
+        )
+    }
+}
+
+/// `try_receive` until it yields or `timeout` passes: polled for `spin` first
+/// (in lockstep the answer usually comes within microseconds, and waking a
+/// blocked thread costs tens of them here), then blocking on `listener`.
+pub(crate) fn poll_then_wait<R>(
+    spin: Duration,
+    timeout: Duration,
+    listener: &Listener<ipc::Service>,
+    mut try_receive: impl FnMut() -> Result<Option<R>, BusError>,
+    wait_error: impl Fn(ListenerWaitError) -> BusError,
+) -> Result<Option<R>, BusError> {
+    let start = Instant::now();
+    let deadline = start + timeout;
+    let spin_until = start + spin.min(timeout);
+    while Instant::now() < spin_until {
+        if let Some(m) = try_receive()? {
+            return Ok(Some(m));
         }
-        loop {
-            if let Some(m) = self.try_receive()? {
-                return Ok(Some(m));
-            }
-            let left = deadline.saturating_duration_since(Instant::now());
-            if left.is_zero() {
-                return Ok(None);
-            }
-            match self.listener.timed_wait(|_| {}, left) {
-                Ok(_) => {}
-                // A signal (e.g. SIGTERM) ends the wait; the caller checks for termination.
-                Err(ListenerWaitError::InterruptSignal) => return self.try_receive(),
-                Err(e) => return Err(self.receive_error(e)),
-            }
+        std::hint::spin_loop();
+    }
+    loop {
+        if let Some(m) = try_receive()? {
+            return Ok(Some(m));
+        }
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Ok(None);
+        }
+        match listener.timed_wait(|_| {}, left) {
+            Ok(_) => {}
+            // A signal (e.g. SIGTERM) ends the wait; the caller checks for termination.
+            Err(ListenerWaitError::InterruptSignal) => return try_receive(),
+            Err(e) => return Err(wait_error(e)),
         }
     }
 }
@@ -260,7 +279,7 @@ impl Transport for Iceoryx {
             .create()
             .map_err(|e| open_error("publisher", &topic.to_string(), e))?;
         let notifier = self
-            .event(topic)?
+            .event(&self.name(topic)?)?
             .notifier_builder()
             .create()
             .map_err(|e| open_error("notifier", &topic.to_string(), e))?;
@@ -279,7 +298,7 @@ impl Transport for Iceoryx {
             .create()
             .map_err(|e| open_error("subscriber", &topic.to_string(), e))?;
         let listener = self
-            .event(topic)?
+            .event(&self.name(topic)?)?
             .listener_builder()
             .create()
             .map_err(|e| open_error("listener", &topic.to_string(), e))?;

@@ -1,8 +1,9 @@
 //! An in-process transport over channels, for unit tests of process loops. It has
 //! no history: a subscriber sees only what is published after it subscribed.
 
+use crate::frames::{FrameTransport, PublishFrame, SubscribeFrame};
 use crate::transport::{BusError, BusMessage, Publish, Subscribe, Transport};
-use crate::Topic;
+use crate::{FrameHeader, Sphere, Topic};
 use std::any::Any;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -12,11 +13,15 @@ use std::time::Duration;
 
 type Letter = Box<dyn Any + Send>;
 
+/// A frame as the in-process bus hands it over (a copy: there is no shared memory).
+type FrameLetter = (FrameHeader, Vec<Sphere>);
+
 /// A bus inside one process; clones share the same topics.
 #[derive(Clone, Default)]
 pub struct InProcess {
     topics: Arc<Mutex<HashMap<Topic, Vec<Sender<Letter>>>>>,
     publishers: Arc<Mutex<HashMap<Topic, usize>>>,
+    frames: Arc<Mutex<Vec<Sender<FrameLetter>>>>,
     stop: Arc<AtomicBool>,
 }
 
@@ -142,5 +147,77 @@ impl Transport for InProcess {
 
     fn termination_requested(&self) -> bool {
         self.stop.load(Ordering::SeqCst)
+    }
+}
+
+/// Frame publisher of [`InProcess`].
+pub struct InProcessFramePublisher {
+    bus: InProcess,
+}
+
+/// Frame subscriber of [`InProcess`].
+pub struct InProcessFrameSubscriber {
+    receiver: Receiver<FrameLetter>,
+}
+
+impl PublishFrame for InProcessFramePublisher {
+    fn publish_frame(
+        &self,
+        header: FrameHeader,
+        count: usize,
+        sphere_at: impl FnMut(usize) -> Sphere,
+    ) -> Result<(), BusError> {
+        let header = FrameHeader {
+            sphere_count: count as u64,
+            sent_unix_ns: crate::frames::unix_now_ns(),
+            ..header
+        };
+        let spheres: Vec<Sphere> = (0..count).map(sphere_at).collect();
+        self.bus
+            .frames
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .retain(|s| s.send((header, spheres.clone())).is_ok());
+        Ok(())
+    }
+}
+
+impl SubscribeFrame for InProcessFrameSubscriber {
+    fn receive_frame<R>(
+        &self,
+        timeout: Duration,
+        read: impl FnOnce(&FrameHeader, &[Sphere]) -> R,
+    ) -> Result<Option<R>, BusError> {
+        Ok(self
+            .receiver
+            .recv_timeout(timeout)
+            .ok()
+            .map(|(header, spheres)| read(&header, &spheres)))
+    }
+}
+
+impl FrameTransport for InProcess {
+    type FramePublisher = InProcessFramePublisher;
+    type FrameSubscriber = InProcessFrameSubscriber;
+
+    fn frame_publisher(&self, _max_spheres: usize) -> Result<InProcessFramePublisher, BusError> {
+        Ok(InProcessFramePublisher { bus: self.clone() })
+    }
+
+    fn frame_subscriber(&self) -> Result<InProcessFrameSubscriber, BusError> {
+        let (sender, receiver) = channel();
+        self.frames
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .push(sender);
+        Ok(InProcessFrameSubscriber { receiver })
+    }
+
+    fn frame_subscriber_count(&self) -> Result<usize, BusError> {
+        Ok(self
+            .frames
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .len())
     }
 }

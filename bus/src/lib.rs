@@ -4,8 +4,11 @@
 //! and the lockstep command gate.
 
 pub mod any_bus;
+pub mod any_frames;
 pub mod bridge;
+pub mod frames;
 pub mod iceoryx;
+pub mod iceoryx_frames;
 pub mod in_process;
 pub mod latency;
 pub mod lockstep;
@@ -16,8 +19,10 @@ pub mod transport;
 pub mod wire;
 pub mod zenoh_bus;
 pub mod zenoh_config;
+pub mod zenoh_frames;
 
 pub use any_bus::AnyBus;
+pub use frames::{FrameTransport, PublishFrame, SubscribeFrame};
 pub use lockstep::{CommandGate, GateOutcome, RejectCounts, RejectReason, Timeliness};
 pub use messages::*;
 pub use schema::{JsonField, Schema};

@@ -326,6 +326,64 @@ pub mod control_phase {
     pub const SAFE: u8 = 4;
 }
 
+bus_message! {
+    /// The header of a particle frame ([`crate::frames`]): which tick it shows,
+    /// and where the foot and body are. The spheres follow it in the same
+    /// shared-memory sample (a slice of [`Sphere`]).
+    #[type_name("granhop.FrameHeader")]
+    #[wire_id(5)]
+    pub struct FrameHeader {
+        /// Frame number, from 0.
+        pub seq: u64,
+        /// Sim time of the frame, ns.
+        pub sim_time_ns: u64,
+        /// Wall clock (Unix time) when the port sent the frame, ns: a subscriber
+        /// on the same machine reads the frame's age from it. Set by the port.
+        pub sent_unix_ns: u64,
+        /// Spheres in the frame.
+        pub sphere_count: u64,
+        /// Foot centre in the bed's frame (x, y, z), m.
+        pub foot_center_m: [f64; 3],
+        /// Foot box size along x, y, z, m.
+        pub foot_size_m: [f64; 3],
+        /// Body centre in the bed's frame, m (the body is a point mass).
+        pub body_center_m: [f64; 3],
+        /// Height of the undisturbed surface in the bed's frame, m (the state's
+        /// heights are above it).
+        pub surface_z_m: f64,
+    }
+}
+
+/// The shared-memory user header needs a default: every field zero.
+impl Default for FrameHeader {
+    fn default() -> Self {
+        Self {
+            seq: 0,
+            sim_time_ns: 0,
+            sent_unix_ns: 0,
+            sphere_count: 0,
+            foot_center_m: [0.0; 3],
+            foot_size_m: [0.0; 3],
+            body_center_m: [0.0; 3],
+            surface_z_m: 0.0,
+        }
+    }
+}
+
+/// One sphere of a particle frame, in the bed's frame: single precision, as a
+/// viewer draws it (20 bytes; a 95,700-sphere bed is a 1.9 MB frame).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("granhop.Sphere")]
+pub struct Sphere {
+    /// Centre (x, y, z), m.
+    pub position_m: [f32; 3],
+    /// Radius, m.
+    pub radius_m: f32,
+    /// Speed |v|, m/s.
+    pub speed_mps: f32,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

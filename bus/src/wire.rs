@@ -92,23 +92,32 @@ pub enum WireError {
         declared: u32,
         /// Bytes after the header.
         actual: usize,
-        /// The type's payload length.
+        /// The type's payload length (where it varies, as for a frame, the
+        /// length the header and the frame's own count imply).
         expected: usize,
     },
+}
+
+/// Appends the header of a payload of `type_id` and `payload_len` bytes.
+pub fn put_header(out: &mut Vec<u8>, type_id: u16, payload_len: usize) {
+    out.extend_from_slice(&WIRE_VERSION.to_le_bytes());
+    out.extend_from_slice(&type_id.to_le_bytes());
+    // Payloads are far below 4 GiB (a million-sphere frame is 20 MB).
+    out.extend_from_slice(&(payload_len as u32).to_le_bytes());
 }
 
 /// The header and payload of `message`.
 pub fn encode<M: Wire>(message: &M) -> Vec<u8> {
     let mut out = Vec::with_capacity(HEADER_LEN + M::PAYLOAD_LEN);
-    out.extend_from_slice(&WIRE_VERSION.to_le_bytes());
-    out.extend_from_slice(&M::TYPE_ID.to_le_bytes());
-    out.extend_from_slice(&(M::PAYLOAD_LEN as u32).to_le_bytes());
+    put_header(&mut out, M::TYPE_ID, M::PAYLOAD_LEN);
     message.put_payload(&mut out);
     out
 }
 
-/// The message in `bytes`, after checking version, type and both lengths.
-pub fn decode<M: Wire>(bytes: &[u8]) -> Result<M, WireError> {
+/// The payload of `bytes` after checking the version, the type and that the
+/// header's length is the length received; the caller checks that length
+/// against what the type allows.
+pub fn checked_payload(bytes: &[u8], type_id: u16) -> Result<&[u8], WireError> {
     if bytes.len() < HEADER_LEN {
         return Err(WireError::Truncated(bytes.len()));
     }
@@ -116,18 +125,31 @@ pub fn decode<M: Wire>(bytes: &[u8]) -> Result<M, WireError> {
     if version != WIRE_VERSION {
         return Err(WireError::WrongVersion { found: version });
     }
-    let type_id = u16::from_le_bytes([bytes[2], bytes[3]]);
-    if type_id != M::TYPE_ID {
+    let found = u16::from_le_bytes([bytes[2], bytes[3]]);
+    if found != type_id {
         return Err(WireError::WrongType {
-            found: type_id,
-            expected: M::TYPE_ID,
+            found,
+            expected: type_id,
         });
     }
     let declared = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
     let payload = &bytes[HEADER_LEN..];
-    if declared as usize != M::PAYLOAD_LEN || payload.len() != M::PAYLOAD_LEN {
+    if declared as usize != payload.len() {
         return Err(WireError::WrongLength {
             declared,
+            actual: payload.len(),
+            expected: declared as usize,
+        });
+    }
+    Ok(payload)
+}
+
+/// The message in `bytes`, after checking version, type and both lengths.
+pub fn decode<M: Wire>(bytes: &[u8]) -> Result<M, WireError> {
+    let payload = checked_payload(bytes, M::TYPE_ID)?;
+    if payload.len() != M::PAYLOAD_LEN {
+        return Err(WireError::WrongLength {
+            declared: payload.len() as u32,
             actual: payload.len(),
             expected: M::PAYLOAD_LEN,
         });

@@ -27,8 +27,8 @@ const COUNT_TIMEOUT: Duration = Duration::from_secs(1);
 /// A Zenoh session for one process of one run.
 #[derive(Clone)]
 pub struct Zenoh {
-    session: Session,
-    run_id: String,
+    pub(crate) session: Session,
+    pub(crate) run_id: String,
     tokens: Arc<AtomicU64>,
 }
 
@@ -59,31 +59,31 @@ impl Zenoh {
         topic.service_name(&self.run_id)
     }
 
-    fn liveliness_key(&self, role: Role, topic: Topic) -> String {
-        format!("{}/{}/{}", role.prefix(), self.run_id, topic.leaf())
+    fn liveliness_key(&self, role: Role, leaf: &str) -> String {
+        format!("{}/{}/{leaf}", role.prefix(), self.run_id)
     }
 
-    /// A liveliness token announcing a port of `role` on `topic`.
-    fn announce(&self, role: Role, topic: Topic) -> Result<LivelinessToken, BusError> {
+    /// A liveliness token announcing a port of `role` on the topic `leaf`.
+    pub(crate) fn announce(&self, role: Role, leaf: &str) -> Result<LivelinessToken, BusError> {
         let n = self.tokens.fetch_add(1, Ordering::SeqCst);
-        let key = format!("{}/{}-{n}", self.liveliness_key(role, topic), self.zid());
+        let key = format!("{}/{}-{n}", self.liveliness_key(role, leaf), self.zid());
         self.session
             .liveliness()
             .declare_token(key)
             .wait()
-            .map_err(|e| open_error("zenoh liveliness token", &topic.to_string(), e))
+            .map_err(|e| open_error("zenoh liveliness token", leaf, e))
     }
 
-    /// Ports of `role` on `topic` that are alive now, anywhere.
-    fn count(&self, role: Role, topic: Topic) -> Result<usize, BusError> {
-        let key = format!("{}/**", self.liveliness_key(role, topic));
+    /// Ports of `role` on the topic `leaf` that are alive now, anywhere.
+    pub(crate) fn count(&self, role: Role, leaf: &str) -> Result<usize, BusError> {
+        let key = format!("{}/**", self.liveliness_key(role, leaf));
         let replies = self
             .session
             .liveliness()
             .get(&key)
             .timeout(COUNT_TIMEOUT)
             .wait()
-            .map_err(|e| open_error("liveliness query", &topic.to_string(), e))?;
+            .map_err(|e| open_error("liveliness query", leaf, e))?;
         let mut count = 0;
         while let Ok(reply) = replies.recv() {
             count += usize::from(reply.result().is_ok());
@@ -94,7 +94,7 @@ impl Zenoh {
 
 /// Which kind of port a liveliness token announces.
 #[derive(Clone, Copy)]
-enum Role {
+pub(crate) enum Role {
     Publisher,
     Subscriber,
 }
@@ -137,7 +137,7 @@ fn termination_flag() -> &'static AtomicBool {
     })
 }
 
-fn open_error(what: &'static str, topic: &str, e: impl std::fmt::Display) -> BusError {
+pub(crate) fn open_error(what: &'static str, topic: &str, e: impl std::fmt::Display) -> BusError {
     BusError::Open {
         what,
         topic: topic.to_owned(),
@@ -177,7 +177,7 @@ impl<M: BusMessage> Publish<M> for ZenohPublisher<M> {
     fn publish(&self, message: &M) -> Result<(), BusError> {
         let bytes = wire::encode(message);
         if self.keeps_history() {
-            let seen = self.bus.count(Role::Subscriber, self.topic)?;
+            let seen = self.bus.count(Role::Subscriber, self.topic.leaf())?;
             self.subscribers_at_last_send.store(seen, Ordering::SeqCst);
             *self.last.lock().unwrap_or_else(PoisonError::into_inner) = Some(bytes.clone());
         }
@@ -196,7 +196,7 @@ impl<M: BusMessage> Publish<M> for ZenohPublisher<M> {
         let Some(bytes) = last else {
             return Ok(());
         };
-        let seen = self.bus.count(Role::Subscriber, self.topic)?;
+        let seen = self.bus.count(Role::Subscriber, self.topic.leaf())?;
         if seen > self.subscribers_at_last_send.swap(seen, Ordering::SeqCst) {
             self.put(bytes)?;
         }
@@ -262,7 +262,7 @@ impl Transport for Zenoh {
             publisher,
             last: Mutex::new(None),
             subscribers_at_last_send: AtomicUsize::new(0),
-            _token: self.announce(Role::Publisher, topic)?,
+            _token: self.announce(Role::Publisher, topic.leaf())?,
             _message: PhantomData,
         })
     }
@@ -295,16 +295,16 @@ impl Transport for Zenoh {
             queue,
             rejects,
             _subscriber: subscriber,
-            _token: self.announce(Role::Subscriber, topic)?,
+            _token: self.announce(Role::Subscriber, topic.leaf())?,
         })
     }
 
     fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
-        self.count(Role::Subscriber, topic)
+        self.count(Role::Subscriber, topic.leaf())
     }
 
     fn publisher_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
-        self.count(Role::Publisher, topic)
+        self.count(Role::Publisher, topic.leaf())
     }
 
     fn termination_requested(&self) -> bool {
