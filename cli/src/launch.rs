@@ -4,6 +4,7 @@
 
 use crate::progress::Progress;
 use anyhow::{bail, Context};
+use granhop_recorder::live::LiveAddress;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -32,6 +33,8 @@ pub struct LaunchSpec {
     /// The sim time the run should take, s: the sim's progress lines drive a
     /// bar against it (`None`: they are printed as they come).
     pub expected_sim_time_s: Option<f64>,
+    /// Where the recorder serves the live view, if it does.
+    pub live: Option<LiveAddress>,
 }
 
 /// How the processes ended.
@@ -73,6 +76,10 @@ fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
     match name {
         "recorder" => {
             cmd.arg("--out").arg(spec.out_dir.join("run.mcap"));
+            if let Some(live) = &spec.live {
+                cmd.arg("--live-host").arg(&live.host);
+                cmd.arg("--live-port").arg(live.port.to_string());
+            }
         }
         "sim" => {
             cmd.arg("--wait-for-recorder");

@@ -3,7 +3,9 @@
 use clap::{Parser, Subcommand};
 use granhop::args::EXIT_CONFIG;
 use granhop::launch::{fresh_run_id, interrupt_flag, launch, Ending, LaunchSpec};
+use granhop::live_args::LiveArgs;
 use granhop::report;
+use granhop_recorder::live::LiveAddress;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -29,6 +31,9 @@ enum Cmd {
         /// Override a config value, e.g. `--set hop.impact_velocity_mps=-1`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
+        /// The live view.
+        #[command(flatten)]
+        live: LiveArgs,
     },
     /// Solve one stance plan and print it.
     Plan {
@@ -144,6 +149,10 @@ enum Cmd {
     /// controller, a bridge or a viewer), or, with --reexecute, feed its states
     /// to the controller law and compare the commands bit for bit.
     Replay(granhop::replay_cmd::ReplayArgs),
+    /// Draw a recorded run's particle frames: a side section of the bed with
+    /// the foot and body (`--at T --out frame.png`), or a video of every frame
+    /// (`--video hop.mp4`, via ffmpeg).
+    Render(granhop::render::RenderArgs),
     /// Benchmarks (figures for docs/PERFORMANCE.md).
     Bench {
         #[command(subcommand)]
@@ -258,9 +267,10 @@ fn main() -> ExitCode {
             config,
             place,
             overrides,
+            live,
         } => {
             let (out_dir, bed_cache) = place.resolve(&config, "run");
-            run(&config, out_dir, bed_cache, overrides)
+            run(&config, out_dir, bed_cache, overrides, live.address())
         }
         Cmd::Plan {
             v0,
@@ -390,6 +400,7 @@ fn main() -> ExitCode {
             })
         }
         Cmd::Replay(args) => args.run(),
+        Cmd::Render(args) => granhop::render::render(&args).map(|()| ExitCode::SUCCESS),
         Cmd::Process(_) => unreachable!("handled above"),
         Cmd::Bench { which } => match which {
             BenchCmd::Planner { v0, runs } => {
@@ -446,6 +457,7 @@ fn run(
     out_dir: PathBuf,
     bed_cache: PathBuf,
     overrides: Vec<String>,
+    live: Option<LiveAddress>,
 ) -> anyhow::Result<ExitCode> {
     let cfg = granhop_config::load(config, &overrides)?;
     let mut expected_sim_time_s = None;
@@ -465,7 +477,14 @@ fn run(
         run_id: fresh_run_id(config),
         bed_cache,
         expected_sim_time_s,
+        live: live.clone(),
     };
+    if let Some(live) = &live {
+        eprintln!(
+            "live view: ws://{}:{} (Foxglove: Open connection → Foxglove WebSocket)",
+            live.host, live.port
+        );
+    }
     let flag = interrupt_flag()?;
     let started = std::time::Instant::now();
     let ending = launch(&spec, &flag)?;

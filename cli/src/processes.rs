@@ -4,6 +4,7 @@
 
 use crate::args::{run_process, ProcessArgs};
 use clap::Subcommand;
+use granhop_recorder::live::LiveAddress;
 use granhop_sim::process::Peers;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -40,6 +41,12 @@ pub enum Process {
         /// Output MCAP file.
         #[arg(long)]
         out: PathBuf,
+        /// Also serve every recorded topic over the Foxglove WebSocket protocol on this port.
+        #[arg(long)]
+        live_port: Option<u16>,
+        /// The address the live view binds.
+        #[arg(long, default_value = "127.0.0.1")]
+        live_host: String,
     },
 }
 
@@ -68,12 +75,27 @@ impl Process {
             Process::Controller { process } => {
                 run_process("controller", &process, granhop_controller::process::run)
             }
-            Process::Recorder { process, out } => {
+            Process::Recorder {
+                process,
+                out,
+                live_port,
+                live_host,
+            } => {
                 let run_id = process.run_id.clone();
+                let live = live_port.map(|port| LiveAddress {
+                    host: live_host,
+                    port,
+                });
                 run_process("recorder", &process, |bus, cfg| {
                     let resolved = toml::to_string(cfg)?;
-                    let summary =
-                        granhop_recorder::process::run(bus, cfg, &resolved, &run_id, &out)?;
+                    let summary = granhop_recorder::process::run(
+                        bus,
+                        cfg,
+                        &resolved,
+                        &run_id,
+                        &out,
+                        live.as_ref(),
+                    )?;
                     tracing::info!(path = %summary.path.display(), total = summary.counts.total(), "recording closed");
                     Ok(())
                 })

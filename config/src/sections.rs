@@ -31,6 +31,8 @@ pub struct RunConfig {
     pub timing: TimingSection,
     /// The recorder.
     pub recorder: RecorderSection,
+    /// Particle frames for viewers and the recording.
+    pub frames: FramesSection,
 }
 
 /// What to run.
@@ -334,5 +336,22 @@ impl Default for RecorderSection {
         Self {
             flush_interval_s: 1.0,
         }
+    }
+}
+
+/// Particle frames: every sphere with the foot and body, published by the sim
+/// on the frame topic and written by the recorder as Foxglove scenes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FramesSection {
+    /// Frames per second of sim time (0, the default: none). A frame is
+    /// published at a control tick: the rate is at most `timing.control_rate_hz`.
+    pub rate_hz: f64,
+}
+
+impl FramesSection {
+    /// Control ticks from one frame to the next (`None`: no frames).
+    pub fn ticks_per_frame(&self, control_rate_hz: f64) -> Option<u64> {
+        (self.rate_hz > 0.0).then(|| ((control_rate_hz / self.rate_hz).round() as u64).max(1))
     }
 }

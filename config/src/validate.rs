@@ -297,6 +297,17 @@ impl RunConfig {
         }
         duration("run.max_sim_time_s", self.run.max_sim_time_s)?;
         duration("recorder.flush_interval_s", self.recorder.flush_interval_s)?;
+        non_negative("frames.rate_hz", self.frames.rate_hz)?;
+        if self.frames.rate_hz > self.timing.control_rate_hz {
+            return Err(invalid(
+                "frames.rate_hz",
+                self.frames.rate_hz,
+                format!(
+                    "must be at most timing.control_rate_hz = {} (a frame is published at a control tick)",
+                    self.timing.control_rate_hz
+                ),
+            ));
+        }
         Ok(())
     }
 

@@ -8,17 +8,24 @@
 //!   file whose recorder was killed.
 //! - [`process`]: [`process::run`], the recorder's loop over a [`granhop_bus::Transport`].
 //! - [`replay`]: a recording published on the bus again with its timing.
+//! - [`scene`]: particle frames as Foxglove scenes (point cloud, cubes, transforms).
+//! - [`scene_reader`]: the frames back from a recording, for pictures.
+//! - [`live`]: [`live::LiveView`], the recorded topics served over the Foxglove
+//!   WebSocket protocol while the run goes on.
 //! - [`reexecute`]: recorded states fed to the controller law, its commands
 //!   compared bit for bit with the recorded ones.
 
 pub mod layout;
+pub mod live;
 pub mod mcap_writer;
 pub mod process;
 pub mod reader;
 pub mod reexecute;
 pub mod replay;
+pub mod scene;
+pub mod scene_reader;
 
 pub use layout::TopicCounts;
-pub use mcap_writer::{RunInfo, RunWriter, WriteError};
+pub use mcap_writer::{JsonRecord, RunInfo, RunWriter, WriteError};
 pub use process::{RecordSummary, StopReason};
 pub use reader::{read_run, ReadError, RunRecord};

@@ -7,6 +7,7 @@ use crate::layout::{
     channel_topic, index, json_schema, type_name, TopicCounts, MESSAGE_ENCODING, METADATA_NAME,
     SCHEMA_ENCODING,
 };
+use crate::scene::{scene_encoding, scene_schemas, SceneMessages};
 use granhop_bus::{Schema, Topic};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, McapError, WriteOptions, Writer};
@@ -60,6 +61,12 @@ pub enum WriteError {
         /// The message's type.
         got: &'static str,
     },
+    /// A frame written before the scene channels were added.
+    #[error("recording {path}: a frame came but the recording has no scene channels")]
+    NoSceneChannels {
+        /// The file.
+        path: PathBuf,
+    },
     /// The message's JSON form has no unsigned `sim_time_ns`.
     #[error("recording {path}: a {type_name} has no sim_time_ns")]
     NoSimTime {
@@ -70,12 +77,23 @@ pub enum WriteError {
     },
 }
 
+/// A message in the JSON form it is recorded in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JsonRecord {
+    /// Its sim time (log and publish time), ns.
+    pub sim_time_ns: u64,
+    /// The JSON bytes.
+    pub data: Vec<u8>,
+}
+
 /// An MCAP file being written for one run.
 pub struct RunWriter {
     path: PathBuf,
     writer: Writer<BufWriter<File>>,
     channels: [u16; 4],
     counts: TopicCounts,
+    /// The scene channels' ids, once added, and the frames written on them.
+    scene: Option<([u16; 3], u64)>,
     flush_interval: Duration,
     last_flush: Instant,
     unflushed: bool,
@@ -140,6 +158,7 @@ impl RunWriter {
             writer,
             channels,
             counts: TopicCounts::default(),
+            scene: None,
             flush_interval,
             last_flush: Instant::now(),
             unflushed: false,
@@ -149,6 +168,17 @@ impl RunWriter {
     /// Writes `message` on `topic`, stamped (log and publish time) with its
     /// `sim_time_ns`, and ends the chunk if the flush interval has passed.
     pub fn write<M: Schema>(&mut self, topic: Topic, message: &M) -> Result<(), WriteError> {
+        let record = self.json_record(topic, message)?;
+        self.write_json(topic, &record)
+    }
+
+    /// The JSON bytes `message` is written as on `topic`, with its sim time
+    /// (the live view sends the same bytes).
+    pub fn json_record<M: Schema>(
+        &self,
+        topic: Topic,
+        message: &M,
+    ) -> Result<JsonRecord, WriteError> {
         if M::TYPE_NAME != type_name(topic) {
             return Err(WriteError::WrongType {
                 path: self.path.clone(),
@@ -166,23 +196,83 @@ impl RunWriter {
                 type_name: M::TYPE_NAME,
             })?;
         let data = serde_json::to_vec(&json).map_err(|e| self.io_error(e.into()))?;
+        Ok(JsonRecord { sim_time_ns, data })
+    }
+
+    /// Writes a record made by [`RunWriter::json_record`] for `topic`.
+    pub fn write_json(&mut self, topic: Topic, record: &JsonRecord) -> Result<(), WriteError> {
         let count = self.counts.slot(topic);
+        let sequence = *count;
+        *count += 1;
+        let channel = self.channels[index(topic)];
+        self.write_bytes(channel, sequence, record.sim_time_ns, &record.data)
+    }
+
+    /// Adds the Foxglove scene channels ([`crate::scene`]) of a run with frames.
+    pub fn add_scene_channels(&mut self) -> Result<(), WriteError> {
+        let mut ids = [0; 3];
+        for (id, (channel, schema)) in ids.iter_mut().zip(scene_schemas()) {
+            let schema_id = self
+                .writer
+                .add_schema(&schema.name, &schema.encoding, &schema.data)
+                .map_err(|source| self.mcap_error(source))?;
+            *id = self
+                .writer
+                .add_channel(schema_id, channel, &scene_encoding(), &BTreeMap::new())
+                .map_err(|source| self.mcap_error(source))?;
+        }
+        self.scene = Some((ids, 0));
+        Ok(())
+    }
+
+    /// Writes one frame's scene messages (the scene channels must be added).
+    pub fn write_scene(&mut self, scene: &SceneMessages) -> Result<(), WriteError> {
+        let Some((ids, frames)) = self.scene else {
+            return Err(WriteError::NoSceneChannels {
+                path: self.path.clone(),
+            });
+        };
+        for (&channel, (_, data)) in ids.iter().zip(scene.by_channel()) {
+            self.write_bytes(channel, frames, scene.sim_time_ns, data)?;
+        }
+        self.scene = Some((ids, frames + 1));
+        Ok(())
+    }
+
+    /// Frames written so far.
+    pub fn frames_written(&self) -> u64 {
+        self.scene.map_or(0, |(_, frames)| frames)
+    }
+
+    fn write_bytes(
+        &mut self,
+        channel_id: u16,
+        sequence: u64,
+        sim_time_ns: u64,
+        data: &[u8],
+    ) -> Result<(), WriteError> {
         let header = MessageHeader {
-            channel_id: self.channels[index(topic)],
+            channel_id,
             // MCAP's sequence is 32 bits; it wraps after 4 billion messages.
-            sequence: *count as u32,
+            sequence: sequence as u32,
             log_time: sim_time_ns,
             publish_time: sim_time_ns,
         };
-        *count += 1;
         self.writer
-            .write_to_known_channel(&header, &data)
+            .write_to_known_channel(&header, data)
             .map_err(|source| WriteError::Mcap {
                 path: self.path.clone(),
                 source,
             })?;
         self.unflushed = true;
         self.flush_if_due()
+    }
+
+    fn mcap_error(&self, source: McapError) -> WriteError {
+        WriteError::Mcap {
+            path: self.path.clone(),
+            source,
+        }
     }
 
     /// Ends the current chunk and flushes the file if messages were written and

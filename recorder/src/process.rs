@@ -3,10 +3,13 @@
 //! process is asked to stop), after draining what is still queued.
 
 use crate::layout::TopicCounts;
+use crate::live::{LiveAddress, LiveView};
 use crate::mcap_writer::{RunInfo, RunWriter};
+use crate::scene::scene_messages;
 use anyhow::Context;
 use granhop_bus::{
-    run_status, MotorCommand, Plan, PlanRequest, RobotState, Subscribe, Topic, Transport,
+    run_status, FrameTransport, MotorCommand, Plan, PlanRequest, RobotState, Schema, Subscribe,
+    SubscribeFrame, Topic, Transport,
 };
 use granhop_config::RunConfig;
 use std::path::{Path, PathBuf};
@@ -40,26 +43,41 @@ pub struct RecordSummary {
     pub path: PathBuf,
     /// Messages written per topic.
     pub counts: TopicCounts,
+    /// Particle frames written (each as a point cloud, cubes and transforms).
+    pub frames: u64,
     /// Why recording stopped.
     pub stop: StopReason,
 }
 
-struct Subscribers<T: Transport> {
+struct Subscribers<T: Transport + FrameTransport> {
     state: T::Subscriber<RobotState>,
     command: T::Subscriber<MotorCommand>,
     plan_request: T::Subscriber<PlanRequest>,
     plan: T::Subscriber<Plan>,
+    frames: Option<T::FrameSubscriber>,
 }
 
-/// The writer and what it has seen of the run's end.
+/// The writer, the live view if one is served, and what has been seen of the
+/// run's end.
 struct Recording {
     writer: RunWriter,
+    live: Option<LiveView>,
     ended: Option<StopReason>,
 }
 
 impl Recording {
+    /// Writes `message` and sends it to the live view.
+    fn write<M: Schema>(&mut self, topic: Topic, message: &M) -> anyhow::Result<()> {
+        let record = self.writer.json_record(topic, message)?;
+        self.writer.write_json(topic, &record)?;
+        if let Some(live) = &self.live {
+            live.send(topic, record.sim_time_ns, &record.data);
+        }
+        Ok(())
+    }
+
     fn state(&mut self, state: &RobotState) -> anyhow::Result<()> {
-        self.writer.write(Topic::State, state)?;
+        self.write(Topic::State, state)?;
         if state.run_status != run_status::RUNNING && self.ended.is_none() {
             self.ended = Some(StopReason::RunEnded {
                 run_status: state.run_status,
@@ -70,7 +88,7 @@ impl Recording {
     }
 
     fn command(&mut self, command: &MotorCommand) -> anyhow::Result<()> {
-        self.writer.write(Topic::Command, command)?;
+        self.write(Topic::Command, command)?;
         if command.run_complete == 1 && self.ended.is_none() {
             // The controller's last command: the sim ends the run without another state.
             self.ended = Some(StopReason::RunEnded {
@@ -82,7 +100,7 @@ impl Recording {
     }
 
     /// Writes up to `limit` messages waiting on `subscriber`; returns how many.
-    fn take<M: granhop_bus::Schema>(
+    fn take<M: Schema>(
         &mut self,
         topic: Topic,
         subscriber: &impl Subscribe<M>,
@@ -93,14 +111,39 @@ impl Recording {
             let Some(message) = subscriber.try_receive()? else {
                 break;
             };
-            self.writer.write(topic, &message)?;
+            self.write(topic, &message)?;
+            taken += 1;
+        }
+        Ok(taken)
+    }
+
+    /// Writes up to `limit` waiting frames as scenes; returns how many.
+    fn take_frames(
+        &mut self,
+        subscriber: &impl SubscribeFrame,
+        limit: usize,
+    ) -> anyhow::Result<usize> {
+        let mut taken = 0;
+        while taken < limit {
+            // The spheres are read where they lie, straight into the scene's bytes.
+            let Some(scene) = subscriber.receive_frame(Duration::ZERO, scene_messages)? else {
+                break;
+            };
+            self.writer.write_scene(&scene)?;
+            if let Some(live) = &self.live {
+                live.send_scene(&scene);
+            }
             taken += 1;
         }
         Ok(taken)
     }
 
     /// One pass over every topic; returns the messages written.
-    fn pass<T: Transport>(&mut self, subs: &Subscribers<T>, limit: usize) -> anyhow::Result<usize> {
+    fn pass<T: Transport + FrameTransport>(
+        &mut self,
+        subs: &Subscribers<T>,
+        limit: usize,
+    ) -> anyhow::Result<usize> {
         let mut taken = 0;
         while taken < limit {
             let Some(state) = subs.state.try_receive()? else {
@@ -120,11 +163,17 @@ impl Recording {
         taken += commands;
         taken += self.take(Topic::PlanRequest, &subs.plan_request, limit)?;
         taken += self.take(Topic::Plan, &subs.plan, limit)?;
+        if let Some(frames) = &subs.frames {
+            taken += self.take_frames(frames, limit)?;
+        }
         Ok(taken)
     }
 
     /// Passes until every subscriber is empty.
-    fn drain<T: Transport>(&mut self, subs: &Subscribers<T>) -> anyhow::Result<()> {
+    fn drain<T: Transport + FrameTransport>(
+        &mut self,
+        subs: &Subscribers<T>,
+    ) -> anyhow::Result<()> {
         while self.pass(subs, usize::MAX)? > 0 {}
         Ok(())
     }
@@ -140,18 +189,25 @@ impl Recording {
 /// the version and the run id. The file is written in place, its chunks flushed
 /// every `recorder.flush_interval_s`, so a killed recorder leaves a readable
 /// file (see [`crate::reader::read_run`]).
-pub fn run<T: Transport>(
+///
+/// With `frames.rate_hz` > 0 it records the particle frames as Foxglove
+/// scenes ([`crate::scene`]); with `live`, it also serves everything it
+/// records over the Foxglove WebSocket protocol there.
+pub fn run<T: Transport + FrameTransport>(
     bus: &T,
     cfg: &RunConfig,
     config_text: &str,
     run_id: &str,
     out: &Path,
+    live: Option<&LiveAddress>,
 ) -> anyhow::Result<RecordSummary> {
+    let frames = cfg.frames.rate_hz > 0.0;
     let subs = Subscribers::<T> {
         state: bus.subscriber(Topic::State)?,
         command: bus.subscriber(Topic::Command)?,
         plan_request: bus.subscriber(Topic::PlanRequest)?,
         plan: bus.subscriber(Topic::Plan)?,
+        frames: frames.then(|| bus.frame_subscriber()).transpose()?,
     };
     let flush_interval =
         Duration::try_from_secs_f64(cfg.recorder.flush_interval_s).with_context(|| {
@@ -165,9 +221,19 @@ pub fn run<T: Transport>(
         seed: cfg.run.seed,
         config_toml: config_text,
     };
-    let writer = RunWriter::create(out, &info, flush_interval)?;
+    let mut writer = RunWriter::create(out, &info, flush_interval)?;
+    if frames {
+        writer.add_scene_channels()?;
+    }
+    let live = live
+        .map(|address| LiveView::start(address, run_id, frames))
+        .transpose()?;
+    if let Some(view) = &live {
+        tracing::info!(port = view.port(), "live view: Foxglove WebSocket");
+    }
     let mut rec = Recording {
         writer,
+        live,
         ended: None,
     };
     tracing::info!(path = %out.display(), run_id, "recording");
@@ -188,6 +254,7 @@ pub fn run<T: Transport>(
         rec.writer.flush_if_due()?;
     };
     rec.drain(&subs)?;
+    let frames = rec.writer.frames_written();
     let counts = rec.writer.finish()?;
     tracing::info!(
         path = %out.display(),
@@ -195,12 +262,14 @@ pub fn run<T: Transport>(
         commands = counts.command,
         plan_requests = counts.plan_request,
         plans = counts.plan,
+        frames,
         ?stop,
         "recording finished"
     );
     Ok(RecordSummary {
         path: out.to_owned(),
         counts,
+        frames,
         stop,
     })
 }

@@ -87,6 +87,24 @@ pub enum ReadError {
 /// nothing) and [`RunRecord::complete`] is false. Messages on topics other than
 /// the four of the bus are skipped.
 pub fn read_run(path: &Path) -> Result<RunRecord, ReadError> {
+    let mut decoder = Decoder {
+        path,
+        record: RunRecord::default(),
+        topics: HashMap::new(),
+    };
+    decoder.record.complete = for_each_record(path, |record| decoder.record(record))?;
+    Ok(decoder.record)
+}
+
+/// Reads the recording at `path` (into memory, front to back) and hands each
+/// record of its data section to `visit` until it returns false. A complete
+/// file must read cleanly; one without its end (a killed recorder) is read up
+/// to the first record that is cut off or damaged (chunks are CRC-checked
+/// before their messages are used). Returns whether the file was complete.
+pub fn for_each_record(
+    path: &Path,
+    mut visit: impl FnMut(Record<'_>) -> Result<bool, ReadError>,
+) -> Result<bool, ReadError> {
     let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
         path: path.to_owned(),
         source,
@@ -97,14 +115,6 @@ pub fn read_run(path: &Path) -> Result<RunRecord, ReadError> {
         });
     }
     let complete = bytes.len() >= 2 * MAGIC.len() && bytes.ends_with(MAGIC);
-    let mut decoder = Decoder {
-        path,
-        record: RunRecord {
-            complete,
-            ..RunRecord::default()
-        },
-        topics: HashMap::new(),
-    };
     let options = LinearReaderOptions::default()
         .with_skip_end_magic(!complete)
         .with_prevalidate_chunk_crcs(true);
@@ -123,8 +133,10 @@ pub fn read_run(path: &Path) -> Result<RunRecord, ReadError> {
             Err(e) => Err(e),
         };
         match record {
+            // The summary repeats the schemas and channels: stop at the data end.
+            Ok(Record::DataEnd(_)) => break,
             Ok(record) => {
-                if !decoder.record(record)? {
+                if !visit(record)? {
                     break;
                 }
             }
@@ -138,7 +150,7 @@ pub fn read_run(path: &Path) -> Result<RunRecord, ReadError> {
             }
         }
     }
-    Ok(decoder.record)
+    Ok(complete)
 }
 
 /// Which bus topic an MCAP channel topic is.
@@ -156,7 +168,7 @@ struct Decoder<'a> {
 }
 
 impl Decoder<'_> {
-    /// Takes one record; false once the data section has ended.
+    /// Takes one record (always true: every record is wanted).
     fn record(&mut self, record: Record<'_>) -> Result<bool, ReadError> {
         match record {
             Record::Channel(channel) => {
@@ -167,8 +179,6 @@ impl Decoder<'_> {
                 self.record.metadata = metadata.metadata;
             }
             Record::Message { header, data } => self.message(header.channel_id, &data)?,
-            // The summary repeats the schemas and channels: stop at the data end.
-            Record::DataEnd(_) => return Ok(false),
             _ => {}
         }
         Ok(true)

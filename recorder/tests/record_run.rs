@@ -5,7 +5,7 @@ mod common;
 use common::{publish_run, record_run, wait_for_recorder, CONFIG_TEXT};
 use granhop_bus::in_process::{InProcess, InProcessPublisher, InProcessSubscriber};
 use granhop_bus::transport::BusMessage;
-use granhop_bus::{run_status, BusError, Schema, Topic, Transport};
+use granhop_bus::{run_status, BusError, FrameTransport, Schema, Topic, Transport};
 use granhop_recorder::{process, read_run, StopReason, TopicCounts};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -119,6 +119,21 @@ impl Transport for Stoppable {
     }
 }
 
+impl FrameTransport for Stoppable {
+    type FramePublisher = <InProcess as FrameTransport>::FramePublisher;
+    type FrameSubscriber = <InProcess as FrameTransport>::FrameSubscriber;
+
+    fn frame_publisher(&self, max_spheres: usize) -> Result<Self::FramePublisher, BusError> {
+        self.bus.frame_publisher(max_spheres)
+    }
+    fn frame_subscriber(&self) -> Result<Self::FrameSubscriber, BusError> {
+        self.bus.frame_subscriber()
+    }
+    fn frame_subscriber_count(&self) -> Result<usize, BusError> {
+        self.bus.frame_subscriber_count()
+    }
+}
+
 #[test]
 fn termination_drains_and_finishes_the_file() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -132,8 +147,8 @@ fn termination_drains_and_finishes_the_file() {
         publisher_bus.stop.store(true, Ordering::SeqCst);
         published
     });
-    let summary =
-        process::run(&bus, &common::config(), CONFIG_TEXT, "test-run", &out).expect("records");
+    let summary = process::run(&bus, &common::config(), CONFIG_TEXT, "test-run", &out, None)
+        .expect("records");
     let published = publisher.join().expect("publisher");
     assert_eq!(summary.stop, StopReason::Terminated);
     assert_eq!(summary.counts.state, 51);

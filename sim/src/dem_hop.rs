@@ -13,8 +13,8 @@
 //! ground; the disturbed bed is never re-settled between hops.
 
 use crate::dem::{DemWorld, Intruder, Motion, SceneError};
-use crate::hop_world::{HopWorld, RobotReport, TickReport, WorldError};
-use granhop_bus::RobotState;
+use crate::hop_world::{frame_header, HopWorld, RobotReport, TickReport, WorldError};
+use granhop_bus::{BusError, PublishFrame, RobotState, Sphere};
 use granhop_config::RunConfig;
 use granhop_model::{GroundPhase, HopperParams, HopperState};
 use nalgebra::Vector3;
@@ -216,6 +216,31 @@ impl HopWorld for DemHopWorld {
 
     fn applied_force_n(&self) -> f64 {
         self.applied_force_n
+    }
+
+    fn sphere_count(&self) -> usize {
+        self.grains.particles.len()
+    }
+
+    /// The bed's spheres in single precision, with their speeds.
+    fn publish_frame(&self, frames: &impl PublishFrame, seq: u64) -> Result<(), BusError> {
+        let c = self.foot().center;
+        let header = frame_header(
+            &self.params,
+            &self.robot_state(),
+            seq,
+            [c.x, c.y],
+            self.surface_z_m,
+        );
+        let p = &self.grains.particles;
+        frames.publish_frame(header, p.len(), |i| {
+            let (x, v) = (p.position[i], p.velocity[i]);
+            Sphere {
+                position_m: [x.x as f32, x.y as f32, x.z as f32],
+                radius_m: p.radius[i] as f32,
+                speed_mps: v.norm() as f32,
+            }
+        })
     }
 }
 

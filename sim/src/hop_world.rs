@@ -3,8 +3,8 @@
 //! ([`crate::RftWorld`]) or a DEM bed ([`crate::DemHopWorld`]) — and the
 //! bookkeeping the process stamps on each state it publishes.
 
-use granhop_bus::{failure, RobotState};
-use granhop_model::{GroundPhase, HopperState, StepError};
+use granhop_bus::{failure, BusError, FrameHeader, PublishFrame, RobotState};
+use granhop_model::{GroundPhase, HopperParams, HopperState, StepError};
 
 /// A world the sim process can run in lockstep. Each tick is a pure function
 /// of the world and the force: no clock, no I/O.
@@ -17,6 +17,38 @@ pub trait HopWorld {
     fn robot_state(&self) -> RobotState;
     /// The force applied during the last tick, N.
     fn applied_force_n(&self) -> f64;
+    /// Spheres a particle frame of this world holds (none on the RFT spring).
+    fn sphere_count(&self) -> usize;
+    /// Publishes the world now as particle frame `seq`: the foot, the body
+    /// and every sphere, written in place into the publisher's sample.
+    fn publish_frame(&self, frames: &impl PublishFrame, seq: u64) -> Result<(), BusError>;
+}
+
+/// The header of a particle frame showing the robot of `params` in `state`,
+/// its foot centred over `foot_xy_m` of a bed whose surface is at `surface_z_m`
+/// (spheres, count and send time are the port's).
+pub fn frame_header(
+    params: &HopperParams,
+    state: &RobotState,
+    seq: u64,
+    foot_xy_m: [f64; 2],
+    surface_z_m: f64,
+) -> FrameHeader {
+    let [x, y] = foot_xy_m;
+    let foot_center_z = surface_z_m + state.foot_height_m + params.foot_thickness_m / 2.0;
+    FrameHeader {
+        seq,
+        sim_time_ns: state.sim_time_ns,
+        foot_center_m: [x, y, foot_center_z],
+        foot_size_m: [
+            params.foot_width_m,
+            params.foot_length_m,
+            params.foot_thickness_m,
+        ],
+        body_center_m: [x, y, surface_z_m + state.body_height_m],
+        surface_z_m,
+        ..FrameHeader::default()
+    }
 }
 
 /// What a world knows of the robot now; [`RobotReport::message`] makes the
@@ -130,6 +162,8 @@ pub struct Counters {
     pub run_status: u8,
     /// Failure code.
     pub failure: u8,
+    /// Particle frames published (not part of the state message).
+    pub frames_published: u64,
 }
 
 impl Counters {

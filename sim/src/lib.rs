@@ -4,6 +4,7 @@
 
 pub mod dem;
 pub mod dem_hop;
+mod frames;
 pub mod hop_world;
 pub mod process;
 mod realtime;

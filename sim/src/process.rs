@@ -6,11 +6,12 @@
 
 use crate::dem::scene::{default_bed_cache, prepare_bed};
 use crate::dem_hop::DemHopWorld;
+use crate::frames::FrameSchedule;
 use crate::hop_world::{Counters, HopWorld};
 use crate::world::RftWorld;
 use granhop_bus::{
-    failure, run_status, CommandGate, GateOutcome, MotorCommand, Publish, RobotState, Topic,
-    Transport,
+    failure, run_status, CommandGate, FrameTransport, GateOutcome, MotorCommand, Publish,
+    PublishFrame, RobotState, Topic, Transport,
 };
 use granhop_config::{ClockMode, Fallback, GroundWorld, RunConfig};
 use std::time::{Duration, Instant};
@@ -53,7 +54,11 @@ const MIN_LINGER: Duration = Duration::from_millis(300);
 /// then lingers until stopped. A DEM bed is loaded from the bed cache
 /// (`$GRANHOP_BED_CACHE` or `~/.cache/granhop/beds`), settled first if it is
 /// not there.
-pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Result<Outcome> {
+pub fn run<T: Transport + FrameTransport>(
+    bus: &T,
+    cfg: &RunConfig,
+    peers: Peers,
+) -> anyhow::Result<Outcome> {
     match cfg.ground.world {
         GroundWorld::Rft => run_world(bus, cfg, peers, RftWorld::new(cfg)?),
         GroundWorld::Dem => {
@@ -82,7 +87,7 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Resu
 
 /// Runs `world` in the configured clock mode until the run ends, then lingers
 /// until stopped.
-fn run_world<T: Transport, W: HopWorld>(
+fn run_world<T: Transport + FrameTransport, W: HopWorld>(
     bus: &T,
     cfg: &RunConfig,
     peers: Peers,
@@ -90,8 +95,9 @@ fn run_world<T: Transport, W: HopWorld>(
 ) -> anyhow::Result<Outcome> {
     let states = bus.publisher::<RobotState>(Topic::State)?;
     let commands = bus.subscriber::<MotorCommand>(Topic::Command)?;
+    let frames = FrameSchedule::open(bus, cfg, &world)?;
     let mut counters = Counters::default();
-    if !wait_for_peers(bus, cfg, peers)? {
+    if !wait_for_peers(bus, cfg, peers, frames.enabled())? {
         counters.run_status = run_status::FAILED;
         counters.failure = if bus.termination_requested() {
             failure::TERMINATED
@@ -102,14 +108,22 @@ fn run_world<T: Transport, W: HopWorld>(
         return finish(bus, 0, counters);
     }
     if cfg.timing.mode == ClockMode::RealTime {
-        return crate::realtime::run_ticks(bus, cfg, &mut world, &states, &commands, counters);
+        return crate::realtime::run_ticks(
+            bus,
+            cfg,
+            &mut world,
+            (&states, &frames),
+            &commands,
+            counters,
+        );
     }
     let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
     let max_time_ns = (cfg.run.max_sim_time_s * 1e9) as u64;
     let mut consecutive_missed = 0;
     let mut seq = 0;
     loop {
-        if let Some(stopped) = progress_or_stop(bus, cfg, &world, &states, seq, &mut counters)? {
+        let outputs = (&states, &frames);
+        if let Some(stopped) = progress_or_stop(bus, cfg, &world, outputs, seq, &mut counters)? {
             return Ok(stopped);
         }
         let state = counters.stamp(world.robot_state(), seq);
@@ -176,18 +190,20 @@ fn run_world<T: Transport, W: HopWorld>(
     }
 }
 
-/// Every tick's housekeeping in either clock mode: a progress line every
-/// [`PROGRESS_TICKS`], and a stop request seen even while the controller
-/// answers every tick (checked every few ticks: the check is a system call),
-/// which ends the run as failed with the fallback applied.
-pub(crate) fn progress_or_stop<T: Transport, W: HopWorld>(
+/// Every tick's housekeeping in either clock mode before the tick's state: a
+/// particle frame when one is due, a progress line every [`PROGRESS_TICKS`],
+/// and a stop request seen even while the controller answers every tick
+/// (checked every few ticks: the check is a system call), which ends the run
+/// as failed with the fallback applied.
+pub(crate) fn progress_or_stop<T: Transport, W: HopWorld, F: PublishFrame>(
     bus: &T,
     cfg: &RunConfig,
     world: &W,
-    states: &impl Publish<RobotState>,
+    (states, frames): (&impl Publish<RobotState>, &FrameSchedule<F>),
     seq: u64,
     counters: &mut Counters,
 ) -> anyhow::Result<Option<Outcome>> {
+    frames.on_tick(world, seq, counters)?;
     if seq % PROGRESS_TICKS == 0 && seq > 0 {
         let t = world.robot_state().sim_time_ns as f64 * 1e-9;
         eprintln!("{PROGRESS_PREFIX}{t:.3}");
@@ -237,9 +253,14 @@ fn await_or_stop<T: Transport>(
     }
 }
 
-/// Waits until the controller (and the recorder, if expected) subscribe and
-/// someone publishes commands.
-fn wait_for_peers<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyhow::Result<bool> {
+/// Waits until the controller (and the recorder, if expected, on frames too
+/// when `frames` are published) subscribe and someone publishes commands.
+fn wait_for_peers<T: Transport + FrameTransport>(
+    bus: &T,
+    cfg: &RunConfig,
+    peers: Peers,
+    frames: bool,
+) -> anyhow::Result<bool> {
     let need_state = 1 + usize::from(peers.recorder);
     // The sim's own command subscriber counts too.
     let need_command = 1 + usize::from(peers.recorder);
@@ -247,7 +268,8 @@ fn wait_for_peers<T: Transport>(bus: &T, cfg: &RunConfig, peers: Peers) -> anyho
     while Instant::now() < deadline && !bus.termination_requested() {
         let ready = bus.subscriber_count::<RobotState>(Topic::State)? >= need_state
             && bus.subscriber_count::<MotorCommand>(Topic::Command)? >= need_command
-            && bus.publisher_count::<MotorCommand>(Topic::Command)? >= 1;
+            && bus.publisher_count::<MotorCommand>(Topic::Command)? >= 1
+            && (!(frames && peers.recorder) || bus.frame_subscriber_count()? >= 1);
         if ready {
             return Ok(true);
         }
@@ -288,6 +310,7 @@ pub(crate) fn finish<T: Transport>(
         rejected_wrong_version = r.wire.wrong_version,
         rejected_wrong_type = r.wire.wrong_type,
         rejected_wrong_length = r.wire.wrong_length,
+        frames_published = counters.frames_published,
         "run over"
     );
     let start = Instant::now();

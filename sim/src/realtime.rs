@@ -7,14 +7,15 @@
 //! answering an earlier state is late (and still replaces an older one). Too
 //! many missed ticks in a row apply the fallback and fail the run.
 
+use crate::frames::FrameSchedule;
 use crate::hop_world::{Counters, HopWorld};
 use crate::process::{
     end_failed, fallback_force, finish, progress_or_stop, with_fallback, Outcome,
 };
 use granhop_bus::latency::{sleep_until, LatencyHistogram};
 use granhop_bus::{
-    failure, run_status, CommandGate, MotorCommand, Publish, RobotState, Subscribe, Timeliness,
-    Transport,
+    failure, run_status, CommandGate, MotorCommand, Publish, PublishFrame, RobotState, Subscribe,
+    Timeliness, Transport,
 };
 use granhop_config::RunConfig;
 use std::time::{Duration, Instant};
@@ -31,11 +32,11 @@ struct Deadlines {
 }
 
 /// Runs the ticks of a started run in real time until it ends.
-pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
+pub(crate) fn run_ticks<T: Transport, W: HopWorld, F: PublishFrame>(
     bus: &T,
     cfg: &RunConfig,
     world: &mut W,
-    states: &impl Publish<RobotState>,
+    (states, frames): (&impl Publish<RobotState>, &FrameSchedule<F>),
     commands: &impl Subscribe<MotorCommand>,
     mut counters: Counters,
 ) -> anyhow::Result<Outcome> {
@@ -54,7 +55,9 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld>(
         deadlines
             .tick_start
             .record(Instant::now().saturating_duration_since(tick_start));
-        if let Some(stopped) = progress_or_stop(bus, cfg, world, states, seq, &mut counters)? {
+        if let Some(stopped) =
+            progress_or_stop(bus, cfg, world, (states, frames), seq, &mut counters)?
+        {
             break stopped;
         }
         let state = counters.stamp(world.robot_state(), seq);

@@ -1,8 +1,8 @@
 //! The RFT world: the hybrid hopper of `granhop_model` with touchdown bookkeeping,
 //! stepped per control tick with the configured number of physics steps.
 
-use crate::hop_world::{HopWorld, RobotReport, TickReport, WorldError};
-use granhop_bus::RobotState;
+use crate::hop_world::{frame_header, HopWorld, RobotReport, TickReport, WorldError};
+use granhop_bus::{BusError, PublishFrame, RobotState, Sphere};
 use granhop_config::{ConfigError, RunConfig};
 use granhop_model::{GroundPhase, GroundSpring, HopperParams, HopperState, StepError};
 
@@ -102,6 +102,16 @@ impl HopWorld for RftWorld {
 
     fn applied_force_n(&self) -> f64 {
         self.applied_force_n
+    }
+
+    fn sphere_count(&self) -> usize {
+        0
+    }
+
+    /// The foot and body over the origin, on a surface at z = 0.
+    fn publish_frame(&self, frames: &impl PublishFrame, seq: u64) -> Result<(), BusError> {
+        let header = frame_header(&self.params, &self.robot_state(), seq, [0.0, 0.0], 0.0);
+        frames.publish_frame(header, 0, |_| Sphere::default())
     }
 }
 

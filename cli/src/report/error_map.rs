@@ -3,7 +3,9 @@
 //! the mean absolute error against order of Fig. 3.7; PNG and SVG.
 
 use super::error::ReportError;
-use super::plot::{draw_legend, padded_range, write_png_and_svg, xy_chart, Figure, FAMILY};
+use super::plot::{
+    draw_colour_bar, draw_legend, padded_range, write_png_and_svg, xy_chart, Figure, FAMILY,
+};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -111,7 +113,9 @@ fn draw_map<DB: DrawingBackend>(
     {
         draw_panel(area, panel, map.limit)?;
     }
-    draw_colour_bar(&bar, map.limit)
+    draw_colour_bar(&bar, -map.limit..map.limit, "N/cm³", |v| {
+        diverging(v / map.limit)
+    })
 }
 
 fn draw_panel<DB: DrawingBackend>(
@@ -152,36 +156,6 @@ fn draw_panel<DB: DrawingBackend>(
                 (gamma_edges[j + 1], beta_edges[i + 1]),
             ],
             diverging(e / limit).filled(),
-        )
-    }))?;
-    Ok(())
-}
-
-fn draw_colour_bar<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    limit: f64,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let mut chart = ChartBuilder::on(area)
-        .margin_top(60)
-        .margin_bottom(60)
-        .margin_right(10)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..1.0, -limit..limit)?;
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .disable_x_axis()
-        .y_desc("N/cm³")
-        .label_style((FAMILY, 14))
-        .axis_desc_style((FAMILY, 16))
-        .draw()?;
-    let steps = 100;
-    chart.draw_series((0..steps).map(|k| {
-        let lo = -limit + 2.0 * limit * f64::from(k) / f64::from(steps);
-        let hi = lo + 2.0 * limit / f64::from(steps);
-        Rectangle::new(
-            [(0.0, lo), (1.0, hi)],
-            diverging((lo + hi) / 2.0 / limit).filled(),
         )
     }))?;
     Ok(())

@@ -17,7 +17,7 @@ mod error_bars;
 mod error_map;
 mod force_compare;
 mod plan_plot;
-mod plot;
+pub(crate) mod plot;
 mod stance_force;
 mod stress_plot;
 mod table;

@@ -23,7 +23,7 @@ const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Registers [`FONT`] with plotters once per process.
-fn register_font() -> Result<(), String> {
+pub(crate) fn register_font() -> Result<(), String> {
     static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {
@@ -319,4 +319,35 @@ pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK.mix(0.5))
         .draw()
+}
+
+/// A vertical colour bar on `area`: `colour(v)` for v over `range`, labelled `label`.
+pub(crate) fn draw_colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    range: Range<f64>,
+    label: &str,
+    colour: impl Fn(f64) -> RGBColor,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(60)
+        .margin_bottom(60)
+        .margin_right(10)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, range.clone())?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .disable_x_axis()
+        .y_desc(label)
+        .label_style((FAMILY, 14))
+        .axis_desc_style((FAMILY, 16))
+        .draw()?;
+    let steps = 100;
+    let span = range.end - range.start;
+    chart.draw_series((0..steps).map(|k| {
+        let lo = range.start + span * f64::from(k) / f64::from(steps);
+        let hi = lo + span / f64::from(steps);
+        Rectangle::new([(0.0, lo), (1.0, hi)], colour((lo + hi) / 2.0).filled())
+    }))?;
+    Ok(())
 }

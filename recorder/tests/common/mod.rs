@@ -179,7 +179,7 @@ pub fn record_run(n: u64, out: &Path) -> (RecordSummary, Published) {
         publish_run(&publisher_bus, n, run_status::FINISHED)
     });
     let summary =
-        process::run(&bus, &config(), CONFIG_TEXT, "test-run", out).expect("recorder runs");
+        process::run(&bus, &config(), CONFIG_TEXT, "test-run", out, None).expect("recorder runs");
     let published = publisher.join().expect("publisher thread");
     (summary, published)
 }
