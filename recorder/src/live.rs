@@ -24,6 +24,8 @@ pub struct LiveAddress {
 
 /// A running live view.
 pub struct LiveView {
+    /// Owns the channels (they close when their context goes).
+    _context: Arc<Context>,
     server: Option<WebSocketServerHandle>,
     channels: HashMap<&'static str, Arc<RawChannel>>,
     topics: HashMap<Topic, Arc<RawChannel>>,
@@ -98,6 +100,7 @@ impl LiveView {
             .start_blocking()
             .map_err(|e| listen_error(e.to_string()))?;
         Ok(Self {
+            _context: context,
             server: Some(server),
             channels,
             topics,
