@@ -104,7 +104,7 @@ impl Iceoryx {
     ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
         retry_open(|| {
             self.node
-                .service_builder(&name)
+                .service_builder(name)
                 .event()
                 .max_notifiers(MAX_PUBLISHERS)
                 .max_listeners(MAX_SUBSCRIBERS)

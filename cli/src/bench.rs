@@ -22,7 +22,7 @@ pub struct Percentiles {
     pub p999_us: f64,
 }
 
-fn percentiles(mut samples: Vec<Duration>) -> Percentiles {
+pub(crate) fn percentiles(mut samples: Vec<Duration>) -> Percentiles {
     samples.sort();
     let at = |q: f64| {
         let i = ((samples.len() as f64 - 1.0) * q).round() as usize;
@@ -192,14 +192,14 @@ pub struct RemoteEcho {
 }
 
 /// A free TCP port on the loopback interface.
-fn free_port() -> anyhow::Result<u16> {
+pub(crate) fn free_port() -> anyhow::Result<u16> {
     Ok(std::net::TcpListener::bind("127.0.0.1:0")?
         .local_addr()?
         .port())
 }
 
 /// Zenoh settings listening on, or connecting to, `endpoint`.
-fn zenoh_at(endpoint: &str, listen: bool) -> ZenohSettings {
+pub(crate) fn zenoh_at(endpoint: &str, listen: bool) -> ZenohSettings {
     ZenohSettings {
         listen: if listen {
             vec![endpoint.to_owned()]

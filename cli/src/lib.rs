@@ -9,6 +9,8 @@
 pub mod args;
 pub mod bed_prep;
 pub mod bench;
+pub mod bench_frames;
+pub mod bench_frames_dem;
 pub mod bench_peers;
 pub mod bench_replay;
 pub mod bridge_cmd;

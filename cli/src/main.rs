@@ -240,6 +240,23 @@ enum BenchCmd {
         #[command(flatten)]
         transport: granhop::transport_args::TransportArgs,
     },
+    /// Particle frames: publish → receive of one frame of 10k, 95.7k and 1M
+    /// spheres over iceoryx2 and Zenoh loopback, beside a memcpy of its bytes.
+    Frames {
+        /// Frames per size and transport.
+        #[arg(long, default_value_t = 200)]
+        repeats: usize,
+    },
+    /// What particle frames at 100 Hz cost the DEM tick: blocks of ticks with
+    /// and without a frame, interleaved, with a recorder-like subscriber.
+    FramesDem {
+        /// A DEM run config (its bed is loaded from the bed cache, settled first if needed).
+        #[arg(long, default_value = "configs/demo.toml")]
+        config: PathBuf,
+        /// Ticks to time.
+        #[arg(long, default_value_t = 400)]
+        ticks: usize,
+    },
     /// Replay timing: a recording replayed at 1× to a subscriber on iceoryx2,
     /// the inter-arrival times against the recorded ones.
     Replay {
@@ -429,6 +446,12 @@ fn main() -> ExitCode {
                 eprintln!("echo: answered {answered} states");
                 Ok(ExitCode::SUCCESS)
             })(),
+            BenchCmd::Frames { repeats } => {
+                granhop::bench_frames::frames(repeats).map(|()| ExitCode::SUCCESS)
+            }
+            BenchCmd::FramesDem { config, ticks } => {
+                granhop::bench_frames_dem::frames_dem(&config, ticks).map(|()| ExitCode::SUCCESS)
+            }
             BenchCmd::Replay { mcap } => {
                 granhop::bench_replay::replay_timing(&mcap).map(|()| ExitCode::SUCCESS)
             }

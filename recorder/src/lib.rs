@@ -8,6 +8,7 @@
 //!   file whose recorder was killed.
 //! - [`process`]: [`process::run`], the recorder's loop over a [`granhop_bus::Transport`].
 //! - [`replay`]: a recording published on the bus again with its timing.
+//! - [`com`]: the centre of mass of each state, recorded on `/com`.
 //! - [`scene`]: particle frames as Foxglove scenes (point cloud, cubes, transforms).
 //! - [`scene_reader`]: the frames back from a recording, for pictures.
 //! - [`live`]: [`live::LiveView`], the recorded topics served over the Foxglove
@@ -15,6 +16,7 @@
 //! - [`reexecute`]: recorded states fed to the controller law, its commands
 //!   compared bit for bit with the recorded ones.
 
+pub mod com;
 pub mod layout;
 pub mod live;
 pub mod mcap_writer;

@@ -4,6 +4,7 @@
 //! A slow or absent viewer never holds up the recorder: the server queues a
 //! bounded backlog per client and drops beyond it.
 
+use crate::com::{com_schema, COM_CHANNEL, COM_TYPE};
 use crate::layout::{channel_topic, json_schema, type_name, MESSAGE_ENCODING, SCHEMA_ENCODING};
 use crate::scene::{scene_encoding, scene_schemas, SceneMessages};
 use foxglove::{
@@ -29,6 +30,7 @@ pub struct LiveView {
     server: Option<WebSocketServerHandle>,
     channels: HashMap<&'static str, Arc<RawChannel>>,
     topics: HashMap<Topic, Arc<RawChannel>>,
+    com: Arc<RawChannel>,
 }
 
 /// Why the live view could not start.
@@ -82,6 +84,12 @@ impl LiveView {
                 channel(&channel_topic(topic), MESSAGE_ENCODING, schema)?,
             );
         }
+        let com_schema = Schema::new(
+            COM_TYPE,
+            SCHEMA_ENCODING,
+            com_schema().to_string().into_bytes(),
+        );
+        let com = channel(COM_CHANNEL, MESSAGE_ENCODING, com_schema)?;
         let mut channels = HashMap::new();
         if frames {
             for (name, schema) in scene_schemas() {
@@ -104,6 +112,7 @@ impl LiveView {
             server: Some(server),
             channels,
             topics,
+            com,
         })
     }
 
@@ -117,6 +126,12 @@ impl LiveView {
         if let Some(channel) = self.topics.get(&topic) {
             channel.log_with_meta(data, PartialMetadata::with_log_time(sim_time_ns));
         }
+    }
+
+    /// Sends a `/com` message.
+    pub fn send_com(&self, sim_time_ns: u64, data: &[u8]) {
+        self.com
+            .log_with_meta(data, PartialMetadata::with_log_time(sim_time_ns));
     }
 
     /// Sends a frame's scene messages.

@@ -3,6 +3,7 @@
 //! `granhop` metadata record, and a chunk flush at least every flush interval so
 //! that a killed recorder loses at most that much.
 
+use crate::com::{com_schema, COM_CHANNEL, COM_TYPE};
 use crate::layout::{
     channel_topic, index, json_schema, type_name, TopicCounts, MESSAGE_ENCODING, METADATA_NAME,
     SCHEMA_ENCODING,
@@ -92,6 +93,8 @@ pub struct RunWriter {
     writer: Writer<BufWriter<File>>,
     channels: [u16; 4],
     counts: TopicCounts,
+    /// The `/com` channel's id and the messages written on it.
+    com: (u16, u64),
     /// The scene channels' ids, once added, and the frames written on them.
     scene: Option<([u16; 3], u64)>,
     flush_interval: Duration,
@@ -142,6 +145,18 @@ impl RunWriter {
                 )
                 .map_err(mcap_error)?;
         }
+        let com_schema = serde_json::to_vec(&com_schema()).map_err(|e| io_error(e.into()))?;
+        let com_schema_id = writer
+            .add_schema(COM_TYPE, SCHEMA_ENCODING, &com_schema)
+            .map_err(mcap_error)?;
+        let com_channel = writer
+            .add_channel(
+                com_schema_id,
+                COM_CHANNEL,
+                MESSAGE_ENCODING,
+                &BTreeMap::new(),
+            )
+            .map_err(mcap_error)?;
         let metadata = Metadata {
             name: METADATA_NAME.to_owned(),
             metadata: BTreeMap::from([
@@ -158,6 +173,7 @@ impl RunWriter {
             writer,
             channels,
             counts: TopicCounts::default(),
+            com: (com_channel, 0),
             scene: None,
             flush_interval,
             last_flush: Instant::now(),
@@ -206,6 +222,13 @@ impl RunWriter {
         *count += 1;
         let channel = self.channels[index(topic)];
         self.write_bytes(channel, sequence, record.sim_time_ns, &record.data)
+    }
+
+    /// Writes a `/com` message ([`crate::com::com_message`]) at `sim_time_ns`.
+    pub fn write_com(&mut self, sim_time_ns: u64, data: &[u8]) -> Result<(), WriteError> {
+        let (channel, count) = self.com;
+        self.com.1 += 1;
+        self.write_bytes(channel, count, sim_time_ns, data)
     }
 
     /// Adds the Foxglove scene channels ([`crate::scene`]) of a run with frames.

@@ -2,6 +2,7 @@
 //! run's MCAP file as it arrives, and stop once the run has ended (or the
 //! process is asked to stop), after draining what is still queued.
 
+use crate::com::com_message;
 use crate::layout::TopicCounts;
 use crate::live::{LiveAddress, LiveView};
 use crate::mcap_writer::{RunInfo, RunWriter};
@@ -12,6 +13,7 @@ use granhop_bus::{
     SubscribeFrame, Topic, Transport,
 };
 use granhop_config::RunConfig;
+use granhop_model::HopperParams;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -57,10 +59,11 @@ struct Subscribers<T: Transport + FrameTransport> {
     frames: Option<T::FrameSubscriber>,
 }
 
-/// The writer, the live view if one is served, and what has been seen of the
-/// run's end.
+/// The writer, the live view if one is served, the robot (for the CoM) and
+/// what has been seen of the run's end.
 struct Recording {
     writer: RunWriter,
+    params: HopperParams,
     live: Option<LiveView>,
     ended: Option<StopReason>,
 }
@@ -78,6 +81,11 @@ impl Recording {
 
     fn state(&mut self, state: &RobotState) -> anyhow::Result<()> {
         self.write(Topic::State, state)?;
+        let com = com_message(state, &self.params);
+        self.writer.write_com(state.sim_time_ns, &com)?;
+        if let Some(live) = &self.live {
+            live.send_com(state.sim_time_ns, &com);
+        }
         if state.run_status != run_status::RUNNING && self.ended.is_none() {
             self.ended = Some(StopReason::RunEnded {
                 run_status: state.run_status,
@@ -233,6 +241,7 @@ pub fn run<T: Transport + FrameTransport>(
     }
     let mut rec = Recording {
         writer,
+        params: cfg.robot,
         live,
         ended: None,
     };

@@ -164,6 +164,9 @@ pub struct Counters {
     pub failure: u8,
     /// Particle frames published (not part of the state message).
     pub frames_published: u64,
+    /// Wall time spent in the world's ticks (the physics alone), ns; logged
+    /// at the end, never part of a message.
+    pub tick_wall_ns: u64,
 }
 
 impl Counters {

@@ -176,7 +176,7 @@ fn run_world<T: Transport + FrameTransport, W: HopWorld>(
                 failure::CONTROLLER_SILENT,
             );
         }
-        if let Err(e) = world.tick(force) {
+        if let Err(e) = timed_tick(&mut world, force, &mut counters) {
             // The tick did not complete: report the world as it was at its start.
             tracing::error!(seq, error = %e, "physics step failed");
             let code = e.failure_code();
@@ -214,6 +214,18 @@ pub(crate) fn progress_or_stop<T: Transport, W: HopWorld, F: PublishFrame>(
         return end_failed(bus, states, last, seq, *counters, failure::TERMINATED).map(Some);
     }
     Ok(None)
+}
+
+/// `world.tick(force_n)`, its wall time added to the counters.
+pub(crate) fn timed_tick<W: HopWorld>(
+    world: &mut W,
+    force_n: f64,
+    counters: &mut Counters,
+) -> Result<crate::TickReport, crate::WorldError> {
+    let started = Instant::now();
+    let ticked = world.tick(force_n);
+    counters.tick_wall_ns += started.elapsed().as_nanos() as u64;
+    ticked
 }
 
 pub(crate) fn fallback_force(fallback: Fallback, applied_n: f64) -> f64 {
@@ -311,6 +323,7 @@ pub(crate) fn finish<T: Transport>(
         rejected_wrong_type = r.wire.wrong_type,
         rejected_wrong_length = r.wire.wrong_length,
         frames_published = counters.frames_published,
+        tick_wall_s = counters.tick_wall_ns as f64 * 1e-9,
         "run over"
     );
     let start = Instant::now();

@@ -10,7 +10,7 @@
 use crate::frames::FrameSchedule;
 use crate::hop_world::{Counters, HopWorld};
 use crate::process::{
-    end_failed, fallback_force, finish, progress_or_stop, with_fallback, Outcome,
+    end_failed, fallback_force, finish, progress_or_stop, timed_tick, with_fallback, Outcome,
 };
 use granhop_bus::latency::{sleep_until, LatencyHistogram};
 use granhop_bus::{
@@ -120,7 +120,7 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld, F: PublishFrame>(
             None => fallback_force(cfg.timing.fallback, world.applied_force_n()),
         };
         counters.fallback_active = held.is_none();
-        if let Err(e) = world.tick(force) {
+        if let Err(e) = timed_tick(world, force, &mut counters) {
             tracing::error!(seq, error = %e, "physics step failed");
             break end_failed(bus, states, state, seq + 1, counters, e.failure_code())?;
         }

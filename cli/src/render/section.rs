@@ -175,3 +175,48 @@ fn draw<DB: DrawingBackend>(
         sequential(v / view.speed_max_mps)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use granhop_bus::Sphere;
+
+    fn at(x: f32, y: f32) -> Sphere {
+        Sphere {
+            position_m: [x, y, 0.01],
+            radius_m: 0.003,
+            speed_mps: 0.5,
+        }
+    }
+
+    #[test]
+    fn the_plane_cuts_only_spheres_it_meets_with_their_cut_radius() {
+        let frame = SceneFrame {
+            spheres: vec![
+                at(0.0, 0.03),
+                at(0.01, 0.032),
+                at(0.02, 0.0335),
+                at(0.03, 0.04),
+            ],
+            ..SceneFrame::default()
+        };
+        let cut = cut_circles(&frame, 0.03);
+        assert_eq!(cut.len(), 2, "{cut:?}");
+        assert!(
+            (cut[0].2 - 0.003).abs() < 1e-9,
+            "through the centre: the full radius"
+        );
+        // 2 mm off the plane: sqrt(3² − 2²) mm.
+        assert!((cut[1].2 - (9e-6f64 - 4e-6).sqrt()).abs() < 1e-6, "{cut:?}");
+    }
+
+    #[test]
+    fn the_colour_scale_runs_from_dark_to_bright_and_clamps() {
+        let lum = |c: RGBColor| u32::from(c.0) + u32::from(c.1) + u32::from(c.2);
+        assert!(lum(sequential(0.0)) < lum(sequential(0.5)));
+        assert!(lum(sequential(0.5)) < lum(sequential(1.0)));
+        assert_eq!(sequential(-1.0), sequential(0.0));
+        assert_eq!(sequential(7.0), sequential(1.0));
+        assert_eq!(sequential(f64::NAN), sequential(0.0));
+    }
+}

@@ -110,3 +110,25 @@ fn a_missing_rft_file_is_refused_at_load() {
     );
     assert!(e.contains("no-such-file.toml"), "{e}");
 }
+
+#[test]
+fn a_frame_rate_above_the_control_rate_or_negative_is_refused() {
+    let e = error_of("frames-fast", "[frames]\nrate_hz = 2000.0\n");
+    assert!(e.contains("frames.rate_hz = 2000"), "{e}");
+    assert!(e.contains("timing.control_rate_hz"), "{e}");
+    let e = error_of("frames-negative", "[frames]\nrate_hz = -1.0\n");
+    assert!(e.contains("frames.rate_hz = -1"), "{e}");
+    let e = error_of("frames-key", "[frames]\nrate = 100.0\n");
+    assert!(e.contains("rate"), "{e}");
+}
+
+#[test]
+fn frames_are_off_by_default_and_fall_on_control_ticks() {
+    let c = RunConfig::default();
+    assert_eq!(c.frames.ticks_per_frame(c.timing.control_rate_hz), None);
+    let mut f = c.frames.clone();
+    f.rate_hz = 100.0;
+    assert_eq!(f.ticks_per_frame(1000.0), Some(10));
+    f.rate_hz = 1000.0;
+    assert_eq!(f.ticks_per_frame(1000.0), Some(1));
+}
