@@ -8,6 +8,7 @@
 mod common;
 
 use common::{config, out_dir, root, text};
+use std::collections::BTreeSet;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
@@ -54,6 +55,44 @@ fn logged(output: &Output, marker: &str, key: &str) -> u64 {
         .find_map(|w| w.strip_prefix(&format!("{key}=")))
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("no {key} in {line}"))
+}
+
+/// The channel topics of a recording.
+fn recorded_channels(mcap: &Path) -> BTreeSet<String> {
+    let bytes = std::fs::read(mcap).expect("recording");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("mcap")
+        .expect("a summary");
+    summary.channels.values().map(|c| c.topic.clone()).collect()
+}
+
+/// The topics `docs/foxglove_layout.json` refers to: the 3D panel's topics
+/// and the topic of each plotted message path (`/topic.field`).
+fn layout_topics() -> BTreeSet<String> {
+    let text = std::fs::read_to_string(root().join("docs/foxglove_layout.json")).expect("layout");
+    let layout: serde_json::Value = serde_json::from_str(&text).expect("layout JSON");
+    let mut topics = BTreeSet::new();
+    let mut stack = vec![&layout];
+    while let Some(v) = stack.pop() {
+        match v {
+            serde_json::Value::Object(map) => {
+                if let Some(shown) = map.get("topics").and_then(|t| t.as_object()) {
+                    topics.extend(shown.keys().cloned());
+                }
+                if let Some(path) = map.get("value").and_then(|p| p.as_str()) {
+                    topics.insert(path.split('.').next().unwrap_or(path).to_owned());
+                }
+                stack.extend(map.values());
+            }
+            serde_json::Value::Array(items) => stack.extend(items),
+            _ => {}
+        }
+    }
+    assert!(
+        topics.len() >= 5,
+        "the layout shows scenes and plots: {topics:?}"
+    );
+    topics
 }
 
 #[test]
@@ -105,6 +144,15 @@ fn a_dem_run_records_every_frame_as_foxglove_scenes_and_renders_them() {
     );
     let radius = py["first_point"][3].as_f64().expect("radius");
     assert!((radius - 0.003).abs() < 1e-6, "{py}");
+
+    // Every topic the Foxglove layout in docs/ shows is a channel of the recording.
+    let channels = recorded_channels(&mcap);
+    for topic in layout_topics() {
+        assert!(
+            channels.contains(&topic),
+            "the layout's {topic} is not in {channels:?}"
+        );
+    }
 
     let png = dir.join("deepest.png");
     let drawn = granhop(&[

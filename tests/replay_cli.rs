@@ -25,37 +25,6 @@ fn record(dir: &Path) -> std::path::PathBuf {
 /// guard: a replay that stops short fails the comparison after it).
 const HANG_GUARD: Duration = Duration::from_secs(60);
 
-/// Receives `n` messages on `sub` (fewer if the stream stops). Short waits in
-/// a loop: a wait may end early on a signal (SIGCHLD from another test's
-/// children), which is not the end of the stream.
-fn receive_n<M: granhop_bus::transport::BusMessage>(sub: &impl Subscribe<M>, n: usize) -> Vec<M> {
-    let mut got = Vec::with_capacity(n);
-    let mut last_progress = std::time::Instant::now();
-    while got.len() < n && last_progress.elapsed() < HANG_GUARD {
-        if let Some(m) = sub
-            .receive_timeout(Duration::from_millis(100))
-            .expect("receive")
-        {
-            got.push(m);
-            last_progress = std::time::Instant::now();
-        }
-    }
-    got
-}
-
-/// Whether anything arrives on `sub` within half a second (polled to the end
-/// of it, whatever signals come).
-fn anything_more<M: granhop_bus::transport::BusMessage>(sub: &impl Subscribe<M>) -> Option<M> {
-    let until = std::time::Instant::now() + Duration::from_millis(500);
-    while std::time::Instant::now() < until {
-        if let Some(m) = sub.try_receive().expect("receive") {
-            return Some(m);
-        }
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    None
-}
-
 /// Receives `n_states` states and `n_commands` commands, from both at once (a
 /// publisher that exits takes its unread samples along, so neither may wait
 /// for the other); fewer if the streams stop.
@@ -112,30 +81,43 @@ fn replay_republishes_every_message_of_a_recording_and_of_a_window() {
     assert_eq!(got_states, recorded.states);
     assert_eq!(got_commands, recorded.commands);
 
-    // A window: only the states logged between 1.0 and 1.5 s.
+    // A window: only the states logged between 1.0 and 1.5 s, taken down by a
+    // recorder process (a second reader in this process has missed a whole
+    // replay now and then; a recorder process has not: docs/REMOTE.md).
     let run_id = format!("replay-window-{}", std::process::id());
-    let bus = Iceoryx::new(&run_id).expect("node");
-    let states = bus.subscriber::<RobotState>(Topic::State).expect("sub");
+    let cfg = config("five_hops_rft.toml").display().to_string();
+    let got = dir.join("window.mcap").display().to_string();
+    let recorder_args: Vec<String> = [
+        "recorder", "--config", &cfg, "--run-id", &run_id, "--out", &got,
+    ]
+    .map(String::from)
+    .to_vec();
+    let mut recorder = spawn(&dir, "window-recorder", &[], &recorder_args);
+    wait_for_log(&recorder.log, "recording");
     let args: Vec<String> = [
         "replay", &mcap_arg, "--run-id", &run_id, "--speed", "0", "--from", "1.0", "--to", "1.5",
-        "--topics", "state", "--linger", "120",
+        "--topics", "state", "--linger", "1",
     ]
     .map(String::from)
     .to_vec();
     let mut replayer = spawn(&dir, "replay-window", &[], &args);
+    let replayed = wait_at_most(&mut replayer.child, Duration::from_secs(120));
+    assert!(
+        replayed.is_some_and(|s| s.success()),
+        "the window replay failed"
+    );
+    assert!(stop(&mut recorder), "the recorder did not stop on SIGTERM");
     let expected: Vec<RobotState> = recorded
         .states
         .iter()
         .filter(|s| (1_000_000_000..=1_500_000_000).contains(&s.sim_time_ns))
         .copied()
         .collect();
-    let window = receive_n(&states, expected.len());
-    // Nothing after the window's last state (the replayer lingers meanwhile).
-    let after = anything_more(&states);
-    assert!(stop(&mut replayer), "the replayer did not stop on SIGTERM");
-    assert_eq!(after, None, "a state past the window was replayed");
-    assert_eq!(window.len(), 501);
-    assert_eq!(window, expected);
+    // Exactly the window: nothing before it, nothing after it.
+    let window = read_run(Path::new(&got)).expect("window recording");
+    assert_eq!(window.states.len(), 501);
+    assert_eq!(window.states, expected);
+    assert!(window.commands.is_empty());
 }
 
 #[test]

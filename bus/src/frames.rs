@@ -11,7 +11,7 @@ use crate::{FrameHeader, Sphere};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 /// Bytes of one sphere on the wire.
-pub const SPHERE_WIRE_LEN: usize = 20;
+pub const SPHERE_WIRE_LEN: usize = Sphere::BYTES;
 
 /// Type id of a frame on the wire (the header's own id: a frame is a header
 /// followed by its spheres).
@@ -96,16 +96,7 @@ pub fn encode_frame(
     }
     .put_payload(&mut out);
     for i in 0..count {
-        let s = sphere_at(i);
-        for v in [
-            s.position_m[0],
-            s.position_m[1],
-            s.position_m[2],
-            s.radius_m,
-            s.speed_mps,
-        ] {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
+        out.extend_from_slice(&sphere_at(i).to_le_bytes());
     }
     out
 }
@@ -132,14 +123,9 @@ pub fn decode_frame(bytes: &[u8]) -> Result<(FrameHeader, Vec<Sphere>), WireErro
             FrameHeader::PAYLOAD_LEN + expected.unwrap_or(usize::MAX - FrameHeader::PAYLOAD_LEN),
         ));
     }
-    let f = |b: &[u8]| f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
     let spheres = spheres
         .chunks_exact(SPHERE_WIRE_LEN)
-        .map(|c| Sphere {
-            position_m: [f(&c[0..]), f(&c[4..]), f(&c[8..])],
-            radius_m: f(&c[12..]),
-            speed_mps: f(&c[16..]),
-        })
+        .map(Sphere::from_le_bytes)
         .collect();
     Ok((header, spheres))
 }

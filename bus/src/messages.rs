@@ -384,6 +384,36 @@ pub struct Sphere {
     pub speed_mps: f32,
 }
 
+impl Sphere {
+    /// Bytes of [`Sphere::to_le_bytes`].
+    pub const BYTES: usize = 20;
+
+    /// Position, radius and speed, little-endian `f32`s in that order (the
+    /// wire form and the recorded point cloud's point).
+    pub fn to_le_bytes(&self) -> [u8; Self::BYTES] {
+        let [x, y, z] = self.position_m;
+        let mut out = [0; Self::BYTES];
+        for (slot, v) in out
+            .chunks_exact_mut(4)
+            .zip([x, y, z, self.radius_m, self.speed_mps])
+        {
+            slot.copy_from_slice(&v.to_le_bytes());
+        }
+        out
+    }
+
+    /// The sphere of [`Sphere::to_le_bytes`] (the first [`Sphere::BYTES`]
+    /// of `bytes`, which the caller has checked are there).
+    pub fn from_le_bytes(bytes: &[u8]) -> Self {
+        let f = |i: usize| f32::from_le_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
+        Self {
+            position_m: [f(0), f(4), f(8)],
+            radius_m: f(12),
+            speed_mps: f(16),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

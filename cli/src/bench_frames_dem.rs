@@ -11,7 +11,6 @@ use granhop_bus::iceoryx::Iceoryx;
 use granhop_config::GroundWorld;
 use granhop_recorder::scene::scene_messages;
 use granhop_recorder::{RunInfo, RunWriter};
-use granhop_sim::dem::scene::{default_bed_cache, prepare_bed};
 use granhop_sim::{DemHopWorld, HopWorld};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -66,16 +65,7 @@ pub fn frames_dem(config: &Path, ticks: usize) -> anyhow::Result<()> {
         "{}: ground.world must be \"dem\"",
         config.display()
     );
-    let speed = cfg.hop.impact_velocity_mps.abs();
-    let bed = prepare_bed(
-        &cfg.bed,
-        &cfg.contact,
-        &cfg.step,
-        speed,
-        &default_bed_cache(),
-        &mut |_| {},
-    )?;
-    let mut world = DemHopWorld::new(&cfg, bed.world)?;
+    let mut world = granhop_sim::process::dem_world(&cfg)?;
     let run_id = format!("bench-frames-dem-{}", std::process::id());
     let bus = Iceoryx::new(&run_id)?;
     let stop = Arc::new(AtomicBool::new(false));

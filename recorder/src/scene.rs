@@ -30,7 +30,7 @@ pub const SURFACE_FRAME: &str = "surface";
 pub const POINT_FIELDS: [(&str, u32); 5] =
     [("x", 0), ("y", 4), ("z", 8), ("radius", 12), ("speed", 16)];
 /// Bytes of one point.
-pub const POINT_STRIDE: u32 = 20;
+pub const POINT_STRIDE: u32 = Sphere::BYTES as u32;
 
 /// The three scene messages of one frame, encoded.
 #[derive(Clone, Debug)]
@@ -123,15 +123,7 @@ fn encode(message: &impl Encode) -> Vec<u8> {
 fn point_bytes(spheres: &[Sphere]) -> Vec<u8> {
     let mut data = Vec::with_capacity(spheres.len() * POINT_STRIDE as usize);
     for s in spheres {
-        for v in [
-            s.position_m[0],
-            s.position_m[1],
-            s.position_m[2],
-            s.radius_m,
-            s.speed_mps,
-        ] {
-            data.extend_from_slice(&v.to_le_bytes());
-        }
+        data.extend_from_slice(&s.to_le_bytes());
     }
     data
 }

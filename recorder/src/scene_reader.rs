@@ -66,14 +66,9 @@ fn spheres(path: &Path, cloud: &PointCloud) -> Result<Vec<Sphere>, ReadError> {
     if data.len() % POINT_STRIDE as usize != 0 {
         return Err(damaged(path, FRAMES_CHANNEL, "a partial point"));
     }
-    let f = |b: &[u8]| f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
     Ok(data
         .chunks_exact(POINT_STRIDE as usize)
-        .map(|c| Sphere {
-            position_m: [f(&c[0..]), f(&c[4..]), f(&c[8..])],
-            radius_m: f(&c[12..]),
-            speed_mps: f(&c[16..]),
-        })
+        .map(Sphere::from_le_bytes)
         .collect())
 }
 

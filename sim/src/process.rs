@@ -61,28 +61,33 @@ pub fn run<T: Transport + FrameTransport>(
 ) -> anyhow::Result<Outcome> {
     match cfg.ground.world {
         GroundWorld::Rft => run_world(bus, cfg, peers, RftWorld::new(cfg)?),
-        GroundWorld::Dem => {
-            let speed = cfg.hop.impact_velocity_mps.abs();
-            let prepared = prepare_bed(
-                &cfg.bed,
-                &cfg.contact,
-                &cfg.step,
-                speed,
-                &default_bed_cache(),
-                &mut |_| {},
-            )?;
-            if let Some(steps) = prepared.settled_steps {
-                tracing::info!(steps, snapshot = %prepared.snapshot.display(), "settled the bed");
-            }
-            let world = DemHopWorld::new(cfg, prepared.world)?;
-            tracing::info!(
-                spheres = world.grains.particles.len(),
-                surface_z_m = world.surface_z_m,
-                "foot placed on the DEM bed"
-            );
-            run_world(bus, cfg, peers, world)
-        }
+        GroundWorld::Dem => run_world(bus, cfg, peers, dem_world(cfg)?),
     }
+}
+
+/// The DEM world of `cfg`: its bed loaded from the bed cache
+/// (`$GRANHOP_BED_CACHE` or `~/.cache/granhop/beds`), settled first if it is
+/// not there, with the foot placed on it.
+pub fn dem_world(cfg: &RunConfig) -> anyhow::Result<DemHopWorld> {
+    let speed = cfg.hop.impact_velocity_mps.abs();
+    let prepared = prepare_bed(
+        &cfg.bed,
+        &cfg.contact,
+        &cfg.step,
+        speed,
+        &default_bed_cache(),
+        &mut |_| {},
+    )?;
+    if let Some(steps) = prepared.settled_steps {
+        tracing::info!(steps, snapshot = %prepared.snapshot.display(), "settled the bed");
+    }
+    let world = DemHopWorld::new(cfg, prepared.world)?;
+    tracing::info!(
+        spheres = world.grains.particles.len(),
+        surface_z_m = world.surface_z_m,
+        "foot placed on the DEM bed"
+    );
+    Ok(world)
 }
 
 /// Runs `world` in the configured clock mode until the run ends, then lingers
