@@ -330,7 +330,13 @@ impl Transport for Iceoryx {
 }
 
 /// Limits iceoryx2's own log output to errors (it warns about a missing global
-/// config file otherwise).
+/// config file otherwise); `GRANHOP_ICEORYX_LOG=warn` keeps its warnings (a
+/// connection it could not establish is one).
 pub fn quiet_logging() {
-    set_log_level(LogLevel::Error);
+    let warn = std::env::var("GRANHOP_ICEORYX_LOG").is_ok_and(|v| v == "warn");
+    set_log_level(if warn {
+        LogLevel::Warn
+    } else {
+        LogLevel::Error
+    });
 }

@@ -123,6 +123,10 @@ fn publisher_if_replayed<M: BusMessage, T: Transport>(
         .transpose()
 }
 
+/// How long the replay waits between making its publishers and the first
+/// message, so that subscribers polling every few milliseconds connect first.
+pub const CONNECT_GRACE: Duration = Duration::from_millis(200);
+
 /// Publishes `messages` on `bus`, paced by `speed` (see [`ReplayOptions`]);
 /// `on_sent(done, total)` is called after each message.
 pub fn replay<T: Transport>(
@@ -139,6 +143,10 @@ pub fn replay<T: Transport>(
     let Some(first) = messages.first() else {
         return Ok(summary);
     };
+    // Subscribers take a new publisher up on their next receive; what it sent
+    // before then can be lost as they set the connection up (seen under load:
+    // a whole 501-state burst at --speed 0 never arrived). Let them first.
+    std::thread::sleep(CONNECT_GRACE);
     let (start, first_ns) = (Instant::now(), first.log_time_ns());
     for (i, message) in messages.iter().enumerate() {
         if i % 64 == 0 && bus.termination_requested() {

@@ -62,7 +62,10 @@ fn file_uses_sim_time_json_and_json_schemas() {
         .all(|c| c.compression == "zstd"));
     let mut topics: Vec<_> = summary.channels.values().map(|c| c.topic.clone()).collect();
     topics.sort();
-    assert_eq!(topics, ["/command", "/plan", "/plan_request", "/state"]);
+    assert_eq!(
+        topics,
+        ["/com", "/command", "/plan", "/plan_request", "/state"]
+    );
     for message in mcap::MessageStream::new(&bytes).expect("stream") {
         let message = message.expect("message");
         let channel = &message.channel;
@@ -80,14 +83,21 @@ fn file_uses_sim_time_json_and_json_schemas() {
             "/command" => granhop_bus::MotorCommand::TYPE_NAME,
             "/plan_request" => granhop_bus::PlanRequest::TYPE_NAME,
             "/plan" => granhop_bus::Plan::TYPE_NAME,
+            // Derived from each state (not a bus topic: no service).
+            "/com" => {
+                assert!(json["com_height_m"].is_f64(), "{json}");
+                granhop_recorder::com::COM_TYPE
+            }
             other => panic!("unexpected topic {other}"),
         };
         assert_eq!(schema.name, expected_name);
         assert_eq!(expected_schema["title"], expected_name);
-        assert_eq!(
-            channel.metadata["service"],
-            format!("granhop/test-run{}", channel.topic)
-        );
+        if channel.topic != "/com" {
+            assert_eq!(
+                channel.metadata["service"],
+                format!("granhop/test-run{}", channel.topic)
+            );
+        }
     }
 }
 
