@@ -7,18 +7,18 @@
 
 mod common;
 
-use common::{config, out_dir, root, text};
+use common::{config, free_port, granhop, out_dir, root, run_config, text};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-/// `granhop <args>` with plain (uncoloured) logs.
-fn granhop(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granhop"))
-        .args(args)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run granhop")
+/// `granhop render <mcap> <args>`, which must succeed; its output text.
+fn render(mcap: &Path, args: &[&str]) -> String {
+    let mut all = vec!["render", mcap.to_str().expect("utf-8")];
+    all.extend_from_slice(args);
+    let out = granhop(&all);
+    assert!(out.status.success(), "{}", text(&out));
+    text(&out)
 }
 
 /// `granhop run` of the small DEM hop with frames at 100 Hz into `out`.
@@ -155,36 +155,21 @@ fn a_dem_run_records_every_frame_as_foxglove_scenes_and_renders_them() {
     }
 
     let png = dir.join("deepest.png");
-    let drawn = granhop(&[
-        "render",
-        mcap.to_str().expect("utf-8"),
-        "--at",
-        "0.15",
-        "--out",
-        png.to_str().expect("utf-8"),
-    ]);
-    assert!(drawn.status.success(), "{}", text(&drawn));
+    let drawn = render(
+        &mcap,
+        &["--at", "0.15", "--out", png.to_str().expect("utf-8")],
+    );
     assert!(
-        text(&drawn).contains("frame at t = 0.1500 s, 1800 spheres"),
-        "{}",
-        text(&drawn)
+        drawn.contains("frame at t = 0.1500 s, 1800 spheres"),
+        "{drawn}"
     );
     let header = std::fs::read(&png).expect("png");
     assert!(header.starts_with(b"\x89PNG"), "a PNG");
 
     let video = dir.join("hop.mp4");
-    let encoded = granhop(&[
-        "render",
-        mcap.to_str().expect("utf-8"),
-        "--video",
-        video.to_str().expect("utf-8"),
-    ]);
-    assert!(encoded.status.success(), "needs ffmpeg: {}", text(&encoded));
-    assert!(
-        text(&encoded).contains("45 frames at 25 fps"),
-        "{}",
-        text(&encoded)
-    );
+    // Needs ffmpeg on the PATH.
+    let encoded = render(&mcap, &["--video", video.to_str().expect("utf-8")]);
+    assert!(encoded.contains("45 frames at 25 fps"), "{encoded}");
     let probe = Command::new("ffprobe")
         .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
         .args([
@@ -204,12 +189,7 @@ fn render_refuses_a_recording_without_frames() {
     let dir = out_dir("frames-none");
     let cfg = config("hop_rft.toml");
     let out = dir.join("rft");
-    let ran = granhop(&[
-        "run",
-        cfg.to_str().expect("utf-8"),
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
+    let ran = run_config(&cfg, &out, &[]);
     assert!(ran.status.success(), "{}", text(&ran));
     let png = dir.join("none.png");
     let refused = granhop(&[
@@ -239,11 +219,7 @@ fn a_foxglove_websocket_client_watches_a_live_run() {
             .exists(),
         "install the client first: npm ci --prefix tests/support/foxglove_ws_client"
     );
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .expect("bind")
-        .local_addr()
-        .expect("address")
-        .port();
+    let port = free_port();
     // The client first: it retries until the run's live view is up.
     let client = Command::new("node")
         .arg(client_dir.join("client.mjs"))

@@ -10,15 +10,10 @@ mod common;
 use common::remote::{
     assert_malformed_refused, field, local_hops, log_fields, reported_hops, Helper, RemoteRun, Side,
 };
-use common::{config, out_dir};
+use common::{config, free_port, out_dir};
 use std::time::Duration;
 
 /// A free TCP port on the loopback interface (bound, read, released).
-fn free_port() -> u16 {
-    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
-    listener.local_addr().expect("address").port()
-}
-
 #[test]
 fn five_hops_over_zenoh_equal_the_local_run_and_malformed_commands_are_refused() {
     let dir = out_dir("remote-run");

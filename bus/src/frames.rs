@@ -22,15 +22,17 @@ pub const FRAMES_LEAF: &str = "frames";
 
 /// The frame topic's service name for a run.
 pub fn frames_service_name(run_id: &str) -> String {
-    format!("granhop/{run_id}/{FRAMES_LEAF}")
+    crate::topic::service_name(run_id, FRAMES_LEAF)
 }
 
 /// Sends particle frames.
 pub trait PublishFrame {
     /// Sends a frame of `count` spheres, the `i`-th written in place as
     /// `sphere_at(i)`, after `header` (whose `sphere_count` and `sent_unix_ns`
-    /// the port sets). Blocks while a subscriber's buffer is full: frames are
-    /// lossless, like state and command.
+    /// the port sets). Lossless like state and command: on shared memory it
+    /// blocks while a subscriber's 4-frame buffer is full; Zenoh and
+    /// in-process subscribers queue without bound (about 2 MB a frame of the
+    /// 95.7k bed), so a slow reader there costs memory, not the sim's time.
     fn publish_frame(
         &self,
         header: FrameHeader,
@@ -78,10 +80,11 @@ pub fn unix_now_ns() -> u64 {
 }
 
 /// Offset of `sent_unix_ns` in a frame's wire form (after `seq` and
-/// `sim_time_ns`): the port stamps it just before the send.
-pub const SENT_UNIX_NS_OFFSET: usize = HEADER_LEN + 16;
+/// `sim_time_ns`).
+const SENT_UNIX_NS_OFFSET: usize = HEADER_LEN + 16;
 
-/// The wire form of a frame of `count` spheres.
+/// The wire form of a frame of `count` spheres, its `sent_unix_ns` stamped
+/// once the spheres are written (the bytes are then ready to send).
 pub fn encode_frame(
     header: &FrameHeader,
     count: usize,
@@ -98,6 +101,7 @@ pub fn encode_frame(
     for i in 0..count {
         out.extend_from_slice(&sphere_at(i).to_le_bytes());
     }
+    out[SENT_UNIX_NS_OFFSET..SENT_UNIX_NS_OFFSET + 8].copy_from_slice(&unix_now_ns().to_le_bytes());
     out
 }
 

@@ -158,16 +158,15 @@ pub struct IceoryxPublisher<M: BusMessage> {
 
 impl<M: BusMessage> Publish<M> for IceoryxPublisher<M> {
     fn publish(&self, message: &M) -> Result<(), BusError> {
-        let send_error = |e: &dyn std::fmt::Debug| BusError::Send {
-            topic: self.topic.to_string(),
-            detail: format!("{e:?}"),
-        };
-        let sample = self.publisher.loan_uninit().map_err(|e| send_error(&e))?;
+        let failed = |e| send_error(&self.topic.to_string(), e);
+        let sample = self.publisher.loan_uninit().map_err(failed)?;
         sample
             .write_payload(*message)
             .send()
-            .map_err(|e| send_error(&e))?;
-        self.notifier.notify().map_err(|e| send_error(&e))?;
+            .map_err(|e| send_error(&self.topic.to_string(), e))?;
+        self.notifier
+            .notify()
+            .map_err(|e| send_error(&self.topic.to_string(), e))?;
         Ok(())
     }
 
@@ -175,18 +174,12 @@ impl<M: BusMessage> Publish<M> for IceoryxPublisher<M> {
         use iceoryx2::port::update_connections::UpdateConnections;
         self.publisher
             .update_connections()
-            .map_err(|e| BusError::Send {
-                topic: self.topic.to_string(),
-                detail: format!("{e:?}"),
-            })?;
+            .map_err(|e| send_error(&self.topic.to_string(), e))?;
         // Wake subscribers that may now have history waiting.
         self.notifier
             .notify()
             .map(|_| ())
-            .map_err(|e| BusError::Send {
-                topic: self.topic.to_string(),
-                detail: format!("{e:?}"),
-            })
+            .map_err(|e| send_error(&self.topic.to_string(), e))
     }
 }
 
@@ -203,10 +196,23 @@ pub struct IceoryxSubscriber<M: BusMessage> {
 
 impl<M: BusMessage> IceoryxSubscriber<M> {
     fn receive_error(&self, e: impl std::fmt::Debug) -> BusError {
-        BusError::Receive {
-            topic: self.topic.to_string(),
-            detail: format!("{e:?}"),
-        }
+        receive_error(&self.topic.to_string(), e)
+    }
+}
+
+/// A send on `topic` that iceoryx2 refused.
+pub(crate) fn send_error(topic: &str, e: impl std::fmt::Debug) -> BusError {
+    BusError::Send {
+        topic: topic.to_owned(),
+        detail: format!("{e:?}"),
+    }
+}
+
+/// A receive on `topic` that iceoryx2 refused.
+pub(crate) fn receive_error(topic: &str, e: impl std::fmt::Debug) -> BusError {
+    BusError::Receive {
+        topic: topic.to_owned(),
+        detail: format!("{e:?}"),
     }
 }
 

@@ -4,7 +4,7 @@
 //! writes every sphere in place; a subscriber reads the sample where it lies.
 
 use crate::frames::{
-    frames_service_name, unix_now_ns, FrameTransport, PublishFrame, SubscribeFrame,
+    frames_service_name, unix_now_ns, FrameTransport, PublishFrame, SubscribeFrame, FRAMES_LEAF,
 };
 use crate::iceoryx::{
     open_error, poll_then_wait, retry_open, service_name, Iceoryx, MAX_NODES, MAX_PUBLISHERS,
@@ -65,17 +65,11 @@ pub struct IceoryxFramePublisher {
 }
 
 fn send_error(e: impl std::fmt::Debug) -> BusError {
-    BusError::Send {
-        topic: crate::frames::FRAMES_LEAF.into(),
-        detail: format!("{e:?}"),
-    }
+    crate::iceoryx::send_error(FRAMES_LEAF, e)
 }
 
 fn receive_error(e: impl std::fmt::Debug) -> BusError {
-    BusError::Receive {
-        topic: crate::frames::FRAMES_LEAF.into(),
-        detail: format!("{e:?}"),
-    }
+    crate::iceoryx::receive_error(FRAMES_LEAF, e)
 }
 
 impl PublishFrame for IceoryxFramePublisher {
@@ -138,12 +132,12 @@ impl FrameTransport for Iceoryx {
             .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
             .max_loaned_samples(1)
             .create()
-            .map_err(|e| open_error("frame publisher", crate::frames::FRAMES_LEAF, e))?;
+            .map_err(|e| open_error("frame publisher", FRAMES_LEAF, e))?;
         let notifier = self
             .frame_event()?
             .notifier_builder()
             .create()
-            .map_err(|e| open_error("frame notifier", crate::frames::FRAMES_LEAF, e))?;
+            .map_err(|e| open_error("frame notifier", FRAMES_LEAF, e))?;
         Ok(IceoryxFramePublisher {
             publisher,
             notifier,
@@ -156,12 +150,12 @@ impl FrameTransport for Iceoryx {
             .subscriber_builder()
             .buffer_size(FRAME_BUFFER)
             .create()
-            .map_err(|e| open_error("frame subscriber", crate::frames::FRAMES_LEAF, e))?;
+            .map_err(|e| open_error("frame subscriber", FRAMES_LEAF, e))?;
         let listener = self
             .frame_event()?
             .listener_builder()
             .create()
-            .map_err(|e| open_error("frame listener", crate::frames::FRAMES_LEAF, e))?;
+            .map_err(|e| open_error("frame listener", FRAMES_LEAF, e))?;
         Ok(IceoryxFrameSubscriber {
             spin: self.spin,
             subscriber,

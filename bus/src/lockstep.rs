@@ -176,7 +176,7 @@ impl CommandGate {
             };
             match self.check(&command, seq, sim_time_ns) {
                 Ok(()) => return Ok(GateOutcome::Command(command)),
-                Err(reason) => self.counts.count(reason),
+                Err(reason) => self.refuse(reason),
             }
         }
     }

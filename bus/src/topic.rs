@@ -41,8 +41,14 @@ impl Topic {
 
     /// The full service name for a run.
     pub fn service_name(self, run_id: &str) -> String {
-        format!("granhop/{run_id}/{}", self.leaf())
+        service_name(run_id, self.leaf())
     }
+}
+
+/// The service name of the topic `leaf` of the run `run_id`:
+/// `granhop/<run-id>/<leaf>`.
+pub fn service_name(run_id: &str, leaf: &str) -> String {
+    format!("granhop/{run_id}/{leaf}")
 }
 
 impl fmt::Display for Topic {

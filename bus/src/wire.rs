@@ -146,7 +146,17 @@ pub fn checked_payload(bytes: &[u8], type_id: u16) -> Result<&[u8], WireError> {
 
 /// The message in `bytes`, after checking version, type and both lengths.
 pub fn decode<M: Wire>(bytes: &[u8]) -> Result<M, WireError> {
-    let payload = checked_payload(bytes, M::TYPE_ID)?;
+    let payload = checked_payload(bytes, M::TYPE_ID).map_err(|e| match e {
+        // A fixed-size message names its own length as the one expected.
+        WireError::WrongLength {
+            declared, actual, ..
+        } => WireError::WrongLength {
+            declared,
+            actual,
+            expected: M::PAYLOAD_LEN,
+        },
+        other => other,
+    })?;
     if payload.len() != M::PAYLOAD_LEN {
         return Err(WireError::WrongLength {
             declared: payload.len() as u32,

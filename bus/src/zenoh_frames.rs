@@ -4,8 +4,8 @@
 //! on receipt; bytes that are not a frame are counted by reason and dropped.
 
 use crate::frames::{
-    decode_frame, encode_frame, frames_service_name, unix_now_ns, FrameTransport, PublishFrame,
-    SubscribeFrame, FRAMES_LEAF, SENT_UNIX_NS_OFFSET,
+    decode_frame, encode_frame, frames_service_name, FrameTransport, PublishFrame, SubscribeFrame,
+    FRAMES_LEAF,
 };
 use crate::transport::BusError;
 use crate::wire::WireRejects;
@@ -31,11 +31,8 @@ impl PublishFrame for ZenohFramePublisher {
         count: usize,
         sphere_at: impl FnMut(usize) -> Sphere,
     ) -> Result<(), BusError> {
-        let mut bytes = encode_frame(&header, count, sphere_at);
-        bytes[SENT_UNIX_NS_OFFSET..SENT_UNIX_NS_OFFSET + 8]
-            .copy_from_slice(&unix_now_ns().to_le_bytes());
         self.publisher
-            .put(bytes)
+            .put(encode_frame(&header, count, sphere_at))
             .wait()
             .map_err(|e| BusError::Send {
                 topic: FRAMES_LEAF.into(),

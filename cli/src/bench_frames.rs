@@ -64,11 +64,7 @@ where
         Ok(())
     });
     ready_rx.recv_timeout(Duration::from_secs(10))?;
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while bus.frame_subscriber_count()? == 0 {
-        anyhow::ensure!(Instant::now() < deadline, "the subscriber never showed");
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_for_frame_subscriber(bus)?;
     let publisher = bus.frame_publisher(spheres)?;
     let mut samples = Vec::with_capacity(repeats);
     for k in 0..repeats {
@@ -83,6 +79,22 @@ where
         .join()
         .map_err(|_| anyhow::anyhow!("subscriber thread panicked"))??;
     Ok(percentiles(samples))
+}
+
+/// How long a benchmark waits for its frame subscriber to show.
+const SUBSCRIBER_PATIENCE: Duration = Duration::from_secs(10);
+
+/// Waits until `bus` has a frame subscriber, at most [`SUBSCRIBER_PATIENCE`].
+pub(crate) fn wait_for_frame_subscriber<T: FrameTransport>(bus: &T) -> anyhow::Result<()> {
+    let deadline = Instant::now() + SUBSCRIBER_PATIENCE;
+    while bus.frame_subscriber_count()? == 0 {
+        anyhow::ensure!(
+            Instant::now() < deadline,
+            "no frame subscriber within {SUBSCRIBER_PATIENCE:?}"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok(())
 }
 
 /// `memcpy` of a frame's bytes into a buffer of the same size.

@@ -73,8 +73,13 @@ pub fn frames_dem(config: &Path, ticks: usize) -> anyhow::Result<()> {
         let (id, stop) = (run_id.clone(), stop.clone());
         std::thread::spawn(move || record_frames(id, stop))
     };
-    while bus.frame_subscriber_count()? == 0 {
-        std::thread::sleep(Duration::from_millis(5));
+    if let Err(e) = crate::bench_frames::wait_for_frame_subscriber(&bus) {
+        // The recorder thread's own failure says why, if it failed.
+        stop.store(true, Ordering::SeqCst);
+        let failed = recorder
+            .join()
+            .map_err(|_| anyhow::anyhow!("recorder thread panicked"))?;
+        return Err(failed.err().unwrap_or(e));
     }
     let publisher = bus.frame_publisher(world.sphere_count())?;
     let (mut plain, mut framed) = (Duration::ZERO, Duration::ZERO);

@@ -19,7 +19,7 @@ pub struct LiveArgs {
     pub port: u16,
     /// The address the live view binds (0.0.0.0: every interface, for a
     /// viewer on another machine).
-    #[arg(long, default_value = "127.0.0.1", requires = "live")]
+    #[arg(long, default_value = granhop_recorder::live::DEFAULT_LIVE_HOST, requires = "live")]
     pub live_host: String,
 }
 

@@ -45,7 +45,7 @@ pub enum Process {
         #[arg(long)]
         live_port: Option<u16>,
         /// The address the live view binds.
-        #[arg(long, default_value = "127.0.0.1")]
+        #[arg(long, default_value = granhop_recorder::live::DEFAULT_LIVE_HOST)]
         live_host: String,
     },
 }

@@ -350,8 +350,15 @@ pub struct FramesSection {
 }
 
 impl FramesSection {
-    /// Control ticks from one frame to the next (`None`: no frames).
+    /// Whether frames are published.
+    pub fn enabled(&self) -> bool {
+        self.rate_hz > 0.0
+    }
+
+    /// Control ticks from one frame to the next, the rate rounded to whole
+    /// ticks (`None`: no frames).
     pub fn ticks_per_frame(&self, control_rate_hz: f64) -> Option<u64> {
-        (self.rate_hz > 0.0).then(|| ((control_rate_hz / self.rate_hz).round() as u64).max(1))
+        self.enabled()
+            .then(|| ((control_rate_hz / self.rate_hz).round() as u64).max(1))
     }
 }

@@ -5,6 +5,18 @@ use granhop_bus::{control_phase, run_status, MotorCommand, Plan, RobotState};
 use granhop_config::{ControllerMode, ControllerSection};
 use granhop_model::{HopperParams, HopperState};
 
+/// CoM height and velocity of the robot of `params` in `state`:
+/// `(m_b q + m_f q_f) / (m_b + m_f)` for heights and for velocities.
+pub fn centre_of_mass(state: &RobotState, params: &HopperParams) -> (f64, f64) {
+    let robot = HopperState {
+        body_height_m: state.body_height_m,
+        foot_height_m: state.foot_height_m,
+        body_velocity_mps: state.body_velocity_mps,
+        foot_velocity_mps: state.foot_velocity_mps,
+    };
+    (robot.com_height_m(params), robot.com_velocity_mps(params))
+}
+
 /// The controller's memory between ticks.
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -188,13 +200,7 @@ impl Controller {
             return 0.0;
         }
         let p = &self.params;
-        let robot = HopperState {
-            body_height_m: state.body_height_m,
-            foot_height_m: state.foot_height_m,
-            body_velocity_mps: state.body_velocity_mps,
-            foot_velocity_mps: state.foot_velocity_mps,
-        };
-        let (com, com_v) = (robot.com_height_m(p), robot.com_velocity_mps(p));
+        let (com, com_v) = centre_of_mass(state, p);
         let (want, want_v) = desired_com(plan, t);
         let pd = self.settings.com_kp_n_per_m * (want - com)
             + self.settings.com_kd_n_s_per_m * (want_v - com_v);

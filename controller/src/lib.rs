@@ -7,4 +7,4 @@ pub mod law;
 pub mod process;
 pub mod profile;
 
-pub use law::Controller;
+pub use law::{centre_of_mass, Controller};

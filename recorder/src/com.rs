@@ -3,7 +3,7 @@
 //! plots (Fig. 4.6) without knowing the robot.
 
 use granhop_bus::RobotState;
-use granhop_model::{HopperParams, HopperState};
+use granhop_model::HopperParams;
 use serde_json::{json, Value};
 
 /// The channel.
@@ -26,17 +26,12 @@ pub fn com_schema() -> Value {
 
 /// The `/com` message of `state` for a robot of `params`, as JSON bytes.
 pub fn com_message(state: &RobotState, params: &HopperParams) -> Vec<u8> {
-    let robot = HopperState {
-        body_height_m: state.body_height_m,
-        foot_height_m: state.foot_height_m,
-        body_velocity_mps: state.body_velocity_mps,
-        foot_velocity_mps: state.foot_velocity_mps,
-    };
+    let (height, velocity) = granhop_controller::centre_of_mass(state, params);
     let number = |v: f64| serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number);
     json!({
         "sim_time_ns": state.sim_time_ns,
-        "com_height_m": number(robot.com_height_m(params)),
-        "com_velocity_mps": number(robot.com_velocity_mps(params)),
+        "com_height_m": number(height),
+        "com_velocity_mps": number(velocity),
     })
     .to_string()
     .into_bytes()

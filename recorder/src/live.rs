@@ -14,6 +14,9 @@ use granhop_bus::Topic;
 use std::collections::HashMap;
 use std::sync::Arc;
 
+/// The live view's default address: this machine only.
+pub const DEFAULT_LIVE_HOST: &str = "127.0.0.1";
+
 /// Where the live view listens.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct LiveAddress {
@@ -145,10 +148,10 @@ impl LiveView {
 }
 
 impl Drop for LiveView {
-    /// Closes every client connection.
+    /// Stops the server and waits until its client connections are closed.
     fn drop(&mut self) {
         if let Some(server) = self.server.take() {
-            drop(server.stop());
+            server.stop().wait_blocking();
         }
     }
 }

@@ -283,10 +283,7 @@ impl RunWriter {
         };
         self.writer
             .write_to_known_channel(&header, data)
-            .map_err(|source| WriteError::Mcap {
-                path: self.path.clone(),
-                source,
-            })?;
+            .map_err(|source| self.mcap_error(source))?;
         self.unflushed = true;
         self.flush_if_due()
     }
@@ -310,10 +307,9 @@ impl RunWriter {
     /// Ends the current chunk and flushes it to the file (to the OS, not to disk):
     /// every message written so far survives a crash of this process.
     pub fn flush(&mut self) -> Result<(), WriteError> {
-        self.writer.flush().map_err(|source| WriteError::Mcap {
-            path: self.path.clone(),
-            source,
-        })?;
+        self.writer
+            .flush()
+            .map_err(|source| self.mcap_error(source))?;
         self.last_flush = Instant::now();
         self.unflushed = false;
         Ok(())
@@ -322,10 +318,9 @@ impl RunWriter {
     /// Writes the last chunk, the summary and the footer, flushes and syncs the
     /// file, and returns the counts.
     pub fn finish(mut self) -> Result<TopicCounts, WriteError> {
-        self.writer.finish().map_err(|source| WriteError::Mcap {
-            path: self.path.clone(),
-            source,
-        })?;
+        self.writer
+            .finish()
+            .map_err(|source| self.mcap_error(source))?;
         let file = self
             .writer
             .into_inner()

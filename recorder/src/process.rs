@@ -209,7 +209,7 @@ pub fn run<T: Transport + FrameTransport>(
     out: &Path,
     live: Option<&LiveAddress>,
 ) -> anyhow::Result<RecordSummary> {
-    let frames = cfg.frames.rate_hz > 0.0;
+    let frames = cfg.frames.enabled();
     let subs = Subscribers::<T> {
         state: bus.subscriber(Topic::State)?,
         command: bus.subscriber(Topic::Command)?,
@@ -229,13 +229,14 @@ pub fn run<T: Transport + FrameTransport>(
         seed: cfg.run.seed,
         config_toml: config_text,
     };
+    // The live view first: if it cannot listen, no recording is begun.
+    let live = live
+        .map(|address| LiveView::start(address, run_id, frames))
+        .transpose()?;
     let mut writer = RunWriter::create(out, &info, flush_interval)?;
     if frames {
         writer.add_scene_channels()?;
     }
-    let live = live
-        .map(|address| LiveView::start(address, run_id, frames))
-        .transpose()?;
     if let Some(view) = &live {
         tracing::info!(port = view.port(), "live view: Foxglove WebSocket");
     }

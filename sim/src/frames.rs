@@ -1,5 +1,6 @@
-//! The sim's particle frames: every `frames.rate_hz` of sim time, the world
-//! as a frame on the frame topic, published before the state of the same tick.
+//! The sim's particle frames: at `frames.rate_hz` of sim time (rounded to
+//! whole control ticks), the world as a frame on the frame topic, published
+//! before the state of the same tick.
 
 use crate::hop_world::{Counters, HopWorld};
 use granhop_bus::{BusError, FrameTransport, PublishFrame};
@@ -18,10 +19,11 @@ impl<P: PublishFrame> FrameSchedule<P> {
         T: FrameTransport<FramePublisher = P>,
         W: HopWorld,
     {
-        let publisher = match cfg.frames.ticks_per_frame(cfg.timing.control_rate_hz) {
-            Some(every) => Some((bus.frame_publisher(world.sphere_count())?, every)),
-            None => None,
-        };
+        let publisher = cfg
+            .frames
+            .ticks_per_frame(cfg.timing.control_rate_hz)
+            .map(|every| Ok::<_, BusError>((bus.frame_publisher(world.sphere_count())?, every)))
+            .transpose()?;
         Ok(Self { publisher })
     }
 

@@ -26,10 +26,18 @@ pub fn out_dir(test: &str) -> PathBuf {
     dir
 }
 
-/// `granhop <args>` to completion.
+/// A free TCP port on the loopback interface.
+pub fn free_port() -> u16 {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    listener.local_addr().expect("address").port()
+}
+
+/// `granhop <args>` to completion, with plain (uncoloured) logs so that
+/// tests can read their fields.
 pub fn granhop(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_granhop"))
         .args(args)
+        .env("NO_COLOR", "1")
         .output()
         .expect("run granhop")
 }

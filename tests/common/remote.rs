@@ -317,8 +317,11 @@ impl RemoteRun {
     /// (nothing hung).
     pub fn finish(mut self, limit: Duration) -> (Option<ExitStatus>, bool, PathBuf) {
         let sim = wait_at_most(&mut self.process("sim").child, limit);
-        // The recorder closes its file when the run ends; give it a moment.
-        std::thread::sleep(Duration::from_millis(300));
+        // The recorder closes its file by itself once it has the run's end
+        // (a hang guard only: SIGTERM below also makes it drain and close).
+        if let Some(recorder) = self.processes.iter_mut().find(|p| p.name == "recorder") {
+            wait_at_most(&mut recorder.child, Duration::from_secs(10));
+        }
         let mut clean = true;
         for p in &mut self.processes {
             if p.child.try_wait().expect("wait").is_none() {

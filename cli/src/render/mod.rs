@@ -50,7 +50,9 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         }
         let frame = nearest_frame(&args.mcap, at)?;
         let view = view_of(std::slice::from_ref(&frame), args.speed_max);
-        section::draw_png(&frame, &view, out).map_err(anyhow::Error::msg)?;
+        write_whole(out, |part| {
+            section::draw_png(&frame, &view, part).map_err(anyhow::Error::msg)
+        })?;
         println!(
             "{}: frame at t = {:.4} s, {} spheres",
             out.display(),
@@ -61,6 +63,32 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(video) = &args.video {
         video::render_video(&args.mcap, video, args.fps, args.speed_max)?;
     }
+    Ok(())
+}
+
+/// Has `write` make the file `out` under a temporary name beside it (same
+/// extension: it picks the format) and moves it into place only once it is
+/// complete, so a failure leaves no half-written picture or video.
+pub fn write_whole(
+    out: &Path,
+    write: impl FnOnce(&Path) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let suffix = out
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    let part = tempfile::Builder::new()
+        .prefix(".granhop-render-")
+        .suffix(&suffix)
+        .tempfile_in(dir)
+        .with_context(|| format!("cannot write into {}", dir.display()))?;
+    write(part.path())?;
+    part.persist(out)
+        .with_context(|| format!("cannot write {}", out.display()))?;
     Ok(())
 }
 

@@ -61,23 +61,20 @@ pub fn render_video(
     if let Some(e) = failure {
         bail!("drawing frame {drawn}: {e}");
     }
-    let status = Command::new("ffmpeg")
-        .args([
-            "-y",
-            "-loglevel",
-            "error",
-            "-framerate",
-            &fps.to_string(),
-            "-i",
-        ])
-        .arg(dir.path().join("frame_%06d.png"))
-        .args(["-c:v", "libx264", "-pix_fmt", "yuv420p"])
-        .arg(out)
-        .status()
-        .context("running ffmpeg")?;
-    if !status.success() {
-        bail!("ffmpeg failed ({status}) encoding {}", out.display());
-    }
+    super::write_whole(out, |part| {
+        let status = Command::new("ffmpeg")
+            .args(["-nostdin", "-y", "-loglevel", "error"])
+            .args(["-framerate", &fps.to_string(), "-i"])
+            .arg(dir.path().join("frame_%06d.png"))
+            .args(["-c:v", "libx264", "-pix_fmt", "yuv420p"])
+            .arg(part)
+            .status()
+            .context("running ffmpeg")?;
+        if !status.success() {
+            bail!("ffmpeg failed ({status}) encoding {}", out.display());
+        }
+        Ok(())
+    })?;
     println!(
         "{}: {drawn} frames at {fps} fps ({:.1} s)",
         out.display(),

@@ -3,7 +3,7 @@
 //! the desired CoM trajectory of one hop.
 
 use granhop_bus::{MotorCommand, Plan, RobotState, MAX_PLAN_SAMPLES};
-use granhop_model::{HopperParams, HopperState};
+use granhop_model::HopperParams;
 
 /// Nanoseconds to seconds.
 pub(crate) fn seconds(ns: u64) -> f64 {
@@ -17,13 +17,7 @@ pub(crate) fn time_s(s: &RobotState) -> f64 {
 
 /// CoM height and velocity of a state: `(m_b q_b + m_f q_f) / (m_b + m_f)`.
 pub(crate) fn com(s: &RobotState, p: &HopperParams) -> (f64, f64) {
-    let h = HopperState {
-        body_height_m: s.body_height_m,
-        foot_height_m: s.foot_height_m,
-        body_velocity_mps: s.body_velocity_mps,
-        foot_velocity_mps: s.foot_velocity_mps,
-    };
-    (h.com_height_m(p), h.com_velocity_mps(p))
+    granhop_controller::centre_of_mass(s, p)
 }
 
 /// CoM height and velocity at time `t` (s), linearly interpolated between the
