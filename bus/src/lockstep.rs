@@ -77,6 +77,8 @@ pub enum GateOutcome {
 pub struct CommandGate {
     force_limit_n: f64,
     counts: RejectCounts,
+    last_accepted: Option<MotorCommand>,
+    repeats: u64,
 }
 
 impl CommandGate {
@@ -85,7 +87,16 @@ impl CommandGate {
         Self {
             force_limit_n,
             counts: RejectCounts::default(),
+            last_accepted: None,
+            repeats: 0,
         }
+    }
+
+    /// Repeats of the command accepted last, dropped uncounted as refusals: the
+    /// controller's answers to a state the sim sent again (see
+    /// [`CommandGate::await_command`]).
+    pub fn repeats(&self) -> u64 {
+        self.repeats
     }
 
     /// Refusals so far.
@@ -159,7 +170,10 @@ impl CommandGate {
     }
 
     /// Receives until a valid command for `(seq, sim_time_ns)` arrives or the
-    /// deadline passes; everything else received meanwhile is counted and dropped.
+    /// deadline passes; everything else received meanwhile is counted and
+    /// dropped. A copy of the command accepted last is the controller's answer
+    /// to a state sent again after its first answer was merely slow: it is
+    /// dropped and counted as a repeat, not as a refusal.
     pub fn await_command(
         &mut self,
         commands: &impl Subscribe<MotorCommand>,
@@ -174,8 +188,15 @@ impl CommandGate {
             let Some(command) = received else {
                 return Ok(GateOutcome::Missed);
             };
+            if self.last_accepted == Some(command) {
+                self.repeats += 1;
+                continue;
+            }
             match self.check(&command, seq, sim_time_ns) {
-                Ok(()) => return Ok(GateOutcome::Command(command)),
+                Ok(()) => {
+                    self.last_accepted = Some(command);
+                    return Ok(GateOutcome::Command(command));
+                }
                 Err(reason) => self.refuse(reason),
             }
         }
@@ -237,5 +258,26 @@ mod tests {
             )
             .expect("bus");
         assert_eq!(missed, GateOutcome::Missed);
+    }
+
+    #[test]
+    fn a_repeat_of_the_accepted_command_is_dropped_uncounted_but_an_altered_copy_is_stale() {
+        let bus = InProcess::default();
+        let sub = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
+        let publisher = bus.publisher::<MotorCommand>(Topic::Command).expect("pub");
+        let mut gate = CommandGate::new(90.0);
+        let deadline = Instant::now() + Duration::from_secs(5);
+        publisher.publish(&command(5, 2.0)).expect("publish");
+        let first = gate.await_command(&sub, 5, 5_000_000, deadline);
+        assert_eq!(first.expect("bus"), GateOutcome::Command(command(5, 2.0)));
+        // The answer to state 5 sent again, a forged variant of it, then tick 6's.
+        for c in [command(5, 2.0), command(5, 3.0), command(6, 1.0)] {
+            publisher.publish(&c).expect("publish");
+        }
+        let next = gate.await_command(&sub, 6, 6_000_000, deadline);
+        assert_eq!(next.expect("bus"), GateOutcome::Command(command(6, 1.0)));
+        assert_eq!(gate.repeats(), 1);
+        assert_eq!(gate.counts().stale, 1);
+        assert_eq!(gate.counts().total(), 1);
     }
 }

@@ -274,6 +274,11 @@ pub struct TimingSection {
     pub mode: ClockMode,
     /// Wall-clock deadline for the command of each tick, in s.
     pub tick_deadline_s: f64,
+    /// Lockstep: wall-clock wait for a tick's command after which the sim
+    /// publishes the tick's state again, in s, doubling after each resend
+    /// (default 0.05). It recovers a state or command lost on a link that went
+    /// down: Zenoh is reliable only while a link holds.
+    pub state_resend_s: f64,
     /// Wall-clock wait for the first command and for all peers to connect, in s.
     pub startup_timeout_s: f64,
     /// Consecutive missed ticks after which the sim ends the run as failed.
@@ -296,6 +301,7 @@ impl Default for TimingSection {
             physics_dt_s: 1e-3,
             mode: ClockMode::Lockstep,
             tick_deadline_s: 0.25,
+            state_resend_s: 0.05,
             startup_timeout_s: 20.0,
             max_missed_ticks: 4,
             fallback: Fallback::ZeroForce,

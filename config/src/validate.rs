@@ -142,6 +142,17 @@ impl RunConfig {
             ));
         }
         duration("timing.tick_deadline_s", t.tick_deadline_s)?;
+        duration("timing.state_resend_s", t.state_resend_s)?;
+        if t.state_resend_s >= t.tick_deadline_s {
+            return Err(invalid(
+                "timing.state_resend_s",
+                t.state_resend_s,
+                format!(
+                    "must be shorter than timing.tick_deadline_s ({} s), or a lost state is never sent again in time",
+                    t.tick_deadline_s
+                ),
+            ));
+        }
         duration("timing.startup_timeout_s", t.startup_timeout_s)?;
         if t.max_missed_ticks == 0 {
             return Err(invalid("timing.max_missed_ticks", 0, "must be >= 1"));

@@ -34,6 +34,11 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     let mut finished = false;
     let mut late_ticks = 0u32;
     let mut latency = LatencyHistogram::default();
+    // The state answered last and its answer: a lockstep sim sends a state
+    // again when no answer came (one may have been lost on a link that went
+    // down), and gets the same answer without the law running twice.
+    let mut answered: Option<(RobotState, MotorCommand)> = None;
+    let mut repeats = 0u64;
     // Only in real-time mode do the commands carry the late ticks: in lockstep
     // the payloads must not depend on wall time.
     let realtime = cfg.timing.mode == ClockMode::RealTime;
@@ -43,19 +48,25 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                 let received = Instant::now();
                 last_state = received;
                 started = true;
+                if let Some((_, command)) = answered.filter(|(last, _)| *last == state) {
+                    repeats += 1;
+                    commands.publish(&command)?;
+                    continue;
+                }
                 last_seq = state.seq;
                 let mut command = law.on_state(&state);
                 if realtime {
                     command.late_ticks = late_ticks;
                 }
                 commands.publish(&command)?;
-                let answered = Instant::now();
-                latency.record(answered - received);
+                answered = Some((state, command));
+                let sent = Instant::now();
+                latency.record(sent - received);
                 if command.run_complete == 1 && !finished {
                     finished = true;
                     tracing::info!(seq = state.seq, "hops complete");
                 }
-                if answered > received + period {
+                if sent > received + period {
                     late_ticks = late_ticks.saturating_add(1);
                 }
             }
@@ -66,6 +77,8 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
             {
                 tracing::warn!(last_seq, "state stale: safe mode (motor off)");
                 law.enter_safe_mode();
+                // From now on every state, a repeated one too, gets the safe answer.
+                answered = None;
                 // Tell the motor driver (and the recording) at once, not only on the next state.
                 commands.publish(&law.safe_command(last_seq + 1))?;
             }
@@ -75,6 +88,7 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     tracing::info!(
         late_ticks,
         answers = latency.len(),
+        repeated_states = repeats,
         latency = %latency.summary(),
         "tick latency, state received to command sent (late: longer than the control period)"
     );

@@ -59,13 +59,17 @@ struct Subscribers<T: Transport + FrameTransport> {
     frames: Option<T::FrameSubscriber>,
 }
 
-/// The writer, the live view if one is served, the robot (for the CoM) and
-/// what has been seen of the run's end.
+/// The writer, the live view if one is served, the robot (for the CoM),
+/// what has been seen of the run's end, and the last state and command
+/// written, so that a lockstep resend (the same message again) is written once.
 struct Recording {
     writer: RunWriter,
     params: HopperParams,
     live: Option<LiveView>,
     ended: Option<StopReason>,
+    last_state: Option<RobotState>,
+    last_command: Option<MotorCommand>,
+    repeats: u64,
 }
 
 impl Recording {
@@ -80,6 +84,10 @@ impl Recording {
     }
 
     fn state(&mut self, state: &RobotState) -> anyhow::Result<()> {
+        if self.last_state.replace(*state) == Some(*state) {
+            self.repeats += 1;
+            return Ok(());
+        }
         self.write(Topic::State, state)?;
         let com = com_message(state, &self.params);
         self.writer.write_com(state.sim_time_ns, &com)?;
@@ -96,6 +104,10 @@ impl Recording {
     }
 
     fn command(&mut self, command: &MotorCommand) -> anyhow::Result<()> {
+        if self.last_command.replace(*command) == Some(*command) {
+            self.repeats += 1;
+            return Ok(());
+        }
         self.write(Topic::Command, command)?;
         if command.run_complete == 1 && self.ended.is_none() {
             // The controller's last command: the sim ends the run without another state.
@@ -245,6 +257,9 @@ pub fn run<T: Transport + FrameTransport>(
         params: cfg.robot,
         live,
         ended: None,
+        last_state: None,
+        last_command: None,
+        repeats: 0,
     };
     tracing::info!(path = %out.display(), run_id, "recording");
 
@@ -273,6 +288,7 @@ pub fn run<T: Transport + FrameTransport>(
         plan_requests = counts.plan_request,
         plans = counts.plan,
         frames,
+        repeats_skipped = rec.repeats,
         ?stop,
         "recording finished"
     );

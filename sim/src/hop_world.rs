@@ -162,6 +162,11 @@ pub struct Counters {
     pub run_status: u8,
     /// Failure code.
     pub failure: u8,
+    /// Lockstep: states published again for want of an answer (logged at the
+    /// end, not part of the state message).
+    pub resent_states: u64,
+    /// Lockstep: repeated answers to a state sent again, dropped (logged).
+    pub repeated_commands: u64,
     /// Particle frames published (not part of the state message).
     pub frames_published: u64,
     /// Wall time spent in the world's ticks (the physics alone), ns; logged

@@ -2,6 +2,7 @@
 //! DEM bed, advanced one control tick at a time by a pure step, and the sim
 //! process that runs it in lockstep with the controller over the bus.
 
+mod command_wait;
 pub mod dem;
 pub mod dem_hop;
 mod frames;

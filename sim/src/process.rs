@@ -4,6 +4,7 @@
 //! failed. After the run the process stays until asked to stop, so that its last
 //! samples remain readable by the recorder.
 
+use crate::command_wait::{await_command, TickPorts};
 use crate::dem::scene::{default_bed_cache, prepare_bed};
 use crate::dem_hop::DemHopWorld;
 use crate::frames::FrameSchedule;
@@ -123,6 +124,7 @@ fn run_world<T: Transport + FrameTransport, W: HopWorld>(
         );
     }
     let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
+    let resend_after = Duration::from_secs_f64(cfg.timing.state_resend_s);
     let max_time_ns = (cfg.run.max_sim_time_s * 1e9) as u64;
     let mut consecutive_missed = 0;
     let mut seq = 0;
@@ -139,7 +141,12 @@ fn run_world<T: Transport + FrameTransport, W: HopWorld>(
             cfg.timing.tick_deadline_s
         };
         let deadline = Instant::now() + Duration::from_secs_f64(timeout);
-        let outcome = await_or_stop(bus, &mut gate, &commands, &state, deadline)?;
+        let ports = TickPorts {
+            states: &states,
+            commands: &commands,
+        };
+        let wait = (&state, resend_after);
+        let outcome = await_command(bus, &mut gate, &ports, wait, deadline, &mut counters)?;
         let force = match outcome {
             Some(GateOutcome::Command(c)) => {
                 if c.run_complete == 1 {
@@ -248,28 +255,6 @@ pub(crate) fn with_fallback(state: RobotState, fallback: Fallback) -> RobotState
     }
 }
 
-/// Waits for the command answering `state`, in slices so a stop request ends the
-/// wait; `None` when asked to stop.
-fn await_or_stop<T: Transport>(
-    bus: &T,
-    gate: &mut CommandGate,
-    commands: &impl granhop_bus::Subscribe<MotorCommand>,
-    state: &RobotState,
-    deadline: Instant,
-) -> anyhow::Result<Option<GateOutcome>> {
-    loop {
-        let slice_end = deadline.min(Instant::now() + WAIT_SLICE);
-        match gate.await_command(commands, state.seq, state.sim_time_ns, slice_end)? {
-            GateOutcome::Command(c) => return Ok(Some(GateOutcome::Command(c))),
-            GateOutcome::Missed if Instant::now() >= deadline => {
-                return Ok(Some(GateOutcome::Missed))
-            }
-            GateOutcome::Missed if bus.termination_requested() => return Ok(None),
-            GateOutcome::Missed => {}
-        }
-    }
-}
-
 /// Waits until the controller (and the recorder, if expected, on frames too
 /// when `frames` are published) subscribe and someone publishes commands.
 fn wait_for_peers<T: Transport + FrameTransport>(
@@ -327,6 +312,8 @@ pub(crate) fn finish<T: Transport>(
         rejected_wrong_version = r.wire.wrong_version,
         rejected_wrong_type = r.wire.wrong_type,
         rejected_wrong_length = r.wire.wrong_length,
+        resent_states = counters.resent_states,
+        repeated_commands = counters.repeated_commands,
         frames_published = counters.frames_published,
         tick_wall_s = counters.tick_wall_ns as f64 * 1e-9,
         "run over"

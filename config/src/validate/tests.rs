@@ -132,3 +132,15 @@ fn frames_are_off_by_default_and_fall_on_control_ticks() {
     f.rate_hz = 1000.0;
     assert_eq!(f.ticks_per_frame(1000.0), Some(1));
 }
+
+#[test]
+fn a_state_resend_no_shorter_than_the_tick_deadline_is_refused() {
+    let e = error_of(
+        "case-resend",
+        "[timing]\ntick_deadline_s = 0.2\nstate_resend_s = 0.5\n",
+    );
+    assert!(
+        e.contains("timing.state_resend_s = 0.5") && e.contains("tick_deadline_s (0.2 s)"),
+        "{e}"
+    );
+}
