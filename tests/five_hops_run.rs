@@ -103,7 +103,15 @@ fn lockstep_runs_are_reproducible_message_for_message() {
 #[test]
 fn a_real_time_run_finishes_its_hops_and_reports_its_deadlines() {
     let out = out_dir("real-time");
-    let run = run_config(&config("realtime_rft.toml"), &out, &[]);
+    // The config fails a run after 20 ms without a command, which a busy
+    // 2-core machine running other tests can take from the controller (seen
+    // once: 51 missed ticks). This test is about the pacing and the figures
+    // reported, not the scheduler's latency: allow a 1 s silence.
+    let run = run_config(
+        &config("realtime_rft.toml"),
+        &out,
+        &["timing.max_missed_ticks=1000"],
+    );
     let said = text(&run);
     assert!(run.status.success(), "{said}");
     let hops = csv::Reader::from_path(out.join("hops.csv"))

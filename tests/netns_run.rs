@@ -161,12 +161,14 @@ fn secure_run_with_intruders(ns: &Namespaces, dir: &Path, local: &str) {
     assert_malformed_refused(&run_dir, buggy);
     let count = |k: &str| buggy[k].as_u64().expect("count");
     let bridge_log = run_dir.join("bridge.log");
-    // Nothing else reached the sim: one command per tick, plus the NaN ones.
+    // Nothing else reached the sim: one command per tick, the controller's
+    // answers to states the sim sent again, and the NaN ones.
     let sim_counts = log_fields(&sim_log, &["run over"]);
+    let controller = log_fields(&run_dir.join("controller.log"), &["tick latency"]);
     let forwarded = log_fields(&bridge_log, &["forwarded", "topic=command"]);
     assert_eq!(
         field(&forwarded, "messages"),
-        field(&sim_counts, "ticks") + count("nan")
+        field(&sim_counts, "ticks") + field(&controller, "repeated_states") + count("nan")
     );
 }
 

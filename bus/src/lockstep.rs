@@ -4,7 +4,7 @@
 //! by reason and never applied.
 
 use crate::transport::{BusError, Subscribe};
-use crate::wire::WireRejects;
+use crate::wire::{same_message, WireRejects};
 use crate::MotorCommand;
 use std::time::Instant;
 
@@ -78,6 +78,7 @@ pub struct CommandGate {
     force_limit_n: f64,
     counts: RejectCounts,
     last_accepted: Option<MotorCommand>,
+    last_stale: Option<MotorCommand>,
     repeats: u64,
 }
 
@@ -88,13 +89,14 @@ impl CommandGate {
             force_limit_n,
             counts: RejectCounts::default(),
             last_accepted: None,
+            last_stale: None,
             repeats: 0,
         }
     }
 
-    /// Repeats of the command accepted last, dropped uncounted as refusals: the
-    /// controller's answers to a state the sim sent again (see
-    /// [`CommandGate::await_command`]).
+    /// Copies of the command accepted last, or of a well-formed one refused
+    /// last as stale, dropped and not counted as refusals: the controller's answers to a state the sim
+    /// sent again (see [`CommandGate::await_command`]).
     pub fn repeats(&self) -> u64 {
         self.repeats
     }
@@ -171,9 +173,13 @@ impl CommandGate {
 
     /// Receives until a valid command for `(seq, sim_time_ns)` arrives or the
     /// deadline passes; everything else received meanwhile is counted and
-    /// dropped. A copy of the command accepted last is the controller's answer
-    /// to a state sent again after its first answer was merely slow: it is
-    /// dropped and counted as a repeat, not as a refusal.
+    /// dropped. A copy (bit for bit) of the command accepted last, or of the
+    /// last one refused only as stale (finite, in range), is the controller's
+    /// answer to a state sent again: it is
+    /// dropped and counted as a repeat, so that a late answer is one refusal
+    /// however often its state was resent (a peer replaying such a command is
+    /// counted so too). Copies of a non-finite, out-of-range or future command
+    /// are each a refusal.
     pub fn await_command(
         &mut self,
         commands: &impl Subscribe<MotorCommand>,
@@ -188,7 +194,9 @@ impl CommandGate {
             let Some(command) = received else {
                 return Ok(GateOutcome::Missed);
             };
-            if self.last_accepted == Some(command) {
+            let copy_of =
+                |last: Option<MotorCommand>| last.is_some_and(|l| same_message(&l, &command));
+            if copy_of(self.last_accepted) || copy_of(self.last_stale) {
                 self.repeats += 1;
                 continue;
             }
@@ -197,7 +205,13 @@ impl CommandGate {
                     self.last_accepted = Some(command);
                     return Ok(GateOutcome::Command(command));
                 }
-                Err(reason) => self.refuse(reason),
+                Err(reason) => {
+                    // A late answer from the controller is finite and in range.
+                    if reason == RejectReason::Stale && self.check_content(&command).is_ok() {
+                        self.last_stale = Some(command);
+                    }
+                    self.refuse(reason);
+                }
             }
         }
     }
@@ -279,5 +293,36 @@ mod tests {
         assert_eq!(gate.repeats(), 1);
         assert_eq!(gate.counts().stale, 1);
         assert_eq!(gate.counts().total(), 1);
+    }
+
+    #[test]
+    fn a_late_answer_is_one_refusal_however_often_its_state_was_resent() {
+        let bus = InProcess::default();
+        let sub = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
+        let publisher = bus.publisher::<MotorCommand>(Topic::Command).expect("pub");
+        let mut gate = CommandGate::new(90.0);
+        // Tick 5 was missed; its answer and two copies (one per resend) come late.
+        for c in [
+            command(5, 2.0),
+            command(5, 2.0),
+            command(5, 2.0),
+            command(6, 1.0),
+        ] {
+            publisher.publish(&c).expect("publish");
+        }
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let got = gate.await_command(&sub, 6, 6_000_000, deadline);
+        assert_eq!(got.expect("bus"), GateOutcome::Command(command(6, 1.0)));
+        assert_eq!((gate.counts().stale, gate.repeats()), (1, 2));
+        // Copies of a NaN command, current or stale, are each refused: no
+        // resend makes one.
+        for seq in [7, 7, 7, 2, 2, 2] {
+            publisher.publish(&command(seq, f64::NAN)).expect("publish");
+        }
+        publisher.publish(&command(7, 1.0)).expect("publish");
+        let got = gate.await_command(&sub, 7, 7_000_000, deadline);
+        assert_eq!(got.expect("bus"), GateOutcome::Command(command(7, 1.0)));
+        let c = gate.counts();
+        assert_eq!((c.non_finite, c.stale, gate.repeats()), (3, 4, 2));
     }
 }

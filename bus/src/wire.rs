@@ -114,6 +114,13 @@ pub fn encode<M: Wire>(message: &M) -> Vec<u8> {
     out
 }
 
+/// Whether `a` and `b` are the same message bit for bit, as on the wire: a
+/// message with a NaN field is the same as its own copy, and 0.0 is not -0.0.
+/// A lockstep resend is such a copy.
+pub fn same_message<M: Wire>(a: &M, b: &M) -> bool {
+    encode(a) == encode(b)
+}
+
 /// The payload of `bytes` after checking the version, the type and that the
 /// header's length is the length received; the caller checks that length
 /// against what the type allows.
@@ -212,6 +219,21 @@ mod tests {
             control_phase: 3,
             run_complete: 0,
         }
+    }
+
+    #[test]
+    fn same_message_compares_bits_not_values() {
+        let c = command();
+        assert!(same_message(&c, &c), "a NaN field equals its own copy");
+        let signed_zero = MotorCommand {
+            force_n: -0.0,
+            ..MotorCommand { force_n: 0.0, ..c }
+        };
+        assert!(!same_message(
+            &signed_zero,
+            &MotorCommand { force_n: 0.0, ..c }
+        ));
+        assert!(!same_message(&c, &MotorCommand { seq: 8, ..c }));
     }
 
     #[test]

@@ -275,9 +275,10 @@ pub struct TimingSection {
     /// Wall-clock deadline for the command of each tick, in s.
     pub tick_deadline_s: f64,
     /// Lockstep: wall-clock wait for a tick's command after which the sim
-    /// publishes the tick's state again, in s, doubling after each resend
-    /// (default 0.05). It recovers a state or command lost on a link that went
-    /// down: Zenoh is reliable only while a link holds.
+    /// publishes the tick's state again, in s, the wait doubling after each
+    /// resend up to 1 s (default 0.05; keep it above the link's round trip).
+    /// It recovers a state or command lost on a link that went down: Zenoh is
+    /// reliable only while a link holds. Must be shorter than `tick_deadline_s`.
     pub state_resend_s: f64,
     /// Wall-clock wait for the first command and for all peers to connect, in s.
     pub startup_timeout_s: f64,

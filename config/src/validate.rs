@@ -143,7 +143,7 @@ impl RunConfig {
         }
         duration("timing.tick_deadline_s", t.tick_deadline_s)?;
         duration("timing.state_resend_s", t.state_resend_s)?;
-        if t.state_resend_s >= t.tick_deadline_s {
+        if t.mode == ClockMode::Lockstep && t.state_resend_s >= t.tick_deadline_s {
             return Err(invalid(
                 "timing.state_resend_s",
                 t.state_resend_s,

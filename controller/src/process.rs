@@ -4,6 +4,7 @@
 use crate::law::Controller;
 use anyhow::{bail, Context};
 use granhop_bus::latency::LatencyHistogram;
+use granhop_bus::wire::same_message;
 use granhop_bus::{
     MotorCommand, Plan, PlanRequest, Publish, RobotState, Subscribe, Topic, Transport,
 };
@@ -48,7 +49,8 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                 let received = Instant::now();
                 last_state = received;
                 started = true;
-                if let Some((_, command)) = answered.filter(|(last, _)| *last == state) {
+                if let Some((_, command)) = answered.filter(|(last, _)| same_message(last, &state))
+                {
                     repeats += 1;
                     commands.publish(&command)?;
                     continue;

@@ -5,7 +5,8 @@
     python3 docs/python/state_client.py --run-id RUN --connect tcp/127.0.0.1:7447
 
 Connect to a `granhop bridge` (or any granhop process on `--transport zenoh`
-that listens). Each state is printed as one JSON line. See docs/REMOTE.md for
+that listens). Each state is printed as one JSON line, once: copies the sim
+sent again while waiting for an answer are skipped. See docs/REMOTE.md for
 the wire format: an 8-byte header (wire version u16, type id u16, payload
 length u32, little-endian) and the fields in declaration order.
 """
@@ -65,6 +66,7 @@ def main() -> int:
     )
     print("subscribed", flush=True)
     received, last = 0, None
+    previous, repeats = None, 0
     while True:
         sample = subscriber.try_recv()
         if sample is None:
@@ -73,8 +75,15 @@ def main() -> int:
             time.sleep(0.001)
             continue
         last = time.monotonic()
+        data = sample.payload.to_bytes()
+        if data == previous:
+            # A lockstep sim sends a state again while its answer is missing
+            # (timing.state_resend_s): the same bytes, printed once.
+            repeats += 1
+            continue
+        previous = data
         try:
-            state = decode_state(sample.payload.to_bytes())
+            state = decode_state(data)
         except ValueError as e:
             print(f"refused: {e}", file=sys.stderr)
             continue
@@ -82,6 +91,8 @@ def main() -> int:
         received += 1
         if (args.count and received >= args.count) or state["run_status"] != 0:
             break
+    if repeats:
+        print(f"skipped {repeats} resent copies", file=sys.stderr)
     try:
         token.undeclare()
         session.close()

@@ -8,6 +8,7 @@ use crate::live::{LiveAddress, LiveView};
 use crate::mcap_writer::{RunInfo, RunWriter};
 use crate::scene::scene_messages;
 use anyhow::Context;
+use granhop_bus::wire::same_message;
 use granhop_bus::{
     run_status, FrameTransport, MotorCommand, Plan, PlanRequest, RobotState, Schema, Subscribe,
     SubscribeFrame, Topic, Transport,
@@ -61,7 +62,8 @@ struct Subscribers<T: Transport + FrameTransport> {
 
 /// The writer, the live view if one is served, the robot (for the CoM),
 /// what has been seen of the run's end, and the last state and command
-/// written, so that a lockstep resend (the same message again) is written once.
+/// written, so that a lockstep resend (a copy, bit for bit, of the message
+/// just before it on its topic) is written once.
 struct Recording {
     writer: RunWriter,
     params: HopperParams,
@@ -84,7 +86,11 @@ impl Recording {
     }
 
     fn state(&mut self, state: &RobotState) -> anyhow::Result<()> {
-        if self.last_state.replace(*state) == Some(*state) {
+        if self
+            .last_state
+            .replace(*state)
+            .is_some_and(|last| same_message(&last, state))
+        {
             self.repeats += 1;
             return Ok(());
         }
@@ -104,7 +110,11 @@ impl Recording {
     }
 
     fn command(&mut self, command: &MotorCommand) -> anyhow::Result<()> {
-        if self.last_command.replace(*command) == Some(*command) {
+        if self
+            .last_command
+            .replace(*command)
+            .is_some_and(|last| same_message(&last, command))
+        {
             self.repeats += 1;
             return Ok(());
         }

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{publish_run, record_run, wait_for_recorder, CONFIG_TEXT};
+use common::{publish_run, record_run, record_run_with_copies, wait_for_recorder, CONFIG_TEXT};
 use granhop_bus::in_process::{InProcess, InProcessPublisher, InProcessSubscriber};
 use granhop_bus::transport::BusMessage;
 use granhop_bus::{run_status, BusError, FrameTransport, Schema, Topic, Transport};
@@ -44,6 +44,17 @@ fn recorded_run_reads_back_exactly() {
     assert_eq!(record.metadata["seed"], "42");
     assert_eq!(record.metadata["run_id"], "test-run");
     assert_eq!(record.metadata["version"], env!("CARGO_PKG_VERSION"));
+}
+
+#[test]
+fn resent_states_and_their_repeated_answers_are_written_once() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("run.mcap");
+    let (summary, published) = record_run_with_copies(50, &out, 3);
+    assert_eq!((summary.counts.state, summary.counts.command), (51, 50));
+    let record = read_run(&out).expect("reads");
+    assert_eq!(record.states, published.states);
+    assert_eq!(record.commands, published.commands);
 }
 
 #[test]
@@ -153,7 +164,7 @@ fn termination_drains_and_finishes_the_file() {
     let publisher = std::thread::spawn(move || {
         wait_for_recorder(&publisher_bus);
         // Every state stays RUNNING: only the stop request ends the recording.
-        let published = publish_run(&publisher_bus, 50, run_status::RUNNING);
+        let published = publish_run(&publisher_bus, 50, run_status::RUNNING, 1);
         publisher_bus.stop.store(true, Ordering::SeqCst);
         published
     });

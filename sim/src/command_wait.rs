@@ -6,7 +6,7 @@
 //! would stall the tick until its deadline and then apply the fallback, so a
 //! brief outage would change the run. Instead the sim publishes the same state
 //! again after `timing.state_resend_s` without an answer, then after twice that,
-//! and so on; the controller answers a repeated state with its first answer,
+//! and so on up to a second; the controller answers a repeated state with its first answer,
 //! and the gate drops copies of the command it accepted last.
 
 use crate::hop_world::Counters;
@@ -25,11 +25,17 @@ pub(crate) struct TickPorts<'a, S, C> {
     pub commands: &'a C,
 }
 
+/// The longest interval between resends (unless `timing.state_resend_s` is
+/// longer): within a long deadline, a link that comes back after an outage
+/// carries the state again within a second.
+const MAX_RESEND_INTERVAL: Duration = Duration::from_secs(1);
+
 /// When the tick's state is next sent again: the interval doubles after each
-/// resend, so a controller that is merely slow (a planner still solving before
-/// tick 0) gets a few copies, not a flood.
+/// resend up to [`MAX_RESEND_INTERVAL`], so a controller that is merely slow (a
+/// planner still solving before tick 0) gets a few copies, not a flood.
 struct ResendClock {
     interval: Duration,
+    cap: Duration,
     next: Instant,
 }
 
@@ -37,6 +43,7 @@ impl ResendClock {
     fn new(first: Duration) -> Self {
         Self {
             interval: first,
+            cap: first.max(MAX_RESEND_INTERVAL),
             next: Instant::now() + first,
         }
     }
@@ -46,21 +53,23 @@ impl ResendClock {
         if now < self.next {
             return false;
         }
-        self.interval = self.interval.saturating_mul(2);
+        self.interval = self.interval.saturating_mul(2).min(self.cap);
         self.next = now + self.interval;
         true
     }
 }
 
 /// Waits for the command answering `state` until `deadline`, in slices so a
-/// stop request ends the wait, sending `state` again on the resend clock;
+/// stop request ends the wait, sending `state` again `resend_after` without an
+/// answer and then on the doubling resend clock;
 /// `None` when asked to stop. Resends and repeated answers are counted in
 /// `counters`.
 pub(crate) fn await_command<T, S, C>(
     bus: &T,
     gate: &mut CommandGate,
     ports: &TickPorts<'_, S, C>,
-    (state, resend_after): (&RobotState, Duration),
+    state: &RobotState,
+    resend_after: Duration,
     deadline: Instant,
     counters: &mut Counters,
 ) -> anyhow::Result<Option<GateOutcome>>
@@ -98,12 +107,13 @@ mod tests {
     use std::time::Duration;
 
     #[test]
-    fn resends_come_at_doubling_intervals() {
+    fn resends_come_at_doubling_intervals_up_to_a_second() {
         let first = Duration::from_millis(50);
         let mut clock = ResendClock::new(first);
         let start = clock.next - first;
         let at = |ms| start + Duration::from_millis(ms);
-        let due: Vec<u64> = (0..=800).filter(|&ms| clock.due(at(ms))).collect();
-        assert_eq!(due, [50, 150, 350, 750]);
+        let due: Vec<u64> = (0..=4000).filter(|&ms| clock.due(at(ms))).collect();
+        // Doubling up to the one-second cap.
+        assert_eq!(due, [50, 150, 350, 750, 1550, 2550, 3550]);
     }
 }

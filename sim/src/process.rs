@@ -145,8 +145,15 @@ fn run_world<T: Transport + FrameTransport, W: HopWorld>(
             states: &states,
             commands: &commands,
         };
-        let wait = (&state, resend_after);
-        let outcome = await_command(bus, &mut gate, &ports, wait, deadline, &mut counters)?;
+        let outcome = await_command(
+            bus,
+            &mut gate,
+            &ports,
+            &state,
+            resend_after,
+            deadline,
+            &mut counters,
+        )?;
         let force = match outcome {
             Some(GateOutcome::Command(c)) => {
                 if c.run_complete == 1 {

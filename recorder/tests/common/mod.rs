@@ -119,7 +119,10 @@ pub fn wait_for_recorder<T: Transport>(bus: &T) {
 
 /// Publishes `n` running states each answered by a command, a plan request
 /// and a plan after the first tick, and then a final state with `final_status`.
-pub fn publish_run<T: Transport>(bus: &T, n: u64, final_status: u8) -> Published {
+/// Each running state and its command go out `copies` times, as from a
+/// lockstep sim that sent the state again and a controller that answered
+/// each copy; [`Published`] holds each once.
+pub fn publish_run<T: Transport>(bus: &T, n: u64, final_status: u8, copies: usize) -> Published {
     let states_out = bus
         .publisher::<RobotState>(Topic::State)
         .expect("publisher");
@@ -138,7 +141,9 @@ pub fn publish_run<T: Transport>(bus: &T, n: u64, final_status: u8) -> Published
     };
     for seq in 0..n {
         let s = state(seq, run_status::RUNNING);
-        states_out.publish(&s).expect("publish");
+        for _ in 0..copies {
+            states_out.publish(&s).expect("publish");
+        }
         published.states.push(s);
         if seq == 1 {
             let r = plan_request(0);
@@ -149,7 +154,9 @@ pub fn publish_run<T: Transport>(bus: &T, n: u64, final_status: u8) -> Published
             published.plans.push(p);
         }
         let c = command(seq);
-        commands_out.publish(&c).expect("publish");
+        for _ in 0..copies {
+            commands_out.publish(&c).expect("publish");
+        }
         published.commands.push(c);
     }
     let last = state(n, final_status);
@@ -172,11 +179,16 @@ pub fn config() -> RunConfig {
 /// Records a run of `n` ticks over the in-process bus into `out`: the
 /// publisher runs on another thread, the recorder on this one.
 pub fn record_run(n: u64, out: &Path) -> (RecordSummary, Published) {
+    record_run_with_copies(n, out, 1)
+}
+
+/// [`record_run`] with each running state and command published `copies` times.
+pub fn record_run_with_copies(n: u64, out: &Path, copies: usize) -> (RecordSummary, Published) {
     let bus = InProcess::default();
     let publisher_bus = bus.clone();
     let publisher = std::thread::spawn(move || {
         wait_for_recorder(&publisher_bus);
-        publish_run(&publisher_bus, n, run_status::FINISHED)
+        publish_run(&publisher_bus, n, run_status::FINISHED, copies)
     });
     let summary =
         process::run(&bus, &config(), CONFIG_TEXT, "test-run", out, None).expect("recorder runs");
