@@ -224,6 +224,17 @@ mod tests {
     use crate::{Publish, Topic, Transport};
     use std::time::Duration;
 
+    /// A command subscriber and a publisher to it.
+    fn command_ports() -> (
+        <InProcess as Transport>::Subscriber<MotorCommand>,
+        <InProcess as Transport>::Publisher<MotorCommand>,
+    ) {
+        let bus = InProcess::default();
+        let sub = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
+        let publisher = bus.publisher::<MotorCommand>(Topic::Command).expect("pub");
+        (sub, publisher)
+    }
+
     fn command(seq: u64, force_n: f64) -> MotorCommand {
         MotorCommand {
             seq,
@@ -240,9 +251,7 @@ mod tests {
 
     #[test]
     fn bad_commands_are_counted_by_reason_and_the_good_one_passes() {
-        let bus = InProcess::default();
-        let sub = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
-        let publisher = bus.publisher::<MotorCommand>(Topic::Command).expect("pub");
+        let (sub, publisher) = command_ports();
         for c in [
             command(4, 1.0),
             command(5, f64::NAN),
@@ -276,9 +285,7 @@ mod tests {
 
     #[test]
     fn a_repeat_of_the_accepted_command_is_dropped_uncounted_but_an_altered_copy_is_stale() {
-        let bus = InProcess::default();
-        let sub = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
-        let publisher = bus.publisher::<MotorCommand>(Topic::Command).expect("pub");
+        let (sub, publisher) = command_ports();
         let mut gate = CommandGate::new(90.0);
         let deadline = Instant::now() + Duration::from_secs(5);
         publisher.publish(&command(5, 2.0)).expect("publish");
@@ -297,9 +304,7 @@ mod tests {
 
     #[test]
     fn a_late_answer_is_one_refusal_however_often_its_state_was_resent() {
-        let bus = InProcess::default();
-        let sub = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
-        let publisher = bus.publisher::<MotorCommand>(Topic::Command).expect("pub");
+        let (sub, publisher) = command_ports();
         let mut gate = CommandGate::new(90.0);
         // Tick 5 was missed; its answer and two copies (one per resend) come late.
         for c in [

@@ -8,7 +8,7 @@ use crate::live::{LiveAddress, LiveView};
 use crate::mcap_writer::{RunInfo, RunWriter};
 use crate::scene::scene_messages;
 use anyhow::Context;
-use granhop_bus::wire::same_message;
+use granhop_bus::wire::{same_message, Wire};
 use granhop_bus::{
     run_status, FrameTransport, MotorCommand, Plan, PlanRequest, RobotState, Schema, Subscribe,
     SubscribeFrame, Topic, Transport,
@@ -86,12 +86,7 @@ impl Recording {
     }
 
     fn state(&mut self, state: &RobotState) -> anyhow::Result<()> {
-        if self
-            .last_state
-            .replace(*state)
-            .is_some_and(|last| same_message(&last, state))
-        {
-            self.repeats += 1;
+        if is_copy(&mut self.last_state, state, &mut self.repeats) {
             return Ok(());
         }
         self.write(Topic::State, state)?;
@@ -110,12 +105,7 @@ impl Recording {
     }
 
     fn command(&mut self, command: &MotorCommand) -> anyhow::Result<()> {
-        if self
-            .last_command
-            .replace(*command)
-            .is_some_and(|last| same_message(&last, command))
-        {
-            self.repeats += 1;
+        if is_copy(&mut self.last_command, command, &mut self.repeats) {
             return Ok(());
         }
         self.write(Topic::Command, command)?;
@@ -207,6 +197,16 @@ impl Recording {
         while self.pass(subs, usize::MAX)? > 0 {}
         Ok(())
     }
+}
+
+/// Whether `message` is a copy, bit for bit, of `last` (a lockstep resend),
+/// counted in `repeats`; `last` becomes `message`.
+fn is_copy<M: Wire + Copy>(last: &mut Option<M>, message: &M, repeats: &mut u64) -> bool {
+    let copy = last
+        .replace(*message)
+        .is_some_and(|l| same_message(&l, message));
+    *repeats += u64::from(copy);
+    copy
 }
 
 /// Records the run `run_id` from `bus` into `out` until a state with
