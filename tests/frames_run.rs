@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{config, free_port, granhop, out_dir, root, run_config, text};
+use common::{config, free_port, granhop, out_dir, python_check, root, run_config, text};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -107,19 +107,12 @@ fn a_dem_run_records_every_frame_as_foxglove_scenes_and_renders_them() {
     assert_eq!(recorded, published);
 
     let mcap = out.join("run.mcap");
-    let script = root().join("tests/python/check_foxglove.py");
-    let checked = Command::new("python3")
-        .arg(&script)
-        .arg(&mcap)
-        .output()
-        .expect("python3 must be installed");
-    assert!(
-        checked.status.success(),
-        "pip install mcap pymcap-cli foxglove-schemas-protobuf: {}",
-        text(&checked)
+    let (py, said) = python_check(
+        "check_foxglove.py",
+        &mcap,
+        "pip install mcap pymcap-cli foxglove-schemas-protobuf",
     );
-    let py: serde_json::Value = serde_json::from_slice(&checked.stdout).expect("JSON");
-    assert_eq!(py["doctor"], 0, "pymcap-cli doctor: {}", text(&checked));
+    assert_eq!(py["doctor"], 0, "pymcap-cli doctor: {said}");
     for (topic, schema) in [
         ("/frames", "foxglove.PointCloud"),
         ("/robot", "foxglove.SceneUpdate"),

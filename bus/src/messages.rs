@@ -77,6 +77,10 @@ macro_rules! bus_message {
                 debug_assert_eq!(at, Self::PAYLOAD_LEN);
                 Self { $( $field, )* }
             }
+
+            fn same_payload(&self, other: &Self) -> bool {
+                true $( && WireField::same_bits(&self.$field, &other.$field) )*
+            }
         }
     };
 }

@@ -18,6 +18,8 @@ pub trait WireField: Sized {
     /// Reads the field from the first [`Self::LEN`] bytes of `bytes`, which the
     /// caller has checked are there.
     fn take(bytes: &[u8]) -> Self;
+    /// Whether `other` has the same bytes (NaN is its own copy; 0.0 is not -0.0).
+    fn same_bits(&self, other: &Self) -> bool;
 }
 
 macro_rules! wire_number {
@@ -31,6 +33,9 @@ macro_rules! wire_number {
                 let mut raw = [0u8; std::mem::size_of::<$t>()];
                 raw.copy_from_slice(&bytes[..Self::LEN]);
                 <$t>::from_le_bytes(raw)
+            }
+            fn same_bits(&self, other: &Self) -> bool {
+                self.to_le_bytes() == other.to_le_bytes()
             }
         }
     )*};
@@ -51,6 +56,9 @@ impl<T: WireField + Copy + Default, const N: usize> WireField for [T; N] {
         }
         out
     }
+    fn same_bits(&self, other: &Self) -> bool {
+        self.iter().zip(other).all(|(a, b)| a.same_bits(b))
+    }
 }
 
 /// A message with a byte form (generated with the message's field list).
@@ -63,6 +71,8 @@ pub trait Wire: Sized {
     fn put_payload(&self, out: &mut Vec<u8>);
     /// Reads a payload of exactly [`Self::PAYLOAD_LEN`] bytes.
     fn take_payload(bytes: &[u8]) -> Self;
+    /// Whether every field of `other` has the same bytes as this one's.
+    fn same_payload(&self, other: &Self) -> bool;
 }
 
 /// Why received bytes were not a message of the expected type.
@@ -118,7 +128,7 @@ pub fn encode<M: Wire>(message: &M) -> Vec<u8> {
 /// message with a NaN field is the same as its own copy, and 0.0 is not -0.0.
 /// A lockstep resend is such a copy.
 pub fn same_message<M: Wire>(a: &M, b: &M) -> bool {
-    encode(a) == encode(b)
+    a.same_payload(b)
 }
 
 /// The payload of `bytes` after checking the version, the type and that the
@@ -234,6 +244,13 @@ mod tests {
             &MotorCommand { force_n: 0.0, ..c }
         ));
         assert!(!same_message(&c, &MotorCommand { seq: 8, ..c }));
+        // Array fields compare element by element, as their bytes.
+        let plan = Plan::zeroed();
+        let mut other = plan;
+        other.motor_force_n[1000] = -0.0;
+        assert!(same_message(&plan, &plan));
+        assert!(!same_message(&plan, &other));
+        assert_ne!(encode(&plan), encode(&other));
     }
 
     #[test]

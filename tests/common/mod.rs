@@ -59,18 +59,22 @@ pub fn run_config(config: &Path, out: &Path, overrides: &[&str]) -> Output {
 
 /// The recording as the Python `mcap` package reads it (see tests/python/read_mcap.py).
 pub fn python_read(mcap: &Path) -> serde_json::Value {
-    let script = root().join("tests/python/read_mcap.py");
+    python_check("read_mcap.py", mcap, "pip install mcap").0
+}
+
+/// The JSON that `tests/python/<script>` prints about the recording `mcap`,
+/// and all it said; `install` is what to install when the script fails.
+pub fn python_check(script: &str, mcap: &Path, install: &str) -> (serde_json::Value, String) {
     let out = Command::new("python3")
-        .arg(&script)
+        .arg(root().join("tests/python").join(script))
         .arg(mcap)
         .output()
         .expect("python3 must be installed");
-    assert!(
-        out.status.success(),
-        "the Python mcap reader failed (pip install mcap): {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("reader prints JSON")
+    let said = text(&out);
+    assert!(out.status.success(), "{script} failed ({install}): {said}");
+    let json = serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{script} prints JSON ({e}): {said}"));
+    (json, said)
 }
 
 /// Text of both output streams.
