@@ -279,13 +279,11 @@ fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
 }
 
 #[test]
+#[ignore = "needs root and two network namespaces: scripts/test makes them as root and runs it"]
 fn five_hops_across_namespaces_over_tls_survive_intruders_and_link_faults() {
-    let Some(ns) = namespaces() else {
-        eprintln!(
-            "skipped: no GRANHOP_NETNS (as root: eval export GRANHOP_NETNS=$(scripts/netns.sh up))"
-        );
-        return;
-    };
+    let ns = namespaces().expect(
+        "no GRANHOP_NETNS (as root: export GRANHOP_NETNS=$(scripts/netns.sh up), or run scripts/test)",
+    );
     let dir = out_dir("netns-run");
     let local = local_hops(&dir.join("local"), &config("five_hops_rft.toml"), &[]);
     secure_run_with_intruders(&ns, &dir, &local);

@@ -27,17 +27,29 @@ pub struct ProcessArgs {
 pub const EXIT_CONFIG: u8 = 2;
 
 /// Starts logging to stderr (filter from `RUST_LOG`, default `info`), quiets
-/// iceoryx2's own logger to errors only.
+/// iceoryx2's own logger to errors only. Colour only when stderr is a terminal
+/// and `NO_COLOR` is unset or empty (<https://no-color.org>).
 pub fn init_logging(process: &str) {
+    use std::io::IsTerminal;
     use tracing_subscriber::EnvFilter;
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(colour_wanted(
+            std::io::stderr().is_terminal(),
+            std::env::var_os("NO_COLOR").as_deref(),
+        ))
         .with_target(false)
         .try_init();
     granhop_bus::iceoryx::quiet_logging();
     tracing::debug!(process, "started");
+}
+
+/// Whether log lines carry ANSI colour: on a terminal, unless `NO_COLOR` is
+/// set to a non-empty value.
+fn colour_wanted(terminal: bool, no_color: Option<&std::ffi::OsStr>) -> bool {
+    terminal && no_color.is_none_or(|v| v.is_empty())
 }
 
 /// Loads the config, printing a refusal and giving exit code 2 on error.
@@ -79,4 +91,19 @@ pub fn run_process(
             .map_err(Into::into)
             .and_then(|bus| body(&bus, &cfg)),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::colour_wanted;
+    use std::ffi::OsStr;
+
+    #[test]
+    fn colour_only_on_a_terminal_without_no_color() {
+        assert!(colour_wanted(true, None));
+        assert!(colour_wanted(true, Some(OsStr::new(""))));
+        assert!(!colour_wanted(true, Some(OsStr::new("1"))));
+        assert!(!colour_wanted(false, None));
+        assert!(!colour_wanted(false, Some(OsStr::new(""))));
+    }
 }

@@ -532,9 +532,10 @@ fn run(
                 out_dir.display()
             );
             if analysis.status == "finished" {
+                println!("{}", report::ending_line(&analysis));
                 Ok(ExitCode::SUCCESS)
             } else {
-                eprintln!("error: run {}: {}", analysis.status, analysis.failure);
+                eprintln!("error: {}", report::ending_line(&analysis));
                 Ok(ExitCode::FAILURE)
             }
         }

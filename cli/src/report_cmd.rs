@@ -50,8 +50,10 @@ pub fn report_run(mcap: &Path, out_dir: &Path) -> anyhow::Result<bool> {
         "wrote {}/{{summary.json, hops.csv, com.png}}",
         out_dir.display()
     );
-    if analysis.status != "finished" {
-        eprintln!("run {}: {}", analysis.status, analysis.failure);
+    if analysis.status == "finished" {
+        println!("{}", report::ending_line(&analysis));
+    } else {
+        eprintln!("{}", report::ending_line(&analysis));
     }
     Ok(analysis.status == "finished")
 }

@@ -10,6 +10,7 @@ use crate::lift_off::LiftOff;
 use crate::stance::{StanceModel, StanceTrajectory, FORCE_PARAMETERS};
 use granhop_config::PlannerSection;
 use granhop_model::{GroundPhase, Polynomial};
+use nalgebra::DMatrix;
 
 /// Length scale `L` of the constraints, m.
 pub const LENGTH_SCALE_M: f64 = 0.1;
@@ -44,6 +45,19 @@ pub struct ConstraintValues {
     pub inequality: Vec<f64>,
 }
 
+/// The constraint rows with a direct dependence on the decision (see
+/// [`Formulation::jacobian`]), scaled like [`ConstraintValues`].
+struct ExplicitRows {
+    /// All three equalities.
+    equality: [f64; 3],
+    /// The force limits at the polynomial samples, two rows a sample.
+    samples: Vec<f64>,
+    /// The holding headroom rows.
+    holding: Vec<f64>,
+    /// The lift-off force row.
+    lift_off: f64,
+}
+
 /// The NLP for one stance problem.
 #[derive(Clone, Debug)]
 pub struct Formulation {
@@ -61,8 +75,10 @@ pub struct Formulation {
     force_tangents: Vec<[f64; FORCE_PARAMETERS]>,
     /// Samples inside the final rest, where the holding headroom applies.
     holding_samples: Vec<f64>,
-    /// SI scale of each inequality row (N, m or s), in row order: the largest and
-    /// the smallest tick force against the limits; the same per polynomial sample;
+    /// The Jacobian of the tick force rows (two a tick) in the force points.
+    tick_jacobian: DMatrix<f64>,
+    /// SI scale of each inequality row (N, m or s), in row order: each tick's
+    /// force against the upper and the lower limit; the same per polynomial sample;
     /// per sample stroke min and max;
     /// per final-rest sample holding headroom; lift-off force; rest time.
     row_scales: Vec<f64>,
@@ -70,6 +86,10 @@ pub struct Formulation {
 
 /// Difference step for the explicit (closed-form) dependence on `x`.
 const EXPLICIT_STEP: f64 = 1e-7;
+/// Central-difference step of the lift-off cost's gradient (scaled variables).
+const COST_GRADIENT_STEP: f64 = 1e-6;
+/// Central-difference step of the lift-off cost's Hessian (scaled variables).
+const COST_HESSIAN_STEP: f64 = 1e-4;
 
 impl Formulation {
     /// The problem for `model` with `settings`.
@@ -94,6 +114,7 @@ impl Formulation {
             gram,
             force_tangents: Vec::new(),
             holding_samples: Vec::new(),
+            tick_jacobian: DMatrix::zeros(0, 0),
             row_scales: Vec::new(),
         };
         let rest_from = 1.0 - f.settings.rest_margin_s / f.model.stance_duration_s;
@@ -105,7 +126,7 @@ impl Formulation {
             .collect();
         let (force, n) = (f.force_scale, f.samples.len());
         f.row_scales = [
-            vec![force; 2 + 2 * n],
+            vec![force; 2 * f.model.ticks() + 2 * n],
             vec![LENGTH_SCALE_M; 2 * n],
             vec![force; f.holding_samples.len() + 1],
             vec![f.model.stance_duration_s],
@@ -125,6 +146,10 @@ impl Formulation {
                 std::array::from_fn(|i| basis[i].mean(t0, t0 + tick))
             })
             .collect();
+        f.tick_jacobian = DMatrix::from_fn(2 * f.force_tangents.len(), FORCE_PARAMETERS, |r, j| {
+            let sign = if r % 2 == 0 { 1.0 } else { -1.0 };
+            sign * f.force_tangents[r / 2][j] / f.force_scale
+        });
         f
     }
 
@@ -242,9 +267,63 @@ impl Formulation {
                 stance += x[i] * x[j] * self.gram[i][j];
             }
         }
+        stance + self.lift_off_cost(x)
+    }
+
+    /// The lift-off part of [`Formulation::cost`]: a function of `D` and `a_f`
+    /// (`x[5..]`) alone.
+    fn lift_off_cost(&self, x: &[f64]) -> f64 {
         let lo = self.lift_off(&self.decode(x));
-        stance
-            + (lo.force_n / self.force_scale).powi(2) * lo.duration_s / self.model.stance_duration_s
+        (lo.force_n / self.force_scale).powi(2) * lo.duration_s / self.model.stance_duration_s
+    }
+
+    /// The lift-off cost at `x` with `x[i] += a`, `x[j] += b`.
+    fn lift_off_cost_moved(&self, x: &[f64], (i, a): (usize, f64), (j, b): (usize, f64)) -> f64 {
+        let mut probe = x.to_vec();
+        probe[i] += a;
+        probe[j] += b;
+        self.lift_off_cost(&probe)
+    }
+
+    /// The gradient of [`Formulation::cost`]: `2 G x` for the force points
+    /// (exact), central differences of the lift-off cost for `D` and `a_f`.
+    pub fn cost_gradient(&self, x: &[f64]) -> Vec<f64> {
+        let mut gradient: Vec<f64> = (0..x.len())
+            .map(|i| {
+                (i < 5)
+                    .then(|| 2.0 * (0..5).map(|j| self.gram[i][j] * x[j]).sum::<f64>())
+                    .unwrap_or(0.0)
+            })
+            .collect();
+        for (i, g) in gradient.iter_mut().enumerate().skip(5) {
+            let h = COST_GRADIENT_STEP;
+            *g = (self.lift_off_cost_moved(x, (i, h), (i, 0.0))
+                - self.lift_off_cost_moved(x, (i, -h), (i, 0.0)))
+                / (2.0 * h);
+        }
+        gradient
+    }
+
+    /// The Hessian of [`Formulation::cost`], row-major: `2 G` for the force
+    /// points (exact), central second differences of the lift-off cost for `D`
+    /// and `a_f`.
+    pub fn cost_hessian(&self, x: &[f64]) -> Vec<f64> {
+        let n = x.len();
+        let h = COST_HESSIAN_STEP;
+        let mut hessian = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                hessian[i * n + j] = if i < 5 && j < 5 {
+                    2.0 * self.gram[i][j]
+                } else if i < 5 || j < 5 {
+                    0.0
+                } else {
+                    let c = |a: f64, b: f64| self.lift_off_cost_moved(x, (i, a), (j, b));
+                    (c(h, h) - c(h, -h) - c(-h, h) + c(-h, -h)) / (4.0 * h * h)
+                };
+            }
+        }
+        hessian
     }
 
     /// The cost in SI, N²·s.
@@ -269,14 +348,18 @@ impl Formulation {
         }
     }
 
-    /// The constraint values and their Jacobians (row-major, `dimension()`
-    /// columns), from one simulation: the explicit dependence on `x` by
+    /// The constraint values and their Jacobians (a row per constraint,
+    /// `dimension()` columns), from one simulation: the explicit dependence on `x` by
     /// differences with the trajectory held (cheap, closed forms), the dependence
     /// through the trajectory from its exact sensitivities.
-    pub fn jacobian(&self, x: &[f64]) -> (ConstraintValues, Vec<f64>, Vec<f64>) {
+    pub fn jacobian(&self, x: &[f64]) -> (ConstraintValues, DMatrix<f64>, DMatrix<f64>) {
         let n = self.dimension();
         let (m_eq, m_in) = (3, self.inequality_count());
-        let (mut jac_eq, mut jac_in) = (vec![0.0; m_eq * n], vec![0.0; m_in * n]);
+        let (mut jac_eq, mut jac_in) = (DMatrix::zeros(m_eq, n), DMatrix::zeros(m_in, n));
+        // The tick force rows: linear in the force points, a constant block.
+        jac_in
+            .view_mut((0, 0), self.tick_jacobian.shape())
+            .copy_from(&self.tick_jacobian);
         let Ok(trajectory) = self
             .model
             .simulate(&self.decode(x).u, Some(&self.force_tangents))
@@ -284,48 +367,46 @@ impl Formulation {
             return (self.unsimulable(), jac_eq, jac_in);
         };
         let base = self.assemble(x, &trajectory);
+        let held = self.explicit_rows(x, &trajectory);
+        let (samples_at, holding_at) = (self.sample_rows_start(), self.holding_rows_start());
+        let lift_off_at = holding_at + held.holding.len();
         let mut probe = x.to_vec();
         for j in 0..n {
             probe[j] = x[j] + EXPLICIT_STEP;
-            let v = self.assemble(&probe, &trajectory);
+            let moved = self.explicit_rows(&probe, &trajectory);
             probe[j] = x[j];
+            let slope = |a: f64, b: f64| (a - b) / EXPLICIT_STEP;
             for r in 0..m_eq {
-                jac_eq[r * n + j] = (v.equality[r] - base.equality[r]) / EXPLICIT_STEP;
+                jac_eq[(r, j)] = slope(moved.equality[r], held.equality[r]);
             }
-            for r in 0..m_in {
-                jac_in[r * n + j] = (v.inequality[r] - base.inequality[r]) / EXPLICIT_STEP;
+            let rows = [
+                (samples_at, &moved.samples, &held.samples),
+                (holding_at, &moved.holding, &held.holding),
+            ];
+            for (start, moved, held) in rows {
+                for (r, (a, b)) in moved.iter().zip(held.iter()).enumerate() {
+                    jac_in[(start + r, j)] = slope(*a, *b);
+                }
             }
+            jac_in[(lift_off_at, j)] = slope(moved.lift_off, held.lift_off);
         }
         let t_s = self.model.stance_duration_s;
         let samples = self.samples.len();
+        let ticks = self.model.ticks();
         let end = trajectory.tangents.last().copied().unwrap_or_default();
-        let extreme = |better: fn(f64, f64) -> bool| {
-            let forces = trajectory.forces_n.iter().enumerate();
-            forces.fold(None, |best: Option<(usize, f64)>, (k, &u)| match best {
-                Some((_, b)) if !better(u, b) => best,
-                _ => Some((k, u)),
-            })
-        };
-        let (k_max, k_min) = (extreme(|a, b| a > b), extreme(|a, b| a < b));
         for j in 0..5 {
-            jac_eq[j] += end.foot_height[j] / LENGTH_SCALE_M;
-            jac_eq[n + j] += end.body_height[j] / LENGTH_SCALE_M;
-            jac_eq[2 * n + j] += end.body_velocity[j] / VELOCITY_SCALE_MPS;
+            jac_eq[(0, j)] += end.foot_height[j] / LENGTH_SCALE_M;
+            jac_eq[(1, j)] += end.body_height[j] / LENGTH_SCALE_M;
+            jac_eq[(2, j)] += end.body_velocity[j] / VELOCITY_SCALE_MPS;
             for (m, &s) in self.samples.iter().enumerate() {
                 let t = &trajectory.tangents[self.sample_tick(s)];
                 let spacing = (t.body_height[j] - t.foot_height[j]) / LENGTH_SCALE_M;
-                let row = 2 + 2 * samples + 2 * m;
-                jac_in[row * n + j] -= spacing;
-                jac_in[(row + 1) * n + j] += spacing;
+                let row = 2 * ticks + 2 * samples + 2 * m;
+                jac_in[(row, j)] -= spacing;
+                jac_in[(row + 1, j)] += spacing;
             }
             let rest = trajectory.rest_time_tangent.map_or(0.0, |r| r[j]);
-            jac_in[(m_in - 1) * n + j] += rest / t_s;
-            if let Some((k, _)) = k_max {
-                jac_in[j] += self.force_tangents[k][j] / self.force_scale;
-            }
-            if let Some((k, _)) = k_min {
-                jac_in[n + j] -= self.force_tangents[k][j] / self.force_scale;
-            }
+            jac_in[(m_in - 1, j)] += rest / t_s;
         }
         (base, jac_eq, jac_in)
     }
@@ -336,8 +417,9 @@ impl Formulation {
         ((s * ticks as f64).round() as usize).min(ticks)
     }
 
-    /// Every constraint of `x` on a simulated stance.
-    fn assemble(&self, x: &[f64], trajectory: &StanceTrajectory) -> ConstraintValues {
+    /// The rows that depend on `x` directly, not only through the simulated
+    /// stance (held fixed here): what [`Formulation::jacobian`] differences.
+    fn explicit_rows(&self, x: &[f64], trajectory: &StanceTrajectory) -> ExplicitRows {
         let d = self.decode(x);
         let lo = self.lift_off(&d);
         let p = &self.model.params;
@@ -345,25 +427,71 @@ impl Formulation {
         let limit = p.motor_force_limit_n;
         let t_s = self.model.stance_duration_s;
         let weight = p.foot_mass_kg * p.gravity_mps2;
+        let lowest = (-limit).max(-weight);
+        // The force limits (see `assemble`) at the samples of the polynomial,
+        // between the ticks.
+        let samples = self
+            .samples
+            .iter()
+            .flat_map(|&s| {
+                let u = d.u.value(s * t_s);
+                [(u - limit) / f, (lowest - u) / f]
+            })
+            .collect();
+        // Holding-force headroom during the final rest.
+        let strength = self.model.ground.stiffness_n_per_m * -d.terminal_foot_height_m;
+        let holding = self
+            .holding_samples
+            .iter()
+            .map(|&s| {
+                let u = d.u.value(s * t_s);
+                (u + weight - (1.0 - self.settings.holding_force_margin) * strength) / f
+            })
+            .collect();
+        let end = trajectory.terminal();
+        ExplicitRows {
+            equality: [
+                (end.foot_height_m - d.terminal_foot_height_m) / LENGTH_SCALE_M,
+                (end.body_height_m - lo.stance_end_body_height_m) / LENGTH_SCALE_M,
+                (end.body_velocity_mps - lo.stance_end_body_velocity_mps) / VELOCITY_SCALE_MPS,
+            ],
+            samples,
+            holding,
+            lift_off: (-lo.force_n - limit) / f,
+        }
+    }
+
+    /// Index of the first polynomial-sample force row.
+    fn sample_rows_start(&self) -> usize {
+        2 * self.model.ticks()
+    }
+
+    /// Index of the first holding-headroom row.
+    fn holding_rows_start(&self) -> usize {
+        self.sample_rows_start() + 4 * self.samples.len()
+    }
+
+    /// Every constraint of `x` on a simulated stance.
+    fn assemble(&self, x: &[f64], trajectory: &StanceTrajectory) -> ConstraintValues {
+        let explicit = self.explicit_rows(x, trajectory);
+        let p = &self.model.params;
+        let f = self.force_scale;
+        let limit = p.motor_force_limit_n;
+        let weight = p.foot_mass_kg * p.gravity_mps2;
         let mut inequality = Vec::with_capacity(self.inequality_count());
         // Every tick's force (what the controller sends) within the motor limit, and
-        // above the motor limit or (tighter) what keeps the foot on the ground.
+        // above the motor limit or (tighter) what keeps the foot on the ground: a
+        // pair of rows per tick, each linear in the force points (a row for the
+        // largest and one for the smallest tick force would be the same set, but
+        // with a kink wherever the extreme moves to another tick, where an SQP
+        // step that the linearisation calls feasible is not).
         let lowest = (-limit).max(-weight);
-        let (max_force, min_force) = trajectory
-            .forces_n
-            .iter()
-            .fold((f64::NEG_INFINITY, f64::INFINITY), |(hi, lo), &u| {
-                (hi.max(u), lo.min(u))
-            });
-        inequality.push((max_force - limit) / f);
-        inequality.push((lowest - min_force) / f);
-        // The same at the samples of the polynomial: smooth rows that keep SLSQP's
-        // active set steady where the tick extremes above switch ticks.
-        for &s in &self.samples {
-            let u = d.u.value(s * t_s);
+        for k in 0..self.model.ticks() {
+            let u = trajectory.forces_n.get(k).copied().unwrap_or(f64::NAN);
             inequality.push((u - limit) / f);
             inequality.push((lowest - u) / f);
         }
+        inequality.extend(&explicit.samples);
         let (stroke_min, stroke_max) = self.stroke;
         let margin = self.settings.stroke_margin_m;
         for &s in &self.samples {
@@ -371,26 +499,14 @@ impl Formulation {
             inequality.push((stroke_min + margin - spacing) / LENGTH_SCALE_M);
             inequality.push((spacing - stroke_max + margin) / LENGTH_SCALE_M);
         }
-        // Holding-force headroom during the final rest.
-        let strength = self.model.ground.stiffness_n_per_m * -d.terminal_foot_height_m;
-        for &s in &self.holding_samples {
-            let u = d.u.value(s * t_s);
-            let excess = u + weight - (1.0 - self.settings.holding_force_margin) * strength;
-            inequality.push(excess / f);
-        }
-        inequality.push((-lo.force_n - limit) / f);
+        inequality.extend(&explicit.holding);
+        inequality.push(explicit.lift_off);
         // The foot at rest at T_s (q̇_f = 0), as "comes to rest no later than T_s":
         // a continuous function of x where q̇_f(T_s) has a kink.
         let rest = trajectory.rest_time_from_end_s.unwrap_or(1.0);
-        inequality.push((rest + self.settings.rest_margin_s) / t_s);
-        let end = trajectory.terminal();
-        let equality = [
-            (end.foot_height_m - d.terminal_foot_height_m) / LENGTH_SCALE_M,
-            (end.body_height_m - lo.stance_end_body_height_m) / LENGTH_SCALE_M,
-            (end.body_velocity_mps - lo.stance_end_body_velocity_mps) / VELOCITY_SCALE_MPS,
-        ];
+        inequality.push((rest + self.settings.rest_margin_s) / self.model.stance_duration_s);
         ConstraintValues {
-            equality,
+            equality: explicit.equality,
             inequality,
         }
     }
@@ -503,8 +619,8 @@ mod jacobian_tests {
                 .chain(&a.inequality)
                 .zip(b.equality.iter().chain(&b.inequality));
             let exact = (0..3)
-                .map(|r| jac_eq[r * n + j])
-                .chain((0..f.inequality_count()).map(|r| jac_in[r * n + j]));
+                .map(|r| jac_eq[(r, j)])
+                .chain((0..f.inequality_count()).map(|r| jac_in[(r, j)]));
             for (r, ((hi, lo), exact)) in rows.zip(exact).enumerate() {
                 let numeric = (hi - lo) / (2.0 * h);
                 assert!(

@@ -7,7 +7,9 @@ pub mod formulation;
 pub mod lift_off;
 pub mod plan;
 pub mod process;
+pub mod qp;
 pub mod solve;
+pub mod sqp;
 pub mod stance;
 
 pub use plan::{plan_for, PlanReport, Planned};

@@ -1,14 +1,13 @@
-//! Solving the stance NLP with NLopt's SLSQP (real equality constraints, as
-//! MATLAB's fmincon in the thesis), from a minimum-effort initial guess, with a
+//! Solving the stance NLP with the SQP of [`crate::sqp`] (real equality
+//! constraints, as MATLAB's fmincon in the thesis), from a minimum-effort initial guess, with a
 //! few deterministic restarts; the result is verified by re-simulation and is
 //! reported infeasible, never returned as a plan, when it violates a constraint.
 
-use crate::formulation::{ConstraintValues, Decision, Formulation};
+use crate::formulation::{Decision, Formulation};
 use crate::lift_off::LiftOff;
+use crate::sqp::{self, Linearised, Problem, Settings};
 use crate::stance::StanceTrajectory;
-use nalgebra::{SMatrix, SVector};
-use nlopt::{Algorithm, Nlopt, Target};
-use std::cell::RefCell;
+use nalgebra::{DVector, SMatrix, SVector};
 
 /// Outcome class of a solve.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -43,77 +42,42 @@ pub struct Solution {
     pub solver_message: String,
 }
 
-/// Forward-difference step in scaled variables (for the closed-form cost).
-const FD_STEP: f64 = 1e-7;
+/// Stopping rules of each SQP run, in the formulation's scaled units: rows met to
+/// 1e-11, steps below 1e-10 of the variables, the objective to 1e-12; a run
+/// stuck above 1e-3 is given up (an infeasible start).
+const SQP_SETTINGS: Settings = Settings {
+    feasibility_tolerance: 1e-11,
+    step_tolerance: 1e-10,
+    objective_tolerance: 1e-12,
+    max_evaluations: 0,
+    stall_violation: 1e-3,
+};
 
-struct Evaluation {
-    x: Vec<f64>,
-    values: ConstraintValues,
-    /// Row-major Jacobians, present when computed.
-    equality_jacobian: Option<Vec<f64>>,
-    inequality_jacobian: Option<Vec<f64>>,
-}
+/// The stance NLP as an SQP [`Problem`]: one simulation with sensitivities per
+/// point gives every constraint and its Jacobian.
+struct StanceProblem<'a>(&'a Formulation);
 
-/// Caches the constraint values (and Jacobians) of the last point, since NLopt
-/// asks for the equality and inequality sets separately at the same `x`.
-struct Evaluator<'a> {
-    f: &'a Formulation,
-    last: RefCell<Option<Evaluation>>,
-    evaluations: RefCell<u32>,
-}
-
-impl<'a> Evaluator<'a> {
-    fn new(f: &'a Formulation) -> Self {
-        Self {
-            f,
-            last: RefCell::new(None),
-            evaluations: RefCell::new(0),
-        }
+impl Problem for StanceProblem<'_> {
+    fn dimension(&self) -> usize {
+        self.0.dimension()
     }
 
-    /// Fills `out` from the cached evaluation at `x`, computing it (with the
-    /// Jacobians when asked for) if needed; one stance simulation either way.
-    fn with<R>(&self, x: &[f64], jacobian: bool, read: impl FnOnce(&Evaluation) -> R) -> R {
-        let mut last = self.last.borrow_mut();
-        let fresh = last
-            .as_ref()
-            .is_some_and(|e| e.x == x && (!jacobian || e.equality_jacobian.is_some()));
-        if !fresh {
-            *self.evaluations.borrow_mut() += 1;
-            let evaluation = if jacobian {
-                let (values, eq, ineq) = self.f.jacobian(x);
-                Evaluation {
-                    x: x.to_vec(),
-                    values,
-                    equality_jacobian: Some(eq),
-                    inequality_jacobian: Some(ineq),
-                }
-            } else {
-                Evaluation {
-                    x: x.to_vec(),
-                    values: self.f.constraints(x).0,
-                    equality_jacobian: None,
-                    inequality_jacobian: None,
-                }
-            };
-            *last = Some(evaluation);
-        }
-        match last.as_ref() {
-            Some(e) => read(e),
-            None => unreachable!("filled above"),
-        }
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        self.0.bounds()
     }
-}
 
-fn copy_out(
-    result: &mut [f64],
-    values: &[f64],
-    grad: Option<&mut [f64]>,
-    jacobian: Option<&Vec<f64>>,
-) {
-    result.copy_from_slice(values);
-    if let (Some(g), Some(j)) = (grad, jacobian) {
-        g.copy_from_slice(j);
+    fn objective(&self, x: &[f64]) -> (f64, DVector<f64>) {
+        (self.0.cost(x), DVector::from_vec(self.0.cost_gradient(x)))
+    }
+
+    fn linearise(&self, x: &[f64]) -> Linearised {
+        let (values, equality_jacobian, inequality_jacobian) = self.0.jacobian(x);
+        Linearised {
+            equality: DVector::from_row_slice(&values.equality),
+            inequality: DVector::from_vec(values.inequality),
+            equality_jacobian,
+            inequality_jacobian,
+        }
     }
 }
 
@@ -155,64 +119,14 @@ pub fn initial_guess(f: &Formulation, d: f64, a_f: f64) -> Decision {
     }
 }
 
-/// One SLSQP run from `start`; returns the final `x`, evaluations and the message.
-fn run_slsqp(f: &Formulation, start: &[f64]) -> (Vec<f64>, u32, String) {
-    let n = f.dimension();
-    let evaluator = Evaluator::new(f);
-    let objective = |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
-        let c = f.cost(x);
-        if let Some(g) = grad {
-            let mut probe = x.to_vec();
-            for j in 0..x.len() {
-                probe[j] = x[j] + FD_STEP;
-                g[j] = (f.cost(&probe) - c) / FD_STEP;
-                probe[j] = x[j];
-            }
-        }
-        c
+/// One SQP run from `start`; returns the final `x`, evaluations and how it ended.
+fn run_sqp(f: &Formulation, start: &[f64]) -> (Vec<f64>, u32, String) {
+    let settings = Settings {
+        max_evaluations: f.settings.max_evaluations,
+        ..SQP_SETTINGS
     };
-    let mut opt = Nlopt::new(Algorithm::Slsqp, n, objective, Target::Minimize, ());
-    let (lo, hi) = f.bounds();
-    let tol = 1e-11;
-    let setup = [
-        opt.set_lower_bounds(&lo).err(),
-        opt.set_upper_bounds(&hi).err(),
-        opt.add_equality_mconstraint(
-            3,
-            |r: &mut [f64], x: &[f64], g: Option<&mut [f64]>, _: &mut ()| {
-                evaluator.with(x, g.is_some(), |e| {
-                    copy_out(r, &e.values.equality, g, e.equality_jacobian.as_ref())
-                })
-            },
-            (),
-            &[tol; 3],
-        )
-        .err(),
-        opt.add_inequality_mconstraint(
-            f.inequality_count(),
-            |r: &mut [f64], x: &[f64], g: Option<&mut [f64]>, _: &mut ()| {
-                evaluator.with(x, g.is_some(), |e| {
-                    copy_out(r, &e.values.inequality, g, e.inequality_jacobian.as_ref())
-                })
-            },
-            (),
-            &vec![tol; f.inequality_count()],
-        )
-        .err(),
-        opt.set_xtol_rel(1e-10).err(),
-        opt.set_ftol_rel(1e-12).err(),
-        opt.set_maxeval(f.settings.max_evaluations).err(),
-    ];
-    if let Some(fail) = setup.into_iter().flatten().next() {
-        return (start.to_vec(), 0, format!("NLopt set-up failed: {fail:?}"));
-    }
-    let mut x = start.to_vec();
-    let message = match opt.optimize(&mut x) {
-        Ok((state, _)) => format!("{state:?}"),
-        Err((state, _)) => format!("{state:?}"),
-    };
-    let evaluations = *evaluator.evaluations.borrow();
-    (x, evaluations, message)
+    let out = sqp::minimize(&StanceProblem(f), start, &settings);
+    (out.x, out.evaluations, format!("{:?}", out.ending))
 }
 
 /// Solves the stance problem: SLSQP from the configured `D`, `a_f`, then from a
@@ -232,7 +146,7 @@ pub fn solve(f: &Formulation) -> Solution {
     let mut evaluations = 0;
     for (tried, &(d, a_f)) in starts.iter().enumerate() {
         let guess = initial_guess(f, d, a_f);
-        let (x, used, message) = run_slsqp(f, &f.encode(&guess));
+        let (x, used, message) = run_sqp(f, &f.encode(&guess));
         evaluations += used;
         let candidate = verify(f, &x, evaluations, tried as u32 + 1, message);
         let better = best.as_ref().is_none_or(|b| rank(&candidate) < rank(b));

@@ -40,7 +40,7 @@ pub use plan_plot::{plot_plan, PLAN_PLOT_SIZE};
 pub use plot::{plot_com, plot_com_runs, PLOT_SIZE};
 pub use stance_force::{plot_stance_force, StanceForce, StanceSample, STANCE_FORCE_SIZE};
 pub use stress_plot::{plot_stress, StressLine, StressPlot, STRESS_PLOT_SIZE};
-pub use table::format_hop_table;
+pub use table::{ending_line, format_hop_table};
 pub use write::{write_hops_csv, write_summary_json, HOPS_CSV_HEADER};
 
 #[cfg(test)]

@@ -26,9 +26,8 @@ pub fn format_hop_table(analysis: &RunAnalysis) -> String {
     // Writing to a String cannot fail.
     let _ = writeln!(
         out,
-        "run {} ({}), controller {}, V0 = {:.3} m/s, k_g = {:.1} N/m, hop {:.4} s, cost {:.3} N²s",
-        analysis.status,
-        analysis.failure,
+        "{}; controller {}, V0 = {:.3} m/s, k_g = {:.1} N/m, hop {:.4} s, cost {:.3} N²s",
+        ending_line(analysis),
         analysis.controller,
         p.v0_mps,
         p.ground_stiffness_n_per_m,
@@ -79,4 +78,22 @@ pub fn format_hop_table(analysis: &RunAnalysis) -> String {
         analysis.rejected_commands
     );
     out
+}
+
+/// How the run ended, in words: `run finished: 5 complete hops, max |η| 0.27 %`,
+/// `run failed (stroke limit) after 3 complete hops`, …
+pub fn ending_line(analysis: &RunAnalysis) -> String {
+    let hops = match analysis.hops.len() {
+        1 => "1 complete hop".to_owned(),
+        n => format!("{n} complete hops"),
+    };
+    match analysis.status.as_str() {
+        "finished" => match analysis.max_abs_height_error_pct {
+            Some(max) => format!("run finished: {hops}, max |η| {max:.2} %"),
+            None => format!("run finished: {hops}"),
+        },
+        "failed" => format!("run failed ({}) after {hops}", analysis.failure),
+        "running" => format!("recording ends while the run went on, after {hops}"),
+        _ => "recording holds no robot state".to_owned(),
+    }
 }
