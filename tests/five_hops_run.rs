@@ -19,15 +19,27 @@ fn five_hops_as_four_processes_are_recorded_losslessly() {
 
     // Per-hop errors: within 1 % of the plan (the acceptance for FF+FB).
     let mut hops = csv::Reader::from_path(out.join("hops.csv")).expect("hops.csv");
+    let header = hops.headers().expect("header").clone();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("hops.csv has no column {name}: {header:?}"))
+    };
+    let (hop, eta, v_err) = (
+        column("hop"),
+        column("height_error_pct"),
+        column("velocity_error_pct"),
+    );
     let rows: Vec<csv::StringRecord> = hops.records().map(|r| r.expect("row")).collect();
     assert_eq!(rows.len(), 5, "five hops");
     for row in &rows {
-        let eta: f64 = row[9].parse().expect("height error");
-        let v_err: f64 = row[10].parse().expect("velocity error");
+        let eta: f64 = row[eta].parse().expect("height error");
+        let v_err: f64 = row[v_err].parse().expect("velocity error");
         assert!(
             eta.abs() < 1.0 && v_err.abs() < 1.0,
             "hop {}: eta {eta} %, velocity {v_err} %",
-            &row[0]
+            &row[hop]
         );
     }
 
@@ -135,4 +147,29 @@ fn a_real_time_run_finishes_its_hops_and_reports_its_deadlines() {
             .expect("json");
     let ticks = summary["ticks"].as_f64().expect("ticks");
     assert!(summary["wall_time_s"].as_f64().expect("wall time") >= ticks * 1e-3);
+}
+
+/// Logs written to a pipe carry no colour codes even without `NO_COLOR`, and
+/// the run's last line says in words how it ended.
+#[test]
+fn a_piped_run_has_plain_logs_and_ends_with_how_it_ended() {
+    let out = out_dir("plain-logs");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_granhop"))
+        .args(["run", config("hop_rft.toml").to_str().expect("utf-8")])
+        .args(["--out", out.to_str().expect("utf-8")])
+        .env_remove("NO_COLOR")
+        .output()
+        .expect("run granhop");
+    let said = text(&run);
+    assert!(run.status.success(), "granhop run failed:\n{said}");
+    assert!(
+        !said.contains('\u{1b}'),
+        "colour codes in piped output:\n{said}"
+    );
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let last = stdout.lines().rev().find(|l| !l.trim().is_empty());
+    assert!(
+        last.is_some_and(|l| l.starts_with("run finished: 1 complete hop, max |η| ")),
+        "last line {last:?} of:\n{stdout}"
+    );
 }

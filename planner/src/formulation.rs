@@ -88,8 +88,6 @@ pub struct Formulation {
 const EXPLICIT_STEP: f64 = 1e-7;
 /// Central-difference step of the lift-off cost's gradient (scaled variables).
 const COST_GRADIENT_STEP: f64 = 1e-6;
-/// Central-difference step of the lift-off cost's Hessian (scaled variables).
-const COST_HESSIAN_STEP: f64 = 1e-4;
 
 impl Formulation {
     /// The problem for `model` with `settings`.
@@ -277,53 +275,27 @@ impl Formulation {
         (lo.force_n / self.force_scale).powi(2) * lo.duration_s / self.model.stance_duration_s
     }
 
-    /// The lift-off cost at `x` with `x[i] += a`, `x[j] += b`.
-    fn lift_off_cost_moved(&self, x: &[f64], (i, a): (usize, f64), (j, b): (usize, f64)) -> f64 {
+    /// The lift-off cost at `x` with `x[i] += step`.
+    fn lift_off_cost_moved(&self, x: &[f64], i: usize, step: f64) -> f64 {
         let mut probe = x.to_vec();
-        probe[i] += a;
-        probe[j] += b;
+        probe[i] += step;
         self.lift_off_cost(&probe)
     }
 
     /// The gradient of [`Formulation::cost`]: `2 G x` for the force points
     /// (exact), central differences of the lift-off cost for `D` and `a_f`.
     pub fn cost_gradient(&self, x: &[f64]) -> Vec<f64> {
-        let mut gradient: Vec<f64> = (0..x.len())
+        let h = COST_GRADIENT_STEP;
+        (0..x.len())
             .map(|i| {
-                (i < 5)
-                    .then(|| 2.0 * (0..5).map(|j| self.gram[i][j] * x[j]).sum::<f64>())
-                    .unwrap_or(0.0)
-            })
-            .collect();
-        for (i, g) in gradient.iter_mut().enumerate().skip(5) {
-            let h = COST_GRADIENT_STEP;
-            *g = (self.lift_off_cost_moved(x, (i, h), (i, 0.0))
-                - self.lift_off_cost_moved(x, (i, -h), (i, 0.0)))
-                / (2.0 * h);
-        }
-        gradient
-    }
-
-    /// The Hessian of [`Formulation::cost`], row-major: `2 G` for the force
-    /// points (exact), central second differences of the lift-off cost for `D`
-    /// and `a_f`.
-    pub fn cost_hessian(&self, x: &[f64]) -> Vec<f64> {
-        let n = x.len();
-        let h = COST_HESSIAN_STEP;
-        let mut hessian = vec![0.0; n * n];
-        for i in 0..n {
-            for j in 0..n {
-                hessian[i * n + j] = if i < 5 && j < 5 {
-                    2.0 * self.gram[i][j]
-                } else if i < 5 || j < 5 {
-                    0.0
+                if i < 5 {
+                    2.0 * (0..5).map(|j| self.gram[i][j] * x[j]).sum::<f64>()
                 } else {
-                    let c = |a: f64, b: f64| self.lift_off_cost_moved(x, (i, a), (j, b));
-                    (c(h, h) - c(h, -h) - c(-h, h) + c(-h, -h)) / (4.0 * h * h)
-                };
-            }
-        }
-        hessian
+                    (self.lift_off_cost_moved(x, i, h) - self.lift_off_cost_moved(x, i, -h))
+                        / (2.0 * h)
+                }
+            })
+            .collect()
     }
 
     /// The cost in SI, N²·s.

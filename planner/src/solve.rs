@@ -126,7 +126,8 @@ fn run_sqp(f: &Formulation, start: &[f64]) -> (Vec<f64>, u32, String) {
         ..SQP_SETTINGS
     };
     let out = sqp::minimize(&StanceProblem(f), start, &settings);
-    (out.x, out.evaluations, format!("{:?}", out.ending))
+    let message = format!("{:?} after {} iterations", out.ending, out.iterations);
+    (out.x, out.evaluations, message)
 }
 
 /// Solves the stance problem: SLSQP from the configured `D`, `a_f`, then from a

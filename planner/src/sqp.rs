@@ -44,36 +44,6 @@ pub trait Problem {
     fn objective(&self, x: &[f64]) -> (f64, DVector<f64>);
     /// The constraints and their Jacobians.
     fn linearise(&self, x: &[f64]) -> Linearised;
-    /// The start of the Hessian model (made positive definite by
-    /// [`minimize`]); the identity unless the problem knows better (for
-    /// example, its objective's Hessian).
-    fn initial_hessian(&self, x: &[f64]) -> DMatrix<f64> {
-        DMatrix::identity(x.len(), x.len())
-    }
-}
-
-/// Smallest eigenvalue of the starting Hessian model, relative to its largest.
-const HESSIAN_FLOOR: f64 = 1e-6;
-
-/// `b` with its eigenvalues raised to at least [`HESSIAN_FLOOR`] of the largest
-/// (and the identity where `b` is not finite).
-fn positive_definite(b: DMatrix<f64>) -> DMatrix<f64> {
-    let n = b.nrows();
-    if !b.iter().all(|v| v.is_finite()) {
-        return DMatrix::identity(n, n);
-    }
-    let symmetric = (&b + b.transpose()) * 0.5;
-    let eigen = symmetric.symmetric_eigen();
-    let largest = eigen
-        .eigenvalues
-        .iter()
-        .fold(0.0_f64, |m, v| m.max(v.abs()));
-    if largest == 0.0 {
-        return DMatrix::identity(n, n);
-    }
-    let floor = HESSIAN_FLOOR * largest;
-    let raised = eigen.eigenvalues.map(|v| v.max(floor));
-    &eigen.eigenvectors * DMatrix::from_diagonal(&raised) * eigen.eigenvectors.transpose()
 }
 
 /// Stopping rules of [`minimize`].
@@ -443,7 +413,7 @@ pub fn minimize<P: Problem>(problem: &P, start: &[f64], settings: &Settings) -> 
     let mut lin = problem.linearise(&x);
     let mut evaluations = 1;
     let (mut f, mut gradient) = problem.objective(&x);
-    let mut hessian = positive_definite(problem.initial_hessian(&x));
+    let mut hessian = DMatrix::identity(n, n);
     let mut penalties = Penalties::new(lin.equality.len());
     let mut iterations = 0;
     let mut violation = lin.violation();
