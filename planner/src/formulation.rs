@@ -45,6 +45,16 @@ pub struct ConstraintValues {
     pub inequality: Vec<f64>,
 }
 
+/// A constraint value with NaN (which `f64::max` would pass over) as an
+/// infinite violation.
+fn not_a_number_violates(v: f64) -> f64 {
+    if v.is_nan() {
+        f64::INFINITY
+    } else {
+        v
+    }
+}
+
 /// The constraint rows with a direct dependence on the decision (see
 /// [`Formulation::jacobian`]), scaled like [`ConstraintValues`].
 struct ExplicitRows {
@@ -495,14 +505,14 @@ impl Formulation {
             .equality
             .iter()
             .zip(eq_scales)
-            .map(|(v, s)| (v * s).abs())
+            .map(|(v, s)| not_a_number_violates((v * s).abs()))
             .fold(0.0, f64::max);
         let foot_speed = trajectory.map_or(f64::INFINITY, |t| t.terminal().foot_velocity_mps.abs());
         let ineq = values
             .inequality
             .iter()
             .zip(&self.row_scales)
-            .map(|(v, scale)| (v * scale).max(0.0))
+            .map(|(v, scale)| not_a_number_violates(v * scale).max(0.0))
             .fold(0.0, f64::max);
         let flight = trajectory.map_or(f64::INFINITY, |t| {
             if t.phases.contains(&GroundPhase::Flight) {

@@ -27,10 +27,17 @@ pub struct Linearised {
 }
 
 impl Linearised {
-    /// The largest violation: `max(|h|, g⁺)`.
+    /// The largest violation: `max(|h|, g⁺)`, infinite where a value is NaN.
     pub fn violation(&self) -> f64 {
-        let eq = self.equality.iter().fold(0.0_f64, |m, h| m.max(h.abs()));
-        self.inequality.iter().fold(eq, |m, &g| m.max(g))
+        let values = self
+            .equality
+            .iter()
+            .map(|h| h.abs())
+            .chain(self.inequality.iter().copied());
+        values.fold(
+            0.0_f64,
+            |m, v| if v.is_nan() { f64::INFINITY } else { m.max(v) },
+        )
     }
 }
 
@@ -549,6 +556,14 @@ mod tests {
                 ),
             }
         }
+    }
+
+    #[test]
+    fn a_nan_constraint_value_is_an_infinite_violation() {
+        let mut lin = Hs071.linearise(&[1.0, 5.0, 5.0, 1.0]);
+        assert!(lin.violation().is_finite());
+        lin.inequality[0] = f64::NAN;
+        assert_eq!(lin.violation(), f64::INFINITY);
     }
 
     #[test]
