@@ -2,7 +2,7 @@
 //! active-set method (Math. Programming 27, 1–33, 1983): the subproblems of the
 //! SQP in [`crate::sqp`], a handful of variables and a few hundred rows.
 //!
-//! `min ½ xᵀ G x + aᵀ x` subject to `Eᵀ x = e` and `Cᵀ x ≥ c` (each row of the
+//! `min ½ xᵀ G x + aᵀ x` subject to `E x = e` and `C x ≥ c` (each row of the
 //! constraint matrices is one constraint's normal), `G` positive definite. The
 //! method starts from the unconstrained minimum and adds the most violated
 //! constraint at a time, dropping active ones whose multipliers would turn
@@ -55,6 +55,9 @@ pub enum QpError {
     /// The active-set iteration did not end (degenerate rows).
     #[error("the QP's active-set iteration did not end")]
     Cycling,
+    /// A coefficient is NaN or infinite.
+    #[error("the QP has a coefficient that is not finite")]
+    NotFinite,
 }
 
 /// A violation smaller than this (in the rows' own units) counts as met.
@@ -141,6 +144,20 @@ impl Qp {
 
     /// Solves the QP (see the module documentation).
     pub fn solve(&self) -> Result<QpSolution, QpError> {
+        let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
+        if ![
+            self.hessian.as_slice(),
+            self.linear.as_slice(),
+            self.equality_normals.as_slice(),
+            self.equality_bounds.as_slice(),
+            self.inequality_normals.as_slice(),
+            self.inequality_bounds.as_slice(),
+        ]
+        .into_iter()
+        .all(finite)
+        {
+            return Err(QpError::NotFinite);
+        }
         let n = self.linear.len();
         let l = self
             .hessian
@@ -202,7 +219,7 @@ impl Qp {
                     .iter()
                     .enumerate()
                     .filter(|(k, c)| matches!(c, Active::Inequality { .. }) && r[*k] > 0.0)
-                    .map(|(k, _)| (k, multipliers[k] / r[k]))
+                    .map(|(k, _)| (k, (multipliers[k] / r[k]).max(0.0)))
                     .min_by(|a, b| a.1.total_cmp(&b.1));
                 let curvature = rest.norm_squared();
                 let full = (curvature > 1e-14 * v.norm_squared())
@@ -336,5 +353,12 @@ mod tests {
         assert_eq!(p.solve(), Err(QpError::Infeasible));
         let q = qp(&[1.0, 2.0, 2.0, 1.0], &[0.0, 0.0], (&[], &[]), (&[], &[]));
         assert_eq!(q.solve(), Err(QpError::NotConvex));
+        let r = qp(
+            &[1.0, 0.0, 0.0, 1.0],
+            &[f64::NAN, 0.0],
+            (&[], &[]),
+            (&[], &[]),
+        );
+        assert_eq!(r.solve(), Err(QpError::NotFinite));
     }
 }
