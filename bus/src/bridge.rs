@@ -105,6 +105,12 @@ mod tests {
                 seq,
                 sim_time_ns: seq,
                 impact_velocity_mps: -0.5,
+                body_height_m: 0.25,
+                foot_height_m: 0.0,
+                body_velocity_mps: -0.5,
+                foot_velocity_mps: -0.5,
+                surface_height_m: 0.0,
+                hop_index: 0,
             };
             publisher.publish(&request).expect("publish");
         }

@@ -108,6 +108,9 @@ bus_message! {
         pub applied_force_n: f64,
         /// Sim time of the latest touchdown, ns (the run starts at touchdown 0).
         pub touchdown_time_ns: u64,
+        /// Foot height at the latest touchdown, m: where the ground met the foot
+        /// (0 on the RFT ground; on a DEM bed the grains' height there).
+        pub touchdown_foot_height_m: f64,
         /// Touchdowns so far, counting the initial impact.
         pub touchdown_count: u32,
         /// Ticks whose command missed the deadline (fallback applied).
@@ -140,8 +143,12 @@ bus_message! {
         pub feedforward_n: f64,
         /// Feedback part of the force, N.
         pub feedback_n: f64,
+        /// The `seq` of the plan this command follows.
+        pub plan_seq: u64,
         /// Hop index, from 0.
         pub hop_index: u32,
+        /// Re-plans that missed their deadline so far (the previous plan kept).
+        pub missed_plans: u32,
         /// Ticks on which the controller answered later than its control period,
         /// for real-time mode (issue 5); 0 in lockstep, where the sim waits for
         /// every command and payloads must not depend on wall time (the
@@ -163,8 +170,20 @@ bus_message! {
         pub seq: u64,
         /// Sim time of the request, ns.
         pub sim_time_ns: u64,
-        /// Impact velocity V0 to plan for, m/s (≤ 0).
+        /// Impact velocity V0 of the periodic hop to return to, m/s (≤ 0).
         pub impact_velocity_mps: f64,
+        /// Body height at the stance's first tick, m.
+        pub body_height_m: f64,
+        /// Foot height at the stance's first tick, m.
+        pub foot_height_m: f64,
+        /// Body velocity at the stance's first tick, m/s.
+        pub body_velocity_mps: f64,
+        /// Foot velocity at the stance's first tick, m/s.
+        pub foot_velocity_mps: f64,
+        /// Height where the foot touched the ground, m.
+        pub surface_height_m: f64,
+        /// The hop the plan is for, from 0.
+        pub hop_index: u32,
     }
 }
 
@@ -211,8 +230,18 @@ bus_message! {
         pub foot_mass_kg: f64,
         /// Impact velocity V0, m/s.
         pub impact_velocity_mps: f64,
-        /// Body height at touchdown q_b0, m.
+        /// Body height at the stance's first tick q_b0, m.
         pub touchdown_body_height_m: f64,
+        /// Foot height at the stance's first tick, m.
+        pub touchdown_foot_height_m: f64,
+        /// Body velocity at the stance's first tick, m/s.
+        pub touchdown_body_velocity_mps: f64,
+        /// Foot velocity at the stance's first tick, m/s.
+        pub touchdown_foot_velocity_mps: f64,
+        /// Height where the foot touched the ground, m (the plan's spring acts below it).
+        pub surface_height_m: f64,
+        /// Extraction resistance the lift-off assumes, N per m of depth.
+        pub extraction_stiffness_n_per_m: f64,
         /// Period of the samples below, s.
         pub sample_period_s: f64,
         /// Samples used (stance and lift-off), at most 1024.
@@ -263,6 +292,11 @@ impl Plan {
             foot_mass_kg: 0.0,
             impact_velocity_mps: 0.0,
             touchdown_body_height_m: 0.0,
+            touchdown_foot_height_m: 0.0,
+            touchdown_body_velocity_mps: 0.0,
+            touchdown_foot_velocity_mps: 0.0,
+            surface_height_m: 0.0,
+            extraction_stiffness_n_per_m: 0.0,
             sample_period_s: 0.0,
             sample_count: 0,
             com_height_m: [0.0; MAX_PLAN_SAMPLES],
@@ -443,7 +477,9 @@ mod tests {
             force_n: f64::NAN,
             feedforward_n: 0.0,
             feedback_n: 0.0,
+            plan_seq: 0,
             hop_index: 0,
+            missed_plans: 0,
             late_ticks: 0,
             control_phase: 1,
             run_complete: 0,

@@ -13,6 +13,12 @@ fn request(seq: u64) -> PlanRequest {
         seq,
         sim_time_ns: seq * 10,
         impact_velocity_mps: -0.1 * seq as f64,
+        body_height_m: 0.25,
+        foot_height_m: 0.0,
+        body_velocity_mps: -0.1 * seq as f64,
+        foot_velocity_mps: -0.1 * seq as f64,
+        surface_height_m: 0.0,
+        hop_index: 0,
     }
 }
 

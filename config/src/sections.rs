@@ -194,12 +194,44 @@ impl ControllerMode {
     }
 }
 
+/// When the controller asks for a new plan.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReplanRule {
+    /// At every hop's start, from the measured touchdown state (default).
+    #[default]
+    Touchdown,
+    /// Once, for the nominal touchdown; every hop follows that plan (thesis).
+    Once,
+}
+
+/// What starts the next hop.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HopRule {
+    /// A landing touchdown after the lift-off (default; see
+    /// `landing_max_com_velocity_mps` and `touchdown_timeout_s`).
+    #[default]
+    Touchdown,
+    /// The plan's hop duration, whatever the foot does (thesis §4.5).
+    FixedPeriod,
+}
+
 /// The controller's laws and gains.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSection {
     /// `"ff"` or `"ff+fb"` (default).
     pub mode: ControllerMode,
+    /// `"touchdown"` (default): a new plan at every hop's start from the
+    /// measured state; `"once"`: the first plan for every hop (thesis).
+    pub replan: ReplanRule,
+    /// A new plan is taken into use this many ticks after the hop's start (≥ 1);
+    /// one that has not arrived by then is counted as missed and the previous
+    /// plan kept (in lockstep the controller waits for it instead).
+    pub plan_deadline_ticks: u32,
+    /// `"touchdown"` (default) or `"fixed-period"` (thesis §4.5).
+    pub hop_rule: HopRule,
     /// Stance CoM PD: proportional gain in N/m.
     pub com_kp_n_per_m: f64,
     /// Stance CoM PD: derivative gain in N·s/m.
@@ -227,6 +259,9 @@ impl Default for ControllerSection {
     fn default() -> Self {
         Self {
             mode: ControllerMode::FeedforwardFeedback,
+            replan: ReplanRule::Touchdown,
+            plan_deadline_ticks: 1,
+            hop_rule: HopRule::Touchdown,
             com_kp_n_per_m: 3000.0,
             com_kd_n_s_per_m: 150.0,
             held_foot_speed_mps: 1e-3,

@@ -303,6 +303,13 @@ impl RunConfig {
         non_negative("controller.leg_kp_n_per_m", c.leg_kp_n_per_m)?;
         non_negative("controller.leg_kd_n_s_per_m", c.leg_kd_n_s_per_m)?;
         duration("controller.stale_state_timeout_s", c.stale_state_timeout_s)?;
+        if !(1..=100).contains(&c.plan_deadline_ticks) {
+            return Err(invalid(
+                "controller.plan_deadline_ticks",
+                c.plan_deadline_ticks,
+                "must be in 1..=100 (the touchdown tick's own command cannot wait for a plan)",
+            ));
+        }
         if !(1..=10_000).contains(&self.run.hops) {
             return Err(invalid("run.hops", self.run.hops, "must be in 1..=10000"));
         }

@@ -1,8 +1,8 @@
 //! The control law and its phase logic, a pure function of the messages seen.
 
 use crate::profile::{desired_com, ForceProfile};
-use granhop_bus::{control_phase, run_status, MotorCommand, Plan, RobotState};
-use granhop_config::{ControllerMode, ControllerSection};
+use granhop_bus::{control_phase, run_status, MotorCommand, Plan, PlanRequest, RobotState};
+use granhop_config::{ControllerMode, ControllerSection, HopRule, ReplanRule};
 use granhop_model::{HopperParams, HopperState};
 
 /// CoM height and velocity of the robot of `params` in `state`:
@@ -17,6 +17,17 @@ pub fn centre_of_mass(state: &RobotState, params: &HopperParams) -> (f64, f64) {
     (robot.com_height_m(params), robot.com_velocity_mps(params))
 }
 
+/// A re-plan asked for and not yet taken into use.
+#[derive(Clone, Debug)]
+struct PendingPlan {
+    /// The request's `seq`.
+    request_seq: u64,
+    /// The tick (`seq` of the state) from which the answer is used.
+    due_seq: u64,
+    /// The answer, once it came.
+    answer: Option<Box<Plan>>,
+}
+
 /// The controller's memory between ticks.
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -24,7 +35,15 @@ pub struct Controller {
     params: HopperParams,
     tick_s: f64,
     hops: u32,
+    /// The periodic hop every plan returns to: its impact velocity, m/s.
+    impact_velocity_mps: f64,
     plan: Option<(Box<Plan>, ForceProfile)>,
+    /// Requests sent so far (the first plan's is 0).
+    requests_sent: u64,
+    /// A request made at this hop's start, to be sent by the process.
+    outgoing: Option<PlanRequest>,
+    pending: Option<PendingPlan>,
+    missed_plans: u32,
     hop_index: u32,
     hop_started: bool,
     touchdowns_seen: u32,
@@ -36,14 +55,26 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// A controller for `hops` hops of a robot with `params`, ticking every `tick_s`.
-    pub fn new(settings: ControllerSection, params: HopperParams, tick_s: f64, hops: u32) -> Self {
+    /// A controller for `hops` hops at impact velocity `v0` (m/s) of a robot
+    /// with `params`, ticking every `tick_s`.
+    pub fn new(
+        settings: ControllerSection,
+        params: HopperParams,
+        tick_s: f64,
+        hops: u32,
+        v0: f64,
+    ) -> Self {
         Self {
             settings,
             params,
             tick_s,
             hops,
+            impact_velocity_mps: v0,
             plan: None,
+            requests_sent: 1,
+            outgoing: None,
+            pending: None,
+            missed_plans: 0,
             hop_index: 0,
             hop_started: false,
             touchdowns_seen: 0,
@@ -53,9 +84,88 @@ impl Controller {
         }
     }
 
+    /// The first request: the nominal touchdown (thesis Eq. 4.5).
+    pub fn first_request(&self) -> PlanRequest {
+        let start = self.params.touchdown_state(self.impact_velocity_mps);
+        PlanRequest {
+            seq: 0,
+            sim_time_ns: 0,
+            impact_velocity_mps: self.impact_velocity_mps,
+            body_height_m: start.body_height_m,
+            foot_height_m: start.foot_height_m,
+            body_velocity_mps: start.body_velocity_mps,
+            foot_velocity_mps: start.foot_velocity_mps,
+            surface_height_m: 0.0,
+            hop_index: 0,
+        }
+    }
+
     /// Takes a solved plan into use.
     pub fn set_plan(&mut self, plan: &Plan) {
         self.plan = Some((Box::new(*plan), ForceProfile::of(plan)));
+    }
+
+    /// The re-plan request made by the last [`Controller::on_state`], to be
+    /// sent to the planner (once).
+    pub fn take_request(&mut self) -> Option<PlanRequest> {
+        self.outgoing.take()
+    }
+
+    /// Whether the state `state` is the tick at which a re-plan is due and its
+    /// answer has not come: a lockstep controller waits for it before answering.
+    pub fn awaits_plan(&self, state: &RobotState) -> bool {
+        self.pending
+            .as_ref()
+            .is_some_and(|p| p.answer.is_none() && state.seq >= p.due_seq)
+    }
+
+    /// A plan from the planner (already checked by the caller): kept if it
+    /// answers the pending request, to be used from its due tick.
+    pub fn offer_plan(&mut self, plan: &Plan) {
+        if let Some(pending) = self.pending.as_mut() {
+            if pending.request_seq == plan.request_seq && pending.answer.is_none() {
+                pending.answer = Some(Box::new(*plan));
+            }
+        }
+    }
+
+    /// Re-plans that missed their deadline (or came back unsolved) so far.
+    pub fn missed_plans(&self) -> u32 {
+        self.missed_plans
+    }
+
+    /// At the due tick: the answer into use, or the previous plan kept and
+    /// the miss counted.
+    fn resolve_pending(&mut self, state: &RobotState) {
+        let Some(pending) = self.pending.take_if(|p| state.seq >= p.due_seq) else {
+            return;
+        };
+        match pending.answer {
+            Some(plan) if plan.status == Plan::SOLVED => self.set_plan(&plan),
+            _ => self.missed_plans = self.missed_plans.saturating_add(1),
+        }
+    }
+
+    /// The request for a plan from `state`, the hop's first tick.
+    fn request_from(&mut self, state: &RobotState) -> PlanRequest {
+        let seq = self.requests_sent;
+        self.requests_sent += 1;
+        self.pending = Some(PendingPlan {
+            request_seq: seq,
+            due_seq: state.seq + u64::from(self.settings.plan_deadline_ticks),
+            answer: None,
+        });
+        PlanRequest {
+            seq,
+            sim_time_ns: state.sim_time_ns,
+            impact_velocity_mps: self.impact_velocity_mps,
+            body_height_m: state.body_height_m,
+            foot_height_m: state.foot_height_m,
+            body_velocity_mps: state.body_velocity_mps,
+            foot_velocity_mps: state.foot_velocity_mps,
+            surface_height_m: state.touchdown_foot_height_m,
+            hop_index: self.hop_index,
+        }
     }
 
     /// Latches safe mode: zero force from now on.
@@ -71,7 +181,9 @@ impl Controller {
             force_n: 0.0,
             feedforward_n: 0.0,
             feedback_n: 0.0,
+            plan_seq: self.plan.as_ref().map_or(0, |(p, _)| p.seq),
             hop_index: self.hop_index,
+            missed_plans: self.missed_plans,
             late_ticks: 0,
             control_phase: control_phase::SAFE,
             run_complete: 0,
@@ -95,7 +207,9 @@ impl Controller {
             force_n: 0.0,
             feedforward_n: 0.0,
             feedback_n: 0.0,
+            plan_seq: self.plan.as_ref().map_or(0, |(p, _)| p.seq),
             hop_index: self.hop_index,
+            missed_plans: self.missed_plans,
             late_ticks: 0,
             control_phase: control_phase::WAITING,
             run_complete: 0,
@@ -108,12 +222,20 @@ impl Controller {
             return command;
         }
         self.observe_ground(state);
-        let Some((plan, profile)) = self.plan.as_ref().map(|(p, f)| (p.as_ref(), *f)) else {
-            return command;
+        let hop_starts = match self.plan.as_ref() {
+            Some((plan, profile)) => self.next_hop_starts(state, plan, profile),
+            None => return command,
         };
-        if self.next_hop_starts(state, plan, &profile) && self.next_hop_allowed() {
+        if hop_starts && self.next_hop_allowed() {
             if self.hop_started {
                 self.hop_index += 1;
+                if self.settings.replan == ReplanRule::Touchdown {
+                    // A pending plan for the hop just ended is of no use now.
+                    if self.pending.take().is_some() {
+                        self.missed_plans = self.missed_plans.saturating_add(1);
+                    }
+                    self.outgoing = Some(self.request_from(state));
+                }
             }
             self.hop_started = true;
             // The hop's clock starts at the first tick at or after touchdown, so
@@ -122,7 +244,13 @@ impl Controller {
             // the lift-off pull into the last stance tick and lose ground impulse).
             self.hop_start_ns = state.sim_time_ns;
         }
+        self.resolve_pending(state);
         self.touchdowns_seen = self.touchdowns_seen.max(state.touchdown_count);
+        let Some((plan, profile)) = self.plan.as_ref().map(|(p, f)| (p.as_ref(), *f)) else {
+            return command;
+        };
+        command.plan_seq = plan.seq;
+        command.missed_plans = self.missed_plans;
         command.hop_index = self.hop_index;
         let t = self.since_hop_start(state);
         let (force, ff, fb, phase) = if t < profile.stance_end_s() {
@@ -150,11 +278,13 @@ impl Controller {
         command
     }
 
-    /// While the foot yields the ground force is `k_g |q_f|`: learn `k_g` from it.
+    /// While the foot yields the ground force is `k_g` times its depth below
+    /// where it touched: learn `k_g` from it.
     fn observe_ground(&mut self, state: &RobotState) {
         let yielding = state.foot_velocity_mps < -self.settings.held_foot_speed_mps;
-        if yielding && state.foot_height_m < -1e-3 && state.ground_force_n.is_finite() {
-            self.stiffness_estimate = Some(state.ground_force_n / -state.foot_height_m);
+        let depth = state.touchdown_foot_height_m - state.foot_height_m;
+        if yielding && depth > 1e-3 && state.ground_force_n.is_finite() {
+            self.stiffness_estimate = Some(state.ground_force_n / depth);
         }
     }
 
@@ -174,6 +304,10 @@ impl Controller {
         let com_velocity = (p.body_mass_kg * state.body_velocity_mps
             + p.foot_mass_kg * state.foot_velocity_mps)
             / p.total_mass_kg();
+        if self.settings.hop_rule == HopRule::FixedPeriod {
+            // The first tick at or after the planned hop end (thesis §4.5).
+            return t >= plan.hop_duration_s - 1e-9;
+        }
         let landed = touchdown
             && t >= profile.lift_off_end_s()
             && com_velocity <= self.settings.landing_max_com_velocity_mps;
@@ -208,7 +342,7 @@ impl Controller {
         let stiffness = self
             .stiffness_estimate
             .unwrap_or(plan.ground_stiffness_n_per_m);
-        let strength = stiffness * -state.foot_height_m;
+        let strength = stiffness * (plan.surface_height_m - state.foot_height_m);
         let lo = -weight - feedforward;
         let hi = (strength - weight - feedforward).max(0.0);
         if lo <= hi {

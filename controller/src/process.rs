@@ -18,12 +18,14 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     let commands = bus.publisher::<MotorCommand>(Topic::Command)?;
     let requests = bus.publisher::<PlanRequest>(Topic::PlanRequest)?;
     let tick_s = cfg.timing.control_period_s();
-    let mut law = Controller::new(cfg.controller.clone(), cfg.robot, tick_s, cfg.run.hops);
-    let request = PlanRequest {
-        seq: 0,
-        sim_time_ns: 0,
-        impact_velocity_mps: cfg.hop.impact_velocity_mps,
-    };
+    let mut law = Controller::new(
+        cfg.controller.clone(),
+        cfg.robot,
+        tick_s,
+        cfg.run.hops,
+        cfg.hop.impact_velocity_mps,
+    );
+    let request = law.first_request();
     requests.publish(&request)?;
     let plan = await_plan(bus, &plans, &requests, &request, cfg)?;
     law.set_plan(&plan);
@@ -43,6 +45,9 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     // Only in real-time mode do the commands carry the late ticks: in lockstep
     // the payloads must not depend on wall time.
     let realtime = cfg.timing.mode == ClockMode::RealTime;
+    // Lockstep: the longest wall time a due re-plan is waited for (then the
+    // previous plan is kept, and the run is no longer reproducible).
+    let plan_wait = Duration::from_secs_f64(cfg.timing.tick_deadline_s / 2.0);
     while !bus.termination_requested() {
         match states.receive_timeout(stale.min(Duration::from_millis(50)))? {
             Some(state) => {
@@ -56,11 +61,24 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                     continue;
                 }
                 last_seq = state.seq;
+                take_plans(&plans, &mut law, cfg, None)?;
+                if !realtime && law.awaits_plan(&state) {
+                    take_plans(&plans, &mut law, cfg, Some((&state, plan_wait)))?;
+                    if law.awaits_plan(&state) {
+                        tracing::warn!(
+                            seq = state.seq,
+                            "re-plan not answered within {plan_wait:?}: the previous plan is kept"
+                        );
+                    }
+                }
                 let mut command = law.on_state(&state);
                 if realtime {
                     command.late_ticks = late_ticks;
                 }
                 commands.publish(&command)?;
+                if let Some(request) = law.take_request() {
+                    requests.publish(&request)?;
+                }
                 answered = Some((state, command));
                 let sent = Instant::now();
                 latency.record(sent - received);
@@ -88,6 +106,7 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
         }
     }
     tracing::info!(
+        missed_plans = law.missed_plans(),
         late_ticks,
         answers = latency.len(),
         repeated_states = repeats,
@@ -95,6 +114,44 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
         "tick latency, state received to command sent (late: longer than the control period)"
     );
     Ok(())
+}
+
+/// Offers the plans that have come to the law, each checked first (an unusable
+/// one is logged and dropped: the law counts the re-plan as missed at its due
+/// tick). With `wait`, blocks until the plan due at that state has come or the
+/// wall time is up.
+fn take_plans(
+    plans: &impl Subscribe<Plan>,
+    law: &mut Controller,
+    cfg: &RunConfig,
+    wait: Option<(&RobotState, Duration)>,
+) -> anyhow::Result<()> {
+    let deadline = wait.map(|(state, limit)| (state, Instant::now() + limit));
+    loop {
+        let plan = match deadline {
+            Some((state, until)) if law.awaits_plan(state) => {
+                let left = until.saturating_duration_since(Instant::now());
+                if left.is_zero() {
+                    return Ok(());
+                }
+                plans.receive_timeout(left.min(Duration::from_millis(20)))?
+            }
+            _ => match plans.try_receive()? {
+                Some(plan) => Some(plan),
+                None => return Ok(()),
+            },
+        };
+        let Some(plan) = plan else { continue };
+        if plan.status == Plan::SOLVED {
+            if let Err(e) = check_plan(&plan, cfg) {
+                tracing::warn!(seq = plan.seq, "re-plan refused: {e}");
+                continue;
+            }
+        } else {
+            tracing::warn!(seq = plan.seq, status = plan.status, "re-plan not solved");
+        }
+        law.offer_plan(&plan);
+    }
 }
 
 /// Waits for the plan answering `request`; a plan that is not solved is an error.

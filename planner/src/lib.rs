@@ -12,5 +12,6 @@ pub mod solve;
 pub mod sqp;
 pub mod stance;
 
-pub use plan::{plan_for, PlanReport, Planned};
+pub use plan::{plan_for, plan_from, request_start, PlanReport, Planned};
+pub use stance::StanceStart;
 pub use solve::{PlanStatus, Solution};

@@ -1,10 +1,11 @@
 //! From a configuration to a solved plan, and from a plan to the bus message and
 //! the JSON report of `granhop plan --json`.
 
-use crate::formulation::Formulation;
+use crate::formulation::{Decision, Formulation};
 use crate::solve::{solve, PlanStatus, Solution};
-use crate::stance::StanceModel;
-use granhop_bus::{Plan, MAX_PLAN_SAMPLES};
+use crate::stance::{StanceModel, StanceStart};
+use granhop_bus::{Plan, PlanRequest, MAX_PLAN_SAMPLES};
+use granhop_model::HopperState;
 use granhop_config::{ConfigError, RunConfig};
 use serde::Serialize;
 
@@ -17,22 +18,47 @@ pub struct Planned {
     pub solution: Solution,
 }
 
-/// Plans a hop with impact velocity `v0` for the robot, ground and planner
-/// settings of `cfg`.
+/// Plans the thesis's periodic hop with impact velocity `v0` from the nominal
+/// touchdown (Eq. 4.5) for the robot, ground and planner settings of `cfg`.
 pub fn plan_for(cfg: &RunConfig, v0: f64) -> Result<Planned, ConfigError> {
+    plan_from(cfg, v0, StanceStart::nominal(&cfg.robot, v0), None)
+}
+
+/// Plans a hop from `start` back to the periodic hop of impact velocity `v0`,
+/// the solver's first start `warm_start` when given (the previous hop's plan).
+pub fn plan_from(
+    cfg: &RunConfig,
+    v0: f64,
+    start: StanceStart,
+    warm_start: Option<&Decision>,
+) -> Result<Planned, ConfigError> {
     let model = StanceModel {
         params: cfg.robot,
         ground: cfg.planner_ground()?,
         impact_velocity_mps: v0,
+        start,
         stance_duration_s: cfg.planner.stance_duration_s,
         tick_s: cfg.timing.control_period_s(),
     };
     let formulation = Formulation::new(model, cfg.planner.clone());
-    let solution = solve(&formulation);
+    let solution = solve(&formulation, warm_start);
     Ok(Planned {
         formulation,
         solution,
     })
+}
+
+/// The stance start a request describes.
+pub fn request_start(request: &PlanRequest) -> StanceStart {
+    StanceStart {
+        state: HopperState {
+            body_height_m: request.body_height_m,
+            foot_height_m: request.foot_height_m,
+            body_velocity_mps: request.body_velocity_mps,
+            foot_velocity_mps: request.foot_velocity_mps,
+        },
+        surface_height_m: request.surface_height_m,
+    }
 }
 
 /// The plan as `granhop plan --json` prints it (SI throughout).
@@ -151,7 +177,12 @@ impl Planned {
         plan.body_mass_kg = p.body_mass_kg;
         plan.foot_mass_kg = p.foot_mass_kg;
         plan.impact_velocity_mps = m.impact_velocity_mps;
-        plan.touchdown_body_height_m = p.leg_length_m;
+        let start = &m.start;
+        plan.touchdown_body_height_m = start.state.body_height_m;
+        plan.touchdown_foot_height_m = start.state.foot_height_m;
+        plan.touchdown_body_velocity_mps = start.state.body_velocity_mps;
+        plan.touchdown_foot_velocity_mps = start.state.foot_velocity_mps;
+        plan.surface_height_m = start.surface_height_m;
         plan.sample_period_s = m.tick_s;
         let stance_ticks = s.stance.forces_n.len();
         let lift_ticks = (s.lift_off.duration_s / m.tick_s).ceil() as usize;

@@ -1,9 +1,41 @@
-//! The planner process: answers each plan request with a plan.
+//! The planner process: answers each plan request with a plan, warm-starting
+//! the solver from the previous answer (the hops of a run are alike).
 
-use crate::plan::plan_for;
+use crate::formulation::Decision;
+use crate::plan::{plan_from, request_start};
+use crate::solve::PlanStatus;
 use granhop_bus::{Plan, PlanRequest, Publish, Subscribe, Topic, Transport};
 use granhop_config::RunConfig;
 use std::time::Duration;
+
+/// Largest height or speed a request may carry, m or m/s: beyond it the state
+/// is not a hopping robot's.
+const LARGEST_REQUEST_VALUE: f64 = 100.0;
+
+/// Why a request is refused, if it is.
+pub fn refusal(request: &PlanRequest) -> Option<&'static str> {
+    let v0 = request.impact_velocity_mps;
+    if !(v0.is_finite() && v0 <= 0.0) {
+        return Some("impact velocity must be finite and <= 0");
+    }
+    let state = [
+        request.body_height_m,
+        request.foot_height_m,
+        request.body_velocity_mps,
+        request.foot_velocity_mps,
+        request.surface_height_m,
+    ];
+    if !state
+        .iter()
+        .all(|v| v.is_finite() && v.abs() <= LARGEST_REQUEST_VALUE)
+    {
+        return Some("start state must be finite and within 100 m, m/s");
+    }
+    if request.body_height_m <= request.foot_height_m {
+        return Some("the body must be above the foot");
+    }
+    None
+}
 
 /// Serves plan requests until asked to stop.
 pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
@@ -11,6 +43,7 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     let plans = bus.publisher::<Plan>(Topic::Plan)?;
     let mut seq = 0;
     let mut answered: Option<PlanRequest> = None;
+    let mut previous: Option<Decision> = None;
     while !bus.termination_requested() {
         let Some(request) = requests.receive_timeout(Duration::from_millis(50))? else {
             plans.refresh()?;
@@ -23,20 +56,27 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
             continue;
         }
         answered = Some(request);
-        let v0 = request.impact_velocity_mps;
-        if !(v0.is_finite() && v0 <= 0.0) {
-            tracing::warn!(
-                v0,
-                seq = request.seq,
-                "plan request refused: impact velocity must be finite and <= 0"
-            );
+        if let Some(reason) = refusal(&request) {
+            tracing::warn!(seq = request.seq, reason, "plan request refused");
+            let mut refused = Plan::zeroed();
+            refused.seq = seq;
+            refused.request_seq = request.seq;
+            refused.sim_time_ns = request.sim_time_ns;
+            refused.status = Plan::REFUSED;
+            plans.publish(&refused)?;
+            seq += 1;
             continue;
         }
+        let v0 = request.impact_velocity_mps;
         let started = std::time::Instant::now();
-        let planned = plan_for(cfg, v0)?;
+        let planned = plan_from(cfg, v0, request_start(&request), previous.as_ref())?;
         let s = &planned.solution;
+        if s.status == PlanStatus::Solved {
+            previous = Some(s.decision);
+        }
         tracing::info!(
             v0,
+            hop = request.hop_index,
             status = ?s.status,
             cost = s.cost_n2_s,
             violation = s.max_violation,

@@ -87,8 +87,9 @@ pub fn initial_guess(f: &Formulation, d: f64, a_f: f64) -> Decision {
     let m = &f.model;
     let p = &m.params;
     let t_s = m.stance_duration_s;
-    let v0 = m.impact_velocity_mps;
-    let lo = LiftOff::new(p, v0, d, a_f);
+    let lo = LiftOff::new(p, m.impact_velocity_mps, d, a_f);
+    let start = m.start.state;
+    let (q0, v0) = (start.body_height_m, start.body_velocity_mps);
     let g = p.gravity_mps2;
     let scale = f.force_scale();
     // v_b(T) = v0 + (F T / m_b) Σ x_i/(i+1) − g T;  q_b(T) = q0 + v0 T + (F T²/m_b) Σ x_i/((i+1)(i+2)) − g T²/2.
@@ -100,7 +101,7 @@ pub fn initial_guess(f: &Formulation, d: f64, a_f: f64) -> Decision {
     }
     let rhs = SVector::<f64, 2>::new(
         lo.stance_end_body_velocity_mps - v0 + g * t_s,
-        lo.stance_end_body_height_m - p.leg_length_m - v0 * t_s + 0.5 * g * t_s * t_s,
+        lo.stance_end_body_height_m - q0 - v0 * t_s + 0.5 * g * t_s * t_s,
     );
     let gram = SMatrix::<f64, 5, 5>::from_fn(|i, j| 1.0 / (i + j + 1) as f64);
     let gram_inv = gram.try_inverse().unwrap_or_else(SMatrix::identity);
@@ -130,10 +131,12 @@ fn run_sqp(f: &Formulation, start: &[f64]) -> (Vec<f64>, u32, String) {
     (out.x, out.evaluations, message)
 }
 
-/// Solves the stance problem: SLSQP from the configured `D`, `a_f`, then from a
+/// Solves the stance problem: the SQP from `warm_start` (the previous hop's
+/// decision) when given, then from the configured `D`, `a_f`, then from a
 /// fixed list of other starts until one gives a verified plan.
-pub fn solve(f: &Formulation) -> Solution {
+pub fn solve(f: &Formulation, warm_start: Option<&Decision>) -> Solution {
     let s = &f.settings;
+    let warm = warm_start.map(|d| f.encode(d));
     let mut starts = vec![(s.terminal_foot_height_m, s.lift_off_accel_mps2)];
     if s.optimise_terminal_foot_height {
         let [lo, hi] = s.terminal_foot_height_bounds_m;
@@ -145,9 +148,11 @@ pub fn solve(f: &Formulation) -> Solution {
     }
     let mut best: Option<Solution> = None;
     let mut evaluations = 0;
-    for (tried, &(d, a_f)) in starts.iter().enumerate() {
-        let guess = initial_guess(f, d, a_f);
-        let (x, used, message) = run_sqp(f, &f.encode(&guess));
+    let cold = starts
+        .iter()
+        .map(|&(d, a_f)| f.encode(&initial_guess(f, d, a_f)));
+    for (tried, start) in warm.into_iter().chain(cold).enumerate() {
+        let (x, used, message) = run_sqp(f, &start);
         evaluations += used;
         let candidate = verify(f, &x, evaluations, tried as u32 + 1, message);
         let better = best.as_ref().is_none_or(|b| rank(&candidate) < rank(b));

@@ -10,6 +10,42 @@ use granhop_model::{
 /// Number of force parameters sensitivities are carried for (the stance polynomial).
 pub const FORCE_PARAMETERS: usize = 5;
 
+/// Where a stance starts: the robot's state at the hop's first tick and the
+/// height at which its foot met the ground (both from the undisturbed surface).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StanceStart {
+    /// Body and foot heights and velocities, m and m/s.
+    pub state: HopperState,
+    /// Height of the ground where the foot touched it, m: the spring
+    /// `f_g = −k_g (q_f − s)` acts below it.
+    pub surface_height_m: f64,
+}
+
+impl StanceStart {
+    /// The thesis's touchdown (Eq. 4.5): the foot at the undisturbed surface,
+    /// the body the leg length above, both at `v0`.
+    pub fn nominal(params: &HopperParams, v0: f64) -> Self {
+        Self {
+            state: params.touchdown_state(v0),
+            surface_height_m: 0.0,
+        }
+    }
+
+    /// The state in the ground's frame (heights from the touched surface).
+    fn in_ground_frame(&self) -> HopperState {
+        self.shifted(&self.state, -self.surface_height_m)
+    }
+
+    /// `state` with both heights moved by `dz`.
+    fn shifted(&self, state: &HopperState, dz: f64) -> HopperState {
+        HopperState {
+            body_height_m: state.body_height_m + dz,
+            foot_height_m: state.foot_height_m + dz,
+            ..*state
+        }
+    }
+}
+
 /// Everything fixed about one stance problem.
 #[derive(Clone, Copy, Debug)]
 pub struct StanceModel {
@@ -17,8 +53,11 @@ pub struct StanceModel {
     pub params: HopperParams,
     /// The ground the planner assumes.
     pub ground: GroundSpring,
-    /// Impact velocity `V0`, m/s.
+    /// Impact velocity `V0` of the periodic hop the plan returns to, m/s: the
+    /// next touchdown is planned at the undisturbed surface at this speed.
     pub impact_velocity_mps: f64,
+    /// Where this stance starts.
+    pub start: StanceStart,
     /// Stance duration `T_s`, s.
     pub stance_duration_s: f64,
     /// Control period, s (`T_s` is a whole multiple of it).
@@ -58,7 +97,8 @@ impl StanceModel {
         (self.stance_duration_s / self.tick_s).round() as usize
     }
 
-    /// Simulates the stance under `u` (SI coefficients, t from touchdown). With
+    /// Simulates the stance under `u` (SI coefficients, t from the hop's first
+    /// tick; states from the undisturbed surface). With
     /// `force_tangents` (for each tick, `∂ū_k/∂θ`), also the state's and the rest
     /// time's sensitivities to the parameters `θ`.
     pub fn simulate(
@@ -67,7 +107,10 @@ impl StanceModel {
         force_tangents: Option<&[[f64; FORCE_PARAMETERS]]>,
     ) -> Result<StanceTrajectory, StepError> {
         let n = self.ticks();
-        let mut state = self.params.touchdown_state(self.impact_velocity_mps);
+        // Stepped in the ground's frame, recorded from the undisturbed surface.
+        let start = &self.start;
+        let mut state = start.in_ground_frame();
+        let recorded = |s: &HopperState| start.shifted(s, start.surface_height_m);
         let mut tangent = Tangent::default();
         let mut out = StanceTrajectory {
             states: Vec::with_capacity(n + 1),
@@ -77,7 +120,7 @@ impl StanceModel {
             tangents: Vec::new(),
             rest_time_tangent: None,
         };
-        out.states.push(state);
+        out.states.push(recorded(&state));
         let zero = [0.0; FORCE_PARAMETERS];
         if force_tangents.is_some() {
             out.tangents.reserve(n + 1);
@@ -113,7 +156,7 @@ impl StanceModel {
             if let Some(offset) = report.rest_offset_s {
                 rest_time = t0 + offset;
             }
-            out.states.push(state);
+            out.states.push(recorded(&state));
             out.phases.push(report.phase);
             out.forces_n.push(force);
         }

@@ -64,6 +64,7 @@ pub fn reexecute(record: &RunRecord, cfg: &RunConfig) -> Result<Reexecution, Ree
         cfg.robot,
         cfg.timing.control_period_s(),
         cfg.run.hops,
+        cfg.hop.impact_velocity_mps,
     );
     law.set_plan(plan);
     // The recorded answers to each state, in the order they were recorded.
@@ -77,6 +78,13 @@ pub fn reexecute(record: &RunRecord, cfg: &RunConfig) -> Result<Reexecution, Ree
     let mut compared = 0;
     for state in &record.states {
         let command = law.on_state(state);
+        // A re-plan asked for here gets the recorded answer (in lockstep it
+        // came before its due tick).
+        if let Some(request) = law.take_request() {
+            if let Some(answer) = record.plans.iter().find(|p| p.request_seq == request.seq) {
+                law.offer_plan(answer);
+            }
+        }
         let Some(recorded) = answers
             .get_mut(&(state.seq, state.sim_time_ns))
             .and_then(VecDeque::pop_front)
@@ -100,7 +108,7 @@ pub fn reexecute(record: &RunRecord, cfg: &RunConfig) -> Result<Reexecution, Ree
 }
 
 /// A command's fields in declaration order, as (name, bits, shown value).
-fn fields(c: &MotorCommand) -> [(&'static str, u64, String); 9] {
+fn fields(c: &MotorCommand) -> [(&'static str, u64, String); 11] {
     let float = |v: f64| (v.to_bits(), format!("{v:e}"));
     let int = |v: u64| (v, v.to_string());
     let all = [
@@ -109,7 +117,9 @@ fn fields(c: &MotorCommand) -> [(&'static str, u64, String); 9] {
         ("force_n", float(c.force_n)),
         ("feedforward_n", float(c.feedforward_n)),
         ("feedback_n", float(c.feedback_n)),
+        ("plan_seq", int(c.plan_seq)),
         ("hop_index", int(c.hop_index.into())),
+        ("missed_plans", int(c.missed_plans.into())),
         ("late_ticks", int(c.late_ticks.into())),
         ("control_phase", int(c.control_phase.into())),
         ("run_complete", int(c.run_complete.into())),

@@ -9,8 +9,11 @@
 //! height at which the foot's bottom, let down from above, meets its first
 //! grain when the run starts. A touchdown is counted when the foot, having been
 //! airborne (above that surface, or rising faster than [`AIRBORNE_SPEED_MPS`]
-//! in its hole), comes down to it or turns down in its hole, as on the RFT
-//! ground; the disturbed bed is never re-settled between hops.
+//! in its hole), is not rising and the grains push it up with more than
+//! [`TOUCHDOWN_FORCE_N`]: where the ground meets it (a heap above the surface,
+//! the refilled bottom of its hole), as a foot contact switch would tell; that
+//! height is reported with the state. The disturbed bed is never re-settled
+//! between hops.
 
 use crate::dem::{DemWorld, Intruder, Motion, SceneError};
 use crate::hop_world::{frame_header, HopWorld, RobotReport, TickReport, WorldError};
@@ -22,6 +25,10 @@ use nalgebra::Vector3;
 /// A foot rising faster than this, m/s, is airborne even below the surface
 /// (grain noise on a resting foot stays far below it).
 pub const AIRBORNE_SPEED_MPS: f64 = 0.05;
+/// An airborne foot that is not rising has touched down when the grains push
+/// it up with more than this, N (a grain's first contact at hop speeds gives
+/// far more; a resting foot's grain noise is not airborne).
+pub const TOUCHDOWN_FORCE_N: f64 = 0.1;
 /// A foot in the bed moving down faster than this, m/s, is reported yielding;
 /// slower, static.
 pub const YIELDING_SPEED_MPS: f64 = 1e-3;
@@ -52,6 +59,8 @@ pub struct DemHopWorld {
     pub touchdown_count: u32,
     /// Sim time of the latest touchdown, ns.
     pub touchdown_time_ns: u64,
+    /// Foot height at the latest touchdown, m.
+    pub touchdown_foot_height_m: f64,
     /// Whether the foot has left the ground since the last touchdown.
     pub airborne: bool,
     /// Force applied during the last tick, N.
@@ -95,6 +104,7 @@ impl DemHopWorld {
             substeps: (cfg.timing.control_period_s() / cfg.step.dt_s).round() as u32,
             touchdown_count: 1,
             touchdown_time_ns: 0,
+            touchdown_foot_height_m: 0.0,
             airborne: false,
             applied_force_n: 0.0,
             ground_force_n: 0.0,
@@ -130,9 +140,9 @@ impl DemHopWorld {
     }
 
     /// One DEM step under the motor force `force_n`; the touchdown's offset
-    /// into the step as a fraction of it, if one happened.
+    /// into the step as a fraction of it (1: at its end, where the force is
+    /// seen), if one happened.
     fn step(&mut self, force_n: f64) -> Result<Option<f64>, WorldError> {
-        let (q0, v0) = (self.foot_height_m(), self.foot_velocity_mps());
         if let Motion::DynamicZ { external_z_n, .. } = &mut self.grains.intruders[0].motion {
             *external_z_n = -force_n;
         }
@@ -153,19 +163,13 @@ impl DemHopWorld {
                 floor_gap_m,
             });
         }
-        if self.airborne && q <= 0.0 && v <= 0.0 {
+        if self.airborne && v <= 0.0 && self.foot().force.z > TOUCHDOWN_FORCE_N {
             self.airborne = false;
-            // Down through the surface, or turning down in the hole.
-            let fraction = if q0 > 0.0 {
-                q0 / (q0 - q)
-            } else if v0 > 0.0 {
-                v0 / (v0 - v)
-            } else {
-                0.0
-            };
-            return Ok(Some(fraction.clamp(0.0, 1.0)));
+            self.touchdown_foot_height_m = q;
+            return Ok(Some(1.0));
         }
-        if q > 0.0 || v > AIRBORNE_SPEED_MPS {
+        let pushed = self.foot().force.z > TOUCHDOWN_FORCE_N;
+        if (q > 0.0 || v > AIRBORNE_SPEED_MPS) && !pushed {
             self.airborne = true;
         }
         Ok(None)
@@ -208,6 +212,7 @@ impl HopWorld for DemHopWorld {
             ground_force_n: self.ground_force_n,
             applied_force_n: self.applied_force_n,
             touchdown_time_ns: self.touchdown_time_ns,
+            touchdown_foot_height_m: self.touchdown_foot_height_m,
             touchdown_count: self.touchdown_count,
             phase: self.phase(),
         }

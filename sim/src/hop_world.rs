@@ -65,6 +65,8 @@ pub struct RobotReport {
     pub applied_force_n: f64,
     /// Sim time of the latest touchdown, ns.
     pub touchdown_time_ns: u64,
+    /// Foot height at the latest touchdown, m.
+    pub touchdown_foot_height_m: f64,
     /// Touchdowns so far.
     pub touchdown_count: u32,
     /// Ground phase now.
@@ -85,6 +87,7 @@ impl RobotReport {
             ground_force_n: self.ground_force_n,
             applied_force_n: self.applied_force_n,
             touchdown_time_ns: self.touchdown_time_ns,
+            touchdown_foot_height_m: self.touchdown_foot_height_m,
             touchdown_count: self.touchdown_count,
             missed_commands: 0,
             rejected_commands: 0,

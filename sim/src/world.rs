@@ -94,6 +94,9 @@ impl HopWorld for RftWorld {
             ground_force_n: self.ground_force_n,
             applied_force_n: self.applied_force_n,
             touchdown_time_ns: self.touchdown_time_ns,
+            // The spring acts below the undisturbed surface, wherever the foot
+            // turned down.
+            touchdown_foot_height_m: 0.0,
             touchdown_count: self.touchdown_count,
             phase: self.phase,
         }

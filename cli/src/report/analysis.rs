@@ -1,7 +1,7 @@
 //! The hop analysis (thesis Eq. 4.11): for each complete hop, the desired and
 //! the actual CoM height and velocity at the hop's planned end.
 
-use super::com::{com_at, desired_end_height, hop_starts, seconds};
+use super::com::{com_at, desired_end_height, hop_starts, seconds, solved_plan};
 use super::error::ReportError;
 use granhop_bus::{failure, run_status, Plan};
 use granhop_model::HopperParams;
@@ -100,8 +100,12 @@ pub struct RunAnalysis {
     pub rejected_commands: u32,
     /// Controller mode from the recorded config.
     pub controller: String,
-    /// The plan used: the last solved plan of the recording.
+    /// The first hop's plan (with re-planning each hop has its own: see
+    /// `plan_seq` of the commands; `hops` measures each against its own).
     pub plan: PlanSummary,
+    /// Re-plans that missed their deadline, from the last command (the
+    /// previous plan was kept).
+    pub missed_plans: u32,
     /// Complete hops, in order.
     pub hops: Vec<HopRow>,
     /// Hops whose planned end lies after the last state (not in `hops`).
@@ -118,13 +122,15 @@ pub struct RunAnalysis {
 /// t_k + the plan's hop duration; a hop that ends after the last state is
 /// counted in `incomplete_hops` and skipped.
 pub fn analyse(record: &RunRecord, params: &HopperParams) -> Result<RunAnalysis, ReportError> {
-    let plan = last_solved_plan(record)?;
+    let first_plan = first_solved_plan(record)?;
     let controller = controller_mode(record)?;
-    let desired_h = desired_end_height(plan, params);
-    let desired_v = plan.impact_velocity_mps;
+    let desired_h = desired_end_height(params);
     let mut hops = Vec::new();
     let mut incomplete_hops = 0;
-    for (hop, start_s) in hop_starts(&record.commands) {
+    for start in hop_starts(&record.commands) {
+        let (hop, start_s) = (start.hop, start.start_s);
+        let plan = solved_plan(&record.plans, start.plan_seq).unwrap_or(first_plan);
+        let desired_v = plan.impact_velocity_mps;
         let end_s = start_s + plan.hop_duration_s;
         let Some((actual_h, actual_v)) = com_at(&record.states, params, end_s) else {
             incomplete_hops += 1;
@@ -167,15 +173,16 @@ pub fn analyse(record: &RunRecord, params: &HopperParams) -> Result<RunAnalysis,
         missed_commands: last.map_or(0, |s| s.missed_commands),
         rejected_commands: last.map_or(0, |s| s.rejected_commands),
         controller,
+        missed_plans: record.commands.last().map_or(0, |c| c.missed_plans),
         plan: PlanSummary {
-            seq: plan.seq,
-            v0_mps: plan.impact_velocity_mps,
-            ground_stiffness_n_per_m: plan.ground_stiffness_n_per_m,
-            stance_duration_s: plan.stance_duration_s,
-            lift_off_duration_s: plan.lift_off_duration_s,
-            hop_duration_s: plan.hop_duration_s,
-            cost_n2_s: plan.cost_n2_s,
-            max_violation: plan.max_violation,
+            seq: first_plan.seq,
+            v0_mps: first_plan.impact_velocity_mps,
+            ground_stiffness_n_per_m: first_plan.ground_stiffness_n_per_m,
+            stance_duration_s: first_plan.stance_duration_s,
+            lift_off_duration_s: first_plan.lift_off_duration_s,
+            hop_duration_s: first_plan.hop_duration_s,
+            cost_n2_s: first_plan.cost_n2_s,
+            max_violation: first_plan.max_violation,
             status: "solved".to_owned(),
         },
         hops,
@@ -238,13 +245,13 @@ fn run_outcome(record: &RunRecord) -> (String, String) {
     (status.to_owned(), failure_name)
 }
 
-/// The last plan of the recording with status solved: the plan the run used.
+/// The first plan of the recording with status solved: the plan of the first
+/// hop (and of every hop without re-planning).
 /// Without one, the error names the run (its id, when the metadata has one).
-pub(crate) fn last_solved_plan(record: &RunRecord) -> Result<&Plan, ReportError> {
+pub(crate) fn first_solved_plan(record: &RunRecord) -> Result<&Plan, ReportError> {
     record
         .plans
         .iter()
-        .rev()
         .find(|p| p.status == Plan::SOLVED)
         .ok_or_else(|| ReportError::NoSolvedPlan {
             file: record

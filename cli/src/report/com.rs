@@ -50,20 +50,44 @@ pub(crate) fn com_at(states: &[RobotState], p: &HopperParams, t: f64) -> Option<
 /// earlier, in `RobotState::touchdown_time_ns`); touchdowns the controller did not
 /// take as a new hop (a bounce in stance, the touchdown after the last hop) start
 /// none.
-pub(crate) fn hop_starts(commands: &[MotorCommand]) -> Vec<(u32, f64)> {
-    let mut out: Vec<(u32, f64)> = Vec::new();
+pub(crate) fn hop_starts(commands: &[MotorCommand]) -> Vec<HopStart> {
+    let mut out: Vec<HopStart> = Vec::new();
     for c in commands {
-        if out.last().is_none_or(|&(hop, _)| c.hop_index > hop) {
-            out.push((c.hop_index, seconds(c.sim_time_ns)));
+        match out.last_mut() {
+            Some(last) if c.hop_index <= last.hop => last.plan_seq = c.plan_seq,
+            _ => out.push(HopStart {
+                hop: c.hop_index,
+                start_s: seconds(c.sim_time_ns),
+                plan_seq: c.plan_seq,
+            }),
         }
     }
     out
 }
 
+/// Where a hop starts and the plan it follows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct HopStart {
+    /// Hop index, from 0.
+    pub hop: u32,
+    /// Sim time of its first command, s.
+    pub start_s: f64,
+    /// The plan its last command followed (a re-plan is taken into use a few
+    /// ticks into the hop).
+    pub plan_seq: u64,
+}
+
+/// The solved plan `seq` of `plans`, if there is one.
+pub(crate) fn solved_plan(plans: &[Plan], seq: u64) -> Option<&Plan> {
+    plans
+        .iter()
+        .find(|p| p.seq == seq && p.status == Plan::SOLVED)
+}
+
 /// Desired CoM height at the end of a periodic hop (back at touchdown, foot at
-/// the surface): `m_b q_b0 / (m_b + m_f)`.
-pub(crate) fn desired_end_height(plan: &Plan, p: &HopperParams) -> f64 {
-    p.body_mass_kg * plan.touchdown_body_height_m / p.total_mass_kg()
+/// the undisturbed surface, the body the leg length above): `m_b L / (m_b + m_f)`.
+pub(crate) fn desired_end_height(p: &HopperParams) -> f64 {
+    p.body_mass_kg * p.leg_length_m / p.total_mass_kg()
 }
 
 /// The desired CoM trajectory of a hop starting at `t_start` (s), as

@@ -2,8 +2,8 @@
 //! actual (every recorded state) against desired (the plan, hop after hop),
 //! with the hop ends marked; written as PNG and as SVG.
 
-use super::analysis::{last_solved_plan, last_time_s, RunAnalysis};
-use super::com::{com, desired_hop, hop_starts, time_s, Point};
+use super::analysis::{first_solved_plan, last_time_s, RunAnalysis};
+use super::com::{com, desired_hop, hop_starts, solved_plan, time_s, Point};
 use super::error::ReportError;
 use granhop_model::HopperParams;
 use granhop_recorder::RunRecord;
@@ -90,7 +90,7 @@ fn com_plot_data(
             plans: 0,
         });
     };
-    let plan = last_solved_plan(first)?;
+    let plan = first_solved_plan(first)?;
     let t_stop = runs.iter().map(|(_, r)| last_time_s(r)).fold(0.0, f64::max);
     let actual: Vec<(String, Vec<Point>)> = runs
         .iter()
@@ -108,7 +108,10 @@ fn com_plot_data(
         .collect();
     let desired: Vec<Vec<Point>> = hop_starts(&first.commands)
         .into_iter()
-        .map(|(_, t_k)| desired_hop(plan, params.gravity_mps2, t_k, t_stop))
+        .map(|h| {
+            let plan = solved_plan(&first.plans, h.plan_seq).unwrap_or(plan);
+            desired_hop(plan, params.gravity_mps2, h.start_s, t_stop)
+        })
         .filter(|d| !d.is_empty())
         .collect();
     let start = actual

@@ -155,7 +155,8 @@ impl Formulation {
             })
             .collect();
         // Holding-force headroom during the final rest.
-        let strength = self.model.ground.stiffness_n_per_m * -d.terminal_foot_height_m;
+        let depth = self.model.start.surface_height_m - d.terminal_foot_height_m;
+        let strength = self.model.ground.stiffness_n_per_m * depth;
         let holding = self
             .holding_samples
             .iter()

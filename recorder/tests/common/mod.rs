@@ -29,6 +29,7 @@ pub fn state(seq: u64, status: u8) -> RobotState {
         ground_force_n: 123.456 * x,
         applied_force_n: -7.5 + x,
         touchdown_time_ns: 0,
+        touchdown_foot_height_m: 0.0,
         touchdown_count: 1,
         missed_commands: (seq % 3) as u32,
         rejected_commands: 0,
@@ -48,7 +49,9 @@ pub fn command(seq: u64) -> MotorCommand {
         force_n: 10.0 + x,
         feedforward_n: 8.0 + x,
         feedback_n: 2.0,
+        plan_seq: 0,
         hop_index: 0,
+        missed_plans: 0,
         late_ticks: 0,
         control_phase: 1,
         run_complete: 0,
@@ -61,6 +64,12 @@ pub fn plan_request(seq: u64) -> PlanRequest {
         seq,
         sim_time_ns: seq * TICK_NS,
         impact_velocity_mps: -1.5,
+        body_height_m: 0.25,
+        foot_height_m: 0.0,
+        body_velocity_mps: -1.5,
+        foot_velocity_mps: -1.5,
+        surface_height_m: 0.0,
+        hop_index: 0,
     }
 }
 
