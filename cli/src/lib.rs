@@ -3,6 +3,8 @@
 //! hops; `granhop plan` prints a plan; `granhop intrude` runs a DEM plate
 //! intrusion; `granhop sweep` runs intrusions over a (β, γ) grid; `granhop fit-rft` fits the RFT series to α tables; `granhop rft-compare`
 //! checks an RFT model against a DEM intrusion; `granhop bench` measures. The processes are
+//! `granhop calibrate` fits the planner's ground to DEM intrusions of the
+//! robot's foot. The processes are
 //! subcommands of the same binary (`granhop sim`, …), thin shells around the
 //! crates' `process` modules, so one `cargo run` builds everything a run needs.
 
@@ -14,6 +16,7 @@ pub mod bench_frames_dem;
 pub mod bench_peers;
 pub mod bench_replay;
 pub mod bridge_cmd;
+pub mod calibrate_cmd;
 pub mod experiment_cmd;
 pub mod experiment_report;
 pub mod fit_rft_cmd;

@@ -57,6 +57,18 @@ enum Cmd {
         #[arg(long, value_name = "PATH.png")]
         plot: Option<PathBuf>,
     },
+    /// Fit the planner's ground to the run's DEM bed: the robot's foot driven
+    /// in at each calibration speed and pulled out once (cached; `run` does it
+    /// on demand for `ground.model = "calibrated"`).
+    Calibrate {
+        /// Run configuration (TOML) with a DEM bed, e.g. configs/demo.toml.
+        config: PathBuf,
+        #[command(flatten)]
+        place: DemPlace,
+        /// Override a config value, e.g. `--set calibration.bed_seed=2`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
     /// Drive a plate into a settled DEM bed (thesis Chapter 2) and fit α_x, α_z.
     Intrude {
         /// Intrusion configuration (TOML), e.g. configs/intrude_chapter2.toml.
@@ -310,6 +322,21 @@ fn main() -> ExitCode {
                 Err(e) => Err(e),
             }
         }
+        Cmd::Calibrate {
+            config,
+            place,
+            overrides,
+        } => {
+            let out = place.out.clone();
+            let (_, bed_cache) = place.resolve(&config, "calibrate");
+            let request = granhop::calibrate_cmd::CalibrateRequest {
+                config,
+                overrides,
+                out_dir: out,
+                bed_cache,
+            };
+            granhop::calibrate_cmd::calibrate(&request).map(|()| ExitCode::SUCCESS)
+        }
         Cmd::Intrude {
             config,
             beta,
@@ -482,12 +509,14 @@ fn run(
     overrides: Vec<String>,
     live: Option<LiveAddress>,
 ) -> anyhow::Result<ExitCode> {
-    let cfg = granhop_config::load(config, &overrides)?;
+    let mut overrides = overrides;
+    let mut cfg = granhop_config::load(config, &overrides)?;
     let mut expected_sim_time_s = None;
     if cfg.ground.world == granhop_config::GroundWorld::Dem {
-        // Settled here, with a progress bar, so the sim only loads it.
-        let speed = cfg.hop.impact_velocity_mps.abs();
-        granhop::bed_prep::settled_bed(&cfg.bed, &cfg.contact, &cfg.step, speed, &bed_cache)?;
+        // Settled (and the ground calibrated) here, with progress bars, so the
+        // children only load them; what they learn is passed on as overrides.
+        overrides.extend(granhop::bed_prep::prepare_dem_run(&cfg, &bed_cache)?);
+        cfg = granhop_config::load(config, &overrides)?;
         // The bar's length: the planned hops (the planner process answers the same).
         expected_sim_time_s = granhop_planner::plan_for(&cfg, cfg.hop.impact_velocity_mps)
             .ok()

@@ -1,6 +1,6 @@
 //! Reading a config file, applying `--set key=value` overrides, and the errors.
 
-use crate::RunConfig;
+use crate::{GroundModel, RunConfig};
 use std::path::{Path, PathBuf};
 
 /// Why a configuration was refused. Binaries exit with code 2 on any of these.
@@ -38,6 +38,16 @@ pub enum ConfigError {
     /// The RFT coefficient file named by `ground.rft_coefficients` is unusable.
     #[error("invalid config: ground.rft_coefficients: {0}")]
     Rft(granhop_model::RftError),
+    /// The calibration named by `ground.calibration_file` is unusable.
+    #[error("invalid config: ground.calibration_file: {0}")]
+    Calibration(granhop_model::CalibrationError),
+}
+
+// Not `#[from]`, for the same reason as the RFT error's.
+impl From<granhop_model::CalibrationError> for ConfigError {
+    fn from(e: granhop_model::CalibrationError) -> Self {
+        Self::Calibration(e)
+    }
 }
 
 // Not `#[from]`: that would make the RFT error a source as well, and printed twice.
@@ -58,16 +68,25 @@ pub trait ConfigFile: serde::de::DeserializeOwned {
 
 impl ConfigFile for RunConfig {
     fn resolve_paths(&mut self, base: &Path) {
-        if let Some(rft) = self.ground.rft_coefficients.as_mut() {
-            if rft.is_relative() {
-                *rft = base.join(&*rft);
+        let ground = &mut self.ground;
+        for path in [&mut ground.rft_coefficients, &mut ground.calibration_file]
+            .into_iter()
+            .flatten()
+        {
+            if path.is_relative() {
+                *path = base.join(&*path);
             }
         }
     }
 
     fn check(&self) -> Result<(), ConfigError> {
         self.validate()?;
-        // The RFT file, if named, must exist and give a usable ground now, not in a child.
+        // The RFT file or calibration, if named, must exist and give a usable
+        // ground now, not in a child (a calibration still to be made is not
+        // named yet: `granhop run` makes it before the children start).
+        if self.ground.model == GroundModel::Calibrated && self.ground.calibration_file.is_none() {
+            return Ok(());
+        }
         self.planner_ground().map(|_| ())
     }
 }

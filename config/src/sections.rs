@@ -23,6 +23,8 @@ pub struct RunConfig {
     pub contact: ContactSection,
     /// The DEM time step, neighbour skin and gravity.
     pub step: StepSection,
+    /// How `ground.model = "calibrated"` is fitted (`granhop calibrate`).
+    pub calibration: CalibrationSection,
     /// The planner's problem.
     pub planner: PlannerSection,
     /// The control laws and their gains.
@@ -84,21 +86,45 @@ pub enum GroundWorld {
     Dem,
 }
 
-/// The ground. The planner always assumes the unidirectional spring
-/// `k_g = α_z · foot area`; the sim simulates it (`world = "rft"`) or a DEM bed
-/// (`world = "dem"`).
+/// Where the planner's ground model comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GroundModel {
+    /// `k_g = alpha_z_n_per_cm3 · foot area` (thesis §4.1: 0.25 N/cm³).
+    #[default]
+    Thesis,
+    /// α_z(0, π/2) of the RFT coefficient file `rft_coefficients`.
+    RftFile,
+    /// Fitted by `granhop calibrate` from intrusions and an extraction of
+    /// this robot's foot in this run's bed (DEM world only; `granhop run`
+    /// calibrates on demand and caches the fit).
+    Calibrated,
+}
+
+/// The ground. The planner assumes the unidirectional spring `k_g` of
+/// `model` (and the extraction drag `k_e` at lift-off); the sim simulates
+/// it (`world = "rft"`) or a DEM bed (`world = "dem"`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GroundSection {
     /// The sim's ground: `"rft"` (default) or `"dem"`.
     pub world: GroundWorld,
+    /// The planner's ground model: `"thesis"` (default), `"rft-file"` or
+    /// `"calibrated"`.
+    pub model: GroundModel,
+    /// `model = "calibrated"`: the fitted model (`calibration.toml` of
+    /// `granhop calibrate`); `granhop run` sets it from its cache.
+    pub calibration_file: Option<PathBuf>,
+    /// `model = "thesis"` or `"rft-file"`: the extraction drag on a foot
+    /// pulled up through the bed, N per m of depth (default 0: the thesis's
+    /// ground lets go at once).
+    pub extraction_stiffness_n_per_m: f64,
     /// DEM only: the foot's centre in x and y, m (default: the box's centre).
     pub foot_center_xy_m: Option<[f64; 2]>,
-    /// Stress gradient α_z(β = 0, γ = π/2) in N/cm³ (thesis: 0.25), used unless
-    /// `rft_coefficients` is set.
+    /// `model = "thesis"`: stress gradient α_z(β = 0, γ = π/2) in N/cm³ (thesis: 0.25).
     pub alpha_z_n_per_cm3: f64,
-    /// Optional RFT coefficient file (thesis format); α_z(0, π/2) is taken from it.
-    /// A relative path is relative to the config file.
+    /// `model = "rft-file"`: the RFT coefficient file (thesis format);
+    /// α_z(0, π/2) is taken from it. A relative path is relative to the config file.
     pub rft_coefficients: Option<PathBuf>,
     /// World only: the sim's ground is this many times as stiff as the ground the
     /// planner assumes (default 1; RFT world only).
@@ -109,10 +135,48 @@ impl Default for GroundSection {
     fn default() -> Self {
         Self {
             world: GroundWorld::Rft,
+            model: GroundModel::Thesis,
+            calibration_file: None,
+            extraction_stiffness_n_per_m: 0.0,
             foot_center_xy_m: None,
             alpha_z_n_per_cm3: 0.25,
             rft_coefficients: None,
             world_stiffness_scale: 1.0,
+        }
+    }
+}
+
+/// The ground calibration (`granhop calibrate`): the robot's foot driven
+/// straight down into the run's settled bed at each speed, and pulled up
+/// once, with the forces fitted over depth (`docs/VALIDATION.md`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CalibrationSection {
+    /// Intrusion speeds, m/s: the slowest gives `k_g` (quasi-static, as the
+    /// thesis's α), all together the rate term (default 0.1, 0.3, 1.0).
+    pub speeds_mps: Vec<f64>,
+    /// Extraction speed, m/s (default 0.3).
+    pub extraction_speed_mps: f64,
+    /// The foot is driven until its bottom is this deep, m (default 0.08).
+    pub final_depth_m: f64,
+    /// Depths fitted over, m (default 0.005 … 0.07).
+    pub fit_depth_m: [f64; 2],
+    /// Forces are averaged over windows of this length, s (default 1e-3).
+    pub sample_interval_s: f64,
+    /// The bed seed calibrated on (default: `bed.seed`, the run's own bed;
+    /// another seed calibrates on one bed and hops on another).
+    pub bed_seed: Option<u64>,
+}
+
+impl Default for CalibrationSection {
+    fn default() -> Self {
+        Self {
+            speeds_mps: vec![0.1, 0.3, 1.0],
+            extraction_speed_mps: 0.3,
+            final_depth_m: 0.08,
+            fit_depth_m: [0.005, 0.07],
+            sample_interval_s: 1e-3,
+            bed_seed: None,
         }
     }
 }
@@ -149,8 +213,14 @@ pub struct PlannerSection {
     pub constraint_samples: u32,
     /// Largest constraint violation a plan may have, SI (m, m/s, N, s; default 1e-9).
     pub constraint_tolerance: f64,
-    /// NLopt's evaluation limit (`maxeval`) for each start of the solver.
+    /// The SQP's evaluation limit for each start of the solver.
     pub max_evaluations: u32,
+    /// The ground's depth under the foot (undisturbed surface to floor), m:
+    /// the foot must stay `bed_floor_margin_m` above the floor (`D` is bounded
+    /// so). `granhop run` sets it from the settled DEM bed; none: no bound.
+    pub bed_depth_m: Option<f64>,
+    /// Least clearance between the deepest foot and the floor, m (default 0.03).
+    pub bed_floor_margin_m: f64,
 }
 
 impl Default for PlannerSection {
@@ -169,6 +239,8 @@ impl Default for PlannerSection {
             constraint_samples: 31,
             constraint_tolerance: 1e-9,
             max_evaluations: 2000,
+            bed_depth_m: None,
+            bed_floor_margin_m: 0.03,
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Range checks on a parsed configuration.
 
-use crate::{ClockMode, ConfigError, GroundWorld, RunConfig};
-use granhop_model::{GroundSpring, RftModel};
+use crate::{ClockMode, ConfigError, GroundModel, GroundWorld, RunConfig};
+use granhop_model::{CalibratedGround, GroundSpring, RftModel};
 
 pub(crate) fn invalid(
     field: &'static str,
@@ -287,6 +287,34 @@ impl RunConfig {
             ));
         }
         positive("ground.alpha_z_n_per_cm3", self.ground.alpha_z_n_per_cm3)?;
+        non_negative(
+            "ground.extraction_stiffness_n_per_m",
+            self.ground.extraction_stiffness_n_per_m,
+        )?;
+        if let Some(path) = &self.ground.rft_coefficients {
+            if self.ground.model != GroundModel::RftFile {
+                return Err(invalid(
+                    "ground.rft_coefficients",
+                    path.display(),
+                    "is used only with ground.model = \"rft-file\"",
+                ));
+            }
+        }
+        if self.ground.model == GroundModel::Calibrated
+            && self.ground.world != GroundWorld::Dem
+            && self.ground.calibration_file.is_none()
+        {
+            return Err(invalid(
+                "ground.model",
+                "calibrated",
+                "is calibrated on the DEM bed: needs ground.world = \"dem\" (or a ground.calibration_file)",
+            ));
+        }
+        if let Some(depth) = self.planner.bed_depth_m {
+            positive("planner.bed_depth_m", depth)?;
+        }
+        non_negative("planner.bed_floor_margin_m", self.planner.bed_floor_margin_m)?;
+        self.validate_calibration()?;
         positive(
             "ground.world_stiffness_scale",
             self.ground.world_stiffness_scale,
@@ -329,12 +357,74 @@ impl RunConfig {
         Ok(())
     }
 
-    /// The ground the planner assumes: `k_g = α_z(0, π/2) · foot area`, α_z from
-    /// the RFT file if one is named, else `ground.alpha_z_n_per_cm3`.
+    fn validate_calibration(&self) -> Result<(), ConfigError> {
+        let c = &self.calibration;
+        if c.speeds_mps.is_empty() || c.speeds_mps.len() > 10 {
+            return Err(invalid(
+                "calibration.speeds_mps",
+                format!("{:?}", c.speeds_mps),
+                "must list 1 to 10 speeds",
+            ));
+        }
+        for &v in &c.speeds_mps {
+            if !(v.is_finite() && v > 0.0 && v <= 10.0) {
+                return Err(invalid("calibration.speeds_mps", v, "each must be in (0, 10] m/s"));
+            }
+        }
+        positive("calibration.extraction_speed_mps", c.extraction_speed_mps)?;
+        positive("calibration.final_depth_m", c.final_depth_m)?;
+        duration("calibration.sample_interval_s", c.sample_interval_s)?;
+        let [from, to] = c.fit_depth_m;
+        if !(from.is_finite() && to.is_finite() && 0.0 <= from && from < to && to <= c.final_depth_m) {
+            return Err(invalid(
+                "calibration.fit_depth_m",
+                format!("[{from}, {to}]"),
+                format!(
+                    "must be 0 <= from < to <= calibration.final_depth_m = {}",
+                    c.final_depth_m
+                ),
+            ));
+        }
+        if self.ground.model == GroundModel::Calibrated || self.ground.world == GroundWorld::Dem {
+            let [bx, by, _] = self.bed.box_size_m;
+            let r = &self.robot;
+            for (field, foot, side) in [
+                ("robot.foot_width_m", r.foot_width_m, bx),
+                ("robot.foot_length_m", r.foot_length_m, by),
+            ] {
+                if foot >= side {
+                    return Err(invalid(
+                        field,
+                        foot,
+                        format!("the foot must fit in the bed's box ({side} m across)"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The ground the planner assumes, by `ground.model`: `k_g = α_z · foot
+    /// area` with `ground.alpha_z_n_per_cm3` (thesis) or α_z(0, π/2) of the RFT
+    /// file, or the calibrated `k_g`.
     pub fn planner_ground(&self) -> Result<GroundSpring, ConfigError> {
-        let alpha = match &self.ground.rft_coefficients {
-            Some(path) => RftModel::load(path)?.alpha_z_n_per_cm3(0.0, std::f64::consts::FRAC_PI_2),
-            None => self.ground.alpha_z_n_per_cm3,
+        let alpha = match self.ground.model {
+            GroundModel::Thesis => self.ground.alpha_z_n_per_cm3,
+            GroundModel::RftFile => {
+                let path = self.ground.rft_coefficients.as_deref().ok_or_else(|| {
+                    invalid(
+                        "ground.rft_coefficients",
+                        "(none)",
+                        "ground.model = \"rft-file\" needs a coefficient file",
+                    )
+                })?;
+                RftModel::load(path)?.alpha_z_n_per_cm3(0.0, std::f64::consts::FRAC_PI_2)
+            }
+            GroundModel::Calibrated => {
+                return Ok(GroundSpring {
+                    stiffness_n_per_m: self.calibration()?.ground_stiffness_n_per_m,
+                })
+            }
         };
         if !(alpha.is_finite() && alpha > 0.0) {
             return Err(invalid(
@@ -344,6 +434,28 @@ impl RunConfig {
             ));
         }
         Ok(GroundSpring::from_alpha(alpha, self.robot.foot_area_m2()))
+    }
+
+    /// The extraction drag `k_e` the planner's lift-off assumes, N/m: the
+    /// calibrated one, else `ground.extraction_stiffness_n_per_m`.
+    pub fn planner_extraction_stiffness(&self) -> Result<f64, ConfigError> {
+        match self.ground.model {
+            GroundModel::Calibrated => Ok(self.calibration()?.extraction_stiffness_n_per_m),
+            _ => Ok(self.ground.extraction_stiffness_n_per_m),
+        }
+    }
+
+    /// The calibration `ground.calibration_file` names.
+    pub fn calibration(&self) -> Result<CalibratedGround, ConfigError> {
+        let path = self.ground.calibration_file.as_deref().ok_or_else(|| {
+            invalid(
+                "ground.calibration_file",
+                "(none)",
+                "ground.model = \"calibrated\" needs a calibration: `granhop run` makes one on \
+                 demand, or name the calibration.toml of `granhop calibrate`",
+            )
+        })?;
+        Ok(CalibratedGround::load(path)?)
     }
 
     /// The ground the sim simulates: the planner's, scaled by

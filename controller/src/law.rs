@@ -264,8 +264,9 @@ impl Controller {
             let ff = profile.mean(t, t + self.tick_s);
             (ff, ff, 0.0, control_phase::LIFT_OFF)
         } else {
+            let ff = self.exit_feedforward(plan, state);
             let fb = self.leg_feedback(state);
-            (fb, 0.0, fb, control_phase::FLIGHT)
+            (ff + fb, ff, fb, control_phase::FLIGHT)
         };
         let limit = self.params.motor_force_limit_n;
         command.force_n = force.clamp(-limit, limit);
@@ -350,6 +351,18 @@ impl Controller {
         } else {
             0.0
         }
+    }
+
+    /// While the rising foot is still in the bed after the pull, the part of
+    /// the grains' drag that keeps the leg at its length as the robot rises as
+    /// one: `−(m_b/M) k_e · depth` (the planned exit; 0 once out, or falling).
+    fn exit_feedforward(&self, plan: &Plan, state: &RobotState) -> f64 {
+        let depth = plan.surface_height_m - state.foot_height_m;
+        if depth <= 0.0 || state.foot_velocity_mps <= 0.0 {
+            return 0.0;
+        }
+        let p = &self.params;
+        -p.body_mass_kg / p.total_mass_kg() * plan.extraction_stiffness_n_per_m * depth
     }
 
     /// PD on leg length and foot–body velocity in flight (thesis §4.4).

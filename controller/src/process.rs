@@ -215,6 +215,10 @@ fn check_plan(plan: &Plan, cfg: &RunConfig) -> anyhow::Result<()> {
         plan.hop_duration_s,
         plan.sample_period_s,
         plan.ground_stiffness_n_per_m,
+        plan.terminal_foot_height_m,
+        plan.lift_off_accel_mps2,
+        plan.surface_height_m,
+        plan.extraction_stiffness_n_per_m,
     ];
     if scalars
         .iter()
@@ -245,6 +249,13 @@ fn check_plan(plan: &Plan, cfg: &RunConfig) -> anyhow::Result<()> {
             plan.foot_mass_kg,
             robot.body_mass_kg,
             robot.foot_mass_kg
+        );
+    }
+    if plan.extraction_stiffness_n_per_m < 0.0 || plan.lift_off_accel_mps2 <= 0.0 {
+        bail!(
+            "extraction stiffness {} N/m (>= 0 expected), lift-off acceleration {} m/s² (> 0 expected)",
+            plan.extraction_stiffness_n_per_m,
+            plan.lift_off_accel_mps2
         );
     }
     let phases = plan.stance_duration_s + plan.lift_off_duration_s;

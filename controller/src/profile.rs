@@ -2,16 +2,18 @@
 //! force (mean over a tick, for zero-order hold) and the desired CoM.
 
 use granhop_bus::Plan;
-use granhop_model::Polynomial;
+use granhop_model::{ExtractionDrag, Polynomial};
 
 /// The planned force profile: the stance polynomial on `[0, T_s)`, the lift-off
-/// force on `[T_s, T_s + τ)`, zero after.
+/// pull on `[T_s, T_s + τ)` (its constant force and the grains' drag on the
+/// rising foot), zero after.
 #[derive(Clone, Copy, Debug)]
 pub struct ForceProfile {
     stance: Polynomial<5>,
     stance_end_s: f64,
     lift_off_force_n: f64,
     lift_off_end_s: f64,
+    drag: ExtractionDrag,
 }
 
 impl ForceProfile {
@@ -22,6 +24,11 @@ impl ForceProfile {
             stance_end_s: plan.stance_duration_s,
             lift_off_force_n: plan.lift_off_force_n,
             lift_off_end_s: plan.stance_duration_s + plan.lift_off_duration_s,
+            drag: ExtractionDrag {
+                stiffness_n_per_m: plan.extraction_stiffness_n_per_m,
+                depth_m: (plan.surface_height_m - plan.terminal_foot_height_m).max(0.0),
+                accel_mps2: plan.lift_off_accel_mps2,
+            },
         }
     }
 
@@ -30,8 +37,12 @@ impl ForceProfile {
         let stance = self
             .stance
             .integral_from_zero(t.clamp(0.0, self.stance_end_s));
-        let lift =
-            (t.min(self.lift_off_end_s) - self.stance_end_s).max(0.0) * self.lift_off_force_n;
+        let pulled = (t.min(self.lift_off_end_s) - self.stance_end_s).max(0.0);
+        let lift = if pulled > 0.0 {
+            pulled * self.lift_off_force_n - self.drag.impulse_n_s(pulled)
+        } else {
+            0.0
+        };
         stance + lift
     }
 

@@ -1,13 +1,16 @@
 //! What the world (`sim`) and the planner both need: the monopod's parameters, the
 //! 1D hybrid hopper dynamics on a unidirectional-spring ground (thesis §4.1–4.2),
 //! the RFT α(β, γ) Fourier model (thesis Chapter 3), its fit from α tables of
-//! DEM sweeps, and the RFT force on a plate.
+//! DEM sweeps, the RFT force on a plate, the ground calibrated from DEM
+//! intrusions of the foot, and the drag on a foot pulled out of the grains.
 //!
 //! Everything here is SI (m, kg, s, N). The thesis's N/cm³ appears only at the
 //! edges, in names ending `_n_per_cm3`.
 
 pub mod alpha_table;
+pub mod calibrated_ground;
 pub mod dynamics;
+pub mod extraction;
 pub mod hopper;
 pub mod poly;
 pub mod rft;
@@ -15,10 +18,12 @@ pub mod rft_fit;
 pub mod rft_plate;
 
 pub use alpha_table::{AlphaTable, AlphaTableError};
+pub use calibrated_ground::{CalibratedGround, CalibrationError, SpeedFit};
 pub use dynamics::{
     step, step_with_tangent, time_to_rest, time_to_rest_tangent, GroundPhase, StepError,
     StepReport, Tangent,
 };
+pub use extraction::ExtractionDrag;
 pub use hopper::{GroundSpring, HopperParams, HopperState};
 pub use poly::Polynomial;
 pub use rft::{RftError, RftModel};

@@ -1,64 +1,244 @@
-//! The lift-off phase that follows the stance (thesis §4.3.1): a constant motor
-//! force pulls the resting foot up at `a_f` while the body slows, until both move
-//! together at the impact spacing; then the motor is off and the ballistic flight
-//! returns the foot to the surface at `|V0|`. Closed form, given `D` and `a_f`.
+//! The lift-off that follows the stance (thesis §4.3.1), with the grains' drag
+//! on the rising foot (beyond the thesis, whose ground lets go at once):
+//!
+//! 1. **Pull** (`τ`): the motor pulls the resting foot up at `a_f`, its force
+//!    `−m_f (a_f + g) − F_e(t)` also carrying the drag `F_e = k_e · depth`,
+//!    while the body slows, until both move together at the leg length.
+//! 2. **Exit** (only if the foot is still in the bed then): foot and body rise
+//!    as one, the motor's `−(m_b/M) F_e` keeping the leg length, the drag
+//!    slowing the whole robot, until the foot leaves the bed.
+//! 3. **Flight**: ballistic, back to the undisturbed surface at `|V0|`.
+//!
+//! The release velocity is chosen so that the flight ends at `|V0|` after the
+//! exit's loss. Closed form given `D`, `a_f`, `k_e` and the surface `s` the
+//! foot touched; with `k_e = 0` it is the thesis's lift-off.
 
-use granhop_model::HopperParams;
+use granhop_model::{ExtractionDrag, HopperParams, HopperState};
+
+/// The extraction resistance the lift-off meets.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Extraction {
+    /// `k_e`, N per m of depth (0: none).
+    pub stiffness_n_per_m: f64,
+    /// Height of the surface the foot touched, m: the drag acts below it.
+    pub surface_height_m: f64,
+}
 
 /// The lift-off that closes a periodic hop.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LiftOff {
-    /// Duration `τ` of the constant-force phase, s.
+    /// Duration `τ` of the pull, s.
     pub duration_s: f64,
-    /// Motor force during it, N (negative: pulls foot and body together).
+    /// The pull's constant motor force `−m_f (a_f + g)`, N (the drag's part
+    /// comes on top: see [`LiftOff::motor_force_at`]).
     pub force_n: f64,
-    /// Body deceleration during it, m/s² (positive down).
+    /// The largest pull the motor gives (at its start, where the drag is
+    /// largest), N (negative).
+    pub peak_force_n: f64,
+    /// Body deceleration from gravity and the constant force, m/s² (positive down).
     pub body_decel_mps2: f64,
     /// Body height `C` the stance must end at, m.
     pub stance_end_body_height_m: f64,
     /// Body velocity `E` the stance must end with, m/s.
     pub stance_end_body_velocity_mps: f64,
-    /// Common velocity of foot and body when the motor turns off, m/s.
+    /// Common velocity of foot and body at the end of the pull, m/s.
     pub release_velocity_mps: f64,
-    /// Foot height when the motor turns off, m.
+    /// Foot height at the end of the pull, m.
     pub release_foot_height_m: f64,
-    /// Ballistic time from motor off to the next touchdown, s.
+    /// Duration of the exit (0 when the foot is out of the bed at release), s.
+    pub exit_duration_s: f64,
+    /// Velocity with which the foot leaves the bed (the release velocity
+    /// when it is out already), m/s.
+    pub exit_velocity_mps: f64,
+    /// Exit plus ballistic flight to the next touchdown, s.
     pub flight_duration_s: f64,
+    /// `∫u²` over the pull and the exit, N²·s.
+    pub cost_n2_s: f64,
+    foot_start_m: f64,
+    accel_mps2: f64,
+    extraction: Extraction,
+    masses: (f64, f64),
+    gravity_mps2: f64,
+    leg_length_m: f64,
 }
 
+/// Points of the Simpson rule for the exit's `∫u²` (even).
+const EXIT_COST_INTERVALS: usize = 16;
+
 impl LiftOff {
-    /// The lift-off from a foot at rest at depth `d` (m, < 0) accelerated at
-    /// `a_f` (m/s², > 0) that makes the hop periodic for impact velocity `v0`.
-    pub fn new(p: &HopperParams, v0: f64, d: f64, a_f: f64) -> Self {
+    /// The lift-off from a foot at rest at height `d` (m) accelerated at
+    /// `a_f` (m/s², > 0) against `extraction` that makes the hop periodic for
+    /// impact velocity `v0`. NaN durations when no release velocity can
+    /// overcome the drag.
+    pub fn new(p: &HopperParams, v0: f64, d: f64, a_f: f64, extraction: Extraction) -> Self {
         let g = p.gravity_mps2;
-        let force_n = -p.foot_mass_kg * (a_f + g);
-        let body_decel = g - force_n / p.body_mass_kg;
-        // Foot: D + a_f τ²/2, v = a_f τ. Ballistic energy at release equals V0²/2
-        // at the surface: (a_f τ)² + 2 g (D + a_f τ²/2) = V0².
-        let tau = ((v0 * v0 - 2.0 * g * d) / (a_f * (a_f + g))).sqrt();
+        let (m_b, m_f) = (p.body_mass_kg, p.foot_mass_kg);
+        let total = m_b + m_f;
+        let k_e = extraction.stiffness_n_per_m.max(0.0);
+        let s = extraction.surface_height_m;
+        let delta = (s - d).max(0.0);
+        let constant = m_f * (a_f + g);
+        let body_decel = g + constant / m_b;
+        // Release after x = τ²: v² = a_f² x at q = d + a_f x / 2; out of the bed
+        // then, v² + 2 g q = V0²; still in it (r = s − q > 0), the exit loses
+        // 2 g r + κ r² (κ = k_e / M) of v² first, so a quadratic in x.
+        let kappa = k_e / total;
+        let free = (v0 * v0 - 2.0 * g * d) / (a_f * (a_f + g));
+        let x = if kappa > 0.0 && a_f * free / 2.0 < delta {
+            let qa = -kappa * a_f * a_f / 4.0;
+            let qb = a_f * a_f + g * a_f + kappa * a_f * delta;
+            let qc = 2.0 * g * d - kappa * delta * delta - v0 * v0;
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc >= 0.0 {
+                -2.0 * qc / (qb + disc.sqrt())
+            } else {
+                f64::NAN
+            }
+        } else {
+            free
+        };
+        let tau = x.sqrt();
+        let drag = ExtractionDrag {
+            stiffness_n_per_m: k_e,
+            depth_m: delta,
+            accel_mps2: a_f,
+        };
         let closing = a_f + body_decel;
         let release_velocity = a_f * tau;
-        Self {
+        let release_height = d + 0.5 * a_f * tau * tau;
+        let e = closing * tau + drag.impulse_n_s(tau) / m_b;
+        let c = p.leg_length_m + release_height - e * tau
+            + 0.5 * body_decel * tau * tau
+            + drag.impulse_integral_n_s2(tau) / m_b;
+        let r = (s - release_height).max(0.0);
+        let (exit_duration, exit_velocity) = if kappa > 0.0 && r > 0.0 {
+            let v_exit = (release_velocity.powi(2) - 2.0 * g * r - kappa * r * r)
+                .max(0.0)
+                .sqrt();
+            let lambda = kappa.sqrt();
+            // ∫ dr / √(κ r² + 2 g r + v_exit²) from 0 to r.
+            let t = ((lambda * release_velocity + kappa * r + g) / (lambda * v_exit + g)).ln()
+                / lambda;
+            (t, v_exit)
+        } else {
+            (0.0, release_velocity)
+        };
+        let pull_cost = constant * constant * tau
+            + 2.0 * constant * drag.impulse_n_s(tau)
+            + drag.square_integral_n2_s(tau);
+        let mut lift = Self {
             duration_s: tau,
-            force_n,
+            force_n: -constant,
+            peak_force_n: -(constant + k_e * delta),
             body_decel_mps2: body_decel,
-            stance_end_body_height_m: p.leg_length_m + d - 0.5 * closing * tau * tau,
-            stance_end_body_velocity_mps: closing * tau,
+            stance_end_body_height_m: c,
+            stance_end_body_velocity_mps: e,
             release_velocity_mps: release_velocity,
-            release_foot_height_m: d + 0.5 * a_f * tau * tau,
-            flight_duration_s: (release_velocity + v0.abs()) / g,
+            release_foot_height_m: release_height,
+            exit_duration_s: exit_duration,
+            exit_velocity_mps: exit_velocity,
+            flight_duration_s: exit_duration + (exit_velocity + v0.abs()) / g,
+            cost_n2_s: pull_cost,
+            foot_start_m: d,
+            accel_mps2: a_f,
+            extraction: Extraction {
+                stiffness_n_per_m: k_e,
+                surface_height_m: s,
+            },
+            masses: (m_b, m_f),
+            gravity_mps2: g,
+            leg_length_m: p.leg_length_m,
+        };
+        lift.cost_n2_s += lift.exit_cost_n2_s();
+        lift
+    }
+
+    /// The drag on the foot during the pull.
+    fn drag(&self) -> ExtractionDrag {
+        ExtractionDrag {
+            stiffness_n_per_m: self.extraction.stiffness_n_per_m,
+            depth_m: (self.extraction.surface_height_m - self.foot_start_m).max(0.0),
+            accel_mps2: self.accel_mps2,
         }
     }
 
-    /// Foot and body heights and velocities `t` seconds into the lift-off,
-    /// starting from the stance's terminal state `(d, C, E)`.
-    pub fn state_at(&self, d: f64, a_f: f64, t: f64) -> granhop_model::HopperState {
-        granhop_model::HopperState {
-            body_height_m: self.stance_end_body_height_m + self.stance_end_body_velocity_mps * t
-                - 0.5 * self.body_decel_mps2 * t * t,
-            foot_height_m: d + 0.5 * a_f * t * t,
-            body_velocity_mps: self.stance_end_body_velocity_mps - self.body_decel_mps2 * t,
-            foot_velocity_mps: a_f * t,
+    /// The motor force `t` s after the stance's end, N: the pull's, then the
+    /// exit's, then 0.
+    pub fn motor_force_at(&self, t: f64) -> f64 {
+        if t < self.duration_s {
+            self.force_n - self.drag().force_n(t)
+        } else if t < self.duration_s + self.exit_duration_s {
+            let (m_b, m_f) = self.masses;
+            let depth = self.extraction.surface_height_m - self.state_at(t).foot_height_m;
+            -m_b / (m_b + m_f) * self.extraction.stiffness_n_per_m * depth.max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    fn exit_cost_n2_s(&self) -> f64 {
+        if self.exit_duration_s <= 0.0 {
+            return 0.0;
+        }
+        let n = EXIT_COST_INTERVALS;
+        let h = self.exit_duration_s / n as f64;
+        let sum: f64 = (0..=n)
+            .map(|i| {
+                let weight = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                weight * self.motor_force_at(self.duration_s + i as f64 * h).powi(2)
+            })
+            .sum();
+        sum * h / 3.0
+    }
+
+    /// Foot and body heights and velocities `t` seconds after the stance's
+    /// end, through the pull and the exit (clamped to the exit's end).
+    pub fn state_at(&self, t: f64) -> HopperState {
+        let a_f = self.accel_mps2;
+        if t <= self.duration_s {
+            let drag = self.drag();
+            let m_b = self.masses.0;
+            return HopperState {
+                body_height_m: self.stance_end_body_height_m
+                    + self.stance_end_body_velocity_mps * t
+                    - 0.5 * self.body_decel_mps2 * t * t
+                    - drag.impulse_integral_n_s2(t) / m_b,
+                foot_height_m: self.foot_start_m + 0.5 * a_f * t * t,
+                body_velocity_mps: self.stance_end_body_velocity_mps
+                    - self.body_decel_mps2 * t
+                    - drag.impulse_n_s(t) / m_b,
+                foot_velocity_mps: a_f * t,
+            };
+        }
+        let h = (t - self.duration_s).min(self.exit_duration_s);
+        let (q, v) = if self.exit_duration_s > 0.0 {
+            // Depth y = s − q: ÿ = κ y + g, y(0) = r, ẏ(0) = −v_release.
+            let (m_b, m_f) = self.masses;
+            let kappa = self.extraction.stiffness_n_per_m / (m_b + m_f);
+            let lambda = kappa.sqrt();
+            let g = self.gravity_mps2;
+            let a = self.extraction.surface_height_m - self.release_foot_height_m + g / kappa;
+            let b = -self.release_velocity_mps / lambda;
+            let (sh, ch) = ((lambda * h).sinh(), (lambda * h).cosh());
+            let y = -g / kappa + a * ch + b * sh;
+            (
+                self.extraction.surface_height_m - y,
+                -lambda * (a * sh + b * ch),
+            )
+        } else {
+            (self.release_foot_height_m, self.release_velocity_mps)
+        };
+        HopperState {
+            body_height_m: q + self.leg_length_m,
+            foot_height_m: q,
+            body_velocity_mps: v,
+            foot_velocity_mps: v,
         }
     }
 }
@@ -67,19 +247,57 @@ impl LiftOff {
 mod tests {
     use super::*;
 
-    #[test]
-    fn release_meets_spacing_velocity_and_energy_conditions() {
+    fn check_release(extraction: Extraction) {
         let p = HopperParams::default();
         let (v0, d, a_f) = (-1.0, -0.068, 44.0);
-        let lo = LiftOff::new(&p, v0, d, a_f);
-        let end = lo.state_at(d, a_f, lo.duration_s);
+        let lo = LiftOff::new(&p, v0, d, a_f, extraction);
+        let end = lo.state_at(lo.duration_s);
         assert!((end.spacing_m() - p.leg_length_m).abs() < 1e-12);
         assert!((end.body_velocity_mps - end.foot_velocity_mps).abs() < 1e-12);
-        let v_surface_sq = end.foot_velocity_mps.powi(2) + 2.0 * 9.81 * end.foot_height_m;
-        assert!((v_surface_sq - v0 * v0).abs() < 1e-12);
-        // Flight ends with the foot back at the surface.
-        let t = lo.flight_duration_s;
-        let q = end.foot_height_m + end.foot_velocity_mps * t - 0.5 * 9.81 * t * t;
-        assert!(q.abs() < 1e-12, "{q}");
+        // Out of the bed, the flight ends with the foot back at the surface at |V0|.
+        let out = lo.state_at(lo.duration_s + lo.exit_duration_s);
+        let v_surface_sq = out.foot_velocity_mps.powi(2) + 2.0 * 9.81 * out.foot_height_m;
+        assert!((v_surface_sq - v0 * v0).abs() < 1e-9, "{v_surface_sq}");
+        let t = lo.flight_duration_s - lo.exit_duration_s;
+        let q = out.foot_height_m + out.foot_velocity_mps * t - 0.5 * 9.81 * t * t;
+        assert!(q.abs() < 1e-9, "{q}");
+    }
+
+    #[test]
+    fn release_meets_spacing_velocity_and_energy_conditions() {
+        check_release(Extraction::default());
+    }
+
+    #[test]
+    fn with_drag_the_exit_ends_on_the_periodic_flight() {
+        check_release(Extraction {
+            stiffness_n_per_m: 300.0,
+            surface_height_m: 0.0,
+        });
+    }
+
+    #[test]
+    fn the_exit_follows_the_drag_slowed_motion() {
+        let p = HopperParams::default();
+        let ex = Extraction {
+            stiffness_n_per_m: 300.0,
+            surface_height_m: 0.0,
+        };
+        let lo = LiftOff::new(&p, -0.2, -0.068, 44.0, ex);
+        assert!(lo.exit_duration_s > 0.0 && lo.release_foot_height_m < 0.0);
+        // Integrate the rigid robot through the exit with small steps.
+        let total = p.total_mass_kg();
+        let (mut q, mut v) = (lo.release_foot_height_m, lo.release_velocity_mps);
+        let n = 100_000;
+        let h = lo.exit_duration_s / n as f64;
+        for _ in 0..n {
+            let a = -9.81 - 300.0 * (-q).max(0.0) / total;
+            v += a * h;
+            q += v * h;
+        }
+        let end = lo.state_at(lo.duration_s + lo.exit_duration_s);
+        assert!(end.foot_height_m.abs() < 1e-9, "{}", end.foot_height_m);
+        assert!((q - end.foot_height_m).abs() < 1e-5, "{q}");
+        assert!((v - lo.exit_velocity_mps).abs() < 1e-4, "{v}");
     }
 }

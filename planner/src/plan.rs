@@ -37,6 +37,7 @@ pub fn plan_from(
         ground: cfg.planner_ground()?,
         impact_velocity_mps: v0,
         start,
+        extraction_stiffness_n_per_m: cfg.planner_extraction_stiffness()?,
         stance_duration_s: cfg.planner.stance_duration_s,
         tick_s: cfg.timing.control_period_s(),
     };
@@ -183,19 +184,17 @@ impl Planned {
         plan.touchdown_body_velocity_mps = start.state.body_velocity_mps;
         plan.touchdown_foot_velocity_mps = start.state.foot_velocity_mps;
         plan.surface_height_m = start.surface_height_m;
+        plan.extraction_stiffness_n_per_m = m.extraction_stiffness_n_per_m;
         plan.sample_period_s = m.tick_s;
         let stance_ticks = s.stance.forces_n.len();
-        let lift_ticks = (s.lift_off.duration_s / m.tick_s).ceil() as usize;
+        let lift = &s.lift_off;
+        let lift_ticks = ((lift.duration_s + lift.exit_duration_s) / m.tick_s).ceil() as usize;
         let count = (s.stance.states.len() + lift_ticks).min(MAX_PLAN_SAMPLES);
         for i in 0..count {
             let t = i as f64 * m.tick_s;
             let state = match s.stance.states.get(i) {
                 Some(state) => *state,
-                None => s.lift_off.state_at(
-                    s.decision.terminal_foot_height_m,
-                    s.decision.lift_off_accel_mps2,
-                    (t - m.stance_duration_s).min(s.lift_off.duration_s),
-                ),
+                None => s.lift_off.state_at(t - m.stance_duration_s),
             };
             plan.com_height_m[i] = state.com_height_m(p);
             plan.com_velocity_mps[i] = state.com_velocity_mps(p);
@@ -204,9 +203,10 @@ impl Planned {
             plan.motor_force_n[i] = match s.stance.forces_n.get(i) {
                 Some(f) => *f,
                 None => {
+                    // Simpson's mean over the tick.
                     let start = (i - stance_ticks) as f64 * m.tick_s;
-                    let overlap = (s.lift_off.duration_s - start).clamp(0.0, m.tick_s);
-                    s.lift_off.force_n * overlap / m.tick_s
+                    let at = |f: f64| lift.motor_force_at(start + f * m.tick_s);
+                    (at(0.0) + 4.0 * at(0.5) + at(1.0)) / 6.0
                 }
             };
         }

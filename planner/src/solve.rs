@@ -87,7 +87,11 @@ pub fn initial_guess(f: &Formulation, d: f64, a_f: f64) -> Decision {
     let m = &f.model;
     let p = &m.params;
     let t_s = m.stance_duration_s;
-    let lo = LiftOff::new(p, m.impact_velocity_mps, d, a_f);
+    let lo = f.lift_off(&Decision {
+        u: granhop_model::Polynomial([0.0; 5]),
+        terminal_foot_height_m: d,
+        lift_off_accel_mps2: a_f,
+    });
     let start = m.start.state;
     let (q0, v0) = (start.body_height_m, start.body_velocity_mps);
     let g = p.gravity_mps2;
@@ -168,6 +172,14 @@ pub fn solve(f: &Formulation, warm_start: Option<&Decision>) -> Solution {
     }
     let mut out = best.expect("at least one start");
     out.evaluations = evaluations;
+    let below = f.floor_violation_m(Some(&out.stance));
+    if out.status == PlanStatus::Infeasible && below > f.settings.constraint_tolerance {
+        out.solver_message = format!(
+            "{}; no plan fits the bed: the foot would go {below:.4} m below planner.bed_depth_m − \
+             planner.bed_floor_margin_m",
+            out.solver_message
+        );
+    }
     out
 }
 

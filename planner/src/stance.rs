@@ -58,6 +58,8 @@ pub struct StanceModel {
     pub impact_velocity_mps: f64,
     /// Where this stance starts.
     pub start: StanceStart,
+    /// The grains' drag on the foot pulled up at lift-off, N per m of depth.
+    pub extraction_stiffness_n_per_m: f64,
     /// Stance duration `T_s`, s.
     pub stance_duration_s: f64,
     /// Control period, s (`T_s` is a whole multiple of it).

@@ -11,6 +11,7 @@
 //! ```
 
 mod analysis;
+mod calibration_plot;
 mod com;
 mod error;
 mod error_bars;
@@ -26,6 +27,9 @@ mod write;
 pub use analysis::{
     analyse, analyse_file, controller_mode, HopRow, MessageCounts, PlanSummary, RunAnalysis,
     DEFAULT_CONTROLLER_MODE,
+};
+pub use calibration_plot::{
+    plot_calibration, CalibrationPlot, CalibrationSeries, CALIBRATION_PLOT_SIZE,
 };
 pub use error::ReportError;
 pub use error_bars::{

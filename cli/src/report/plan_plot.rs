@@ -69,7 +69,7 @@ struct PlanPlot {
 /// an SVG next to it (same stem, `.svg`): body and foot height with the ground
 /// surface, body and foot velocity, and the motor force — the per-tick
 /// zero-order-hold commands as steps, the polynomial `u(t)` over the stance and
-/// the constant lift-off force over `[T_s, T_s + τ]` — against the time from
+/// the lift-off force over the pull and the exit — against the time from
 /// touchdown, the end of the stance `T_s` dotted. An infeasible plan is drawn
 /// too (its status is in the title). `png` must end in `.png`.
 pub fn plot_plan(planned: &Planned, png: &Path) -> Result<(), ReportError> {
@@ -106,8 +106,10 @@ fn plan_plot_data(planned: &Planned) -> PlanPlot {
     let d = s.decision.terminal_foot_height_m;
     let a_f = s.decision.lift_off_accel_mps2;
     let lift = &s.lift_off;
-    let tau = if lift.duration_s.is_finite() && lift.duration_s > 0.0 {
-        lift.duration_s
+    // The pull and, if the foot is still in the bed, the exit.
+    let pulled = lift.duration_s + lift.exit_duration_s;
+    let tau = if pulled.is_finite() && pulled > 0.0 {
+        pulled
     } else {
         0.0
     };
@@ -122,7 +124,7 @@ fn plan_plot_data(planned: &Planned) -> PlanPlot {
     if tau > 0.0 {
         states.extend((0..=LIFT_OFF_SAMPLES).map(|i| {
             let t = tau * i as f64 / LIFT_OFF_SAMPLES as f64;
-            (t_s + t, lift.state_at(d, a_f, t))
+            (t_s + t, lift.state_at(t))
         }));
     }
     let line = |label, color, of: fn(&HopperState) -> f64| Series {
@@ -190,7 +192,12 @@ fn plan_plot_data(planned: &Planned) -> PlanPlot {
             color: LIFT_OFF,
             width: 3,
             stroke: Stroke::Solid,
-            points: vec![(t_s, lift.force_n), (end, lift.force_n)],
+            points: (0..=LIFT_OFF_SAMPLES)
+                .map(|i| {
+                    let t = tau * i as f64 / LIFT_OFF_SAMPLES as f64;
+                    (t_s + t, lift.motor_force_at(t))
+                })
+                .collect(),
         });
     }
     let forces = Panel {

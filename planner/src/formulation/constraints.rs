@@ -174,7 +174,7 @@ impl Formulation {
             ],
             samples,
             holding,
-            lift_off: (-lo.force_n - limit) / f,
+            lift_off: (-lo.peak_force_n - limit) / f,
         }
     }
 
@@ -256,6 +256,20 @@ impl Formulation {
                 0.0
             }
         });
-        eq.max(ineq).max(flight).max(foot_speed)
+        eq.max(ineq).max(flight).max(foot_speed).max(self.floor_violation_m(trajectory))
+    }
+
+    /// How far the foot goes below the bed's floor margin, m (0 without a bed
+    /// depth or when it stays above).
+    pub fn floor_violation_m(&self, trajectory: Option<&StanceTrajectory>) -> f64 {
+        let Some(floor) = super::depth_floor_m(&self.settings) else {
+            return 0.0;
+        };
+        trajectory.map_or(f64::INFINITY, |t| {
+            t.states
+                .iter()
+                .map(|s| floor - s.foot_height_m)
+                .fold(0.0, f64::max)
+        })
     }
 }

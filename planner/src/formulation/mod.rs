@@ -12,7 +12,7 @@ mod tests;
 
 pub use constraints::ConstraintValues;
 
-use crate::lift_off::LiftOff;
+use crate::lift_off::{Extraction, LiftOff};
 use crate::stance::{StanceModel, FORCE_PARAMETERS};
 use granhop_config::PlannerSection;
 use granhop_model::Polynomial;
@@ -67,12 +67,30 @@ pub struct Formulation {
     row_scales: Vec<f64>,
 }
 
+/// The lowest terminal foot height the bed allows, m (none: no bed depth given).
+pub fn depth_floor_m(settings: &PlannerSection) -> Option<f64> {
+    settings
+        .bed_depth_m
+        .map(|depth| -(depth - settings.bed_floor_margin_m))
+}
+
 /// Central-difference step of the lift-off cost's gradient (scaled variables).
 const COST_GRADIENT_STEP: f64 = 1e-6;
 
 impl Formulation {
-    /// The problem for `model` with `settings`.
-    pub fn new(mut model: StanceModel, settings: PlannerSection) -> Self {
+    /// The problem for `model` with `settings`. A bed depth bounds `D` from
+    /// below (`bed_floor_margin_m` above the floor).
+    pub fn new(mut model: StanceModel, mut settings: PlannerSection) -> Self {
+        if let Some(floor) = depth_floor_m(&settings) {
+            let bounds = &mut settings.terminal_foot_height_bounds_m;
+            bounds[0] = bounds[0].max(floor);
+            // A bed too shallow for the bounds pins D at its floor.
+            bounds[1] = bounds[1].max(bounds[0]);
+            if settings.optimise_terminal_foot_height {
+                settings.terminal_foot_height_m =
+                    settings.terminal_foot_height_m.clamp(bounds[0], bounds[1]);
+            }
+        }
         let stroke = (model.params.stroke_min_m, model.params.stroke_max_m);
         model.params.stroke_min_m = f64::NEG_INFINITY;
         model.params.stroke_max_m = f64::INFINITY;
@@ -235,6 +253,10 @@ impl Formulation {
             self.model.impact_velocity_mps,
             d.terminal_foot_height_m,
             d.lift_off_accel_mps2,
+            Extraction {
+                stiffness_n_per_m: self.model.extraction_stiffness_n_per_m,
+                surface_height_m: self.model.start.surface_height_m,
+            },
         )
     }
 
@@ -253,7 +275,7 @@ impl Formulation {
     /// (`x[5..]`) alone.
     fn lift_off_cost(&self, x: &[f64]) -> f64 {
         let lo = self.lift_off(&self.decode(x));
-        (lo.force_n / self.force_scale).powi(2) * lo.duration_s / self.model.stance_duration_s
+        lo.cost_n2_s / (self.force_scale.powi(2) * self.model.stance_duration_s)
     }
 
     /// The lift-off cost at `x` with `x[i] += step`.
