@@ -17,7 +17,8 @@ fn five_hops_as_four_processes_are_recorded_losslessly() {
     ]);
     assert!(run.status.success(), "granhop run failed:\n{}", text(&run));
 
-    // Per-hop errors: within 1 % of the plan (the acceptance for FF+FB).
+    // Per-hop errors: a plan from every touchdown keeps each hop on it to
+    // within 0.05 % (the RFT world is the planner's model).
     let mut hops = csv::Reader::from_path(out.join("hops.csv")).expect("hops.csv");
     let header = hops.headers().expect("header").clone();
     let column = |name: &str| {
@@ -37,7 +38,7 @@ fn five_hops_as_four_processes_are_recorded_losslessly() {
         let eta: f64 = row[eta].parse().expect("height error");
         let v_err: f64 = row[v_err].parse().expect("velocity error");
         assert!(
-            eta.abs() < 1.0 && v_err.abs() < 1.0,
+            eta.abs() < 0.05 && v_err.abs() < 0.05,
             "hop {}: eta {eta} %, velocity {v_err} %",
             &row[hop]
         );
@@ -54,7 +55,11 @@ fn five_hops_as_four_processes_are_recorded_losslessly() {
     assert_eq!(py["last"]["/state"]["seq"].as_u64(), Some(ticks - 1));
     assert_eq!(py["topics"]["/state"].as_u64(), Some(ticks));
     assert_eq!(py["topics"]["/command"].as_u64(), Some(ticks));
-    assert_eq!(py["topics"]["/plan"].as_u64(), Some(1));
+    // One plan per hop: the first, then one from each later touchdown, none missed.
+    assert_eq!(py["topics"]["/plan"].as_u64(), Some(5));
+    assert_eq!(py["topics"]["/plan_request"].as_u64(), Some(5));
+    assert_eq!(py["last"]["/command"]["missed_plans"], 0);
+    assert_eq!(py["last"]["/command"]["plan_seq"], 4);
     for schema in [
         "granhop.RobotState",
         "granhop.MotorCommand",

@@ -183,7 +183,7 @@ fn reexecution_finds_the_recorded_controller_equal_and_a_changed_gain_divergent(
     let mcap = mcap.to_str().expect("utf-8");
     let same = granhop(&["replay", "--reexecute", mcap]);
     assert!(same.status.success(), "{}", text(&same));
-    assert!(text(&same).contains("bitwise equal: 2196 commands compared over 2196 states"));
+    assert!(text(&same).contains("bitwise equal: 2197 commands compared over 2197 states"));
 
     let changed = granhop(&[
         "replay",
@@ -202,7 +202,7 @@ fn reexecution_finds_the_recorded_controller_equal_and_a_changed_gain_divergent(
         .and_then(|t| t.parse().ok())
         .expect("a tick");
     // The gain acts from the first stance tick with a tracking error, not at 0.
-    assert!(tick > 0 && tick < 2196, "{verdict}");
+    assert!(tick > 0 && tick < 2197, "{verdict}");
 
     let bad = granhop(&["replay", "--reexecute", mcap, "--set", "controller.kp=1"]);
     assert_eq!(bad.status.code(), Some(2), "{}", text(&bad));

@@ -280,8 +280,8 @@ mod tests {
 
     #[test]
     fn the_layout_is_fixed_little_endian_without_padding() {
-        // MotorCommand: 5 × 8 + 2 × 4 + 2 × 1 bytes (the struct itself is padded to 56).
-        assert_eq!(MotorCommand::PAYLOAD_LEN, 50);
+        // MotorCommand: 6 × 8 + 3 × 4 + 2 × 1 bytes (the struct itself is padded to 64).
+        assert_eq!(MotorCommand::PAYLOAD_LEN, 62);
         // The lengths docs/REMOTE.md and docs/python/state_client.py state.
         assert_eq!(
             (
@@ -289,10 +289,10 @@ mod tests {
                 crate::PlanRequest::PAYLOAD_LEN,
                 Plan::PAYLOAD_LEN
             ),
-            (88, 24, 41_157)
+            (96, 68, 41_197)
         );
         let bytes = encode(&command());
-        assert_eq!(&bytes[..8], &[1, 0, 2, 0, 50, 0, 0, 0]);
+        assert_eq!(&bytes[..8], &[1, 0, 2, 0, 62, 0, 0, 0]);
         assert_eq!(&bytes[8..16], &7u64.to_le_bytes());
         assert_eq!(&bytes[24..32], &(-12.5f64).to_le_bytes());
     }

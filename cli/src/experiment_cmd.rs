@@ -9,8 +9,8 @@ use crate::bed_prep::settled_bed;
 use crate::experiment_report::write_results;
 use crate::trial_pool::Pool;
 use granhop_config::{
-    load_experiment, BedSection, ContactSection, ExperimentConfig, GroundWorld, RunConfig,
-    StepSection, TrialSpec,
+    load_experiment, BedSection, ContactSection, ExperimentConfig, GroundModel, GroundWorld,
+    RunConfig, StepSection, TrialSpec,
 };
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -128,13 +128,22 @@ pub fn experiment(request: &ExperimentRequest) -> anyhow::Result<bool> {
 }
 
 /// Settles, once each, the DEM beds the pending trials use, checked against
-/// the fastest impact each bed will see.
+/// the fastest impact each bed will see, then calibrates, once each, the
+/// grounds of the trials with `ground.model = "calibrated"` (so that no two
+/// workers make the same calibration at once).
 fn settle_beds(cfg: &ExperimentConfig, pending: &[&Trial], cache: &Path) -> anyhow::Result<()> {
     let mut beds: Vec<(BedSection, ContactSection, StepSection, f64)> = Vec::new();
+    let mut to_calibrate: Vec<RunConfig> = Vec::new();
     for trial in pending {
         let run: RunConfig = granhop_config::load(&cfg.run_config, &trial.overrides)?;
         if run.ground.world != GroundWorld::Dem {
             continue;
+        }
+        let needs_calibration = run.ground.model == GroundModel::Calibrated
+            && run.ground.calibration_file.is_none()
+            && !to_calibrate.iter().any(|c| same_calibration(c, &run));
+        if needs_calibration {
+            to_calibrate.push(run.clone());
         }
         let speed = run.hop.impact_velocity_mps.abs();
         match beds
@@ -148,5 +157,31 @@ fn settle_beds(cfg: &ExperimentConfig, pending: &[&Trial], cache: &Path) -> anyh
     for (bed, contact, step, speed) in &beds {
         settled_bed(bed, contact, step, *speed, cache)?;
     }
+    let grounds = crate::calibrate_cmd::ground_cache(cache);
+    for run in &to_calibrate {
+        crate::calibrate_cmd::calibrated(run, cache, &grounds)?;
+    }
     Ok(())
+}
+
+/// Whether two runs' grounds are calibrated alike (same bed, law, step, foot
+/// and calibration settings).
+fn same_calibration(a: &RunConfig, b: &RunConfig) -> bool {
+    let foot = |r: &RunConfig| {
+        (
+            r.robot.foot_width_m,
+            r.robot.foot_length_m,
+            r.robot.foot_thickness_m,
+        )
+    };
+    let bed = |r: &RunConfig| BedSection {
+        seed: r.calibration.bed_seed.unwrap_or(r.bed.seed),
+        ..r.bed.clone()
+    };
+    bed(a) == bed(b)
+        && a.contact == b.contact
+        && a.step == b.step
+        && foot(a) == foot(b)
+        && a.ground.foot_center_xy_m == b.ground.foot_center_xy_m
+        && a.calibration == b.calibration
 }

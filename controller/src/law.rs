@@ -17,6 +17,9 @@ pub fn centre_of_mass(state: &RobotState, params: &HopperParams) -> (f64, f64) {
     (robot.com_height_m(params), robot.com_velocity_mps(params))
 }
 
+/// Plans kept that answer requests not yet made.
+const EARLY_PLANS: usize = 4;
+
 /// A re-plan asked for and not yet taken into use.
 #[derive(Clone, Debug)]
 struct PendingPlan {
@@ -43,6 +46,9 @@ pub struct Controller {
     /// A request made at this hop's start, to be sent by the process.
     outgoing: Option<PlanRequest>,
     pending: Option<PendingPlan>,
+    /// Plans that came before the request they answer (a replay, a network
+    /// that reorders), newest last, at most [`EARLY_PLANS`].
+    early: Vec<Box<Plan>>,
     missed_plans: u32,
     hop_index: u32,
     hop_started: bool,
@@ -74,6 +80,7 @@ impl Controller {
             requests_sent: 1,
             outgoing: None,
             pending: None,
+            early: Vec::new(),
             missed_plans: 0,
             hop_index: 0,
             hop_started: false,
@@ -122,10 +129,17 @@ impl Controller {
     /// A plan from the planner (already checked by the caller): kept if it
     /// answers the pending request, to be used from its due tick.
     pub fn offer_plan(&mut self, plan: &Plan) {
-        if let Some(pending) = self.pending.as_mut() {
-            if pending.request_seq == plan.request_seq && pending.answer.is_none() {
-                pending.answer = Some(Box::new(*plan));
+        match self.pending.as_mut() {
+            Some(pending) if pending.request_seq == plan.request_seq => {
+                pending.answer.get_or_insert_with(|| Box::new(*plan));
             }
+            _ if plan.request_seq >= self.requests_sent => {
+                if self.early.len() == EARLY_PLANS {
+                    self.early.remove(0);
+                }
+                self.early.push(Box::new(*plan));
+            }
+            _ => {}
         }
     }
 
@@ -150,10 +164,16 @@ impl Controller {
     fn request_from(&mut self, state: &RobotState) -> PlanRequest {
         let seq = self.requests_sent;
         self.requests_sent += 1;
+        let answer = self
+            .early
+            .iter()
+            .position(|p| p.request_seq == seq)
+            .map(|i| self.early.remove(i));
+        self.early.retain(|p| p.request_seq > seq);
         self.pending = Some(PendingPlan {
             request_seq: seq,
             due_seq: state.seq + u64::from(self.settings.plan_deadline_ticks),
-            answer: None,
+            answer,
         });
         PlanRequest {
             seq,
@@ -358,11 +378,12 @@ impl Controller {
     /// one: `−(m_b/M) k_e · depth` (the planned exit; 0 once out, or falling).
     fn exit_feedforward(&self, plan: &Plan, state: &RobotState) -> f64 {
         let depth = plan.surface_height_m - state.foot_height_m;
-        if depth <= 0.0 || state.foot_velocity_mps <= 0.0 {
+        let k_e = plan.extraction_stiffness_n_per_m;
+        if depth <= 0.0 || state.foot_velocity_mps <= 0.0 || k_e <= 0.0 {
             return 0.0;
         }
         let p = &self.params;
-        -p.body_mass_kg / p.total_mass_kg() * plan.extraction_stiffness_n_per_m * depth
+        -p.body_mass_kg / p.total_mass_kg() * k_e * depth
     }
 
     /// PD on leg length and foot–body velocity in flight (thesis §4.4).

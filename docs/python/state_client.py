@@ -23,10 +23,11 @@ import zenoh
 WIRE_VERSION = 1
 ROBOT_STATE_TYPE_ID = 1
 HEADER = struct.Struct("<HHI")
-ROBOT_STATE = struct.Struct("<QQ6dQ3I4B")
+ROBOT_STATE = struct.Struct("<QQ6dQd3I4B")
 ROBOT_STATE_FIELDS = (
     "seq sim_time_ns body_height_m foot_height_m body_velocity_mps foot_velocity_mps "
-    "ground_force_n applied_force_n touchdown_time_ns touchdown_count missed_commands "
+    "ground_force_n applied_force_n touchdown_time_ns touchdown_foot_height_m touchdown_count "
+    "missed_commands "
     "rejected_commands ground_phase fallback_active run_status failure"
 ).split()
 

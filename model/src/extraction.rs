@@ -19,26 +19,40 @@ pub struct ExtractionDrag {
 
 impl ExtractionDrag {
     /// When the foot leaves the bed, s from the start of the pull.
+    /// (0 without drag or depth; never, for a foot not accelerated up).
     pub fn exit_time_s(&self) -> f64 {
-        (2.0 * self.depth_m.max(0.0) / self.accel_mps2).sqrt()
+        if self.stiffness_n_per_m == 0.0 || self.depth_m <= 0.0 {
+            0.0
+        } else if self.accel_mps2 > 0.0 {
+            (2.0 * self.depth_m / self.accel_mps2).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// `t` within the stretch the foot is in the bed.
+    fn in_bed(&self, t: f64) -> f64 {
+        t.max(0.0).min(self.exit_time_s())
     }
 
     /// The drag force at `t`, N (≥ 0, pulling the foot down).
     pub fn force_n(&self, t: f64) -> f64 {
+        if self.stiffness_n_per_m == 0.0 {
+            return 0.0;
+        }
         let depth = self.depth_m - 0.5 * self.accel_mps2 * t * t;
         self.stiffness_n_per_m * depth.max(0.0)
     }
 
     /// `w(t) = ∫₀ᵗ F_e`, N·s.
     pub fn impulse_n_s(&self, t: f64) -> f64 {
-        let s = t.clamp(0.0, self.exit_time_s());
+        let s = self.in_bed(t);
         self.stiffness_n_per_m * (self.depth_m * s - self.accel_mps2 * s.powi(3) / 6.0)
     }
 
     /// `W(t) = ∫₀ᵗ w`, N·s².
     pub fn impulse_integral_n_s2(&self, t: f64) -> f64 {
-        let exit = self.exit_time_s();
-        let s = t.clamp(0.0, exit);
+        let s = self.in_bed(t);
         let inside =
             self.stiffness_n_per_m * (self.depth_m * s * s / 2.0 - self.accel_mps2 * s.powi(4) / 24.0);
         inside + self.impulse_n_s(s) * (t - s).max(0.0)
@@ -46,7 +60,7 @@ impl ExtractionDrag {
 
     /// `∫₀ᵗ F_e²`, N²·s.
     pub fn square_integral_n2_s(&self, t: f64) -> f64 {
-        let s = t.clamp(0.0, self.exit_time_s());
+        let s = self.in_bed(t);
         let (d, a) = (self.depth_m, self.accel_mps2);
         self.stiffness_n_per_m.powi(2)
             * (d * d * s - d * a * s.powi(3) / 3.0 + a * a * s.powi(5) / 20.0)

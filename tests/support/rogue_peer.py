@@ -19,13 +19,13 @@ import time
 import zenoh
 
 HEADER = struct.Struct("<HHI")
-COMMAND = struct.Struct("<QQdddIIBB")
-ROBOT_STATE_SIZE = 88
+COMMAND = struct.Struct("<QQdddQIIIBB")
+ROBOT_STATE_SIZE = 96
 COMMAND_TYPE_ID = 2
 
 
 def command(seq: int, sim_time_ns: int, force: float, version: int = 1, extra: bytes = b"") -> bytes:
-    payload = COMMAND.pack(seq, sim_time_ns, force, force, 0.0, 0, 0, 1, 0) + extra
+    payload = COMMAND.pack(seq, sim_time_ns, force, force, 0.0, 0, 0, 0, 0, 1, 0) + extra
     return HEADER.pack(version, COMMAND_TYPE_ID, len(payload)) + payload
 
 

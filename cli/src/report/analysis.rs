@@ -245,14 +245,16 @@ fn run_outcome(record: &RunRecord) -> (String, String) {
     (status.to_owned(), failure_name)
 }
 
-/// The first plan of the recording with status solved: the plan of the first
-/// hop (and of every hop without re-planning).
+/// The first hop's plan: the solved plan the first command follows, else the
+/// first solved plan of the recording (every hop's, without re-planning).
 /// Without one, the error names the run (its id, when the metadata has one).
 pub(crate) fn first_solved_plan(record: &RunRecord) -> Result<&Plan, ReportError> {
-    record
-        .plans
-        .iter()
-        .find(|p| p.status == Plan::SOLVED)
+    let followed = record
+        .commands
+        .first()
+        .and_then(|c| solved_plan(&record.plans, c.plan_seq));
+    followed
+        .or_else(|| record.plans.iter().find(|p| p.status == Plan::SOLVED))
         .ok_or_else(|| ReportError::NoSolvedPlan {
             file: record
                 .metadata

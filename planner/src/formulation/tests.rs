@@ -1,6 +1,7 @@
 //! Encoding, cost and Jacobian of the stance NLP.
 
 use super::*;
+use crate::stance::StanceStart;
 use granhop_model::{GroundSpring, HopperParams};
 
 #[test]
@@ -11,6 +12,8 @@ fn bernstein_encoding_round_trips_and_cost_matches_the_integral() {
             stiffness_n_per_m: 625.0,
         },
         impact_velocity_mps: -0.2,
+        start: StanceStart::nominal(&HopperParams::default(), -0.2),
+        extraction_stiffness_n_per_m: 0.0,
         stance_duration_s: 0.3,
         tick_s: 1e-3,
     };
@@ -47,6 +50,8 @@ fn jacobian_matches_finite_differences_of_the_full_constraints() {
             stiffness_n_per_m: 625.0,
         },
         impact_velocity_mps: -0.5,
+        start: StanceStart::nominal(&HopperParams::default(), -0.5),
+        extraction_stiffness_n_per_m: 0.0,
         stance_duration_s: 0.3,
         tick_s: 1e-3,
     };
@@ -78,4 +83,49 @@ fn jacobian_matches_finite_differences_of_the_full_constraints() {
             );
         }
     }
+}
+
+#[test]
+fn jacobian_matches_finite_differences_from_a_measured_start_with_drag() {
+    let p = HopperParams::default();
+    let model = StanceModel {
+        params: p,
+        ground: GroundSpring {
+            stiffness_n_per_m: 1200.0,
+        },
+        impact_velocity_mps: -0.2,
+        // A tick after touching a heap 4 mm above the surface, faster than V0.
+        start: StanceStart {
+            state: granhop_model::HopperState {
+                body_height_m: 0.253,
+                foot_height_m: 0.0035,
+                body_velocity_mps: -0.31,
+                foot_velocity_mps: -0.28,
+            },
+            surface_height_m: 0.004,
+        },
+        extraction_stiffness_n_per_m: 40.0,
+        stance_duration_s: 0.3,
+        tick_s: 1e-3,
+    };
+    let f = Formulation::new(model, PlannerSection::default());
+    let x = vec![0.1, 0.4, 1.6, 2.4, 1.8, -0.3, 2.0];
+    let (values, jac_eq, _) = f.jacobian(&x);
+    let h = 1e-6;
+    for j in 0..f.dimension() {
+        let mut up = x.clone();
+        up[j] += h;
+        let mut down = x.clone();
+        down[j] -= h;
+        let (a, b) = (f.constraints(&up).0, f.constraints(&down).0);
+        for r in 0..3 {
+            let fd = (a.equality[r] - b.equality[r]) / (2.0 * h);
+            assert!(
+                (fd - jac_eq[(r, j)]).abs() < 1e-4 * (1.0 + fd.abs()),
+                "row {r} col {j}: {fd} vs {}",
+                jac_eq[(r, j)]
+            );
+        }
+    }
+    assert!(values.equality.iter().all(|v| v.is_finite()));
 }

@@ -90,7 +90,7 @@ fn command(s: &RobotState, run_complete: u8) -> MotorCommand {
         force_n: 0.0,
         feedforward_n: 0.0,
         feedback_n: 0.0,
-        plan_seq: 0,
+        plan_seq: 1,
         hop_index: s.touchdown_count - 1,
         missed_plans: 0,
         late_ticks: 0,
@@ -101,7 +101,8 @@ fn command(s: &RobotState, run_complete: u8) -> MotorCommand {
 
 /// The whole synthetic run: 251 states and commands (the last reporting the run
 /// complete), one plan request, and three plans: solved (seq 0, a different hop
-/// duration), solved (seq 1, the one used) and infeasible (seq 2).
+/// duration, followed by no command), solved (seq 1, the one the commands
+/// follow) and infeasible (seq 2).
 pub(super) fn record() -> RunRecord {
     let mut states: Vec<RobotState> = (0..=250).map(state).collect();
     if let Some(last) = states.last_mut() {
