@@ -54,7 +54,9 @@ fn calibration_is_written_cached_and_used_by_a_run() {
     let (run, depth) = (column("run"), column("depth_m"));
     let rows: Vec<csv::StringRecord> = csv.records().map(|r| r.expect("row")).collect();
     assert!(rows.iter().any(|r| r[run].starts_with("extraction")));
-    assert!(rows.iter().any(|r| r[depth].parse::<f64>().expect("depth") > 0.02));
+    assert!(rows
+        .iter()
+        .any(|r| r[depth].parse::<f64>().expect("depth") > 0.02));
     assert!(out.join("calibration.png").metadata().expect("png").len() > 1000);
 
     // The second call loads the cached fit.
@@ -82,7 +84,10 @@ fn calibration_is_written_cached_and_used_by_a_run() {
     assert!(ran.status.success(), "{}", text(&ran));
     let record = granhop_recorder::read_run(&run_dir.join("run.mcap")).expect("recording");
     let plan = record.plans.first().expect("a plan");
-    assert_eq!(plan.ground_stiffness_n_per_m, model.ground_stiffness_n_per_m);
+    assert_eq!(
+        plan.ground_stiffness_n_per_m,
+        model.ground_stiffness_n_per_m
+    );
     assert_eq!(
         plan.extraction_stiffness_n_per_m,
         model.extraction_stiffness_n_per_m
@@ -103,15 +108,32 @@ fn bad_calibration_input_is_refused_naming_the_field() {
             ],
             "calibration.final_depth_m = 0.5",
         ),
-        (&["--set", "robot.foot_width_m=0.07"], "robot.foot_width_m = 0.07"),
         (
-            &["--set", "ground.world=\"rft\"", "--set", "ground.model=\"thesis\""],
+            &["--set", "robot.foot_width_m=0.07"],
+            "robot.foot_width_m = 0.07",
+        ),
+        (
+            &[
+                "--set",
+                "ground.world=\"rft\"",
+                "--set",
+                "ground.model=\"thesis\"",
+            ],
             "ground.world",
         ),
     ];
     for (extra, field) in cases {
         let refused = calibrate(&cache, extra);
-        assert_eq!(refused.status.code(), Some(2), "{extra:?}: {}", text(&refused));
-        assert!(text(&refused).contains(field), "{extra:?}: {}", text(&refused));
+        assert_eq!(
+            refused.status.code(),
+            Some(2),
+            "{extra:?}: {}",
+            text(&refused)
+        );
+        assert!(
+            text(&refused).contains(field),
+            "{extra:?}: {}",
+            text(&refused)
+        );
     }
 }

@@ -143,7 +143,11 @@ fn fit_rft_on_the_thesis_sweeps_writes_a_ground_the_run_config_loads() {
     assert!(order2_z <= 0.0211, "{errors}");
     // The fitted file is a ground: the planner's k_g comes from α_z(0, π/2).
     let run = dir.join("run.toml");
-    std::fs::write(&run, "[ground]\nmodel = \"rft-file\"\nrft_coefficients = \"rft_order2.toml\"\n").expect("write");
+    std::fs::write(
+        &run,
+        "[ground]\nmodel = \"rft-file\"\nrft_coefficients = \"rft_order2.toml\"\n",
+    )
+    .expect("write");
     let plan = granhop(&["plan", "--v0", "-0.2", "--config", path(&run), "--json"]);
     assert!(plan.status.success(), "{}", text(&plan));
     let _ = std::fs::remove_dir_all(&dir);

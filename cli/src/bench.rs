@@ -63,6 +63,7 @@ pub fn planner(v0: f64, runs: usize) -> anyhow::Result<()> {
     }
     let solve = percentiles(solves);
     let sim = percentiles(sims);
+    let (cold, warm) = touchdown_solves(&cfg, v0, runs, &planned.solution.decision)?;
     println!("planner V0 = {v0} m/s, {runs} solves ({evaluations} stance simulations each):");
     println!(
         "  solve        p50 {:>10.1} µs  p90 {:>10.1} µs",
@@ -70,7 +71,46 @@ pub fn planner(v0: f64, runs: usize) -> anyhow::Result<()> {
     );
     println!("  one stance   p50 {:>10.2} µs  (baseline)", sim.p50_us);
     println!("  ratio solve/stance p50: {:.0}", solve.p50_us / sim.p50_us);
+    println!("touchdown re-plans ({runs} measured-like starts, the same starts both ways):");
+    println!(
+        "  cold         p50 {:>10.1} µs  p90 {:>10.1} µs  (baseline)",
+        cold.p50_us, cold.p90_us
+    );
+    println!(
+        "  warm-started p50 {:>10.1} µs  p90 {:>10.1} µs  (from the previous hop's plan)",
+        warm.p50_us, warm.p90_us
+    );
+    println!("  ratio warm/cold p50: {:.2}", warm.p50_us / cold.p50_us);
     Ok(())
+}
+
+/// Solve times of re-plans from touchdowns near the nominal one (up to 4 cm/s
+/// faster, the foot up to a millimetre into ground touched up to 2 mm off the
+/// surface, as the DEM demo's touchdowns), cold and warm-started from
+/// `previous`, alternating so that both see the same machine.
+fn touchdown_solves(
+    cfg: &RunConfig,
+    v0: f64,
+    runs: usize,
+    previous: &granhop_planner::formulation::Decision,
+) -> anyhow::Result<(Percentiles, Percentiles)> {
+    let (mut cold, mut warm) = (Vec::with_capacity(runs), Vec::with_capacity(runs));
+    for i in 0..runs {
+        let phase = i as f64;
+        let mut start = granhop_planner::StanceStart::nominal(&cfg.robot, v0);
+        start.surface_height_m = 0.002 * phase.cos();
+        start.state.foot_height_m = start.surface_height_m - 0.0005 * (1.0 + phase.sin());
+        start.state.body_height_m += start.state.foot_height_m;
+        start.state.body_velocity_mps = v0 - 0.02 * (1.0 + (0.7 * phase).sin());
+        start.state.foot_velocity_mps = start.state.body_velocity_mps * 0.95;
+        for (times, warm_start) in [(&mut cold, None), (&mut warm, Some(previous))] {
+            let t = Instant::now();
+            let planned = granhop_planner::plan_from(cfg, v0, start, warm_start)?;
+            times.push(t.elapsed());
+            std::hint::black_box(planned.solution.cost_n2_s);
+        }
+    }
+    Ok((percentiles(cold), percentiles(warm)))
 }
 
 fn state(seq: u64) -> RobotState {

@@ -12,9 +12,7 @@ use crate::intrude_cmd::setup_error;
 use crate::progress::Progress;
 use crate::report::{plot_calibration, CalibrationPlot, CalibrationSeries};
 use anyhow::{bail, Context};
-use granhop_config::{
-    ConfigError, GroundWorld, IntrusionSection, PlateSection, RunConfig,
-};
+use granhop_config::{ConfigError, GroundWorld, IntrusionSection, PlateSection, RunConfig};
 use granhop_model::calibrated_ground::{fit_depth_and_speed, fit_through_origin};
 use granhop_model::{CalibratedGround, SpeedFit};
 use granhop_sim::dem::{check_path, drive, key_of, place_plate, DemWorld, Intrusion};
@@ -245,10 +243,13 @@ fn drive_foot(
     world.check_intruders().context("placing the foot")?;
     let mut bar = Progress::new("calibrating");
     let intrusion = drive(&mut world, 0, section, &mut |p| {
-        let depth = p
-            .depth_m
-            .map_or("above the surface".to_owned(), |d| format!("depth {:.2} cm", d * 100.0));
-        bar.update(p.descent_m / p.expected_descent_m, format!("{label}: {depth}"));
+        let depth = p.depth_m.map_or("above the surface".to_owned(), |d| {
+            format!("depth {:.2} cm", d * 100.0)
+        });
+        bar.update(
+            p.descent_m / p.expected_descent_m,
+            format!("{label}: {depth}"),
+        );
     })?;
     bar.finish();
     Ok(intrusion)
@@ -267,7 +268,11 @@ fn write_files(
     let header = format!(
         "granhop calibrate: the planner's ground for this robot's foot ({} × {} m) in the\n\
          bed of {} spheres, seed {seed}, dt {} s; contact {:?}.",
-        cfg.robot.foot_width_m, cfg.robot.foot_length_m, cfg.bed.spheres, cfg.step.dt_s, cfg.contact
+        cfg.robot.foot_width_m,
+        cfg.robot.foot_length_m,
+        cfg.bed.spheres,
+        cfg.step.dt_s,
+        cfg.contact
     );
     std::fs::write(dir.join(FILES[0]), model.to_toml(&header))?;
     let mut csv = String::from(CALIBRATION_CSV_HEADER);
@@ -305,7 +310,12 @@ fn write_files(
                 points: intrusion
                     .samples
                     .iter()
-                    .map(|s| ((intrusion.surface_z_m - s.center_m.z) * 100.0, sign * s.force_n.z))
+                    .map(|s| {
+                        (
+                            (intrusion.surface_z_m - s.center_m.z) * 100.0,
+                            sign * s.force_n.z,
+                        )
+                    })
                     .collect(),
                 slope_n_per_m: slope,
             }

@@ -313,7 +313,10 @@ impl RunConfig {
         if let Some(depth) = self.planner.bed_depth_m {
             positive("planner.bed_depth_m", depth)?;
         }
-        non_negative("planner.bed_floor_margin_m", self.planner.bed_floor_margin_m)?;
+        non_negative(
+            "planner.bed_floor_margin_m",
+            self.planner.bed_floor_margin_m,
+        )?;
         self.validate_calibration()?;
         positive(
             "ground.world_stiffness_scale",
@@ -368,14 +371,23 @@ impl RunConfig {
         }
         for &v in &c.speeds_mps {
             if !(v.is_finite() && v > 0.0 && v <= 10.0) {
-                return Err(invalid("calibration.speeds_mps", v, "each must be in (0, 10] m/s"));
+                return Err(invalid(
+                    "calibration.speeds_mps",
+                    v,
+                    "each must be in (0, 10] m/s",
+                ));
             }
         }
         positive("calibration.extraction_speed_mps", c.extraction_speed_mps)?;
         positive("calibration.final_depth_m", c.final_depth_m)?;
         duration("calibration.sample_interval_s", c.sample_interval_s)?;
         let [from, to] = c.fit_depth_m;
-        if !(from.is_finite() && to.is_finite() && 0.0 <= from && from < to && to <= c.final_depth_m) {
+        if !(from.is_finite()
+            && to.is_finite()
+            && 0.0 <= from
+            && from < to
+            && to <= c.final_depth_m)
+        {
             return Err(invalid(
                 "calibration.fit_depth_m",
                 format!("[{from}, {to}]"),

@@ -87,7 +87,8 @@ fn height_errors(cfg: &RunConfig, run: &Run) -> Vec<f64> {
     let desired = p.body_mass_kg * p.leg_length_m / p.total_mass_kg();
     let mut errors = Vec::new();
     for hop in 0..cfg.run.hops {
-        let in_hop: Vec<&MotorCommand> = run.commands.iter().filter(|c| c.hop_index == hop).collect();
+        let in_hop: Vec<&MotorCommand> =
+            run.commands.iter().filter(|c| c.hop_index == hop).collect();
         let (Some(first), Some(last)) = (in_hop.first(), in_hop.last()) else {
             continue;
         };
@@ -151,7 +152,10 @@ fn one_plan_asks_for_none_and_the_fixed_period_starts_hops_on_the_clock() {
     let mut previous = 0;
     for start in starts {
         let gap = start - previous;
-        assert!(gap >= period_ns && gap < period_ns + tick_ns, "hop period {gap} ns");
+        assert!(
+            gap >= period_ns && gap < period_ns + tick_ns,
+            "hop period {gap} ns"
+        );
         previous = start;
     }
 }

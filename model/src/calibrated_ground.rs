@@ -180,16 +180,20 @@ mod tests {
 
     #[test]
     fn fits_recover_exact_models() {
-        let line: Vec<(f64, f64)> = (1..20).map(|i| (i as f64 * 0.003, 1200.0 * i as f64 * 0.003)).collect();
+        let line: Vec<(f64, f64)> = (1..20)
+            .map(|i| (i as f64 * 0.003, 1200.0 * i as f64 * 0.003))
+            .collect();
         let (k, r2) = fit_through_origin(&line).expect("fit");
         assert!((k - 1200.0).abs() < 1e-9 && (r2 - 1.0).abs() < 1e-12);
         assert!(fit_through_origin(&[(0.0, 1.0)]).is_none());
         let points: Vec<(f64, f64, f64)> = [0.1, 0.3, 1.0]
             .iter()
-            .flat_map(|&v| (1..20).map(move |i| {
-                let d = i as f64 * 0.003;
-                (d, v, 1200.0 * d + 45.0 * v * v)
-            }))
+            .flat_map(|&v| {
+                (1..20).map(move |i| {
+                    let d = i as f64 * 0.003;
+                    (d, v, 1200.0 * d + 45.0 * v * v)
+                })
+            })
             .collect();
         let (k, c, r2) = fit_depth_and_speed(&points).expect("fit");
         assert!((k - 1200.0).abs() < 1e-6 && (c - 45.0).abs() < 1e-6 && (r2 - 1.0).abs() < 1e-12);
@@ -230,7 +234,9 @@ mod tests {
             ..model
         };
         std::fs::write(&path, bad.to_toml("")).expect("write");
-        let err = CalibratedGround::load(&path).expect_err("refused").to_string();
+        let err = CalibratedGround::load(&path)
+            .expect_err("refused")
+            .to_string();
         assert!(err.contains("ground_stiffness_n_per_m = -1"), "{err}");
     }
 }

@@ -53,8 +53,8 @@ impl ExtractionDrag {
     /// `W(t) = ∫₀ᵗ w`, N·s².
     pub fn impulse_integral_n_s2(&self, t: f64) -> f64 {
         let s = self.in_bed(t);
-        let inside =
-            self.stiffness_n_per_m * (self.depth_m * s * s / 2.0 - self.accel_mps2 * s.powi(4) / 24.0);
+        let inside = self.stiffness_n_per_m
+            * (self.depth_m * s * s / 2.0 - self.accel_mps2 * s.powi(4) / 24.0);
         inside + self.impulse_n_s(s) * (t - s).max(0.0)
     }
 
@@ -90,7 +90,10 @@ mod tests {
             big_w += drag.impulse_n_s(t) * h;
         }
         assert!((w - drag.impulse_n_s(t_end)).abs() < 1e-6 * w, "{w}");
-        assert!((sq - drag.square_integral_n2_s(t_end)).abs() < 1e-6 * sq, "{sq}");
+        assert!(
+            (sq - drag.square_integral_n2_s(t_end)).abs() < 1e-6 * sq,
+            "{sq}"
+        );
         let exact = drag.impulse_integral_n_s2(t_end);
         assert!((big_w - exact).abs() < 1e-6 * exact, "{big_w} vs {exact}");
         assert_eq!(drag.force_n(t_end), 0.0);

@@ -13,5 +13,5 @@ pub mod sqp;
 pub mod stance;
 
 pub use plan::{plan_for, plan_from, request_start, PlanReport, Planned};
-pub use stance::StanceStart;
 pub use solve::{PlanStatus, Solution};
+pub use stance::StanceStart;

@@ -117,8 +117,8 @@ impl LiftOff {
                 .sqrt();
             let lambda = kappa.sqrt();
             // ∫ dr / √(κ r² + 2 g r + v_exit²) from 0 to r.
-            let t = ((lambda * release_velocity + kappa * r + g) / (lambda * v_exit + g)).ln()
-                / lambda;
+            let t =
+                ((lambda * release_velocity + kappa * r + g) / (lambda * v_exit + g)).ln() / lambda;
             (t, v_exit)
         } else {
             (0.0, release_velocity)

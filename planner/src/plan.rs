@@ -5,8 +5,8 @@ use crate::formulation::{Decision, Formulation};
 use crate::solve::{solve, PlanStatus, Solution};
 use crate::stance::{StanceModel, StanceStart};
 use granhop_bus::{Plan, PlanRequest, MAX_PLAN_SAMPLES};
-use granhop_model::HopperState;
 use granhop_config::{ConfigError, RunConfig};
+use granhop_model::HopperState;
 use serde::Serialize;
 
 /// A solved (or infeasible) stance problem with the problem it solved.

@@ -87,8 +87,14 @@ fn rft_file_sets_the_ground_relative_to_the_config() {
     // alpha_z(0, pi/2) = 0.2962 N/cm^3 over 25 cm^2.
     assert!((k - 740.5).abs() < 0.2, "{k}");
     // The file without its model, or the model without its file, is refused.
-    let e = error_of("case-rft-no-model", "[ground]\nrft_coefficients = \"rft.toml\"\n");
-    assert!(e.contains("ground.rft_coefficients") && e.contains("rft-file"), "{e}");
+    let e = error_of(
+        "case-rft-no-model",
+        "[ground]\nrft_coefficients = \"rft.toml\"\n",
+    );
+    assert!(
+        e.contains("ground.rft_coefficients") && e.contains("rft-file"),
+        "{e}"
+    );
     let no_file = write("rft-no-file.toml", "[ground]\nmodel = \"rft-file\"\n");
     let e = load(&no_file, &[]).expect_err("no file").to_string();
     assert!(e.contains("ground.rft_coefficients"), "{e}");
@@ -97,7 +103,10 @@ fn rft_file_sets_the_ground_relative_to_the_config() {
 #[test]
 fn calibrated_ground_needs_a_dem_bed_or_a_file_and_a_foot_that_fits() {
     let e = error_of("case-cal-rft", "[ground]\nmodel = \"calibrated\"\n");
-    assert!(e.contains("ground.model = calibrated") && e.contains("dem"), "{e}");
+    assert!(
+        e.contains("ground.model = calibrated") && e.contains("dem"),
+        "{e}"
+    );
     let e = error_of(
         "case-cal-wide",
         "[ground]\nworld = \"dem\"\nmodel = \"calibrated\"\n[robot]\nfoot_width_m = 0.5\n[bed]\nbox_size_m = [0.1, 0.1, 0.3]\n",
@@ -108,7 +117,10 @@ fn calibrated_ground_needs_a_dem_bed_or_a_file_and_a_foot_that_fits() {
         "[calibration]\nfinal_depth_m = 0.05\nfit_depth_m = [0.01, 0.07]\n",
     );
     assert!(e.contains("calibration.fit_depth_m"), "{e}");
-    let e = error_of("case-cal-speed", "[calibration]\nspeeds_mps = [0.1, -1.0]\n");
+    let e = error_of(
+        "case-cal-speed",
+        "[calibration]\nspeeds_mps = [0.1, -1.0]\n",
+    );
     assert!(e.contains("calibration.speeds_mps = -1"), "{e}");
     let e = error_of("case-deadline", "[controller]\nplan_deadline_ticks = 0\n");
     assert!(e.contains("controller.plan_deadline_ticks = 0"), "{e}");
@@ -122,7 +134,10 @@ fn calibrated_ground_needs_a_dem_bed_or_a_file_and_a_foot_that_fits() {
         ),
     );
     let e = load(&cfg, &[]).expect_err("bad calibration").to_string();
-    assert!(e.contains("ground.calibration_file") && e.contains("not-a-calibration"), "{e}");
+    assert!(
+        e.contains("ground.calibration_file") && e.contains("not-a-calibration"),
+        "{e}"
+    );
 }
 
 #[test]

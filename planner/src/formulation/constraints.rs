@@ -256,7 +256,10 @@ impl Formulation {
                 0.0
             }
         });
-        eq.max(ineq).max(flight).max(foot_speed).max(self.floor_violation_m(trajectory))
+        eq.max(ineq)
+            .max(flight)
+            .max(foot_speed)
+            .max(self.floor_violation_m(trajectory))
     }
 
     /// How far the foot goes below the bed's floor margin, m (0 without a bed

@@ -58,3 +58,54 @@ fn message_samples_follow_the_stance_and_carry_the_plan() {
     assert_eq!(msg.motor_force_n[10], stance.forces_n[10]);
     assert!((msg.hop_duration_s - planned.hop_duration_s()).abs() < 1e-15);
 }
+
+#[test]
+fn the_bed_depth_bounds_the_foot_and_a_bed_too_shallow_is_named() {
+    let mut cfg = RunConfig::default();
+    // Unbounded, the plan's foot ends near 6.3 cm deep; a 9 cm bed holds it at 6 cm.
+    cfg.planner.bed_depth_m = Some(0.09);
+    let s = plan_for(&cfg, -0.2).expect("config").solution;
+    assert_eq!(s.status, PlanStatus::Solved, "{}", s.solver_message);
+    let floor = -(0.09 - cfg.planner.bed_floor_margin_m);
+    assert!(s
+        .stance
+        .states
+        .iter()
+        .all(|x| x.foot_height_m >= floor - 1e-9));
+    assert!((s.decision.terminal_foot_height_m - floor).abs() < 1e-9);
+    cfg.planner.bed_depth_m = Some(0.04);
+    let s = plan_for(&cfg, -0.2).expect("config").solution;
+    assert_eq!(s.status, PlanStatus::Infeasible);
+    assert!(
+        s.solver_message.contains("no plan fits the bed"),
+        "{}",
+        s.solver_message
+    );
+}
+
+#[test]
+fn a_warm_started_re_plan_from_a_measured_touchdown_meets_its_constraints() {
+    let cfg = RunConfig::default();
+    let nominal = plan(-0.2);
+    let mut start = crate::stance::StanceStart::nominal(&cfg.robot, -0.2);
+    start.surface_height_m = -0.003;
+    start.state.foot_height_m = -0.0035;
+    start.state.body_height_m = cfg.robot.leg_length_m - 0.0036;
+    start.state.body_velocity_mps = -0.23;
+    start.state.foot_velocity_mps = -0.21;
+    let cold = plan_from(&cfg, -0.2, start, None).expect("config").solution;
+    let warm = plan_from(&cfg, -0.2, start, Some(&nominal.solution.decision))
+        .expect("config")
+        .solution;
+    for s in [&cold, &warm] {
+        assert_eq!(s.status, PlanStatus::Solved, "{}", s.solver_message);
+        assert_eq!(s.stance.states[0], start.state);
+    }
+    assert!(
+        warm.evaluations < cold.evaluations,
+        "{} vs {}",
+        warm.evaluations,
+        cold.evaluations
+    );
+    assert!((warm.cost_n2_s - cold.cost_n2_s).abs() < 1e-5 * cold.cost_n2_s);
+}
