@@ -77,8 +77,23 @@ pub fn format_hop_table(analysis: &RunAnalysis) -> String {
         analysis.missed_commands,
         analysis.rejected_commands
     );
+    let within = analysis
+        .hops
+        .iter()
+        .filter(|h| h.height_error_pct.abs() < WITHIN_PCT)
+        .count();
+    let _ = writeln!(
+        out,
+        "{within} of {} hop(s) within |η| < {WITHIN_PCT} % (the thesis's claim: 2 %); {} plan(s), {} re-plan(s) missed",
+        analysis.hops.len(),
+        analysis.messages.plans,
+        analysis.missed_plans
+    );
     out
 }
+
+/// The per-hop error the table counts hops within, %.
+const WITHIN_PCT: f64 = 1.0;
 
 /// How the run ended, in words: `run finished: 5 complete hops, max |η| 0.27 %`,
 /// `run failed (stroke limit) after 3 complete hops`, …

@@ -114,6 +114,12 @@ fn the_hop_table_is_aligned() {
     assert!(lines[3].contains("0.2090"), "{table}");
     assert!(lines[3].contains("+0.34"), "{table}");
     assert!(lines[5].contains("1 incomplete hop(s)"), "{table}");
+    // The fixture's two hops are within 1 %; three plans recorded.
+    assert!(
+        lines[6].starts_with("2 of 2 hop(s) within |η| < 1 %")
+            && lines[6].contains("3 plan(s), 0 re-plan(s) missed"),
+        "{table}"
+    );
 }
 
 #[test]
