@@ -22,6 +22,14 @@ seeds = [1]
 controllers = ["ff", "ff+fb"]
 multi_hops = 2
 workers = 2
+# The ground calibrated once, before the workers, on a short drive.
+overrides = [
+    'ground.model="calibrated"',
+    "calibration.speeds_mps=[0.3, 1.0]",
+    "calibration.extraction_speed_mps=0.5",
+    "calibration.final_depth_m=0.03",
+    "calibration.fit_depth_m=[0.003, 0.025]",
+]
 "#,
             base.display()
         ),
@@ -39,6 +47,10 @@ workers = 2
     ];
     let first = granhop(&args);
     assert!(first.status.success(), "{}", text(&first));
+    let calibrations = std::fs::read_dir(dir.join("ground"))
+        .expect("ground cache")
+        .count();
+    assert_eq!(calibrations, 1, "one calibration for the grid's one foot");
     let trials = std::fs::read_to_string(out.join("trials.csv")).expect("trials.csv");
     let rows: Vec<&str> = trials.lines().skip(1).collect();
     assert_eq!(rows.len(), 4, "{trials}");

@@ -1,9 +1,12 @@
 //! `granhop calibrate CONFIG`: the ground model of thesis Chapter 3's DEM → RFT
 //! step, closed on this engine for the run's own robot and bed. The robot's
-//! foot (its box, at its place) is driven straight down into the settled bed
-//! at each `calibration.speeds_mps` and pulled up once; the forces over depth
-//! give `k_g` (slowest speed, through the origin), the rate term `c` of
-//! `F = k d + c v²` (all speeds), and the extraction drag `k_e`. The fit is
+//! foot (its box, at its place, its mass) rests on the settled bed free to
+//! move in z under a load rising at `calibration.load_rate_n_per_s`: the
+//! grains' force while it yields, over depth, is the planner's spring `k_g`
+//! (the yield force of thesis Eq. 4.1, met as the robot's foot meets it:
+//! under load, not at a set speed). Then it is driven straight down at each `calibration.speeds_mps`
+//! (the rate term `c` of `F = k d + c v²`) and pulled up once (the extraction
+//! drag `k_e`). The fit is
 //! cached content-addressed beside the beds (`ground-<key>/`), with its CSV
 //! and plot; `granhop run` with `ground.model = "calibrated"` calls this.
 
@@ -15,8 +18,12 @@ use anyhow::{bail, Context};
 use granhop_config::{ConfigError, GroundWorld, IntrusionSection, PlateSection, RunConfig};
 use granhop_model::calibrated_ground::{fit_depth_and_speed, fit_through_origin};
 use granhop_model::{CalibratedGround, SpeedFit};
-use granhop_sim::dem::{check_path, drive, key_of, place_plate, DemWorld, Intrusion};
+use granhop_sim::dem::intrusion::ForceSample;
+use granhop_sim::dem::{
+    check_path, drive, key_of, place_plate, DemWorld, Intruder, Intrusion, Motion,
+};
 use granhop_sim::dem_hop::{first_contact_height, FLOOR_CLEARANCE_DIAMETERS};
+use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
 /// File names of a calibration, in its cache folder and in `--out`.
@@ -160,7 +167,8 @@ fn measure(
             -90.0,
         )])
         .collect();
-    let mut results = Vec::with_capacity(runs.len());
+    let ramp = load_ramp(&bed.world, cfg, center, c.final_depth_m)?;
+    let mut results = Vec::with_capacity(runs.len() + 1);
     for (label, speed, gamma) in &runs {
         let section = IntrusionSection {
             beta_deg: 0.0,
@@ -183,6 +191,22 @@ fn measure(
             .filter(|(d, _)| (c.fit_depth_m[0]..=c.fit_depth_m[1]).contains(d))
             .collect()
     };
+    let yielding: Vec<(f64, f64)> = ramp
+        .samples
+        .windows(2)
+        .filter(|w| {
+            let speed = (w[1].center_m.z - w[0].center_m.z) / (w[1].t_s - w[0].t_s);
+            speed < -YIELDING_SPEED_MPS
+        })
+        .map(|w| (ramp.surface_z_m - w[1].center_m.z, w[1].force_n.z))
+        .filter(|(d, _)| (c.fit_depth_m[0]..=c.fit_depth_m[1]).contains(d))
+        .collect();
+    let (k_g, ground_r2) = fit_through_origin(&yielding).with_context(|| {
+        "the foot under the rising load never yielded within calibration.fit_depth_m".to_owned()
+    })?;
+    if !(k_g.is_finite() && k_g > 0.0) {
+        bail!("the load ramp gives k_g = {k_g} N/m: the bed does not hold the foot");
+    }
     let (intrusions, extraction) = results.split_at(results.len() - 1);
     let mut speeds = Vec::new();
     let mut pooled = Vec::new();
@@ -198,16 +222,8 @@ fn measure(
             samples: points.len(),
         });
     }
-    let slowest = speeds
-        .iter()
-        .min_by(|a, b| a.speed_mps.total_cmp(&b.speed_mps))
-        .context("no intrusion speed")?;
-    let k_g = slowest.stiffness_n_per_m;
-    if !(k_g.is_finite() && k_g > 0.0) {
-        bail!("the slowest intrusion gives k_g = {k_g} N/m: the bed does not hold the foot");
-    }
     let (rate_k, rate_c, rate_r2) =
-        fit_depth_and_speed(&pooled).unwrap_or((k_g, 0.0, slowest.r_squared));
+        fit_depth_and_speed(&pooled).unwrap_or((f64::NAN, f64::NAN, f64::NAN));
     let (_, extraction_speed, pulled) = &extraction[0];
     let (k_e, extraction_r2) = fit_through_origin(&in_range(pulled, -1.0))
         .context("no extraction samples in calibration.fit_depth_m")?;
@@ -215,6 +231,8 @@ fn measure(
         version: granhop_model::calibrated_ground::CALIBRATION_VERSION,
         key: format!("{key:016x}"),
         ground_stiffness_n_per_m: k_g,
+        ground_r_squared: ground_r2,
+        load_rate_n_per_s: c.load_rate_n_per_s,
         alpha_z_n_per_cm3: alpha_n_per_cm3(k_g, area),
         extraction_stiffness_n_per_m: k_e.max(0.0),
         extraction_r_squared: extraction_r2,
@@ -226,8 +244,92 @@ fn measure(
         bed_depth_m,
         speeds,
     };
+    results.insert(
+        0,
+        (
+            format!("load ramp {} N/s", c.load_rate_n_per_s),
+            f64::NAN,
+            ramp,
+        ),
+    );
     write_files(dir, cfg, seed, &model, &results, area)?;
     Ok(model)
+}
+
+/// A foot moving down faster than this under the load ramp is yielding, m/s.
+const YIELDING_SPEED_MPS: f64 = 1e-3;
+
+/// The robot's foot at rest on `bed` (its bottom where it meets the first
+/// grain), free in z, under its weight and a load rising at
+/// `calibration.load_rate_n_per_s`, until its bottom is `final_depth_m` deep
+/// (or the load is ten times the motor's limit): the grains' force on it
+/// averaged over each sample window, as an [`Intrusion`] whose surface is
+/// the foot centre's starting height.
+fn load_ramp(
+    bed: &DemWorld,
+    cfg: &RunConfig,
+    center: [f64; 2],
+    final_depth_m: f64,
+) -> anyhow::Result<Intrusion> {
+    let r = &cfg.robot;
+    let c = &cfg.calibration;
+    let size = Vector3::new(r.foot_width_m, r.foot_length_m, r.foot_thickness_m);
+    let bottom = first_contact_height(bed, center, [size.x, size.y]) + 1e-9;
+    let start = Vector3::new(center[0], center[1], bottom + size.z / 2.0);
+    let foot = Intruder::axis_aligned(
+        start,
+        size,
+        Motion::DynamicZ {
+            mass_kg: r.foot_mass_kg,
+            velocity_z: 0.0,
+            external_z_n: 0.0,
+        },
+    );
+    let mut world = bed.clone().with_intruders(vec![foot]);
+    world.check_intruders().context("placing the foot")?;
+    let dt = world.dt;
+    let per_window = ((c.sample_interval_s / dt).round() as u64).max(1);
+    let max_load = 10.0 * r.motor_force_limit_n;
+    let load_at = |step: u64| c.load_rate_n_per_s * step as f64 * dt;
+    let mut samples = Vec::new();
+    let mut steps = 0u64;
+    let mut bar = Progress::new("calibrating");
+    loop {
+        let (mut force, mut centre) = (Vector3::zeros(), Vector3::zeros());
+        for _ in 0..per_window {
+            let load = load_at(steps);
+            if let Motion::DynamicZ { external_z_n, .. } = &mut world.intruders[0].motion {
+                *external_z_n = -load;
+            }
+            world.try_step()?;
+            steps += 1;
+            force += world.intruders[0].force;
+            centre += world.intruders[0].center;
+        }
+        let n = per_window as f64;
+        let t_s = steps as f64 * dt;
+        samples.push(ForceSample {
+            t_s: t_s - n * dt / 2.0,
+            center_m: centre / n,
+            force_n: force / n,
+            torque_n_m: Vector3::zeros(),
+        });
+        let depth = start.z - world.intruders[0].center.z;
+        let load = load_at(steps);
+        bar.update(
+            depth / final_depth_m,
+            format!("load ramp: {load:.1} N, depth {:.2} cm", depth * 100.0),
+        );
+        if depth >= final_depth_m || load > max_load {
+            bar.finish();
+            return Ok(Intrusion {
+                samples,
+                surface_z_m: start.z,
+                stray_contacts: 0,
+                steps,
+            });
+        }
+    }
 }
 
 /// One drive of the foot into (or out of) a copy of `bed`, with a progress bar.
@@ -278,6 +380,12 @@ fn write_files(
     let mut csv = String::from(CALIBRATION_CSV_HEADER);
     csv.push('\n');
     for (label, speed, intrusion) in results {
+        // The load ramp has no drive speed: an empty cell.
+        let speed = if speed.is_nan() {
+            String::new()
+        } else {
+            speed.to_string()
+        };
         for s in &intrusion.samples {
             csv.push_str(&format!(
                 "{label},{speed},{},{},{}\n",
@@ -295,6 +403,8 @@ fn write_files(
             let sign = if extraction { -1.0 } else { 1.0 };
             let slope = if extraction {
                 model.extraction_stiffness_n_per_m
+            } else if speed.is_nan() {
+                model.ground_stiffness_n_per_m
             } else {
                 model
                     .speeds
@@ -371,14 +481,13 @@ pub fn calibrate(request: &CalibrateRequest) -> anyhow::Result<()> {
         }
     }
     println!(
-        "k_g = {:.1} N/m (alpha_z {:.4} N/cm^3; thesis 0.25) at {} m/s, k_e = {:.1} N/m (R² {:.3}), \
-         F = {:.1} d + {:.2} v² (R² {:.3}); bed {:.4} m deep under the foot",
+        "k_g = {:.1} N/m (alpha_z {:.4} N/cm^3; thesis 0.25; R² {:.3}) under a load rising {} N/s, \
+         k_e = {:.1} N/m (R² {:.3}), F = {:.1} d + {:.2} v² at constant speeds (R² {:.3}); \
+         bed {:.4} m deep under the foot",
         m.ground_stiffness_n_per_m,
         m.alpha_z_n_per_cm3,
-        m.speeds
-            .iter()
-            .map(|s| s.speed_mps)
-            .fold(f64::INFINITY, f64::min),
+        m.ground_r_squared,
+        m.load_rate_n_per_s,
         m.extraction_stiffness_n_per_m,
         m.extraction_r_squared,
         m.rate_fit_stiffness_n_per_m,

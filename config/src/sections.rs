@@ -146,14 +146,19 @@ impl Default for GroundSection {
     }
 }
 
-/// The ground calibration (`granhop calibrate`): the robot's foot driven
-/// straight down into the run's settled bed at each speed, and pulled up
-/// once, with the forces fitted over depth (`docs/VALIDATION.md`).
+/// The ground calibration (`granhop calibrate`): the robot's foot, free to
+/// move in z, loaded by a slowly rising force (the force the grains yield
+/// at, over depth: `k_g`), then driven straight down into the run's settled bed at each
+/// speed (the rate term) and pulled up once (the extraction drag), with the
+/// forces fitted over depth (`docs/VALIDATION.md`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CalibrationSection {
-    /// Intrusion speeds, m/s: the slowest gives `k_g` (quasi-static, as the
-    /// thesis's α), all together the rate term (default 0.1, 0.3, 1.0).
+    /// How fast the load on the free foot rises, N/s (default 100: the
+    /// demo's stance loads the ground at about that rate).
+    pub load_rate_n_per_s: f64,
+    /// Intrusion speeds at constant velocity, m/s: together the rate term of
+    /// `F = k d + c v²` (default 0.1, 0.3, 1.0).
     pub speeds_mps: Vec<f64>,
     /// Extraction speed, m/s (default 0.3).
     pub extraction_speed_mps: f64,
@@ -171,6 +176,7 @@ pub struct CalibrationSection {
 impl Default for CalibrationSection {
     fn default() -> Self {
         Self {
+            load_rate_n_per_s: 100.0,
             speeds_mps: vec![0.1, 0.3, 1.0],
             extraction_speed_mps: 0.3,
             final_depth_m: 0.08,

@@ -379,6 +379,7 @@ impl RunConfig {
             }
         }
         positive("calibration.extraction_speed_mps", c.extraction_speed_mps)?;
+        positive("calibration.load_rate_n_per_s", c.load_rate_n_per_s)?;
         positive("calibration.final_depth_m", c.final_depth_m)?;
         duration("calibration.sample_interval_s", c.sample_interval_s)?;
         let [from, to] = c.fit_depth_m;

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 /// Version of the file layout (and of the fit procedure): a cached
 /// calibration of another version is made again.
-pub const CALIBRATION_VERSION: u32 = 1;
+pub const CALIBRATION_VERSION: u32 = 2;
 
 /// The fit of one intrusion speed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -35,9 +35,15 @@ pub struct CalibratedGround {
     /// Key of everything it was calibrated on (bed, contact law, step, foot,
     /// calibration settings), hexadecimal.
     pub key: String,
-    /// The planner's vertical spring `k_g`: `F = k d` through the origin at
-    /// the slowest speed (quasi-static, as the thesis's α), N/m.
+    /// The planner's vertical spring `k_g`: the grains' force on the free
+    /// foot while it yields under a slowly rising load, `F = k d` through the
+    /// origin (the yield force over depth of thesis Eq. 4.1: the foot yields
+    /// while `u + m_f g > k_g |q_f|`), N/m.
     pub ground_stiffness_n_per_m: f64,
+    /// Coefficient of determination of that fit.
+    pub ground_r_squared: f64,
+    /// The load's rise, N/s.
+    pub load_rate_n_per_s: f64,
     /// `k_g` over the foot's area, N/cm³ (the thesis's α_z, for comparison).
     pub alpha_z_n_per_cm3: f64,
     /// The extraction drag `k_e`: `−F = k_e d` through the origin on the way
@@ -208,6 +214,8 @@ mod tests {
             version: CALIBRATION_VERSION,
             key: "00ff".into(),
             ground_stiffness_n_per_m: 1200.0,
+            ground_r_squared: 0.9,
+            load_rate_n_per_s: 100.0,
             alpha_z_n_per_cm3: 0.48,
             extraction_stiffness_n_per_m: 40.0,
             extraction_r_squared: 0.9,
