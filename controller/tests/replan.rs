@@ -17,7 +17,7 @@ enum Answer {
     OnTime,
     /// Never.
     Never,
-    /// Only after the due tick has passed.
+    /// Only after its due tick (one tick after the request) has passed.
     Late,
 }
 
@@ -51,22 +51,31 @@ fn run(cfg: &RunConfig, answer: Answer) -> Run {
         commands: Vec::new(),
         plans: vec![first],
     };
-    let mut late: Option<Plan> = None;
+    // A late answer and the state count at which it comes.
+    let mut late: Option<(Plan, u64)> = None;
     for seq in 0..5000u64 {
         let mut state = HopWorld::robot_state(&world);
         state.seq = seq;
-        if let Some(plan) = late.take() {
-            law.offer_plan(&plan);
+        if let Some((plan, at)) = late {
+            if seq >= at {
+                law.offer_plan(&plan);
+                late = None;
+            }
         }
         let command = law.on_state(&state);
         if let Some(request) = law.take_request() {
             let planned = plan_from(cfg, v0, request_start(&request), None).expect("plan");
-            let seq = out.plans.len() as u64;
-            let plan = planned.to_message(seq, request.seq, request.sim_time_ns);
+            let plan_seq = out.plans.len() as u64;
+            let plan = planned.to_message(plan_seq, request.seq, request.sim_time_ns);
             out.plans.push(plan);
             match answer {
                 Answer::OnTime => law.offer_plan(&plan),
-                Answer::Late => late = Some(plan),
+                Answer::Late => {
+                    late = Some((
+                        plan,
+                        seq + 1 + u64::from(cfg.controller.plan_deadline_ticks),
+                    ))
+                }
                 Answer::Never => {}
             }
         }
