@@ -1,6 +1,6 @@
 //! The monopod on a DEM bed (`configs/hop_dem_small.toml`): a tick is bitwise
 //! the same for one and two threads, a foot dropped from above touches down
-//! once at the free-fall time, and the stroke end stop, a too shallow bed and
+//! once, within a few steps of the free-fall time, at the surface, and the stroke end stop, a too shallow bed and
 //! a non-finite force end the tick with their errors.
 
 use granhop_bus::{failure, RobotState};
@@ -73,10 +73,17 @@ fn a_foot_dropped_from_above_touches_down_at_the_free_fall_time() {
     assert_eq!(w.touchdown_count, 2);
     let expected_s = (2.0 * drop_m / w.params.gravity_mps2).sqrt();
     let got_s = w.touchdown_time_ns as f64 * 1e-9;
-    // Semi-implicit Euler falls half a step ahead; the crossing is interpolated.
+    // The touchdown is the end of the first step whose grain force exceeds
+    // `TOUCHDOWN_FORCE_N`: the contact needs a few steps of overlap for that.
     assert!(
-        (got_s - expected_s).abs() < w.grains.dt,
+        got_s >= expected_s - w.grains.dt && got_s - expected_s < 4.0 * w.grains.dt,
         "touchdown at {got_s} s, free fall {expected_s} s"
+    );
+    // Where the grains met the foot: the surface it was dropped onto.
+    assert!(
+        w.touchdown_foot_height_m.abs() < 2e-4,
+        "touched at {} m",
+        w.touchdown_foot_height_m
     );
 }
 
