@@ -160,7 +160,8 @@ pub struct CalibrationSection {
     /// Intrusion speeds at constant velocity, m/s: together the rate term of
     /// `F = k d + c v²` (default 0.1, 0.3, 1.0).
     pub speeds_mps: Vec<f64>,
-    /// Extraction speed, m/s (default 0.3).
+    /// Extraction speed, m/s (default 0.3; the drag falls with speed: set the
+    /// speed the lift-off reaches, as configs/demo.toml does).
     pub extraction_speed_mps: f64,
     /// The foot is driven until its bottom is this deep, m (default 0.08).
     pub final_depth_m: f64,
