@@ -58,6 +58,15 @@ fn calibration_is_written_cached_and_used_by_a_run() {
         .iter()
         .any(|r| r[depth].parse::<f64>().expect("depth") > 0.02));
     assert!(out.join("calibration.png").metadata().expect("png").len() > 1000);
+    // The cache holds the whole calibration and nothing half-written.
+    let cached: Vec<String> = std::fs::read_dir(dir.join("ground"))
+        .expect("ground cache")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        cached.len() == 1 && cached[0].starts_with("ground-") && !cached[0].contains("partial"),
+        "{cached:?}"
+    );
 
     // The second call loads the cached fit.
     let again = calibrate(&cache, &[]);

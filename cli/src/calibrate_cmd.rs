@@ -252,7 +252,22 @@ fn measure(
             ramp,
         ),
     );
-    write_files(dir, cfg, seed, &model, &results, area)?;
+    // Written beside the cache folder and renamed into place, so that a
+    // killed or failed calibration never leaves a half-written one behind
+    // (a folder with its calibration.toml is a whole calibration).
+    let staging = dir.with_extension(format!("partial-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&staging);
+    if let Err(e) = write_files(&staging, cfg, seed, &model, &results, area) {
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(e);
+    }
+    if let Err(e) = std::fs::rename(&staging, dir) {
+        let _ = std::fs::remove_dir_all(&staging);
+        // Another process may have put the same calibration there first.
+        if CalibratedGround::load(&dir.join(FILES[0])).is_err() {
+            return Err(e).with_context(|| format!("moving the calibration to {}", dir.display()));
+        }
+    }
     Ok(model)
 }
 
