@@ -88,3 +88,48 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request() -> PlanRequest {
+        PlanRequest {
+            seq: 1,
+            sim_time_ns: 0,
+            impact_velocity_mps: -0.2,
+            body_height_m: 0.25,
+            foot_height_m: 0.0,
+            body_velocity_mps: -0.2,
+            foot_velocity_mps: -0.2,
+            surface_height_m: 0.0,
+            hop_index: 1,
+        }
+    }
+
+    #[test]
+    fn untrusted_requests_are_refused_with_a_reason() {
+        assert_eq!(refusal(&request()), None);
+        let cases = [
+            PlanRequest {
+                impact_velocity_mps: 0.5,
+                ..request()
+            },
+            PlanRequest {
+                foot_velocity_mps: f64::NAN,
+                ..request()
+            },
+            PlanRequest {
+                surface_height_m: 1e6,
+                ..request()
+            },
+            PlanRequest {
+                body_height_m: -0.1,
+                ..request()
+            },
+        ];
+        for case in cases {
+            assert!(refusal(&case).is_some(), "{case:?}");
+        }
+    }
+}
