@@ -8,13 +8,18 @@ use granhop_model::{HopperParams, HopperState};
 /// CoM height and velocity of the robot of `params` in `state`:
 /// `(m_b q + m_f q_f) / (m_b + m_f)` for heights and for velocities.
 pub fn centre_of_mass(state: &RobotState, params: &HopperParams) -> (f64, f64) {
-    let robot = HopperState {
+    let robot = hopper_state(state);
+    (robot.com_height_m(params), robot.com_velocity_mps(params))
+}
+
+/// The heights and velocities of a state message.
+fn hopper_state(state: &RobotState) -> HopperState {
+    HopperState {
         body_height_m: state.body_height_m,
         foot_height_m: state.foot_height_m,
         body_velocity_mps: state.body_velocity_mps,
         foot_velocity_mps: state.foot_velocity_mps,
-    };
-    (robot.com_height_m(params), robot.com_velocity_mps(params))
+    }
 }
 
 /// Plans kept that answer requests not yet made.
@@ -94,16 +99,28 @@ impl Controller {
     /// The first request: the nominal touchdown (thesis Eq. 4.5).
     pub fn first_request(&self) -> PlanRequest {
         let start = self.params.touchdown_state(self.impact_velocity_mps);
+        self.request(0, 0, &start, 0.0)
+    }
+
+    /// A request `seq` at `sim_time_ns` for a stance from `start`, on ground
+    /// touched at `surface_height_m`, for the current hop.
+    fn request(
+        &self,
+        seq: u64,
+        sim_time_ns: u64,
+        start: &HopperState,
+        surface_height_m: f64,
+    ) -> PlanRequest {
         PlanRequest {
-            seq: 0,
-            sim_time_ns: 0,
+            seq,
+            sim_time_ns,
             impact_velocity_mps: self.impact_velocity_mps,
             body_height_m: start.body_height_m,
             foot_height_m: start.foot_height_m,
             body_velocity_mps: start.body_velocity_mps,
             foot_velocity_mps: start.foot_velocity_mps,
-            surface_height_m: 0.0,
-            hop_index: 0,
+            surface_height_m,
+            hop_index: self.hop_index,
         }
     }
 
@@ -175,17 +192,12 @@ impl Controller {
             due_seq: state.seq + u64::from(self.settings.plan_deadline_ticks),
             answer,
         });
-        PlanRequest {
+        self.request(
             seq,
-            sim_time_ns: state.sim_time_ns,
-            impact_velocity_mps: self.impact_velocity_mps,
-            body_height_m: state.body_height_m,
-            foot_height_m: state.foot_height_m,
-            body_velocity_mps: state.body_velocity_mps,
-            foot_velocity_mps: state.foot_velocity_mps,
-            surface_height_m: state.touchdown_foot_height_m,
-            hop_index: self.hop_index,
-        }
+            state.sim_time_ns,
+            &hopper_state(state),
+            state.touchdown_foot_height_m,
+        )
     }
 
     /// Latches safe mode: zero force from now on.
