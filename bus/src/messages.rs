@@ -242,6 +242,11 @@ bus_message! {
         pub surface_height_m: f64,
         /// Extraction resistance the lift-off assumes, N per m of depth.
         pub extraction_stiffness_n_per_m: f64,
+        /// The grains' force on the resting foot at the stance's end, N (the bed
+        /// pushes it back as the leg pulls).
+        pub held_force_n: f64,
+        /// The bed's unloading compliance 1/k_u the lift-off assumes, m/N (0: rigid).
+        pub unloading_compliance_m_per_n: f64,
         /// Period of the samples below, s.
         pub sample_period_s: f64,
         /// Samples used (stance and lift-off), at most 1024.
@@ -297,6 +302,8 @@ impl Plan {
             touchdown_foot_velocity_mps: 0.0,
             surface_height_m: 0.0,
             extraction_stiffness_n_per_m: 0.0,
+            held_force_n: 0.0,
+            unloading_compliance_m_per_n: 0.0,
             sample_period_s: 0.0,
             sample_count: 0,
             com_height_m: [0.0; MAX_PLAN_SAMPLES],

@@ -289,7 +289,7 @@ mod tests {
                 crate::PlanRequest::PAYLOAD_LEN,
                 Plan::PAYLOAD_LEN
             ),
-            (96, 68, 41_197)
+            (96, 68, 41_213)
         );
         let bytes = encode(&command());
         assert_eq!(&bytes[..8], &[1, 0, 2, 0, 62, 0, 0, 0]);

@@ -4,7 +4,9 @@
 //! move in z under a load rising at `calibration.load_rate_n_per_s`: the
 //! grains' force while it yields, over depth, is the planner's spring `k_g`
 //! (the yield force of thesis Eq. 4.1, met as the robot's foot meets it:
-//! under load, not at a set speed). Then it is driven straight down at each `calibration.speeds_mps`
+//! under load, not at a set speed); let go on the way down as the lift-off
+//! lets it go, the foot is pushed by the bed (its unloading compliance).
+//! Then it is driven straight down at each `calibration.speeds_mps`
 //! (the rate term `c` of `F = k d + c v²`) and pulled up once (the extraction
 //! drag `k_e`). The fit is
 //! cached content-addressed beside the beds (`ground-<key>/`), with its CSV
@@ -16,7 +18,9 @@ use crate::progress::Progress;
 use crate::report::{plot_calibration, CalibrationPlot, CalibrationSeries};
 use anyhow::{bail, Context};
 use granhop_config::{ConfigError, GroundWorld, IntrusionSection, PlateSection, RunConfig};
-use granhop_model::calibrated_ground::{fit_depth_and_speed, fit_through_origin};
+use granhop_model::calibrated_ground::{
+    fit_depth_and_speed, fit_through_origin, fit_unloading_compliance, ReleaseTest,
+};
 use granhop_model::{CalibratedGround, SpeedFit};
 use granhop_sim::dem::intrusion::ForceSample;
 use granhop_sim::dem::{
@@ -167,7 +171,7 @@ fn measure(
             -90.0,
         )])
         .collect();
-    let ramp = load_ramp(&bed.world, cfg, center, c.final_depth_m)?;
+    let (ramp, releases) = load_ramp(&bed.world, cfg, center, c.final_depth_m)?;
     let mut results = Vec::with_capacity(runs.len() + 1);
     for (label, speed, gamma) in &runs {
         let section = IntrusionSection {
@@ -207,6 +211,8 @@ fn measure(
     if !(k_g.is_finite() && k_g > 0.0) {
         bail!("the load ramp gives k_g = {k_g} N/m: the bed does not hold the foot");
     }
+    let (compliance, unloading_r2) = fit_unloading_compliance(&releases)
+        .context("the bed never pushed the released foot: no unloading compliance")?;
     let (intrusions, extraction) = results.split_at(results.len() - 1);
     let mut speeds = Vec::new();
     let mut pooled = Vec::new();
@@ -234,6 +240,9 @@ fn measure(
         ground_r_squared: ground_r2,
         load_rate_n_per_s: c.load_rate_n_per_s,
         alpha_z_n_per_cm3: alpha_n_per_cm3(k_g, area),
+        unloading_compliance_m_per_n: compliance,
+        unloading_r_squared: unloading_r2,
+        releases,
         extraction_stiffness_n_per_m: k_e.max(0.0),
         extraction_r_squared: extraction_r2,
         extraction_speed_mps: *extraction_speed,
@@ -279,13 +288,15 @@ const YIELDING_SPEED_MPS: f64 = 1e-3;
 /// `calibration.load_rate_n_per_s`, until its bottom is `final_depth_m` deep
 /// (or the load is ten times the motor's limit): the grains' force on it
 /// averaged over each sample window, as an [`Intrusion`] whose surface is
-/// the foot centre's starting height.
+/// the foot centre's starting height; and, from a copy of the bed at each of
+/// `calibration.release_depths_m` on the way, the foot let go at each of
+/// `calibration.release_accels_mps2` ([`release`]).
 fn load_ramp(
     bed: &DemWorld,
     cfg: &RunConfig,
     center: [f64; 2],
     final_depth_m: f64,
-) -> anyhow::Result<Intrusion> {
+) -> anyhow::Result<(Intrusion, Vec<ReleaseTest>)> {
     let r = &cfg.robot;
     let c = &cfg.calibration;
     let size = Vector3::new(r.foot_width_m, r.foot_length_m, r.foot_thickness_m);
@@ -306,7 +317,11 @@ fn load_ramp(
     let per_window = ((c.sample_interval_s / dt).round() as u64).max(1);
     let max_load = 10.0 * r.motor_force_limit_n;
     let load_at = |step: u64| c.load_rate_n_per_s * step as f64 * dt;
+    let mut depths = c.release_depths_m.clone();
+    depths.sort_by(f64::total_cmp);
+    let mut depths = depths.into_iter().peekable();
     let mut samples = Vec::new();
+    let mut releases = Vec::new();
     let mut steps = 0u64;
     let mut bar = Progress::new("calibrating");
     loop {
@@ -331,20 +346,66 @@ fn load_ramp(
         });
         let depth = start.z - world.intruders[0].center.z;
         let load = load_at(steps);
+        while depths.next_if(|&d| depth >= d).is_some() {
+            let held = load + r.foot_mass_kg * world.gravity.z.abs();
+            for &accel in &c.release_accels_mps2 {
+                releases.push(release(&world, r.foot_mass_kg, depth, held, accel)?);
+            }
+        }
         bar.update(
             depth / final_depth_m,
             format!("load ramp: {load:.1} N, depth {:.2} cm", depth * 100.0),
         );
         if depth >= final_depth_m || load > max_load {
             bar.finish();
-            return Ok(Intrusion {
+            let ramp = Intrusion {
                 samples,
                 surface_z_m: start.z,
                 stray_contacts: 0,
                 steps,
-            });
+            };
+            return Ok((ramp, releases));
         }
     }
+}
+
+/// Longest a release is followed, s.
+const RELEASE_WINDOW_S: f64 = 0.02;
+
+/// Lets the foot of a copy of `world` go: held at `depth_m` by
+/// `held_force_n`, it is pulled up from then on so that it would rise at
+/// `accel_mps2` in free space (its weight and `m_f a` on top, as the lift-off
+/// pulls), while the grains push it for as long as they touch it.
+fn release(
+    world: &DemWorld,
+    foot_mass_kg: f64,
+    depth_m: f64,
+    held_force_n: f64,
+    accel_mps2: f64,
+) -> anyhow::Result<ReleaseTest> {
+    let mut world = world.clone();
+    let gravity = world.gravity.z.abs();
+    if let Motion::DynamicZ { external_z_n, .. } = &mut world.intruders[0].motion {
+        *external_z_n = foot_mass_kg * (accel_mps2 + gravity);
+    }
+    let dt = world.dt;
+    let (mut impulse, mut t) = (0.0, 0.0);
+    while t < RELEASE_WINDOW_S {
+        world.try_step()?;
+        t += dt;
+        let push = world.intruders[0].force.z;
+        if push <= 0.0 {
+            break;
+        }
+        impulse += push * dt;
+    }
+    Ok(ReleaseTest {
+        depth_m,
+        held_force_n,
+        accel_mps2,
+        impulse_n_s: impulse,
+        release_time_s: t,
+    })
 }
 
 /// One drive of the foot into (or out of) a copy of `bed`, with a progress bar.
@@ -497,12 +558,15 @@ pub fn calibrate(request: &CalibrateRequest) -> anyhow::Result<()> {
     }
     println!(
         "k_g = {:.1} N/m (alpha_z {:.4} N/cm^3; thesis 0.25; R² {:.3}) under a load rising {} N/s, \
-         k_e = {:.1} N/m (R² {:.3}), F = {:.1} d + {:.2} v² at constant speeds (R² {:.3}); \
+         unloading compliance {:.3e} m/N (k_u {:.0} N/m, R² {:.3}), k_e = {:.1} N/m (R² {:.3}), F = {:.1} d + {:.2} v² at constant speeds (R² {:.3}); \
          bed {:.4} m deep under the foot",
         m.ground_stiffness_n_per_m,
         m.alpha_z_n_per_cm3,
         m.ground_r_squared,
         m.load_rate_n_per_s,
+        m.unloading_compliance_m_per_n,
+        1.0 / m.unloading_compliance_m_per_n,
+        m.unloading_r_squared,
         m.extraction_stiffness_n_per_m,
         m.extraction_r_squared,
         m.rate_fit_stiffness_n_per_m,
@@ -514,6 +578,16 @@ pub fn calibrate(request: &CalibrateRequest) -> anyhow::Result<()> {
         println!(
             "  {} m/s: k = {:.1} N/m (R² {:.3}, {} samples)",
             s.speed_mps, s.stiffness_n_per_m, s.r_squared, s.samples
+        );
+    }
+    for r in &m.releases {
+        println!(
+            "  let go at {:.1} cm, {:.1} N held, pulled at {} m/s²: pushed {:.4} N s for {:.2} ms",
+            r.depth_m * 100.0,
+            r.held_force_n,
+            r.accel_mps2,
+            r.impulse_n_s,
+            r.release_time_s * 1e3
         );
     }
     let place = request.out_dir.as_deref().unwrap_or(folder);

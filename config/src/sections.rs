@@ -172,6 +172,13 @@ pub struct CalibrationSection {
     /// The bed seed calibrated on (default: `bed.seed`, the run's own bed;
     /// another seed calibrates on one bed and hops on another).
     pub bed_seed: Option<u64>,
+    /// Depths of the foot under the rising load at which it is let go, m:
+    /// pulled up as the lift-off pulls it, the bed's push as it lets go gives
+    /// its unloading compliance (default 0.02, 0.035, 0.05: the hops' depths).
+    pub release_depths_m: Vec<f64>,
+    /// The foot's upward accelerations in those releases, m/s² (default 50,
+    /// 150: about the lift-offs' range).
+    pub release_accels_mps2: Vec<f64>,
 }
 
 impl Default for CalibrationSection {
@@ -184,6 +191,8 @@ impl Default for CalibrationSection {
             fit_depth_m: [0.005, 0.07],
             sample_interval_s: 1e-3,
             bed_seed: None,
+            release_depths_m: vec![0.02, 0.035, 0.05],
+            release_accels_mps2: vec![50.0, 150.0],
         }
     }
 }
@@ -296,6 +305,22 @@ pub enum HopRule {
     FixedPeriod,
 }
 
+/// The stance feedback on the CoM.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ComFeedback {
+    /// PD towards the planned CoM with `com_kp_n_per_m`, `com_kd_n_s_per_m`
+    /// (default; thesis Fig. 4.5).
+    #[default]
+    Pd,
+    /// Beyond the thesis: the least-effort force that brings the CoM's height
+    /// and velocity onto the plan's by the stance's end, `−M (6 e / T_r² + 4 ė
+    /// / T_r)` with `T_r` the stance time left (at least
+    /// `terminal_min_horizon_s`): the lift-off starts from the planned state,
+    /// where a PD, still closing its error, leaves it with its velocity ahead.
+    Terminal,
+}
+
 /// The controller's laws and gains.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -311,6 +336,12 @@ pub struct ControllerSection {
     pub plan_deadline_ticks: u32,
     /// `"touchdown"` (default) or `"fixed-period"` (thesis §4.5).
     pub hop_rule: HopRule,
+    /// The stance CoM feedback: `"pd"` (default, thesis) or `"terminal"`.
+    pub com_feedback: ComFeedback,
+    /// `"terminal"`: the stance time left is taken as at least this, s
+    /// (default 0.005: five 1 kHz ticks, so that the gains stay finite at the
+    /// stance's end and the zero-order-hold loop stable).
+    pub terminal_min_horizon_s: f64,
     /// Stance CoM PD: proportional gain in N/m.
     pub com_kp_n_per_m: f64,
     /// Stance CoM PD: derivative gain in N·s/m.
@@ -341,6 +372,8 @@ impl Default for ControllerSection {
             replan: ReplanRule::Touchdown,
             plan_deadline_ticks: 1,
             hop_rule: HopRule::Touchdown,
+            com_feedback: ComFeedback::Pd,
+            terminal_min_horizon_s: 0.005,
             com_kp_n_per_m: 3000.0,
             com_kd_n_s_per_m: 150.0,
             held_foot_speed_mps: 1e-3,

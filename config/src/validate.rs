@@ -324,6 +324,20 @@ impl RunConfig {
         )?;
         let c = &self.controller;
         non_negative("controller.com_kp_n_per_m", c.com_kp_n_per_m)?;
+        if !(c.terminal_min_horizon_s.is_finite()
+            && c.terminal_min_horizon_s >= self.timing.control_period_s()
+            && c.terminal_min_horizon_s <= self.planner.stance_duration_s)
+        {
+            return Err(invalid(
+                "controller.terminal_min_horizon_s",
+                c.terminal_min_horizon_s,
+                format!(
+                    "must be between a control tick ({} s) and planner.stance_duration_s ({} s)",
+                    self.timing.control_period_s(),
+                    self.planner.stance_duration_s
+                ),
+            ));
+        }
         non_negative("controller.com_kd_n_s_per_m", c.com_kd_n_s_per_m)?;
         non_negative("controller.held_foot_speed_mps", c.held_foot_speed_mps)?;
         non_negative(
@@ -398,6 +412,33 @@ impl RunConfig {
                 ),
             ));
         }
+        let lists = [
+            (
+                "calibration.release_depths_m",
+                &c.release_depths_m,
+                c.final_depth_m,
+            ),
+            (
+                "calibration.release_accels_mps2",
+                &c.release_accels_mps2,
+                1e3,
+            ),
+        ];
+        for (field, values, most) in lists {
+            if values.is_empty() || values.len() > 10 {
+                return Err(invalid(
+                    field,
+                    format!("{values:?}"),
+                    "must list 1 to 10 values",
+                ));
+            }
+            if let Some(&v) = values
+                .iter()
+                .find(|v| !(v.is_finite() && **v > 0.0 && **v < most))
+            {
+                return Err(invalid(field, v, format!("each must be in (0, {most})")));
+            }
+        }
         if self.ground.model == GroundModel::Calibrated || self.ground.world == GroundWorld::Dem {
             let [bx, by, _] = self.bed.box_size_m;
             let r = &self.robot;
@@ -455,6 +496,15 @@ impl RunConfig {
         match self.ground.model {
             GroundModel::Calibrated => Ok(self.calibration()?.extraction_stiffness_n_per_m),
             _ => Ok(self.ground.extraction_stiffness_n_per_m),
+        }
+    }
+
+    /// The bed's unloading compliance the planner's lift-off assumes, m/N:
+    /// the calibrated one, else 0 (the thesis's ground lets go at once).
+    pub fn planner_unloading_compliance(&self) -> Result<f64, ConfigError> {
+        match self.ground.model {
+            GroundModel::Calibrated => Ok(self.calibration()?.unloading_compliance_m_per_n),
+            _ => Ok(0.0),
         }
     }
 

@@ -2,7 +2,7 @@
 
 use crate::profile::{desired_com, ForceProfile};
 use granhop_bus::{control_phase, run_status, MotorCommand, Plan, PlanRequest, RobotState};
-use granhop_config::{ControllerMode, ControllerSection, HopRule, ReplanRule};
+use granhop_config::{ComFeedback, ControllerMode, ControllerSection, HopRule, ReplanRule};
 use granhop_model::{HopperParams, HopperState};
 
 /// CoM height and velocity of the robot of `params` in `state`:
@@ -289,7 +289,9 @@ impl Controller {
             let ff = profile.mean(t, t + self.tick_s);
             let fb = match self.settings.mode {
                 ControllerMode::Feedforward => 0.0,
-                ControllerMode::FeedforwardFeedback => self.com_feedback(plan, state, t, ff),
+                ControllerMode::FeedforwardFeedback => {
+                    self.com_feedback(plan, state, t, profile.stance_end_s(), ff)
+                }
             };
             (ff + fb, ff, fb, control_phase::STANCE)
         } else if t < profile.lift_off_end_s() {
@@ -355,12 +357,21 @@ impl Controller {
         state.sim_time_ns.saturating_sub(self.hop_start_ns) as f64 * 1e-9
     }
 
-    /// PD on the CoM towards the plan (thesis Fig. 4.5), while the ground holds the
-    /// foot; limited so that the foot does not lift off, and does not yield again
+    /// Feedback on the CoM towards the plan while the ground holds the foot
+    /// (`controller.com_feedback`: the thesis's PD of Fig. 4.5, or the terminal
+    /// law that lands on the plan's state at the stance's end `stance_end_s`);
+    /// limited so that the foot does not lift off, and does not yield again
     /// because of the feedback (the ground's strength `k_g |q_f|` from the stiffness
     /// seen while yielding); where the feedforward alone exceeds that strength the
     /// feedback may only reduce the force.
-    fn com_feedback(&self, plan: &Plan, state: &RobotState, t: f64, feedforward: f64) -> f64 {
+    fn com_feedback(
+        &self,
+        plan: &Plan,
+        state: &RobotState,
+        t: f64,
+        stance_end_s: f64,
+        feedforward: f64,
+    ) -> f64 {
         if state.foot_velocity_mps.abs() > self.settings.held_foot_speed_mps
             || state.foot_height_m > 0.0
         {
@@ -369,8 +380,18 @@ impl Controller {
         let p = &self.params;
         let (com, com_v) = centre_of_mass(state, p);
         let (want, want_v) = desired_com(plan, t);
-        let pd = self.settings.com_kp_n_per_m * (want - com)
-            + self.settings.com_kd_n_s_per_m * (want_v - com_v);
+        let s = &self.settings;
+        let pd = match s.com_feedback {
+            ComFeedback::Pd => {
+                s.com_kp_n_per_m * (want - com) + s.com_kd_n_s_per_m * (want_v - com_v)
+            }
+            ComFeedback::Terminal => terminal_force(
+                p.total_mass_kg(),
+                want - com,
+                want_v - com_v,
+                (stance_end_s - t).max(s.terminal_min_horizon_s),
+            ),
+        };
         let weight = p.foot_mass_kg * p.gravity_mps2;
         let stiffness = self
             .stiffness_estimate
@@ -404,5 +425,34 @@ impl Controller {
         let closing = state.body_velocity_mps - state.foot_velocity_mps;
         self.settings.leg_kp_n_per_m * (self.params.leg_length_m - spacing)
             - self.settings.leg_kd_n_s_per_m * closing
+    }
+}
+
+/// The force now of `a + b τ`, the least-`∫u²` force over the `left_s` left
+/// that takes a mass `mass_kg` behind by `height_m` and `velocity_mps` onto
+/// its reference at the end: `M (6 e / T² + 4 ė / T)`.
+fn terminal_force(mass_kg: f64, height_m: f64, velocity_mps: f64, left_s: f64) -> f64 {
+    mass_kg * (6.0 * height_m / (left_s * left_s) + 4.0 * velocity_mps / left_s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::terminal_force;
+
+    /// A CoM 1.3 mm behind its plan 60 ms before the stance's end, pushed at 1
+    /// kHz with zero-order hold: on the plan at the end, in height and velocity.
+    #[test]
+    fn the_terminal_law_lands_on_the_plan_at_the_stance_end() {
+        let (mass, tick, floor) = (1.5, 1e-3, 0.005);
+        let (mut e, mut v) = (1.3e-3, 0.0);
+        for k in 0..60 {
+            let left = ((60 - k) as f64 * tick).max(floor);
+            let a = terminal_force(mass, e, v, left) / mass;
+            // The reference minus the state: the force closes it.
+            e += v * tick - 0.5 * a * tick * tick;
+            v -= a * tick;
+        }
+        assert!(e.abs() < 2e-6, "height error {e}");
+        assert!(v.abs() < 1e-3, "velocity error {v}");
     }
 }

@@ -219,6 +219,8 @@ fn check_plan(plan: &Plan, cfg: &RunConfig) -> anyhow::Result<()> {
         plan.lift_off_accel_mps2,
         plan.surface_height_m,
         plan.extraction_stiffness_n_per_m,
+        plan.held_force_n,
+        plan.unloading_compliance_m_per_n,
     ];
     if scalars
         .iter()
@@ -251,10 +253,15 @@ fn check_plan(plan: &Plan, cfg: &RunConfig) -> anyhow::Result<()> {
             robot.foot_mass_kg
         );
     }
-    if plan.extraction_stiffness_n_per_m < 0.0 || plan.lift_off_accel_mps2 <= 0.0 {
+    if plan.extraction_stiffness_n_per_m < 0.0
+        || plan.unloading_compliance_m_per_n < 0.0
+        || plan.lift_off_accel_mps2 <= 0.0
+    {
         bail!(
-            "extraction stiffness {} N/m (>= 0 expected), lift-off acceleration {} m/s² (> 0 expected)",
+            "extraction stiffness {} N/m, unloading compliance {} m/N (>= 0 expected), \
+             lift-off acceleration {} m/s² (> 0 expected)",
             plan.extraction_stiffness_n_per_m,
+            plan.unloading_compliance_m_per_n,
             plan.lift_off_accel_mps2
         );
     }

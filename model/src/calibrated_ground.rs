@@ -1,7 +1,8 @@
 //! The ground model `granhop calibrate` fits from DEM intrusions and an
 //! extraction of the robot's own foot in the run's bed (thesis Chapter 3's
 //! DEM → RFT step, closed on this engine): the vertical spring `k_g` of the
-//! planner (thesis Eq. 4.1), the extraction drag `k_e`, and the rate term
+//! planner (thesis Eq. 4.1), the bed's elastic unloading `k_u`, the
+//! extraction drag `k_e`, and the rate term
 //! `c` of the dynamic-RFT form `F = k d + c v²`, which the data shows at
 //! hop speeds. Stored as a TOML file.
 
@@ -10,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 /// Version of the file layout (and of the fit procedure): a cached
 /// calibration of another version is made again.
-pub const CALIBRATION_VERSION: u32 = 2;
+pub const CALIBRATION_VERSION: u32 = 3;
 
 /// The fit of one intrusion speed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,6 +25,22 @@ pub struct SpeedFit {
     pub r_squared: f64,
     /// Samples in the fit.
     pub samples: usize,
+}
+
+/// The foot, held in the bed, let go as the lift-off lets it go.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReleaseTest {
+    /// Depth of the foot's bottom, m.
+    pub depth_m: f64,
+    /// The load that held it (with its weight), N.
+    pub held_force_n: f64,
+    /// The upward acceleration it was pulled with, m/s².
+    pub accel_mps2: f64,
+    /// The grains' impulse on it until their force first fell to 0, N·s.
+    pub impulse_n_s: f64,
+    /// When that was, s after the pull began.
+    pub release_time_s: f64,
 }
 
 /// A calibrated ground.
@@ -46,6 +63,16 @@ pub struct CalibratedGround {
     pub load_rate_n_per_s: f64,
     /// `k_g` over the foot's area, N/cm³ (the thesis's α_z, for comparison).
     pub alpha_z_n_per_cm3: f64,
+    /// The bed's unloading compliance `c_u` as it lets the held foot go
+    /// (beyond the thesis, whose ground lets go at once): the push
+    /// `F_h (1 − t²/t_c²)`, `t_c = √(2 c_u F_h / a)` of [`crate::Rebound`]
+    /// fitted to the releases' impulses, m/N.
+    pub unloading_compliance_m_per_n: f64,
+    /// Coefficient of determination of the releases' impulses.
+    pub unloading_r_squared: f64,
+    /// The releases fitted.
+    #[serde(rename = "release")]
+    pub releases: Vec<ReleaseTest>,
     /// The extraction drag `k_e`: `−F = k_e d` through the origin on the way
     /// up, N/m.
     pub extraction_stiffness_n_per_m: f64,
@@ -113,6 +140,14 @@ impl CalibratedGround {
                 model.ground_stiffness_n_per_m
             )));
         }
+        if !(model.unloading_compliance_m_per_n.is_finite()
+            && model.unloading_compliance_m_per_n > 0.0)
+        {
+            return Err(invalid(format!(
+                "unloading_compliance_m_per_n = {} must be > 0",
+                model.unloading_compliance_m_per_n
+            )));
+        }
         if !(model.extraction_stiffness_n_per_m.is_finite()
             && model.extraction_stiffness_n_per_m >= 0.0)
         {
@@ -142,6 +177,19 @@ pub fn fit_through_origin(points: &[(f64, f64)]) -> Option<(f64, f64)> {
     let k = points.iter().map(|p| p.0 * p.1).sum::<f64>() / sxx;
     let residual: f64 = points.iter().map(|p| (p.1 - k * p.0).powi(2)).sum();
     Some((k, r_squared(points.iter().map(|p| p.1), residual)))
+}
+
+/// The unloading compliance `c_u` whose push ([`crate::Rebound`]) gives the
+/// releases' impulses, `J = (2/3) F_h t_c = β √c_u` with
+/// `β = (2/3) F_h^{3/2} √(2/a)`, by least squares in `√c_u`: `(c_u, R²)`
+/// (`None` without a release the bed pushed).
+pub fn fit_unloading_compliance(releases: &[ReleaseTest]) -> Option<(f64, f64)> {
+    let beta = |r: &ReleaseTest| {
+        2.0 / 3.0 * r.held_force_n.max(0.0).powf(1.5) * (2.0 / r.accel_mps2).sqrt()
+    };
+    let points: Vec<(f64, f64)> = releases.iter().map(|r| (beta(r), r.impulse_n_s)).collect();
+    let (root, r2) = fit_through_origin(&points)?;
+    (root > 0.0).then_some((root * root, r2))
 }
 
 /// `F = k d + c v²` by least squares over `(d, v, F)` points: `(k, c, R²)`
@@ -192,6 +240,29 @@ mod tests {
         let (k, r2) = fit_through_origin(&line).expect("fit");
         assert!((k - 1200.0).abs() < 1e-9 && (r2 - 1.0).abs() < 1e-12);
         assert!(fit_through_origin(&[(0.0, 1.0)]).is_none());
+        let releases: Vec<ReleaseTest> = [(20.0, 50.0), (45.0, 150.0), (30.0, 100.0)]
+            .iter()
+            .map(|&(held, accel)| {
+                let push = crate::Rebound {
+                    held_force_n: held,
+                    compliance_m_per_n: 4e-6,
+                    accel_mps2: accel,
+                };
+                ReleaseTest {
+                    depth_m: 0.03,
+                    held_force_n: held,
+                    accel_mps2: accel,
+                    impulse_n_s: push.impulse_n_s(1.0),
+                    release_time_s: push.release_time_s(),
+                }
+            })
+            .collect();
+        let (c, r2) = fit_unloading_compliance(&releases).expect("fit");
+        assert!(
+            (c - 4e-6).abs() < 1e-18 && (r2 - 1.0).abs() < 1e-12,
+            "{c} {r2}"
+        );
+        assert!(fit_unloading_compliance(&[]).is_none());
         let points: Vec<(f64, f64, f64)> = [0.1, 0.3, 1.0]
             .iter()
             .flat_map(|&v| {
@@ -217,6 +288,15 @@ mod tests {
             ground_r_squared: 0.9,
             load_rate_n_per_s: 100.0,
             alpha_z_n_per_cm3: 0.48,
+            unloading_compliance_m_per_n: 4e-6,
+            unloading_r_squared: 0.99,
+            releases: vec![ReleaseTest {
+                depth_m: 0.03,
+                held_force_n: 27.0,
+                accel_mps2: 100.0,
+                impulse_n_s: 0.02,
+                release_time_s: 0.001,
+            }],
             extraction_stiffness_n_per_m: 40.0,
             extraction_r_squared: 0.9,
             extraction_speed_mps: 0.3,

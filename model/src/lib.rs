@@ -2,7 +2,8 @@
 //! 1D hybrid hopper dynamics on a unidirectional-spring ground (thesis §4.1–4.2),
 //! the RFT α(β, γ) Fourier model (thesis Chapter 3), its fit from α tables of
 //! DEM sweeps, the RFT force on a plate, the ground calibrated from DEM
-//! intrusions of the foot, and the drag on a foot pulled out of the grains.
+//! intrusions of the foot, the drag on a foot pulled out of the grains and
+//! the bed's elastic push as it lets the foot go.
 //!
 //! Everything here is SI (m, kg, s, N). The thesis's N/cm³ appears only at the
 //! edges, in names ending `_n_per_cm3`.
@@ -13,12 +14,13 @@ pub mod dynamics;
 pub mod extraction;
 pub mod hopper;
 pub mod poly;
+pub mod rebound;
 pub mod rft;
 pub mod rft_fit;
 pub mod rft_plate;
 
 pub use alpha_table::{AlphaTable, AlphaTableError};
-pub use calibrated_ground::{CalibratedGround, CalibrationError, SpeedFit};
+pub use calibrated_ground::{CalibratedGround, CalibrationError, ReleaseTest, SpeedFit};
 pub use dynamics::{
     step, step_with_tangent, time_to_rest, time_to_rest_tangent, GroundPhase, StepError,
     StepReport, Tangent,
@@ -26,5 +28,6 @@ pub use dynamics::{
 pub use extraction::ExtractionDrag;
 pub use hopper::{GroundSpring, HopperParams, HopperState};
 pub use poly::Polynomial;
+pub use rebound::Rebound;
 pub use rft::{RftError, RftModel};
 pub use rft_plate::RftPlate;

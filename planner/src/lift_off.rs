@@ -3,25 +3,36 @@
 //!
 //! 1. **Pull** (`τ`): the motor pulls the resting foot up at `a_f`, its force
 //!    `−m_f (a_f + g) − F_e(t)` also carrying the drag `F_e = k_e · depth`,
-//!    while the body slows, until both move together at the leg length.
+//!    while the body slows, until both move together at the leg length. As
+//!    the bed lets the held foot go it pushes it up too ([`Rebound`]): the
+//!    foot rises ahead of `a_f t²/2` and the robot gains that impulse, so the
+//!    stance ends that much slower (and lower) for the same CoM at the pull's
+//!    end; the motor's pull is the same (a pull eased by the push would hold
+//!    the foot in the bed, which then keeps pushing).
 //! 2. **Exit** (only if the foot is still in the bed then): foot and body rise
 //!    as one, the motor's `−(m_b/M) F_e` keeping the leg length, the drag
 //!    slowing the whole robot, until the foot leaves the bed.
 //! 3. **Flight**: ballistic, back to the undisturbed surface at `|V0|`.
 //!
 //! The release velocity is chosen so that the flight ends at `|V0|` after the
-//! exit's loss. Closed form given `D`, `a_f`, `k_e` and the surface `s` the
-//! foot touched; with `k_e = 0` it is the thesis's lift-off.
+//! exit's loss. Closed form given `D`, `a_f`, `k_e`, the surface `s` the
+//! foot touched and the bed's push; with `k_e = 0` and a rigid bed it is the
+//! thesis's lift-off.
 
-use granhop_model::{ExtractionDrag, HopperParams, HopperState};
+use granhop_model::{ExtractionDrag, HopperParams, HopperState, Rebound};
 
-/// The extraction resistance the lift-off meets.
+/// The grains the lift-off meets: their drag on the rising foot and their
+/// elastic push as they let the held foot go.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Extraction {
     /// `k_e`, N per m of depth (0: none).
     pub stiffness_n_per_m: f64,
     /// Height of the surface the foot touched, m: the drag acts below it.
     pub surface_height_m: f64,
+    /// The grains' force on the resting foot as the stance ends, N.
+    pub held_force_n: f64,
+    /// The bed's unloading compliance `1 / k_u`, m/N (0: rigid, lets go at once).
+    pub unloading_compliance_m_per_n: f64,
 }
 
 /// The lift-off that closes a periodic hop.
@@ -32,8 +43,8 @@ pub struct LiftOff {
     /// The pull's constant motor force `−m_f (a_f + g)`, N (the drag's part
     /// comes on top: see [`LiftOff::motor_force_at`]).
     pub force_n: f64,
-    /// The largest pull the motor gives (at its start, where the drag is
-    /// largest), N (negative).
+    /// The largest pull the motor gives (bounded by its start, where the drag
+    /// is largest, taken without the bed's push), N (negative).
     pub peak_force_n: f64,
     /// Body deceleration from gravity and the constant force, m/s² (positive down).
     pub body_decel_mps2: f64,
@@ -103,13 +114,21 @@ impl LiftOff {
             depth_m: delta,
             accel_mps2: a_f,
         };
+        let rebound = Rebound {
+            held_force_n: extraction.held_force_n,
+            compliance_m_per_n: extraction.unloading_compliance_m_per_n,
+            accel_mps2: a_f,
+        };
         let closing = a_f + body_decel;
         let release_velocity = a_f * tau;
         let release_height = d + 0.5 * a_f * tau * tau;
-        let e = closing * tau + drag.impulse_n_s(tau) / m_b;
+        // The bed's push adds to the robot's momentum: the body must end the
+        // stance that much slower, and lower, for the CoM to be on the periodic
+        // hop at the pull's end.
+        let e = closing * tau + (drag.impulse_n_s(tau) - rebound.impulse_n_s(tau)) / m_b;
         let c = p.leg_length_m + release_height - e * tau
             + 0.5 * body_decel * tau * tau
-            + drag.impulse_integral_n_s2(tau) / m_b;
+            + (drag.impulse_integral_n_s2(tau) - rebound.impulse_integral_n_s2(tau)) / m_b;
         let r = (s - release_height).max(0.0);
         let (exit_duration, exit_velocity) = if kappa > 0.0 && r > 0.0 {
             let v_exit = (release_velocity.powi(2) - 2.0 * g * r - kappa * r * r)
@@ -143,7 +162,7 @@ impl LiftOff {
             accel_mps2: a_f,
             extraction: Extraction {
                 stiffness_n_per_m: k_e,
-                surface_height_m: s,
+                ..extraction
             },
             masses: (m_b, m_f),
             gravity_mps2: g,
@@ -158,6 +177,20 @@ impl LiftOff {
         ExtractionDrag {
             stiffness_n_per_m: self.extraction.stiffness_n_per_m,
             depth_m: (self.extraction.surface_height_m - self.foot_start_m).max(0.0),
+            accel_mps2: self.accel_mps2,
+        }
+    }
+
+    /// The grains' force on the resting foot as the stance ends, N.
+    pub fn held_force_n(&self) -> f64 {
+        self.extraction.held_force_n
+    }
+
+    /// The bed's push during the pull.
+    fn rebound(&self) -> Rebound {
+        Rebound {
+            held_force_n: self.extraction.held_force_n,
+            compliance_m_per_n: self.extraction.unloading_compliance_m_per_n,
             accel_mps2: self.accel_mps2,
         }
     }
@@ -198,22 +231,27 @@ impl LiftOff {
     }
 
     /// Foot and body heights and velocities `t` seconds after the stance's
-    /// end, through the pull and the exit (clamped to the exit's end).
+    /// end, through the pull (the foot ahead by the bed's push) and the exit
+    /// (clamped to the exit's end), where they rise as one at the CoM's
+    /// motion.
     pub fn state_at(&self, t: f64) -> HopperState {
         let a_f = self.accel_mps2;
         if t <= self.duration_s {
-            let drag = self.drag();
+            let (drag, rebound) = (self.drag(), self.rebound());
             let m_b = self.masses.0;
+            let m_f = self.masses.1;
             return HopperState {
                 body_height_m: self.stance_end_body_height_m
                     + self.stance_end_body_velocity_mps * t
                     - 0.5 * self.body_decel_mps2 * t * t
                     - drag.impulse_integral_n_s2(t) / m_b,
-                foot_height_m: self.foot_start_m + 0.5 * a_f * t * t,
+                foot_height_m: self.foot_start_m
+                    + 0.5 * a_f * t * t
+                    + rebound.impulse_integral_n_s2(t) / m_f,
                 body_velocity_mps: self.stance_end_body_velocity_mps
                     - self.body_decel_mps2 * t
                     - drag.impulse_n_s(t) / m_b,
-                foot_velocity_mps: a_f * t,
+                foot_velocity_mps: a_f * t + rebound.impulse_n_s(t) / m_f,
             };
         }
         let h = (t - self.duration_s).min(self.exit_duration_s);
@@ -252,8 +290,20 @@ mod tests {
         let (v0, d, a_f) = (-1.0, -0.068, 44.0);
         let lo = LiftOff::new(&p, v0, d, a_f, extraction);
         let end = lo.state_at(lo.duration_s);
-        assert!((end.spacing_m() - p.leg_length_m).abs() < 1e-12);
-        assert!((end.body_velocity_mps - end.foot_velocity_mps).abs() < 1e-12);
+        // The CoM where foot and body at the leg length and the release velocity
+        // would have it (with the bed's push the foot is ahead, the body behind).
+        let at_length = HopperState {
+            body_height_m: lo.release_foot_height_m + p.leg_length_m,
+            foot_height_m: lo.release_foot_height_m,
+            body_velocity_mps: lo.release_velocity_mps,
+            foot_velocity_mps: lo.release_velocity_mps,
+        };
+        assert!((end.com_height_m(&p) - at_length.com_height_m(&p)).abs() < 1e-12);
+        assert!((end.com_velocity_mps(&p) - at_length.com_velocity_mps(&p)).abs() < 1e-12);
+        if extraction.unloading_compliance_m_per_n == 0.0 {
+            assert!((end.spacing_m() - p.leg_length_m).abs() < 1e-12);
+            assert!((end.body_velocity_mps - end.foot_velocity_mps).abs() < 1e-12);
+        }
         // Out of the bed, the flight ends with the foot back at the surface at |V0|.
         let out = lo.state_at(lo.duration_s + lo.exit_duration_s);
         let v_surface_sq = out.foot_velocity_mps.powi(2) + 2.0 * 9.81 * out.foot_height_m;
@@ -273,7 +323,45 @@ mod tests {
         check_release(Extraction {
             stiffness_n_per_m: 300.0,
             surface_height_m: 0.0,
+            ..Extraction::default()
         });
+    }
+
+    #[test]
+    fn with_the_beds_push_the_pull_is_unchanged_and_the_body_slower() {
+        let ex = Extraction {
+            stiffness_n_per_m: 300.0,
+            surface_height_m: 0.0,
+            held_force_n: 27.6,
+            unloading_compliance_m_per_n: 5e-6,
+        };
+        check_release(ex);
+        let p = HopperParams::default();
+        let rigid = LiftOff::new(
+            &p,
+            -1.0,
+            -0.068,
+            44.0,
+            Extraction {
+                unloading_compliance_m_per_n: 0.0,
+                ..ex
+            },
+        );
+        let pushed = LiftOff::new(&p, -1.0, -0.068, 44.0, ex);
+        let push = Rebound {
+            held_force_n: 27.6,
+            compliance_m_per_n: 5e-6,
+            accel_mps2: 44.0,
+        };
+        let slower = rigid.stance_end_body_velocity_mps - pushed.stance_end_body_velocity_mps;
+        assert!(
+            (slower - push.impulse_n_s(1.0) / p.body_mass_kg).abs() < 1e-12,
+            "{slower}"
+        );
+        assert_eq!(pushed.release_velocity_mps, rigid.release_velocity_mps);
+        // The motor pulls as on a rigid bed.
+        let t = 0.3 * push.release_time_s();
+        assert_eq!(pushed.motor_force_at(t), rigid.motor_force_at(t));
     }
 
     #[test]
@@ -282,6 +370,7 @@ mod tests {
         let ex = Extraction {
             stiffness_n_per_m: 300.0,
             surface_height_m: 0.0,
+            ..Extraction::default()
         };
         let lo = LiftOff::new(&p, -0.2, -0.068, 44.0, ex);
         assert!(lo.exit_duration_s > 0.0 && lo.release_foot_height_m < 0.0);

@@ -38,6 +38,7 @@ pub fn plan_from(
         impact_velocity_mps: v0,
         start,
         extraction_stiffness_n_per_m: cfg.planner_extraction_stiffness()?,
+        unloading_compliance_m_per_n: cfg.planner_unloading_compliance()?,
         stance_duration_s: cfg.planner.stance_duration_s,
         tick_s: cfg.timing.control_period_s(),
     };
@@ -185,6 +186,8 @@ impl Planned {
         plan.touchdown_foot_velocity_mps = start.state.foot_velocity_mps;
         plan.surface_height_m = start.surface_height_m;
         plan.extraction_stiffness_n_per_m = m.extraction_stiffness_n_per_m;
+        plan.held_force_n = s.lift_off.held_force_n();
+        plan.unloading_compliance_m_per_n = m.unloading_compliance_m_per_n;
         plan.sample_period_s = m.tick_s;
         let stance_ticks = s.stance.forces_n.len();
         let lift = &s.lift_off;

@@ -60,6 +60,9 @@ pub struct StanceModel {
     pub start: StanceStart,
     /// The grains' drag on the foot pulled up at lift-off, N per m of depth.
     pub extraction_stiffness_n_per_m: f64,
+    /// The bed's unloading compliance `1 / k_u` under the held foot, m/N
+    /// (0: rigid, the thesis's ground that lets go at once).
+    pub unloading_compliance_m_per_n: f64,
     /// Stance duration `T_s`, s.
     pub stance_duration_s: f64,
     /// Control period, s (`T_s` is a whole multiple of it).

@@ -122,6 +122,24 @@ fn calibrated_ground_needs_a_dem_bed_or_a_file_and_a_foot_that_fits() {
         "[calibration]\nspeeds_mps = [0.1, -1.0]\n",
     );
     assert!(e.contains("calibration.speeds_mps = -1"), "{e}");
+    let e = error_of(
+        "case-cal-release",
+        "[calibration]\nrelease_depths_m = [0.02, 0.09]\n",
+    );
+    assert!(e.contains("calibration.release_depths_m = 0.09"), "{e}");
+    let e = error_of(
+        "case-cal-release-accel",
+        "[calibration]\nrelease_accels_mps2 = []\n",
+    );
+    assert!(e.contains("calibration.release_accels_mps2"), "{e}");
+    let e = error_of(
+        "case-terminal-horizon",
+        "[controller]\nterminal_min_horizon_s = 0.0001\n",
+    );
+    assert!(
+        e.contains("controller.terminal_min_horizon_s = 0.0001"),
+        "{e}"
+    );
     let e = error_of("case-deadline", "[controller]\nplan_deadline_ticks = 0\n");
     assert!(e.contains("controller.plan_deadline_ticks = 0"), "{e}");
     // A named calibration that is not one is refused at load, naming it.

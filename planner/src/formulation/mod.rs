@@ -246,8 +246,12 @@ impl Formulation {
         (lo, hi)
     }
 
-    /// The lift-off a decision implies.
+    /// The lift-off a decision implies. The grains hold the resting foot at
+    /// the stance's end with the last tick's force plus the foot's weight.
     pub fn lift_off(&self, d: &Decision) -> LiftOff {
+        let t_s = self.model.stance_duration_s;
+        let p = &self.model.params;
+        let held = d.u.mean(t_s - self.model.tick_s, t_s) + p.foot_mass_kg * p.gravity_mps2;
         LiftOff::new(
             &self.model.params,
             self.model.impact_velocity_mps,
@@ -256,6 +260,8 @@ impl Formulation {
             Extraction {
                 stiffness_n_per_m: self.model.extraction_stiffness_n_per_m,
                 surface_height_m: self.model.start.surface_height_m,
+                held_force_n: held,
+                unloading_compliance_m_per_n: self.model.unloading_compliance_m_per_n,
             },
         )
     }

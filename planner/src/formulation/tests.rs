@@ -14,6 +14,7 @@ fn bernstein_encoding_round_trips_and_cost_matches_the_integral() {
         impact_velocity_mps: -0.2,
         start: StanceStart::nominal(&HopperParams::default(), -0.2),
         extraction_stiffness_n_per_m: 0.0,
+        unloading_compliance_m_per_n: 0.0,
         stance_duration_s: 0.3,
         tick_s: 1e-3,
     };
@@ -52,6 +53,7 @@ fn jacobian_matches_finite_differences_of_the_full_constraints() {
         impact_velocity_mps: -0.5,
         start: StanceStart::nominal(&HopperParams::default(), -0.5),
         extraction_stiffness_n_per_m: 0.0,
+        unloading_compliance_m_per_n: 0.0,
         stance_duration_s: 0.3,
         tick_s: 1e-3,
     };
@@ -86,7 +88,7 @@ fn jacobian_matches_finite_differences_of_the_full_constraints() {
 }
 
 #[test]
-fn jacobian_matches_finite_differences_from_a_measured_start_with_drag() {
+fn jacobian_matches_finite_differences_from_a_measured_start_with_drag_and_push() {
     let p = HopperParams::default();
     let model = StanceModel {
         params: p,
@@ -105,6 +107,7 @@ fn jacobian_matches_finite_differences_from_a_measured_start_with_drag() {
             surface_height_m: 0.004,
         },
         extraction_stiffness_n_per_m: 40.0,
+        unloading_compliance_m_per_n: 2e-6,
         stance_duration_s: 0.3,
         tick_s: 1e-3,
     };
@@ -128,4 +131,17 @@ fn jacobian_matches_finite_differences_from_a_measured_start_with_drag() {
         }
     }
     assert!(values.equality.iter().all(|v| v.is_finite()));
+    // The cost's gradient, the lift-off's part through the held force too.
+    let gradient = f.cost_gradient(&x);
+    for (j, g) in gradient.iter().enumerate() {
+        let mut up = x.clone();
+        up[j] += h;
+        let mut down = x.clone();
+        down[j] -= h;
+        let fd = (f.cost(&up) - f.cost(&down)) / (2.0 * h);
+        assert!(
+            (fd - g).abs() < 1e-5 * (1.0 + fd.abs()),
+            "cost col {j}: {fd} vs {g}"
+        );
+    }
 }
