@@ -9,8 +9,8 @@ use common::{config, granhop, out_dir, text};
 use granhop_model::CalibratedGround;
 use std::path::Path;
 
-/// Two intrusion speeds and a short extraction, 3 cm deep.
-const SMALL: [&str; 10] = [
+/// Two intrusion speeds, a short extraction and two releases, 3 cm deep.
+const SMALL: [&str; 12] = [
     "--set",
     "calibration.speeds_mps=[0.3, 1.0]",
     "--set",
@@ -19,6 +19,8 @@ const SMALL: [&str; 10] = [
     "calibration.final_depth_m=0.03",
     "--set",
     "calibration.fit_depth_m=[0.003, 0.025]",
+    "--set",
+    "calibration.release_depths_m=[0.01, 0.02]",
     "--set",
     "ground.model=\"calibrated\"",
 ];
@@ -47,6 +49,16 @@ fn calibration_is_written_cached_and_used_by_a_run() {
     assert!(model.ground_stiffness_n_per_m > 0.0, "{model:?}");
     assert!(model.extraction_stiffness_n_per_m >= 0.0, "{model:?}");
     assert_eq!(model.speeds.len(), 2);
+    // Two depths × the two default pull accelerations, each pushed by the bed.
+    assert_eq!(model.releases.len(), 4, "{model:?}");
+    assert!(
+        model
+            .releases
+            .iter()
+            .all(|r| r.impulse_n_s > 0.0 && r.held_force_n > 0.0 && r.release_time_s > 0.0),
+        "{model:?}"
+    );
+    assert!(model.unloading_compliance_m_per_n > 0.0, "{model:?}");
     assert!(model.bed_depth_m > 0.05, "{model:?}");
     let mut csv = csv::Reader::from_path(out.join("calibration.csv")).expect("csv");
     let header = csv.headers().expect("header").clone();
@@ -77,7 +89,8 @@ fn calibration_is_written_cached_and_used_by_a_run() {
         text(&again)
     );
 
-    // A DEM run with the calibrated model plans with that k_g (and k_e).
+    // A DEM run with the calibrated model plans with that k_g (and k_e, and
+    // the bed's push at lift-off).
     let cfg = config("hop_dem_small.toml");
     let run_dir = dir.join("run");
     let mut args = vec![
@@ -101,6 +114,11 @@ fn calibration_is_written_cached_and_used_by_a_run() {
         plan.extraction_stiffness_n_per_m,
         model.extraction_stiffness_n_per_m
     );
+    assert_eq!(
+        plan.unloading_compliance_m_per_n,
+        model.unloading_compliance_m_per_n
+    );
+    assert!(plan.held_force_n > 0.0, "{}", plan.held_force_n);
 }
 
 #[test]

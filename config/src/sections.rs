@@ -313,12 +313,15 @@ pub enum ComFeedback {
     /// (default; thesis Fig. 4.5).
     #[default]
     Pd,
-    /// Beyond the thesis: the least-effort force that brings the CoM's height
-    /// and velocity onto the plan's by the stance's end, `−M (6 e / T_r² + 4 ė
-    /// / T_r)` with `T_r` the stance time left (at least
-    /// `terminal_min_horizon_s`): the lift-off starts from the planned state,
-    /// where a PD, still closing its error, leaves it with its velocity ahead.
-    Terminal,
+    /// Beyond the thesis: the constant force over the stance time left `T_r`
+    /// that puts the CoM's height at the hop's end (thesis Eq. 4.11: `T_f`
+    /// after the stance, in flight) onto the plan's,
+    /// `M (e + ė (T_r + T_f)) / (T_r²/2 + T_r T_f)` with `e`, `ė` the CoM's
+    /// height and velocity behind the plan. Where a PD, still closing its height error
+    /// when the stance ends, leaves the CoM faster than planned (each mm/s of
+    /// it `T_f` mm at the hop's end), this aims at what the hop is measured by,
+    /// with forces small enough for the ground's strength.
+    HopEnd,
 }
 
 /// The controller's laws and gains.
@@ -336,12 +339,8 @@ pub struct ControllerSection {
     pub plan_deadline_ticks: u32,
     /// `"touchdown"` (default) or `"fixed-period"` (thesis §4.5).
     pub hop_rule: HopRule,
-    /// The stance CoM feedback: `"pd"` (default, thesis) or `"terminal"`.
+    /// The stance CoM feedback: `"pd"` (default, thesis) or `"hop-end"`.
     pub com_feedback: ComFeedback,
-    /// `"terminal"`: the stance time left is taken as at least this, s
-    /// (default 0.005: five 1 kHz ticks, so that the gains stay finite at the
-    /// stance's end and the zero-order-hold loop stable).
-    pub terminal_min_horizon_s: f64,
     /// Stance CoM PD: proportional gain in N/m.
     pub com_kp_n_per_m: f64,
     /// Stance CoM PD: derivative gain in N·s/m.
@@ -373,7 +372,6 @@ impl Default for ControllerSection {
             plan_deadline_ticks: 1,
             hop_rule: HopRule::Touchdown,
             com_feedback: ComFeedback::Pd,
-            terminal_min_horizon_s: 0.005,
             com_kp_n_per_m: 3000.0,
             com_kd_n_s_per_m: 150.0,
             held_foot_speed_mps: 1e-3,

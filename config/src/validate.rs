@@ -324,20 +324,6 @@ impl RunConfig {
         )?;
         let c = &self.controller;
         non_negative("controller.com_kp_n_per_m", c.com_kp_n_per_m)?;
-        if !(c.terminal_min_horizon_s.is_finite()
-            && c.terminal_min_horizon_s >= self.timing.control_period_s()
-            && c.terminal_min_horizon_s <= self.planner.stance_duration_s)
-        {
-            return Err(invalid(
-                "controller.terminal_min_horizon_s",
-                c.terminal_min_horizon_s,
-                format!(
-                    "must be between a control tick ({} s) and planner.stance_duration_s ({} s)",
-                    self.timing.control_period_s(),
-                    self.planner.stance_duration_s
-                ),
-            ));
-        }
         non_negative("controller.com_kd_n_s_per_m", c.com_kd_n_s_per_m)?;
         non_negative("controller.held_foot_speed_mps", c.held_foot_speed_mps)?;
         non_negative(

@@ -358,8 +358,9 @@ impl Controller {
     }
 
     /// Feedback on the CoM towards the plan while the ground holds the foot
-    /// (`controller.com_feedback`: the thesis's PD of Fig. 4.5, or the terminal
-    /// law that lands on the plan's state at the stance's end `stance_end_s`);
+    /// (`controller.com_feedback`: the thesis's PD of Fig. 4.5, or the law that
+    /// puts the CoM's height at the hop's end on the plan's, the stance ending at
+    /// `stance_end_s`);
     /// limited so that the foot does not lift off, and does not yield again
     /// because of the feedback (the ground's strength `k_g |q_f|` from the stiffness
     /// seen while yielding); where the feedforward alone exceeds that strength the
@@ -385,11 +386,12 @@ impl Controller {
             ComFeedback::Pd => {
                 s.com_kp_n_per_m * (want - com) + s.com_kd_n_s_per_m * (want_v - com_v)
             }
-            ComFeedback::Terminal => terminal_force(
+            ComFeedback::HopEnd => hop_end_force(
                 p.total_mass_kg(),
                 want - com,
                 want_v - com_v,
-                (stance_end_s - t).max(s.terminal_min_horizon_s),
+                (stance_end_s - t).max(self.tick_s),
+                plan.hop_duration_s - stance_end_s,
             ),
         };
         let weight = p.foot_mass_kg * p.gravity_mps2;
@@ -428,31 +430,46 @@ impl Controller {
     }
 }
 
-/// The force now of `a + b τ`, the least-`∫u²` force over the `left_s` left
-/// that takes a mass `mass_kg` behind by `height_m` and `velocity_mps` onto
-/// its reference at the end: `M (6 e / T² + 4 ė / T)`.
-fn terminal_force(mass_kg: f64, height_m: f64, velocity_mps: f64, left_s: f64) -> f64 {
-    mass_kg * (6.0 * height_m / (left_s * left_s) + 4.0 * velocity_mps / left_s)
+/// The constant force over the `left_s` of stance left that puts a mass
+/// `mass_kg`, behind its reference by `height_m` and `velocity_mps`, onto its
+/// reference height `flight_s` after the stance (in free flight):
+/// `M (e + ė (T_r + T_f)) / (T_r²/2 + T_r T_f)`.
+fn hop_end_force(
+    mass_kg: f64,
+    height_m: f64,
+    velocity_mps: f64,
+    left_s: f64,
+    flight_s: f64,
+) -> f64 {
+    mass_kg * (height_m + velocity_mps * (left_s + flight_s))
+        / (0.5 * left_s * left_s + left_s * flight_s)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::terminal_force;
+    use super::hop_end_force;
 
     /// A CoM 1.3 mm behind its plan 60 ms before the stance's end, pushed at 1
-    /// kHz with zero-order hold: on the plan at the end, in height and velocity.
+    /// kHz with zero-order hold: on the plan's height 0.23 s later, in flight,
+    /// with a push of a fraction of a newton.
     #[test]
-    fn the_terminal_law_lands_on_the_plan_at_the_stance_end() {
-        let (mass, tick, floor) = (1.5, 1e-3, 0.005);
-        let (mut e, mut v) = (1.3e-3, 0.0);
+    fn the_hop_end_law_puts_the_height_at_the_hop_end_on_the_plan() {
+        let (mass, tick, flight) = (1.5, 1e-3, 0.23);
+        let (mut e, mut v, mut largest) = (1.3e-3, 0.0, 0.0_f64);
         for k in 0..60 {
-            let left = ((60 - k) as f64 * tick).max(floor);
-            let a = terminal_force(mass, e, v, left) / mass;
+            let left = (60 - k) as f64 * tick;
+            let force = hop_end_force(mass, e, v, left, flight);
+            largest = largest.max(force.abs());
+            let a = force / mass;
             // The reference minus the state: the force closes it.
             e += v * tick - 0.5 * a * tick * tick;
             v -= a * tick;
         }
-        assert!(e.abs() < 2e-6, "height error {e}");
-        assert!(v.abs() < 1e-3, "velocity error {v}");
+        let at_hop_end = e + v * flight;
+        assert!(
+            at_hop_end.abs() < 1e-12,
+            "height error at the hop's end {at_hop_end}"
+        );
+        assert!(largest < 0.3, "largest push {largest} N");
     }
 }

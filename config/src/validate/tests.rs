@@ -132,14 +132,6 @@ fn calibrated_ground_needs_a_dem_bed_or_a_file_and_a_foot_that_fits() {
         "[calibration]\nrelease_accels_mps2 = []\n",
     );
     assert!(e.contains("calibration.release_accels_mps2"), "{e}");
-    let e = error_of(
-        "case-terminal-horizon",
-        "[controller]\nterminal_min_horizon_s = 0.0001\n",
-    );
-    assert!(
-        e.contains("controller.terminal_min_horizon_s = 0.0001"),
-        "{e}"
-    );
     let e = error_of("case-deadline", "[controller]\nplan_deadline_ticks = 0\n");
     assert!(e.contains("controller.plan_deadline_ticks = 0"), "{e}");
     // A named calibration that is not one is refused at load, naming it.
