@@ -5,7 +5,7 @@
 //! previous plan kept; the thesis's one-plan rule asks for nothing.
 
 use granhop_bus::{MotorCommand, Plan, RobotState};
-use granhop_config::{HopRule, ReplanRule, RunConfig};
+use granhop_config::{ComFeedback, ControllerMode, HopRule, ReplanRule, RunConfig};
 use granhop_controller::Controller;
 use granhop_planner::{plan_for, plan_from, request_start};
 use granhop_sim::{HopWorld, RftWorld};
@@ -167,4 +167,21 @@ fn one_plan_asks_for_none_and_the_fixed_period_starts_hops_on_the_clock() {
         );
         previous = start;
     }
+}
+
+#[test]
+fn the_hop_end_feedback_corrects_a_ground_stiffer_than_planned() {
+    let mut cfg = five_hops();
+    cfg.ground.world_stiffness_scale = 1.2;
+    let mut worst = |mode, feedback| {
+        cfg.controller.mode = mode;
+        cfg.controller.com_feedback = feedback;
+        let errors = height_errors(&cfg, &run(&cfg, Answer::OnTime));
+        assert!(errors.len() >= 4, "{errors:?}");
+        errors.iter().fold(0.0_f64, |m, e| m.max(e.abs()))
+    };
+    let ff = worst(ControllerMode::Feedforward, ComFeedback::Pd);
+    let hop_end = worst(ControllerMode::FeedforwardFeedback, ComFeedback::HopEnd);
+    assert!(ff > 0.5, "the stiffer ground puts FF off its plan: {ff} %");
+    assert!(hop_end < ff / 3.0, "FF {ff} %, FF+FB hop-end {hop_end} %");
 }
