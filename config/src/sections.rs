@@ -174,7 +174,8 @@ pub struct CalibrationSection {
     pub bed_seed: Option<u64>,
     /// Depths of the foot under the rising load at which it is let go, m:
     /// pulled up as the lift-off pulls it, the bed's push as it lets go gives
-    /// its unloading compliance (default 0.02, 0.035, 0.05: the hops' depths).
+    /// its unloading compliance (default 0.02, 0.035, 0.05: the demo's hops'
+    /// depths; those deeper than `final_depth_m` are not reached, and skipped).
     pub release_depths_m: Vec<f64>,
     /// The foot's upward accelerations in those releases, m/s² (default 50,
     /// 150: about the lift-offs' range).

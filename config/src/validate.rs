@@ -399,11 +399,7 @@ impl RunConfig {
             ));
         }
         let lists = [
-            (
-                "calibration.release_depths_m",
-                &c.release_depths_m,
-                c.final_depth_m,
-            ),
+            ("calibration.release_depths_m", &c.release_depths_m, 1.0),
             (
                 "calibration.release_accels_mps2",
                 &c.release_accels_mps2,
@@ -424,6 +420,17 @@ impl RunConfig {
             {
                 return Err(invalid(field, v, format!("each must be in (0, {most})")));
             }
+        }
+        // The ramp lets the foot go only at the depths it reaches.
+        if !c.release_depths_m.iter().any(|&d| d < c.final_depth_m) {
+            return Err(invalid(
+                "calibration.release_depths_m",
+                format!("{:?}", c.release_depths_m),
+                format!(
+                    "at least one must be shallower than calibration.final_depth_m = {}",
+                    c.final_depth_m
+                ),
+            ));
         }
         if self.ground.model == GroundModel::Calibrated || self.ground.world == GroundWorld::Dem {
             let [bx, by, _] = self.bed.box_size_m;

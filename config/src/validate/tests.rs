@@ -124,9 +124,17 @@ fn calibrated_ground_needs_a_dem_bed_or_a_file_and_a_foot_that_fits() {
     assert!(e.contains("calibration.speeds_mps = -1"), "{e}");
     let e = error_of(
         "case-cal-release",
-        "[calibration]\nrelease_depths_m = [0.02, 0.09]\n",
+        "[calibration]\nrelease_depths_m = [0.02, 1.5]\n",
     );
-    assert!(e.contains("calibration.release_depths_m = 0.09"), "{e}");
+    assert!(e.contains("calibration.release_depths_m = 1.5"), "{e}");
+    let e = error_of(
+        "case-cal-release-reached",
+        "[calibration]\nrelease_depths_m = [0.085, 0.09]\n",
+    );
+    assert!(
+        e.contains("calibration.release_depths_m") && e.contains("final_depth_m = 0.08"),
+        "{e}"
+    );
     let e = error_of(
         "case-cal-release-accel",
         "[calibration]\nrelease_accels_mps2 = []\n",
