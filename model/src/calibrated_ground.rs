@@ -1,8 +1,8 @@
 //! The ground model `granhop calibrate` fits from DEM intrusions and an
 //! extraction of the robot's own foot in the run's bed (thesis Chapter 3's
 //! DEM → RFT step, closed on this engine): the vertical spring `k_g` of the
-//! planner (thesis Eq. 4.1), the bed's elastic unloading `k_u`, the
-//! extraction drag `k_e`, and the rate term
+//! planner (thesis Eq. 4.1), the bed's unloading compliance `c_u` (its push
+//! as it lets the held foot go), the extraction drag `k_e`, and the rate term
 //! `c` of the dynamic-RFT form `F = k d + c v²`, which the data shows at
 //! hop speeds. Stored as a TOML file.
 

@@ -42,16 +42,6 @@ impl Rebound {
         }
     }
 
-    /// The push at `t`, N (≥ 0, up on the foot).
-    pub fn force_n(&self, t: f64) -> f64 {
-        let t_c = self.release_time_s();
-        if t_c > 0.0 && (0.0..t_c).contains(&t) {
-            self.held_force_n * (1.0 - t * t / (t_c * t_c))
-        } else {
-            0.0
-        }
-    }
-
     /// `j(t) = ∫₀ᵗ F_r`, N·s.
     pub fn impulse_n_s(&self, t: f64) -> f64 {
         let (s, inv) = self.within(t);
@@ -70,6 +60,16 @@ impl Rebound {
 mod tests {
     use super::*;
 
+    /// The push at `t`, N: `F_h (1 − t²/t_c²)` while the bed touches the foot.
+    fn force_n(r: &Rebound, t: f64) -> f64 {
+        let t_c = r.release_time_s();
+        if t_c > 0.0 && (0.0..t_c).contains(&t) {
+            r.held_force_n * (1.0 - t * t / (t_c * t_c))
+        } else {
+            0.0
+        }
+    }
+
     #[test]
     fn closed_forms_match_quadrature() {
         let rebound = Rebound {
@@ -85,7 +85,7 @@ mod tests {
         let (mut j, mut big_j) = (0.0, 0.0);
         for k in 0..n {
             let t = (k as f64 + 0.5) * h;
-            let f = rebound.force_n(t);
+            let f = force_n(&rebound, t);
             j += f * h;
             big_j += rebound.impulse_n_s(t) * h;
         }
@@ -95,7 +95,7 @@ mod tests {
             close(big_j, rebound.impulse_integral_n_s2(t_end)),
             "{big_j}"
         );
-        assert_eq!(rebound.force_n(t_end), 0.0);
+        assert_eq!(force_n(&rebound, t_end), 0.0);
     }
 
     #[test]
@@ -109,7 +109,7 @@ mod tests {
             assert_eq!(r.release_time_s(), 0.0);
             assert_eq!(r.impulse_n_s(0.01), 0.0);
             assert_eq!(r.impulse_integral_n_s2(0.01), 0.0);
-            assert_eq!(r.force_n(0.0), 0.0);
+            assert_eq!(force_n(&r, 0.0), 0.0);
         }
     }
 }

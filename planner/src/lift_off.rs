@@ -35,6 +35,17 @@ pub struct Extraction {
     pub unloading_compliance_m_per_n: f64,
 }
 
+impl Extraction {
+    /// The bed's push on the held foot pulled up at `a_f` (m/s²).
+    fn rebound(&self, a_f: f64) -> Rebound {
+        Rebound {
+            held_force_n: self.held_force_n,
+            compliance_m_per_n: self.unloading_compliance_m_per_n,
+            accel_mps2: a_f,
+        }
+    }
+}
+
 /// The lift-off that closes a periodic hop.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LiftOff {
@@ -114,11 +125,7 @@ impl LiftOff {
             depth_m: delta,
             accel_mps2: a_f,
         };
-        let rebound = Rebound {
-            held_force_n: extraction.held_force_n,
-            compliance_m_per_n: extraction.unloading_compliance_m_per_n,
-            accel_mps2: a_f,
-        };
+        let rebound = extraction.rebound(a_f);
         let closing = a_f + body_decel;
         let release_velocity = a_f * tau;
         let release_height = d + 0.5 * a_f * tau * tau;
@@ -186,15 +193,6 @@ impl LiftOff {
         self.extraction.held_force_n
     }
 
-    /// The bed's push during the pull.
-    fn rebound(&self) -> Rebound {
-        Rebound {
-            held_force_n: self.extraction.held_force_n,
-            compliance_m_per_n: self.extraction.unloading_compliance_m_per_n,
-            accel_mps2: self.accel_mps2,
-        }
-    }
-
     /// The motor force `t` s after the stance's end, N: the pull's, then the
     /// exit's, then 0.
     pub fn motor_force_at(&self, t: f64) -> f64 {
@@ -237,7 +235,7 @@ impl LiftOff {
     pub fn state_at(&self, t: f64) -> HopperState {
         let a_f = self.accel_mps2;
         if t <= self.duration_s {
-            let (drag, rebound) = (self.drag(), self.rebound());
+            let (drag, rebound) = (self.drag(), self.extraction.rebound(a_f));
             let m_b = self.masses.0;
             let m_f = self.masses.1;
             return HopperState {
@@ -348,11 +346,7 @@ mod tests {
             },
         );
         let pushed = LiftOff::new(&p, -1.0, -0.068, 44.0, ex);
-        let push = Rebound {
-            held_force_n: 27.6,
-            compliance_m_per_n: 5e-6,
-            accel_mps2: 44.0,
-        };
+        let push = ex.rebound(44.0);
         let slower = rigid.stance_end_body_velocity_mps - pushed.stance_end_body_velocity_mps;
         assert!(
             (slower - push.impulse_n_s(1.0) / p.body_mass_kg).abs() < 1e-12,

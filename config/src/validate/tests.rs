@@ -107,41 +107,48 @@ fn calibrated_ground_needs_a_dem_bed_or_a_file_and_a_foot_that_fits() {
         e.contains("ground.model = calibrated") && e.contains("dem"),
         "{e}"
     );
-    let e = error_of(
-        "case-cal-wide",
-        "[ground]\nworld = \"dem\"\nmodel = \"calibrated\"\n[robot]\nfoot_width_m = 0.5\n[bed]\nbox_size_m = [0.1, 0.1, 0.3]\n",
-    );
-    assert!(e.contains("robot.foot_width_m = 0.5"), "{e}");
-    let e = error_of(
-        "case-cal-fit",
-        "[calibration]\nfinal_depth_m = 0.05\nfit_depth_m = [0.01, 0.07]\n",
-    );
-    assert!(e.contains("calibration.fit_depth_m"), "{e}");
-    let e = error_of(
-        "case-cal-speed",
-        "[calibration]\nspeeds_mps = [0.1, -1.0]\n",
-    );
-    assert!(e.contains("calibration.speeds_mps = -1"), "{e}");
-    let e = error_of(
-        "case-cal-release",
-        "[calibration]\nrelease_depths_m = [0.02, 1.5]\n",
-    );
-    assert!(e.contains("calibration.release_depths_m = 1.5"), "{e}");
-    let e = error_of(
-        "case-cal-release-reached",
-        "[calibration]\nrelease_depths_m = [0.085, 0.09]\n",
-    );
-    assert!(
-        e.contains("calibration.release_depths_m") && e.contains("final_depth_m = 0.08"),
-        "{e}"
-    );
-    let e = error_of(
-        "case-cal-release-accel",
-        "[calibration]\nrelease_accels_mps2 = []\n",
-    );
-    assert!(e.contains("calibration.release_accels_mps2"), "{e}");
-    let e = error_of("case-deadline", "[controller]\nplan_deadline_ticks = 0\n");
-    assert!(e.contains("controller.plan_deadline_ticks = 0"), "{e}");
+    // (case, config, what the error names)
+    let refused: [(&str, &str, &[&str]); 7] = [
+        (
+            "case-cal-wide",
+            "[ground]\nworld = \"dem\"\nmodel = \"calibrated\"\n[robot]\nfoot_width_m = 0.5\n[bed]\nbox_size_m = [0.1, 0.1, 0.3]\n",
+            &["robot.foot_width_m = 0.5"],
+        ),
+        (
+            "case-cal-fit",
+            "[calibration]\nfinal_depth_m = 0.05\nfit_depth_m = [0.01, 0.07]\n",
+            &["calibration.fit_depth_m"],
+        ),
+        (
+            "case-cal-speed",
+            "[calibration]\nspeeds_mps = [0.1, -1.0]\n",
+            &["calibration.speeds_mps = -1"],
+        ),
+        (
+            "case-cal-release",
+            "[calibration]\nrelease_depths_m = [0.02, 1.5]\n",
+            &["calibration.release_depths_m = 1.5"],
+        ),
+        (
+            "case-cal-release-reached",
+            "[calibration]\nrelease_depths_m = [0.085, 0.09]\n",
+            &["calibration.release_depths_m", "final_depth_m = 0.08"],
+        ),
+        (
+            "case-cal-release-accel",
+            "[calibration]\nrelease_accels_mps2 = []\n",
+            &["calibration.release_accels_mps2"],
+        ),
+        (
+            "case-deadline",
+            "[controller]\nplan_deadline_ticks = 0\n",
+            &["controller.plan_deadline_ticks = 0"],
+        ),
+    ];
+    for (case, text, names) in refused {
+        let e = error_of(case, text);
+        assert!(names.iter().all(|n| e.contains(n)), "{case}: {e}");
+    }
     // A named calibration that is not one is refused at load, naming it.
     let bad = write("not-a-calibration.toml", "k = 3\n");
     let cfg = write(
