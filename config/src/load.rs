@@ -22,8 +22,8 @@ pub enum ConfigError {
         /// What the parser said (names the key, line and column).
         message: String,
     },
-    /// A `--set` override that is not `section.key=value`.
-    #[error("invalid override `{0}`: expected section.key=value")]
+    /// A `--set` override that is not `section.key=value` on one line.
+    #[error("invalid override {0:?}: expected section.key=value on one line")]
     Override(String),
     /// A value outside its allowed range.
     #[error("invalid config: {field} = {value}: {reason}")]
@@ -100,7 +100,7 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<RunConfig, ConfigError>
 
 /// [`load`] for any configuration file type.
 pub fn load_file<T: ConfigFile>(path: &Path, overrides: &[String]) -> Result<T, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+    let text = granhop_model::input_file::read_text(path).map_err(|source| ConfigError::Read {
         path: path.to_owned(),
         source,
     })?;
@@ -157,6 +157,10 @@ fn from_table<T: ConfigFile>(
 
 fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), ConfigError> {
     let bad = || ConfigError::Override(item.to_owned());
+    // One line: a newline would let the value's text add sections of its own.
+    if item.contains(['\n', '\r']) {
+        return Err(bad());
+    }
     let (key, raw) = item.split_once('=').ok_or_else(bad)?;
     let path: Vec<&str> = key.trim().split('.').collect();
     if path.iter().any(|p| p.is_empty()) {

@@ -175,7 +175,7 @@ fn is_header(line: &Line) -> bool {
 impl AlphaTable {
     /// Reads a table file.
     pub fn load(path: &Path) -> Result<Self, AlphaTableError> {
-        let text = std::fs::read_to_string(path).map_err(|source| AlphaTableError::Read {
+        let text = crate::input_file::read_text(path).map_err(|source| AlphaTableError::Read {
             path: path.to_owned(),
             source,
         })?;

@@ -119,7 +119,7 @@ pub enum CalibrationError {
 impl CalibratedGround {
     /// Reads and checks a calibration file.
     pub fn load(path: &Path) -> Result<Self, CalibrationError> {
-        let text = std::fs::read_to_string(path).map_err(|source| CalibrationError::Read {
+        let text = crate::input_file::read_text(path).map_err(|source| CalibrationError::Read {
             path: path.to_owned(),
             source,
         })?;

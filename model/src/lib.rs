@@ -13,6 +13,7 @@ pub mod calibrated_ground;
 pub mod dynamics;
 pub mod extraction;
 pub mod hopper;
+pub mod input_file;
 pub mod poly;
 pub mod rebound;
 pub mod rft;

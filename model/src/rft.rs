@@ -76,7 +76,7 @@ pub enum RftError {
 impl RftModel {
     /// Reads and checks a coefficient file.
     pub fn load(path: &Path) -> Result<Self, RftError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RftError::Read {
+        let text = crate::input_file::read_text(path).map_err(|source| RftError::Read {
             path: path.to_owned(),
             source,
         })?;

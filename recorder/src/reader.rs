@@ -87,13 +87,37 @@ pub enum ReadError {
 /// nothing) and [`RunRecord::complete`] is false. Messages on topics other than
 /// the four of the bus are skipped.
 pub fn read_run(path: &Path) -> Result<RunRecord, ReadError> {
+    let bytes = read_recording(path)?;
+    read_run_bytes(&bytes, path)
+}
+
+/// [`read_run`] for a recording held in `bytes`, named `origin` in errors.
+pub fn read_run_bytes(bytes: &[u8], origin: &Path) -> Result<RunRecord, ReadError> {
     let mut decoder = Decoder {
-        path,
+        path: origin,
         record: RunRecord::default(),
         topics: HashMap::new(),
     };
-    decoder.record.complete = for_each_record(path, |record| decoder.record(record))?;
+    decoder.record.complete = for_each_record_in(bytes, origin, |record| decoder.record(record))?;
     Ok(decoder.record)
+}
+
+/// The largest record, and the largest chunk once uncompressed, a recording may
+/// hold: every length read from a file is checked against it before anything
+/// is allocated (the recorder's chunks are a few MiB at most: a frame of the
+/// thesis's bed is 1.5 MiB).
+pub const RECORD_LENGTH_LIMIT: usize = 256 << 20;
+
+/// The largest recording read (it is read into memory whole).
+pub const RECORDING_SIZE_LIMIT: u64 = 64 << 30;
+
+/// The bytes of the recording at `path`: a regular file of at most
+/// [`RECORDING_SIZE_LIMIT`] bytes.
+fn read_recording(path: &Path) -> Result<Vec<u8>, ReadError> {
+    granhop_model::input_file::read_bounded(path, RECORDING_SIZE_LIMIT).map_err(|source| ReadError::Io {
+        path: path.to_owned(),
+        source,
+    })
 }
 
 /// Reads the recording at `path` (into memory, front to back) and hands each
@@ -103,12 +127,23 @@ pub fn read_run(path: &Path) -> Result<RunRecord, ReadError> {
 /// before their messages are used). Returns whether the file was complete.
 pub fn for_each_record(
     path: &Path,
+    visit: impl FnMut(Record<'_>) -> Result<bool, ReadError>,
+) -> Result<bool, ReadError> {
+    let bytes = read_recording(path)?;
+    for_each_record_in(&bytes, path, visit)
+}
+
+/// [`for_each_record`] for a recording held in `bytes`, named `path` in errors.
+///
+/// A complete file is checked whole: every chunk's CRC before its records are
+/// used, and the data section's CRC (the `DataEnd` record) at its end, also
+/// when `visit` stops early, so a changed byte anywhere in it (the recorded
+/// config included) is reported as damage.
+pub fn for_each_record_in(
+    bytes: &[u8],
+    path: &Path,
     mut visit: impl FnMut(Record<'_>) -> Result<bool, ReadError>,
 ) -> Result<bool, ReadError> {
-    let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
-        path: path.to_owned(),
-        source,
-    })?;
     if !bytes.starts_with(MAGIC) {
         return Err(ReadError::NotMcap {
             path: path.to_owned(),
@@ -117,9 +152,12 @@ pub fn for_each_record(
     let complete = bytes.len() >= 2 * MAGIC.len() && bytes.ends_with(MAGIC);
     let options = LinearReaderOptions::default()
         .with_skip_end_magic(!complete)
-        .with_prevalidate_chunk_crcs(true);
+        .with_prevalidate_chunk_crcs(true)
+        .with_validate_data_section_crc(complete)
+        .with_record_length_limit(RECORD_LENGTH_LIMIT);
     let mut reader = LinearReader::new_with_options(options);
-    let mut rest: &[u8] = &bytes;
+    let mut rest: &[u8] = bytes;
+    let mut visiting = true;
     while let Some(event) = reader.next_event() {
         let record = match event {
             Ok(LinearReadEvent::ReadRequest(need)) => {
@@ -136,7 +174,10 @@ pub fn for_each_record(
             // The summary repeats the schemas and channels: stop at the data end.
             Ok(Record::DataEnd(_)) => break,
             Ok(record) => {
-                if !visit(record)? {
+                if visiting {
+                    visiting = visit(record)?;
+                }
+                if !visiting && !complete {
                     break;
                 }
             }

@@ -1,5 +1,5 @@
 use crate::{load, ConfigError, RunConfig};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn write(name: &str, text: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("granhop-config-{}", std::process::id()));
@@ -65,6 +65,10 @@ fn overrides_apply_and_are_checked() {
     assert_eq!(c.controller.mode, crate::ControllerMode::Feedforward);
     let bad = load(&path, &["nonsense".into()]).expect_err("bad override");
     assert!(matches!(bad, ConfigError::Override(_)));
+    // A newline would let the value's text open sections of its own.
+    let smuggled = load(&path, &["hop.impact_velocity_mps=-1\n[x]\ny=2".into()])
+        .expect_err("multi-line override");
+    assert!(matches!(smuggled, ConfigError::Override(_)), "{smuggled}");
     let unknown = load(&path, &["hop.speed=1".into()])
         .expect_err("unknown key")
         .to_string();
@@ -220,4 +224,12 @@ fn a_state_resend_no_shorter_than_the_tick_deadline_is_refused() {
         e.contains("timing.state_resend_s = 0.5") && e.contains("tick_deadline_s (0.2 s)"),
         "{e}"
     );
+}
+
+#[test]
+fn a_device_as_config_path_is_refused_without_reading_it() {
+    let err = load(Path::new("/dev/zero"), &[]).expect_err("refused");
+    let text = err.to_string();
+    assert!(matches!(err, ConfigError::Read { .. }), "{text}");
+    assert!(text.contains("/dev/zero") && text.contains("device"), "{text}");
 }
