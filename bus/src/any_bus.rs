@@ -71,6 +71,17 @@ impl<M: BusMessage> Subscribe<M> for AnySubscriber<M> {
     }
 }
 
+impl AnyBus {
+    /// On iceoryx2, publishers that wait for a full subscriber instead of
+    /// skipping it ([`Iceoryx::waiting_for_subscribers`]); Zenoh is unchanged.
+    pub fn waiting_for_subscribers(self) -> Self {
+        match self {
+            Self::Iceoryx(b) => Self::Iceoryx(b.waiting_for_subscribers()),
+            zenoh => zenoh,
+        }
+    }
+}
+
 impl Transport for AnyBus {
     type Publisher<M: BusMessage> = AnyPublisher<M>;
     type Subscriber<M: BusMessage> = AnySubscriber<M>;

@@ -15,7 +15,9 @@ use std::time::{Duration, Instant};
 pub struct Qos {
     /// Samples a late subscriber receives on connecting.
     pub history: usize,
-    /// Samples each subscriber can hold before the publisher waits.
+    /// Samples each subscriber can hold; further samples are not delivered to
+    /// it until it reads (or, for a bus made [`Iceoryx::waiting_for_subscribers`],
+    /// the publisher waits).
     pub buffer: usize,
 }
 
@@ -26,14 +28,19 @@ pub const MAX_SUBSCRIBERS: usize = 16;
 /// See [`MAX_PUBLISHERS`].
 pub const MAX_NODES: usize = 32;
 
-/// The one QoS definition every process uses. State and command never overflow
-/// (a full subscriber makes the publisher wait), so lockstep is lossless; plans
-/// and requests keep one sample of history so start order does not matter.
+/// The one QoS definition every process uses. No publisher waits for a
+/// subscriber: one whose buffer is full (a recorder that stalls) misses the
+/// samples published until it reads again, and nobody else notices, so a
+/// stalled reader never stops the robot. State and command buffers hold 4 s
+/// of ticks at 1 kHz, so a reader that merely falls behind loses nothing (in
+/// lockstep the controller holds one state at a time); a recorder's losses
+/// show as gaps in the recorded `seq`. Plans and requests keep one sample of
+/// history so start order does not matter.
 pub fn qos(topic: Topic) -> Qos {
     match topic {
         Topic::State | Topic::Command => Qos {
             history: 0,
-            buffer: 1024,
+            buffer: 4096,
         },
         Topic::PlanRequest | Topic::Plan => Qos {
             history: 1,
@@ -47,6 +54,7 @@ pub struct Iceoryx {
     pub(crate) node: Node<ipc::Service>,
     pub(crate) run_id: String,
     pub(crate) spin: Duration,
+    pub(crate) backpressure: BackpressureStrategy,
 }
 
 impl Iceoryx {
@@ -60,7 +68,16 @@ impl Iceoryx {
             node,
             run_id: run_id.to_owned(),
             spin: DEFAULT_SPIN,
+            backpressure: BackpressureStrategy::DiscardData,
         })
+    }
+
+    /// Makes this bus's publishers wait while a subscriber's buffer is full
+    /// instead of skipping it: for a replay, which must hand every message to
+    /// a slow reader, never for a process of a run.
+    pub fn waiting_for_subscribers(mut self) -> Self {
+        self.backpressure = BackpressureStrategy::RetryUntilDelivered;
+        self
     }
 
     /// Sets how long receives poll before blocking (zero: block at once).
@@ -280,7 +297,7 @@ impl Transport for Iceoryx {
         let publisher = self
             .pub_sub::<M>(topic)?
             .publisher_builder()
-            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+            .backpressure_strategy(self.backpressure)
             .max_loaned_samples(2)
             .create()
             .map_err(|e| open_error("publisher", &topic.to_string(), e))?;

@@ -18,8 +18,10 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use std::time::Duration;
 
-/// Frames each subscriber can hold before the publisher waits: frames are big
-/// (a million spheres are 20 MB) and the segment holds this many per subscriber.
+/// Frames each subscriber can hold; later frames skip a subscriber that holds
+/// this many until it reads (as on every topic, see [`crate::iceoryx::qos`]):
+/// frames are big (a million spheres are 20 MB) and the segment holds this
+/// many per subscriber.
 pub const FRAME_BUFFER: usize = 4;
 /// Frame subscribers a run admits (recorder, viewers, a benchmark).
 pub const MAX_FRAME_SUBSCRIBERS: usize = 4;
@@ -129,7 +131,7 @@ impl FrameTransport for Iceoryx {
             .publisher_builder()
             .initial_max_slice_len(max_spheres.max(1))
             .allocation_strategy(AllocationStrategy::Static)
-            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+            .backpressure_strategy(self.backpressure)
             .max_loaned_samples(1)
             .create()
             .map_err(|e| open_error("frame publisher", FRAMES_LEAF, e))?;

@@ -26,6 +26,27 @@ pub struct ProcessArgs {
 /// Exit code for a refused configuration.
 pub const EXIT_CONFIG: u8 = 2;
 
+/// Exit code of a process that ran as it should while the run it served ended
+/// failed (the sim, when the robot's run failed: a silent controller, a stroke
+/// end stop, a stop request); why is in its last state and its error line.
+pub const EXIT_RUN_FAILED: u8 = 3;
+
+/// The error a process body returns when the run it served ended failed
+/// (exit code [`EXIT_RUN_FAILED`]).
+#[derive(Debug)]
+pub struct RunFailed {
+    /// The failure's name (`granhop_bus::failure::name`).
+    pub failure: &'static str,
+}
+
+impl std::fmt::Display for RunFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "the run failed: {}", self.failure)
+    }
+}
+
+impl std::error::Error for RunFailed {}
+
 /// Starts logging to stderr (filter from `RUST_LOG`, default `info`), quiets
 /// iceoryx2's own logger to errors only. Colour only when stderr is a terminal
 /// and `NO_COLOR` is unset or empty (<https://no-color.org>).
@@ -66,7 +87,11 @@ fn exit_with(process: &str, result: anyhow::Result<()>) -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {process}: {e:#}");
-            ExitCode::FAILURE
+            if e.downcast_ref::<RunFailed>().is_some() {
+                ExitCode::from(EXIT_RUN_FAILED)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

@@ -390,7 +390,7 @@ fn write_com_plots(
             let mut first = None;
             for o in runs {
                 let run: RunConfig = granhop_config::load(&cfg.run_config, &o.trial.overrides)?;
-                let (record, analysis) = analyse_file(&o.trial.dir.join("run.mcap"), &run.robot)?;
+                let (record, analysis) = analyse_file(&o.trial.dir.join("run.mcap"), &run)?;
                 let label = match o.trial.spec.controller {
                     ControllerMode::Feedforward => "FF",
                     ControllerMode::FeedforwardFeedback => "FF+FB",

@@ -145,10 +145,36 @@ fn describe(status: ExitStatus) -> String {
     }
 }
 
+/// What a run writes into its output folder (the recording, the process ids,
+/// the report): all removed before a run starts, so that a run that fails
+/// leaves no result of an earlier run beside its own.
+pub const RUN_OUTPUTS: [&str; 6] = [
+    "run.mcap",
+    "processes.json",
+    "summary.json",
+    "hops.csv",
+    "com.png",
+    "com.svg",
+];
+
+/// Creates `dir` and removes the [`RUN_OUTPUTS`] an earlier run left there.
+fn fresh_out_dir(dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for name in RUN_OUTPUTS {
+        let path = dir.join(name);
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(e).with_context(|| format!("removing the earlier {}", path.display()))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// Starts the processes, waits for the run to end, stops everything.
 pub fn launch(spec: &LaunchSpec, interrupted: &AtomicBool) -> anyhow::Result<Ending> {
-    std::fs::create_dir_all(&spec.out_dir)
-        .with_context(|| format!("creating {}", spec.out_dir.display()))?;
+    fresh_out_dir(&spec.out_dir)?;
     let mut running = Vec::new();
     for name in PROCESSES {
         let started = spawn(name, spec).and_then(|r| {
@@ -201,7 +227,13 @@ fn write_pids(dir: &Path, running: &[Running]) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", path.display()))
 }
 
+/// How long the recorder may take to close the file once the sim has ended
+/// the run: it drains what is queued (a few thousand messages at most) and
+/// writes the summary. One that takes longer is stopped or hung.
+const RECORDER_FINISH: Duration = Duration::from_secs(10);
+
 fn watch(running: &mut [Running], interrupted: &AtomicBool) -> Ending {
+    let mut run_over_at = None;
     loop {
         if interrupted.load(Ordering::SeqCst) {
             return Ending::Interrupted;
@@ -213,8 +245,12 @@ fn watch(running: &mut [Running], interrupted: &AtomicBool) -> Ending {
             if r.name == "recorder" && status.success() {
                 return Ending::Completed;
             }
-            if r.name == "sim" && status.success() {
-                // The run is over; the recorder is closing the file.
+            let run_over = status.success()
+                || status.code() == Some(i32::from(crate::args::EXIT_RUN_FAILED));
+            if r.name == "sim" && run_over {
+                // The run is over (its outcome is in the last state); the
+                // recorder is closing the file.
+                run_over_at.get_or_insert_with(Instant::now);
                 continue;
             }
             // The child's last words may still be in its pipe: read them to the end.
@@ -233,6 +269,16 @@ fn watch(running: &mut [Running], interrupted: &AtomicBool) -> Ending {
             return Ending::ProcessFailed {
                 process: r.name.to_string(),
                 reason,
+            };
+        }
+        if run_over_at.is_some_and(|at| at.elapsed() > RECORDER_FINISH) {
+            return Ending::ProcessFailed {
+                process: "recorder".to_owned(),
+                reason: format!(
+                    "did not close the recording within {} s of the run's end \
+                     (stopped or hung; the file holds what it flushed before)",
+                    RECORDER_FINISH.as_secs()
+                ),
             };
         }
         std::thread::sleep(Duration::from_millis(5));

@@ -542,7 +542,7 @@ fn run(
     let ending = launch(&spec, &flag)?;
     let wall_s = started.elapsed().as_secs_f64();
     let mcap = out_dir.join("run.mcap");
-    let analysed = report::analyse_file(&mcap, &cfg.robot).and_then(|(record, analysis)| {
+    let analysed = report::analyse_file(&mcap, &cfg).and_then(|(record, analysis)| {
         let extra = serde_json::json!({
             "run_id": spec.run_id,
             "config": config.display().to_string(),

@@ -67,6 +67,12 @@ impl Process {
                     status = outcome.run_status,
                     "sim done"
                 );
+                if outcome.run_status == granhop_bus::run_status::FAILED {
+                    return Err(crate::args::RunFailed {
+                        failure: granhop_bus::failure::name(outcome.failure),
+                    }
+                    .into());
+                }
                 Ok(())
             }),
             Process::Planner { process } => {

@@ -131,7 +131,8 @@ pub fn run_replay(request: &ReplayRequest) -> anyhow::Result<()> {
             request.mcap.display()
         );
     }
-    let bus = request.transport.open(&request.run_id)?;
+    // Every message reaches a slow reader: the replay waits for it.
+    let bus = request.transport.open(&request.run_id)?.waiting_for_subscribers();
     wait_for_subscribers(&bus, &request.wait_for, request.wait_timeout)?;
     let mut progress = Progress::new("replaying");
     let summary = replay(
@@ -222,10 +223,20 @@ pub fn run_reexecute(
         None => crate::report_cmd::recorded_config(&record, mcap, overrides)?,
     };
     let result = reexecute(&record, &cfg)?;
+    // A file without its end holds what was written before its recorder stopped.
+    let scope = if record.complete {
+        ""
+    } else {
+        println!(
+            "{} is truncated (its recorder did not finish it): re-executed up to its last complete chunk",
+            mcap.display()
+        );
+        " up to the truncation"
+    };
     match &result.divergence {
         None => {
             println!(
-                "bitwise equal: {} commands compared over {} states",
+                "bitwise equal{scope}: {} commands compared over {} states",
                 result.compared, result.states
             );
             Ok(true)

@@ -37,7 +37,7 @@ pub fn recorded_config(
 /// Analyses `mcap` into `out_dir`; whether the run finished.
 pub fn report_run(mcap: &Path, out_dir: &Path) -> anyhow::Result<bool> {
     let cfg = recorded_config(&read_run(mcap)?, mcap, &[])?;
-    let (record, analysis) = report::analyse_file(mcap, &cfg.robot)?;
+    let (record, analysis) = report::analyse_file(mcap, &cfg)?;
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let extra = serde_json::json!({
         "run_id": record.metadata.get("run_id"),

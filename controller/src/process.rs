@@ -204,78 +204,8 @@ fn await_plan<T: Transport>(
     bail!("no plan within {timeout_s} s (is the planner running?)")
 }
 
-/// A plan from the bus is untrusted: it must be finite, made for this robot and
-/// control rate, and consistent in its durations.
-fn check_plan(plan: &Plan, cfg: &RunConfig) -> anyhow::Result<()> {
-    let robot = &cfg.robot;
-    let scalars = [
-        plan.stance_duration_s,
-        plan.lift_off_force_n,
-        plan.lift_off_duration_s,
-        plan.hop_duration_s,
-        plan.sample_period_s,
-        plan.ground_stiffness_n_per_m,
-        plan.terminal_foot_height_m,
-        plan.lift_off_accel_mps2,
-        plan.surface_height_m,
-        plan.extraction_stiffness_n_per_m,
-        plan.held_force_n,
-        plan.unloading_compliance_m_per_n,
-    ];
-    if scalars
-        .iter()
-        .chain(&plan.u_coefficients)
-        .any(|v| !v.is_finite())
-    {
-        bail!("non-finite values");
-    }
-    let n = plan.sample_count as usize;
-    if n == 0 || n > plan.com_height_m.len() {
-        bail!("{n} samples (1..={} expected)", plan.com_height_m.len());
-    }
-    let samples = [&plan.com_height_m[..n], &plan.com_velocity_mps[..n]];
-    if samples.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
-        bail!("non-finite desired trajectory");
-    }
-    let tick = cfg.timing.control_period_s();
-    if (plan.sample_period_s - tick).abs() > 1e-12 {
-        bail!(
-            "sampled every {} s, but the control period is {tick} s",
-            plan.sample_period_s
-        );
-    }
-    if plan.body_mass_kg != robot.body_mass_kg || plan.foot_mass_kg != robot.foot_mass_kg {
-        bail!(
-            "made for masses {} / {} kg, this robot has {} / {} kg",
-            plan.body_mass_kg,
-            plan.foot_mass_kg,
-            robot.body_mass_kg,
-            robot.foot_mass_kg
-        );
-    }
-    if plan.extraction_stiffness_n_per_m < 0.0
-        || plan.unloading_compliance_m_per_n < 0.0
-        || plan.lift_off_accel_mps2 <= 0.0
-    {
-        bail!(
-            "extraction stiffness {} N/m, unloading compliance {} m/N (>= 0 expected), \
-             lift-off acceleration {} m/s² (> 0 expected)",
-            plan.extraction_stiffness_n_per_m,
-            plan.unloading_compliance_m_per_n,
-            plan.lift_off_accel_mps2
-        );
-    }
-    let phases = plan.stance_duration_s + plan.lift_off_duration_s;
-    if !(plan.stance_duration_s > 0.0
-        && plan.lift_off_duration_s >= 0.0
-        && plan.hop_duration_s >= phases)
-    {
-        bail!(
-            "inconsistent durations: stance {} s, lift-off {} s, hop {} s",
-            plan.stance_duration_s,
-            plan.lift_off_duration_s,
-            plan.hop_duration_s
-        );
-    }
-    Ok(())
+/// A plan from the bus is untrusted: the one check every reader of plans
+/// runs ([`Plan::check`]), against this robot and control rate.
+fn check_plan(plan: &Plan, cfg: &RunConfig) -> Result<(), granhop_bus::PlanFault> {
+    plan.check(&crate::plan_expectation(cfg))
 }

@@ -8,6 +8,7 @@
 //!   file whose recorder was killed.
 //! - [`process`]: [`process::run`], the recorder's loop over a [`granhop_bus::Transport`].
 //! - [`replay`]: a recording published on the bus again with its timing.
+//! - [`gaps`]: [`gaps::SeqGaps`], the states a recording misses.
 //! - [`com`]: the centre of mass of each state, recorded on `/com`.
 //! - [`scene`]: particle frames as Foxglove scenes (point cloud, cubes, transforms).
 //! - [`scene_reader`]: the frames back from a recording, for pictures.
@@ -17,6 +18,7 @@
 //!   compared bit for bit with the recorded ones.
 
 pub mod com;
+pub mod gaps;
 pub mod layout;
 pub mod live;
 pub mod mcap_writer;

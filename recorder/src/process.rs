@@ -3,6 +3,7 @@
 //! process is asked to stop), after draining what is still queued.
 
 use crate::com::com_message;
+use crate::gaps::SeqGaps;
 use crate::layout::TopicCounts;
 use crate::live::{LiveAddress, LiveView};
 use crate::mcap_writer::{RunInfo, RunWriter};
@@ -72,6 +73,7 @@ struct Recording {
     last_state: Option<RobotState>,
     last_command: Option<MotorCommand>,
     repeats: u64,
+    state_gaps: SeqGaps,
 }
 
 impl Recording {
@@ -88,6 +90,15 @@ impl Recording {
     fn state(&mut self, state: &RobotState) -> anyhow::Result<()> {
         if is_copy(&mut self.last_state, state, &mut self.repeats) {
             return Ok(());
+        }
+        let missing = self.state_gaps.missing();
+        self.state_gaps.note(state.seq);
+        if self.state_gaps.missing() > missing {
+            tracing::warn!(
+                seq = state.seq,
+                missing = self.state_gaps.missing() - missing,
+                "states missed: the recorder fell behind the sim"
+            );
         }
         self.write(Topic::State, state)?;
         let com = com_message(state, &self.params);
@@ -270,6 +281,7 @@ pub fn run<T: Transport + FrameTransport>(
         last_state: None,
         last_command: None,
         repeats: 0,
+        state_gaps: SeqGaps::default(),
     };
     tracing::info!(path = %out.display(), run_id, "recording");
 
@@ -299,6 +311,7 @@ pub fn run<T: Transport + FrameTransport>(
         plans = counts.plan,
         frames,
         repeats_skipped = rec.repeats,
+        missed_states = rec.state_gaps.missing(),
         ?stop,
         "recording finished"
     );

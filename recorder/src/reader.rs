@@ -3,7 +3,9 @@
 //! up to its last complete chunk.
 
 use crate::layout::{channel_topic, METADATA_NAME};
-use granhop_bus::{MotorCommand, Plan, PlanRequest, RobotState, Schema, Topic};
+use granhop_bus::{
+    MotorCommand, Plan, PlanExpectation, PlanFault, PlanRequest, RobotState, Schema, Topic,
+};
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{McapError, MAGIC};
@@ -27,6 +29,37 @@ pub struct RunRecord {
     /// recorder stopped without finishing and the record holds the complete
     /// chunks that were written before it stopped.
     pub complete: bool,
+}
+
+impl RunRecord {
+    /// States the recording misses: the numbers its state `seq`s skip
+    /// ([`crate::gaps::SeqGaps`]).
+    pub fn missing_states(&self) -> u64 {
+        let mut gaps = crate::gaps::SeqGaps::default();
+        self.states.iter().for_each(|s| gaps.note(s.seq));
+        gaps.missing()
+    }
+
+    /// Removes the solved plans that fail [`Plan::check`] against `expected`
+    /// (a recording holds whatever was published, a foreign publisher's
+    /// forgeries included) and returns each one's `seq` and fault, in file
+    /// order. What is left is what a controller would have followed.
+    pub fn drop_unusable_plans(&mut self, expected: &PlanExpectation) -> Vec<(u64, PlanFault)> {
+        let mut refused = Vec::new();
+        self.plans.retain(|plan| {
+            let fault = (plan.status == Plan::SOLVED)
+                .then(|| plan.check(expected).err())
+                .flatten();
+            match fault {
+                Some(fault) => {
+                    refused.push((plan.seq, fault));
+                    false
+                }
+                None => true,
+            }
+        });
+        refused
+    }
 }
 
 /// Why a recording could not be read.

@@ -50,7 +50,13 @@ pub enum ReexecuteError {
 
 /// Feeds `record`'s states to a controller made from `cfg` with the
 /// recording's plan, and compares its commands with the recorded ones.
+///
+/// Plans are checked as the controller checks them ([`Plan::check`]): a
+/// recorded plan that fails is not used.
 pub fn reexecute(record: &RunRecord, cfg: &RunConfig) -> Result<Reexecution, ReexecuteError> {
+    let mut record = record.clone();
+    record.drop_unusable_plans(&granhop_controller::plan_expectation(cfg));
+    let record = &record;
     let plan: &Plan = record
         .plans
         .iter()

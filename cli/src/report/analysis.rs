@@ -4,6 +4,7 @@
 use super::com::{com_at, desired_end_height, hop_starts, seconds, solved_plan};
 use super::error::ReportError;
 use granhop_bus::{failure, run_status, Plan};
+use granhop_config::RunConfig;
 use granhop_model::HopperParams;
 use granhop_recorder::{read_run, RunRecord};
 use serde::Serialize;
@@ -112,6 +113,12 @@ pub struct RunAnalysis {
     pub incomplete_hops: usize,
     /// Largest |η| over the hops, %; `None` without hops.
     pub max_abs_height_error_pct: Option<f64>,
+    /// States the recording misses (gaps in their `seq`: the recorder fell
+    /// behind the sim, whose publishers do not wait for it).
+    pub missing_states: u64,
+    /// Recorded solved plans that fail the controller's check (non-finite,
+    /// out of range, made for another robot): left out of the analysis.
+    pub refused_plans: usize,
 }
 
 /// Analyses a recorded run against its last solved plan (see [`RunAnalysis`]).
@@ -188,17 +195,29 @@ pub fn analyse(record: &RunRecord, params: &HopperParams) -> Result<RunAnalysis,
         hops,
         incomplete_hops,
         max_abs_height_error_pct,
+        missing_states: record.missing_states(),
+        refused_plans: 0,
     })
 }
 
-/// Reads the recording at `path` and analyses it; errors name the file.
+/// Reads the recording at `path` and analyses it under its run config `cfg`;
+/// errors name the file. Recorded plans are checked as the controller checks
+/// them ([`granhop_bus::Plan::check`]): one that fails is left out and counted
+/// in [`RunAnalysis::refused_plans`].
 pub fn analyse_file(
     path: &Path,
-    params: &HopperParams,
+    cfg: &RunConfig,
 ) -> Result<(RunRecord, RunAnalysis), ReportError> {
-    let record = read_run(path)?;
-    match analyse(&record, params) {
-        Ok(analysis) => Ok((record, analysis)),
+    let mut record = read_run(path)?;
+    let refused = record.drop_unusable_plans(&granhop_controller::plan_expectation(cfg));
+    for (seq, fault) in &refused {
+        tracing::warn!("{}: recorded plan {seq} refused: {fault}", path.display());
+    }
+    match analyse(&record, &cfg.robot) {
+        Ok(mut analysis) => {
+            analysis.refused_plans = refused.len();
+            Ok((record, analysis))
+        }
         Err(ReportError::NoSolvedPlan { plans, .. }) => Err(ReportError::NoSolvedPlan {
             file: path.display().to_string(),
             plans,

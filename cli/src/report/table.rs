@@ -102,7 +102,7 @@ pub fn ending_line(analysis: &RunAnalysis) -> String {
         1 => "1 complete hop".to_owned(),
         n => format!("{n} complete hops"),
     };
-    match analysis.status.as_str() {
+    let mut line = match analysis.status.as_str() {
         "finished" => match analysis.max_abs_height_error_pct {
             Some(max) => format!("run finished: {hops}, max |η| {max:.2} %"),
             None => format!("run finished: {hops}"),
@@ -110,5 +110,18 @@ pub fn ending_line(analysis: &RunAnalysis) -> String {
         "failed" => format!("run failed ({}) after {hops}", analysis.failure),
         "running" => format!("recording ends while the run went on, after {hops}"),
         _ => "recording holds no robot state".to_owned(),
+    };
+    if analysis.missing_states > 0 {
+        line += &format!(
+            "; the recording misses {} state(s) (its recorder fell behind)",
+            analysis.missing_states
+        );
     }
+    if analysis.refused_plans > 0 {
+        line += &format!(
+            "; {} recorded plan(s) refused as unusable (see the log)",
+            analysis.refused_plans
+        );
+    }
+    line
 }

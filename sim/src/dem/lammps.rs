@@ -42,17 +42,99 @@ pub enum DataError {
     },
 }
 
+/// The longest line a data file may have, in bytes (its newline excluded):
+/// `write_data` lines are about 150 bytes, so anything longer is not a data
+/// file, and a "line" without a newline is not read into memory whole.
+pub const LINE_LENGTH_LIMIT: usize = 64 << 10;
+
+/// The most bytes a data file may hold once decompressed: a million-sphere bed
+/// is about 300 MB of text, so a `.gz` bomb (or an endless pipe) is stopped
+/// here instead of filling memory.
+pub const DATA_SIZE_LIMIT: u64 = 1 << 30;
+
+/// What [`parse_data`] refuses to read past.
+#[derive(Clone, Copy, Debug)]
+struct Limits {
+    /// See [`LINE_LENGTH_LIMIT`].
+    line_bytes: usize,
+    /// See [`DATA_SIZE_LIMIT`].
+    total_bytes: u64,
+}
+
+const LIMITS: Limits = Limits {
+    line_bytes: LINE_LENGTH_LIMIT,
+    total_bytes: DATA_SIZE_LIMIT,
+};
+
 /// Reads a LAMMPS data file (plain or `.gz`).
 pub fn read_data(path: &Path) -> Result<DataBed, DataError> {
-    let io = |source| DataError::Io {
+    let file = std::fs::File::open(path).map_err(|source| DataError::Io {
         path: path.to_owned(),
         source,
-    };
-    let file = std::fs::File::open(path).map_err(io)?;
-    let reader: Box<dyn Read> = if path.extension().is_some_and(|e| e == "gz") {
-        Box::new(flate2::read::GzDecoder::new(file))
+    })?;
+    read_data_from(file, path)
+}
+
+/// [`read_data`] for a data file read from `reader`: `path` names it in errors
+/// and, when it ends in `.gz`, says that the bytes are gzip-compressed. At most
+/// [`DATA_SIZE_LIMIT`] bytes (decompressed) in lines of at most
+/// [`LINE_LENGTH_LIMIT`] bytes are read.
+pub fn read_data_from(reader: impl Read, path: &Path) -> Result<DataBed, DataError> {
+    parse_data(reader, path, LIMITS)
+}
+
+/// Why [`next_line`] stopped.
+enum LineFault {
+    /// The reader failed (a damaged `.gz` stream, say).
+    Io(std::io::Error),
+    /// A limit was reached: what it is.
+    Limit(String),
+}
+
+/// The next line of `reader` into `line` (without its `\n` or `\r\n`); false at
+/// the end. `read` counts the bytes read so far, against `limits`.
+fn next_line(
+    reader: &mut impl BufRead,
+    line: &mut Vec<u8>,
+    read: &mut u64,
+    limits: Limits,
+) -> Result<bool, LineFault> {
+    line.clear();
+    // One byte more than a line may have: a line that fills it is too long.
+    let most = limits.line_bytes as u64 + 1;
+    let n = reader
+        .take(most)
+        .read_until(b'\n', line)
+        .map_err(LineFault::Io)?;
+    *read += n as u64;
+    if *read > limits.total_bytes {
+        return Err(LineFault::Limit(format!(
+            "more than {} bytes (the limit for a data file)",
+            limits.total_bytes
+        )));
+    }
+    if n == 0 {
+        return Ok(false);
+    }
+    if line.last() == Some(&b'\n') {
+        line.pop();
+        if line.last() == Some(&b'\r') {
+            line.pop();
+        }
+    } else if n as u64 == most {
+        return Err(LineFault::Limit(format!(
+            "a line longer than {} bytes (the limit for a data file)",
+            limits.line_bytes
+        )));
+    }
+    Ok(true)
+}
+
+fn parse_data(reader: impl Read, path: &Path, limits: Limits) -> Result<DataBed, DataError> {
+    let reader: Box<dyn Read + '_> = if path.extension().is_some_and(|e| e == "gz") {
+        Box::new(flate2::read::GzDecoder::new(reader))
     } else {
-        Box::new(file)
+        Box::new(reader)
     };
     let bad = |line: usize, reason: String| DataError::Format {
         path: path.to_owned(),
@@ -63,9 +145,22 @@ pub fn read_data(path: &Path) -> Result<DataBed, DataError> {
     let mut velocities: Vec<(u64, Vector3<f64>, Vector3<f64>)> = Vec::new();
     let (mut lower, mut upper) = (Vector3::zeros(), Vector3::zeros());
     let mut section = "";
-    for (index, line) in BufReader::new(reader).lines().enumerate() {
+    let mut reader = BufReader::new(reader);
+    let (mut raw, mut read) = (Vec::new(), 0u64);
+    for index in 0.. {
         let number = index + 1;
-        let line = line.map_err(io)?;
+        match next_line(&mut reader, &mut raw, &mut read, limits) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(LineFault::Io(source)) => {
+                return Err(DataError::Io {
+                    path: path.to_owned(),
+                    source,
+                })
+            }
+            Err(LineFault::Limit(reason)) => return Err(bad(number, reason)),
+        }
+        let line = std::str::from_utf8(&raw).map_err(|e| bad(number, format!("not UTF-8: {e}")))?;
         let text = line.split('#').next().unwrap_or("").trim();
         if index == 0 || text.is_empty() {
             continue;
@@ -114,6 +209,9 @@ pub fn read_data(path: &Path) -> Result<DataBed, DataError> {
                 let (Ok(lo), Ok(hi)) = (lo, hi) else {
                     return Err(bad(number, "bad box bounds".into()));
                 };
+                if !(lo.is_finite() && hi.is_finite()) {
+                    return Err(bad(number, format!("box bounds {lo} {hi} must be finite")));
+                }
                 let k = match *axis {
                     "xlo" => 0,
                     "ylo" => 1,
@@ -151,10 +249,27 @@ pub fn read_data(path: &Path) -> Result<DataBed, DataError> {
                 format!("atom {id}: diameter {diameter} m and density {density} kg/m³ must be > 0"),
             ));
         }
+        if !x.iter().all(|c| c.is_finite()) {
+            return Err(bad(0, format!("atom {id}: position {x:?} must be finite")));
+        }
         particles.push(x, diameter / 2.0, density);
+        let mass = particles.mass[k];
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(bad(
+                0,
+                format!("atom {id}: diameter {diameter} m and density {density} kg/m³ give a mass of {mass} kg"),
+            ));
+        }
         if let Ok(at) = velocities.binary_search_by_key(&id, |v| v.0) {
-            particles.velocity[k] = velocities[at].1;
-            particles.angular_velocity[k] = velocities[at].2;
+            let (_, v, w) = velocities[at];
+            if !v.iter().chain(w.iter()).all(|c| c.is_finite()) {
+                return Err(bad(
+                    0,
+                    format!("atom {id}: velocity {v:?}, {w:?} must be finite"),
+                ));
+            }
+            particles.velocity[k] = v;
+            particles.angular_velocity[k] = w;
         }
     }
     Ok(DataBed {
@@ -252,5 +367,73 @@ Velocities
             .expect_err("refused")
             .to_string();
         assert!(err.contains("no `Atoms"), "{err}");
+        for (from, to, says) in [
+            ("0.0030 0.0055", "nan 0.0055", "position"),
+            ("0 0.2 xlo", "0 inf xlo", "box bounds"),
+            ("1 0.001 0 0", "1 0.001 nan 0", "velocity"),
+            ("1 1 0.006 2600", "1 1 1e200 2600", "mass of inf"),
+        ] {
+            let text = SAMPLE.replace(from, to);
+            let err = read_data_from(text.as_bytes(), Path::new("x.data"))
+                .expect_err("refused")
+                .to_string();
+            assert!(err.contains(says), "{to}: {err}");
+        }
+    }
+
+    #[test]
+    fn bytes_read_the_same_as_the_file() {
+        let from_file = read_data(&write("same.data", SAMPLE)).expect("file");
+        let from_bytes = read_data_from(SAMPLE.as_bytes(), Path::new("same.data")).expect("bytes");
+        assert_eq!(from_bytes, from_file);
+        let crlf = SAMPLE.replace('\n', "\r\n");
+        let from_crlf = read_data_from(crlf.as_bytes(), Path::new("crlf.data")).expect("crlf");
+        assert_eq!(from_crlf, from_file);
+    }
+
+    #[test]
+    fn a_line_past_the_limit_is_refused_naming_it() {
+        let long = format!("{SAMPLE}# {}\n", "x".repeat(LINE_LENGTH_LIMIT));
+        let err = read_data_from(long.as_bytes(), Path::new("long.data"))
+            .expect_err("refused")
+            .to_string();
+        assert!(
+            err.contains(&format!("longer than {LINE_LENGTH_LIMIT} bytes")),
+            "{err}"
+        );
+        // A line just at the limit is read, also as the last line without a newline.
+        let at = format!("{SAMPLE}#{}", "x".repeat(LINE_LENGTH_LIMIT - 1));
+        read_data_from(at.as_bytes(), Path::new("at.data")).expect("at the limit");
+        // An endless line (no newline at all) stops at the limit.
+        let endless = std::io::repeat(b'7');
+        let err = read_data_from(endless, Path::new("endless.data"))
+            .expect_err("refused")
+            .to_string();
+        assert!(err.contains("endless.data:1: a line longer"), "{err}");
+    }
+
+    #[test]
+    fn a_gzip_bomb_stops_at_the_size_limit() {
+        use std::io::Write;
+        let limits = Limits {
+            line_bytes: 100,
+            total_bytes: 1 << 20,
+        };
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+        gz.write_all(SAMPLE.as_bytes()).expect("write");
+        for _ in 0..(4 << 20) / 64 {
+            gz.write_all(&[b'\n'; 64]).expect("write");
+        }
+        let bomb = gz.finish().expect("finish");
+        assert!(bomb.len() < 64 << 10, "{} bytes", bomb.len());
+        let err = parse_data(&bomb[..], Path::new("bomb.data.gz"), limits)
+            .expect_err("refused")
+            .to_string();
+        assert!(
+            err.contains(&format!("more than {} bytes", 1 << 20)),
+            "{err}"
+        );
+        // The same stream under the real limit reads (4 MiB of blank lines).
+        read_data_from(&bomb[..], Path::new("bomb.data.gz")).expect("under the real limit");
     }
 }

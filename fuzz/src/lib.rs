@@ -1,0 +1,2 @@
+//! Fuzz targets (placeholder; see the tests).
+#![forbid(unsafe_code)]
