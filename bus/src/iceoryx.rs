@@ -8,6 +8,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// Queue sizes of a topic.
@@ -55,6 +56,9 @@ pub struct Iceoryx {
     pub(crate) run_id: String,
     pub(crate) spin: Duration,
     pub(crate) backpressure: BackpressureStrategy,
+    /// Set once iceoryx2 has reported SIGINT/SIGTERM: iceoryx2 hands a signal
+    /// to one check only, and every later check must still see it.
+    terminated: AtomicBool,
 }
 
 impl Iceoryx {
@@ -69,6 +73,7 @@ impl Iceoryx {
             run_id: run_id.to_owned(),
             spin: DEFAULT_SPIN,
             backpressure: BackpressureStrategy::DiscardData,
+            terminated: AtomicBool::new(false),
         })
     }
 
@@ -348,7 +353,14 @@ impl Transport for Iceoryx {
     }
 
     fn termination_requested(&self) -> bool {
-        self.node.wait(Duration::ZERO).is_err()
+        if self.terminated.load(Ordering::Relaxed) {
+            return true;
+        }
+        let now = self.node.wait(Duration::ZERO).is_err();
+        if now {
+            self.terminated.store(true, Ordering::Relaxed);
+        }
+        now
     }
 }
 

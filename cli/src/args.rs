@@ -62,6 +62,9 @@ pub fn init_logging(process: &str) {
             std::env::var_os("NO_COLOR").as_deref(),
         ))
         .with_target(false)
+        // A log line that cannot be written (a launcher that died closed the
+        // pipe) is dropped, not reported on that same stderr.
+        .log_internal_errors(false)
         .try_init();
     granhop_bus::iceoryx::quiet_logging();
     tracing::debug!(process, "started");
@@ -73,10 +76,17 @@ fn colour_wanted(terminal: bool, no_color: Option<&std::ffi::OsStr>) -> bool {
     terminal && no_color.is_none_or(|v| v.is_empty())
 }
 
+/// Writes `line` to stderr, ignoring a closed stderr (see
+/// [`crate::launcher_watch::survive_closed_stderr`]).
+fn say(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
 /// Loads the config, printing a refusal and giving exit code 2 on error.
 fn load_config(args: &ProcessArgs) -> Result<RunConfig, ExitCode> {
     granhop_config::load(&args.config, &args.overrides).map_err(|e: ConfigError| {
-        eprintln!("error: {e}");
+        say(&format!("error: {e}"));
         ExitCode::from(EXIT_CONFIG)
     })
 }
@@ -86,7 +96,7 @@ fn exit_with(process: &str, result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {process}: {e:#}");
+            say(&format!("error: {process}: {e:#}"));
             if e.downcast_ref::<RunFailed>().is_some() {
                 ExitCode::from(EXIT_RUN_FAILED)
             } else {
@@ -104,6 +114,7 @@ pub fn run_process(
     body: impl FnOnce(&granhop_bus::AnyBus, &RunConfig) -> anyhow::Result<()>,
 ) -> ExitCode {
     init_logging(name);
+    crate::launcher_watch::end_with_launcher();
     let cfg = match load_config(args) {
         Ok(c) => c,
         Err(code) => return code,

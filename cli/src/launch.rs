@@ -69,7 +69,11 @@ fn spawn(name: &'static str, spec: &LaunchSpec) -> anyhow::Result<Running> {
         .arg(&spec.config)
         .arg("--run-id")
         .arg(&spec.run_id)
-        .env("GRANHOP_BED_CACHE", &spec.bed_cache);
+        .env("GRANHOP_BED_CACHE", &spec.bed_cache)
+        .env(
+            crate::launcher_watch::LAUNCHER_PID_ENV,
+            std::process::id().to_string(),
+        );
     for o in &spec.overrides {
         cmd.arg("--set").arg(o);
     }

@@ -22,6 +22,7 @@ pub mod experiment_report;
 pub mod fit_rft_cmd;
 pub mod intrude_cmd;
 pub mod launch;
+pub mod launcher_watch;
 pub mod live_args;
 pub mod plan_cmd;
 pub mod processes;

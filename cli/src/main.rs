@@ -287,7 +287,10 @@ fn main() -> ExitCode {
     }
     let cli = Cli::parse();
     let command = match cli.command {
-        Cmd::Process(process) => return process.run(),
+        Cmd::Process(process) => {
+            granhop::launcher_watch::survive_closed_stderr();
+            return process.run();
+        }
         other => other,
     };
     granhop::args::init_logging("granhop");

@@ -17,10 +17,15 @@ use granhop_bus::{
 use granhop_config::RunConfig;
 use granhop_model::HopperParams;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// How long the loop blocks on the state topic when nothing is pending.
 const IDLE_WAIT: Duration = Duration::from_millis(5);
+
+/// How long the recorder keeps recording after SIGINT/SIGTERM while no state
+/// has ended the run: the sim, told at the same moment, publishes its final
+/// state within this time, and the file then holds it.
+const TERMINATION_GRACE: Duration = Duration::from_millis(500);
 
 /// Most messages taken from one topic per pass, so that a flood on one topic
 /// does not hold off the stop checks.
@@ -200,6 +205,36 @@ impl Recording {
         Ok(taken)
     }
 
+    /// Records until a state ends the run (returns its reason), `until` passes
+    /// (returns `None`), or, with `stop_on_termination`, SIGINT/SIGTERM
+    /// arrives (returns [`StopReason::Terminated`]).
+    fn follow<T: Transport + FrameTransport>(
+        &mut self,
+        bus: &T,
+        subs: &Subscribers<T>,
+        until: Option<Instant>,
+        stop_on_termination: bool,
+    ) -> anyhow::Result<Option<StopReason>> {
+        loop {
+            let taken = self.pass(subs, PASS_LIMIT)?;
+            if let Some(ended) = self.ended {
+                return Ok(Some(ended));
+            }
+            if stop_on_termination && bus.termination_requested() {
+                return Ok(Some(StopReason::Terminated));
+            }
+            if until.is_some_and(|t| Instant::now() >= t) {
+                return Ok(None);
+            }
+            if taken == 0 {
+                if let Some(state) = subs.state.receive_timeout(IDLE_WAIT)? {
+                    self.state(&state)?;
+                }
+            }
+            self.writer.flush_if_due()?;
+        }
+    }
+
     /// Passes until every subscriber is empty.
     fn drain<T: Transport + FrameTransport>(
         &mut self,
@@ -285,21 +320,19 @@ pub fn run<T: Transport + FrameTransport>(
     };
     tracing::info!(path = %out.display(), run_id, "recording");
 
-    let stop = loop {
-        let taken = rec.pass(&subs, PASS_LIMIT)?;
-        if let Some(ended) = rec.ended {
-            break ended;
+    let mut stop = rec
+        .follow(bus, &subs, None, true)?
+        .unwrap_or(StopReason::Terminated);
+    if stop == StopReason::Terminated {
+        // Told to stop: the sim's final state is usually a few ms behind.
+        let grace = Instant::now() + TERMINATION_GRACE;
+        if let Some(StopReason::RunEnded { run_status, .. }) =
+            rec.follow(bus, &subs, Some(grace), false)?
+        {
+            tracing::info!(run_status, "terminated; the sim's final state recorded");
         }
-        if bus.termination_requested() {
-            break StopReason::Terminated;
-        }
-        if taken == 0 {
-            if let Some(state) = subs.state.receive_timeout(IDLE_WAIT)? {
-                rec.state(&state)?;
-            }
-        }
-        rec.writer.flush_if_due()?;
-    };
+        stop = StopReason::Terminated;
+    }
     rec.drain(&subs)?;
     let frames = rec.writer.frames_written();
     let counts = rec.writer.finish()?;

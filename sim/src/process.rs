@@ -15,6 +15,7 @@ use granhop_bus::{
     PublishFrame, RobotState, Topic, Transport,
 };
 use granhop_config::{ClockMode, Fallback, GroundWorld, RunConfig};
+use std::io::Write;
 use std::time::{Duration, Instant};
 
 /// Who must be listening before tick 0.
@@ -225,7 +226,8 @@ pub(crate) fn progress_or_stop<T: Transport, W: HopWorld, F: PublishFrame>(
     frames.on_tick(world, seq, counters)?;
     if seq % PROGRESS_TICKS == 0 && seq > 0 {
         let t = world.robot_state().sim_time_ns as f64 * 1e-9;
-        eprintln!("{PROGRESS_PREFIX}{t:.3}");
+        // Not eprintln!: a closed stderr (the launcher died) must not panic.
+        let _ = writeln!(std::io::stderr().lock(), "{PROGRESS_PREFIX}{t:.3}");
     }
     if seq % TERMINATION_CHECK_TICKS == 0 && seq > 0 && bus.termination_requested() {
         counters.fallback_active = true;
