@@ -14,7 +14,8 @@
 //! - with the link down for a second within generous deadlines the run waits
 //!   and resumes, with the same hops;
 //! - with the link cut mid-run the sim applies its fallback and fails the run
-//!   as `controller silent`, the controller goes to safe mode, nothing hangs.
+//!   as `controller silent`, the controller (lockstep: no time passes in its
+//!   world) says it is waiting for state, nothing hangs.
 
 mod common;
 
@@ -266,7 +267,7 @@ fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
         "{sim_text}"
     );
     let controller = std::fs::read_to_string(run_dir.join("controller.log")).unwrap_or_default();
-    assert!(controller.contains("safe mode"), "{controller}");
+    assert!(controller.contains("lockstep: waiting"), "{controller}");
     // The recording is readable and says the run failed.
     let mcap = run_dir.join("run.mcap").display().to_string();
     let report = common::granhop(&["report", &mcap]);

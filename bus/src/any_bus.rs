@@ -40,6 +40,13 @@ impl<M: BusMessage> Publish<M> for AnyPublisher<M> {
         }
     }
 
+    fn publish_to_all(&self, message: &M) -> Result<bool, BusError> {
+        match self {
+            Self::Iceoryx(p) => p.publish_to_all(message),
+            Self::Zenoh(p) => p.publish_to_all(message),
+        }
+    }
+
     fn refresh(&self) -> Result<(), BusError> {
         match self {
             Self::Iceoryx(p) => p.refresh(),
@@ -77,6 +84,15 @@ impl AnyBus {
     pub fn waiting_for_subscribers(self) -> Self {
         match self {
             Self::Iceoryx(b) => Self::Iceoryx(b.waiting_for_subscribers()),
+            zenoh => zenoh,
+        }
+    }
+
+    /// On iceoryx2, publishers that wait up to `wait` for a slow subscriber
+    /// ([`Iceoryx::waiting_for_slow_subscribers`]); Zenoh is unchanged.
+    pub fn waiting_for_slow_subscribers(self, wait: Duration) -> Self {
+        match self {
+            Self::Iceoryx(b) => Self::Iceoryx(b.waiting_for_slow_subscribers(wait)),
             zenoh => zenoh,
         }
     }

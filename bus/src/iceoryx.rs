@@ -1,6 +1,7 @@
 //! The iceoryx2 shared-memory transport: one publish-subscribe service and one
 //! event service (for blocking wake-ups) per topic, with the shared QoS.
 
+use crate::slow_subscribers::SlowSubscriberWait;
 use crate::transport::{BusError, BusMessage, Publish, Subscribe, Transport};
 use crate::Topic;
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
@@ -56,6 +57,9 @@ pub struct Iceoryx {
     pub(crate) run_id: String,
     pub(crate) spin: Duration,
     pub(crate) backpressure: BackpressureStrategy,
+    /// Lockstep: how long a publisher waits for a full subscriber before it
+    /// skips it ([`crate::slow_subscribers`]); `None`: it skips it at once.
+    pub(crate) slow_subscriber_wait: Option<Duration>,
     /// Set once iceoryx2 has reported SIGINT/SIGTERM: iceoryx2 hands a signal
     /// to one check only, and every later check must still see it.
     terminated: AtomicBool,
@@ -73,6 +77,7 @@ impl Iceoryx {
             run_id: run_id.to_owned(),
             spin: DEFAULT_SPIN,
             backpressure: BackpressureStrategy::DiscardData,
+            slow_subscriber_wait: None,
             terminated: AtomicBool::new(false),
         })
     }
@@ -83,6 +88,25 @@ impl Iceoryx {
     pub fn waiting_for_subscribers(mut self) -> Self {
         self.backpressure = BackpressureStrategy::RetryUntilDelivered;
         self
+    }
+
+    /// Makes this bus's publishers wait up to `wait` for a subscriber whose
+    /// buffer is full before they skip it, and skip a stalled one at once for
+    /// a while ([`crate::slow_subscribers`]): for the processes of a lockstep
+    /// run, whose clock is the sim's.
+    pub fn waiting_for_slow_subscribers(mut self, wait: Duration) -> Self {
+        self.slow_subscriber_wait = Some(wait);
+        self
+    }
+
+    /// The backpressure handler of a new publisher, if it has one.
+    pub(crate) fn slow_subscriber_handler(&self) -> Option<SlowSubscriberWait> {
+        match self.backpressure {
+            BackpressureStrategy::DiscardData => {
+                self.slow_subscriber_wait.map(SlowSubscriberWait::new)
+            }
+            BackpressureStrategy::RetryUntilDelivered => None,
+        }
     }
 
     /// Sets how long receives poll before blocking (zero: block at once).
@@ -174,22 +198,35 @@ pub(crate) fn open_error(what: &'static str, topic: &str, e: impl std::fmt::Debu
 /// An iceoryx2 publisher with the notifier that wakes its subscribers.
 pub struct IceoryxPublisher<M: BusMessage> {
     topic: Topic,
+    service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, M, ()>,
     publisher: Publisher<ipc::Service, M, ()>,
     notifier: Notifier<ipc::Service>,
 }
 
-impl<M: BusMessage> Publish<M> for IceoryxPublisher<M> {
-    fn publish(&self, message: &M) -> Result<(), BusError> {
+impl<M: BusMessage> IceoryxPublisher<M> {
+    /// Sends `message` and wakes the subscribers; returns how many got it.
+    fn send(&self, message: &M) -> Result<usize, BusError> {
         let failed = |e| send_error(&self.topic.to_string(), e);
         let sample = self.publisher.loan_uninit().map_err(failed)?;
-        sample
+        let delivered = sample
             .write_payload(*message)
             .send()
             .map_err(|e| send_error(&self.topic.to_string(), e))?;
         self.notifier
             .notify()
             .map_err(|e| send_error(&self.topic.to_string(), e))?;
-        Ok(())
+        Ok(delivered)
+    }
+}
+
+impl<M: BusMessage> Publish<M> for IceoryxPublisher<M> {
+    fn publish(&self, message: &M) -> Result<(), BusError> {
+        self.send(message).map(|_| ())
+    }
+
+    fn publish_to_all(&self, message: &M) -> Result<bool, BusError> {
+        let delivered = self.send(message)?;
+        Ok(delivered >= self.service.dynamic_config().number_of_subscribers())
     }
 
     fn refresh(&self) -> Result<(), BusError> {
@@ -299,11 +336,15 @@ impl Transport for Iceoryx {
     type Subscriber<M: BusMessage> = IceoryxSubscriber<M>;
 
     fn publisher<M: BusMessage>(&self, topic: Topic) -> Result<IceoryxPublisher<M>, BusError> {
-        let publisher = self
-            .pub_sub::<M>(topic)?
+        let service = self.pub_sub::<M>(topic)?;
+        let mut builder = service
             .publisher_builder()
             .backpressure_strategy(self.backpressure)
-            .max_loaned_samples(2)
+            .max_loaned_samples(2);
+        if let Some(handler) = self.slow_subscriber_handler() {
+            builder = builder.set_backpressure_handler(move |info| handler.handle(info));
+        }
+        let publisher = builder
             .create()
             .map_err(|e| open_error("publisher", &topic.to_string(), e))?;
         let notifier = self
@@ -313,6 +354,7 @@ impl Transport for Iceoryx {
             .map_err(|e| open_error("notifier", &topic.to_string(), e))?;
         Ok(IceoryxPublisher {
             topic,
+            service,
             publisher,
             notifier,
         })

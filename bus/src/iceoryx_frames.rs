@@ -126,13 +126,17 @@ impl FrameTransport for Iceoryx {
     type FrameSubscriber = IceoryxFrameSubscriber;
 
     fn frame_publisher(&self, max_spheres: usize) -> Result<IceoryxFramePublisher, BusError> {
-        let publisher = self
-            .frame_service()?
+        let service = self.frame_service()?;
+        let mut builder = service
             .publisher_builder()
             .initial_max_slice_len(max_spheres.max(1))
             .allocation_strategy(AllocationStrategy::Static)
             .backpressure_strategy(self.backpressure)
-            .max_loaned_samples(1)
+            .max_loaned_samples(1);
+        if let Some(handler) = self.slow_subscriber_handler() {
+            builder = builder.set_backpressure_handler(move |info| handler.handle(info));
+        }
+        let publisher = builder
             .create()
             .map_err(|e| open_error("frame publisher", FRAMES_LEAF, e))?;
         let notifier = self

@@ -15,6 +15,7 @@ pub mod lockstep;
 pub mod messages;
 pub mod plan_check;
 mod schema;
+pub mod slow_subscribers;
 pub mod topic;
 pub mod transport;
 pub mod wire;

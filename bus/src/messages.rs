@@ -341,6 +341,10 @@ pub mod failure {
     pub const PHYSICS: u8 = 5;
     /// The foot came within three sphere diameters of the DEM bed's floor.
     pub const BED_TOO_SHALLOW: u8 = 6;
+    /// Real time: the sim itself fell `timing.max_missed_ticks` ticks behind
+    /// the wall clock (it was stopped or starved of CPU), so the ticks it
+    /// missed are its own, not the controller's.
+    pub const SIM_BEHIND: u8 = 7;
 
     /// A short name for a failure code.
     pub fn name(code: u8) -> &'static str {
@@ -352,6 +356,7 @@ pub mod failure {
             TERMINATED => "terminated",
             PHYSICS => "physics error",
             BED_TOO_SHALLOW => "bed too shallow",
+            SIM_BEHIND => "sim behind real time",
             _ => "unknown",
         }
     }

@@ -110,22 +110,66 @@ impl Plan {
             ("hop_duration_s", self.hop_duration_s, &DURATION_S),
             ("cost_n2_s", self.cost_n2_s, &NON_NEGATIVE),
             ("max_violation", self.max_violation, &NON_NEGATIVE),
-            ("terminal_foot_height_m", self.terminal_foot_height_m, &HEIGHT_M),
-            ("terminal_body_height_m", self.terminal_body_height_m, &HEIGHT_M),
-            ("terminal_body_velocity_mps", self.terminal_body_velocity_mps, &VELOCITY_MPS),
+            (
+                "terminal_foot_height_m",
+                self.terminal_foot_height_m,
+                &HEIGHT_M,
+            ),
+            (
+                "terminal_body_height_m",
+                self.terminal_body_height_m,
+                &HEIGHT_M,
+            ),
+            (
+                "terminal_body_velocity_mps",
+                self.terminal_body_velocity_mps,
+                &VELOCITY_MPS,
+            ),
             ("lift_off_accel_mps2", self.lift_off_accel_mps2, &ACCEL_MPS2),
-            ("ground_stiffness_n_per_m", self.ground_stiffness_n_per_m, &STIFFNESS_N_PER_M),
+            (
+                "ground_stiffness_n_per_m",
+                self.ground_stiffness_n_per_m,
+                &STIFFNESS_N_PER_M,
+            ),
             ("body_mass_kg", self.body_mass_kg, &NON_NEGATIVE),
             ("foot_mass_kg", self.foot_mass_kg, &NON_NEGATIVE),
-            ("impact_velocity_mps", self.impact_velocity_mps, &VELOCITY_MPS),
-            ("touchdown_body_height_m", self.touchdown_body_height_m, &HEIGHT_M),
-            ("touchdown_foot_height_m", self.touchdown_foot_height_m, &HEIGHT_M),
-            ("touchdown_body_velocity_mps", self.touchdown_body_velocity_mps, &VELOCITY_MPS),
-            ("touchdown_foot_velocity_mps", self.touchdown_foot_velocity_mps, &VELOCITY_MPS),
+            (
+                "impact_velocity_mps",
+                self.impact_velocity_mps,
+                &VELOCITY_MPS,
+            ),
+            (
+                "touchdown_body_height_m",
+                self.touchdown_body_height_m,
+                &HEIGHT_M,
+            ),
+            (
+                "touchdown_foot_height_m",
+                self.touchdown_foot_height_m,
+                &HEIGHT_M,
+            ),
+            (
+                "touchdown_body_velocity_mps",
+                self.touchdown_body_velocity_mps,
+                &VELOCITY_MPS,
+            ),
+            (
+                "touchdown_foot_velocity_mps",
+                self.touchdown_foot_velocity_mps,
+                &VELOCITY_MPS,
+            ),
             ("surface_height_m", self.surface_height_m, &HEIGHT_M),
-            ("extraction_stiffness_n_per_m", self.extraction_stiffness_n_per_m, &STIFFNESS_N_PER_M),
+            (
+                "extraction_stiffness_n_per_m",
+                self.extraction_stiffness_n_per_m,
+                &STIFFNESS_N_PER_M,
+            ),
             ("held_force_n", self.held_force_n, &GROUND_FORCE_N),
-            ("unloading_compliance_m_per_n", self.unloading_compliance_m_per_n, &COMPLIANCE_M_PER_N),
+            (
+                "unloading_compliance_m_per_n",
+                self.unloading_compliance_m_per_n,
+                &COMPLIANCE_M_PER_N,
+            ),
             ("sample_period_s", self.sample_period_s, &DURATION_S),
         ];
         for (field, value, range) in scalars {
@@ -137,7 +181,11 @@ impl Plan {
         // The stance force u(t) itself, at points over the stance.
         for k in 0..=FORCE_CHECK_POINTS {
             let t = self.stance_duration_s * f64::from(k) / f64::from(FORCE_CHECK_POINTS);
-            let u = self.u_coefficients.iter().rev().fold(0.0, |acc, c| acc * t + c);
+            let u = self
+                .u_coefficients
+                .iter()
+                .rev()
+                .fold(0.0, |acc, c| acc * t + c);
             in_range(format!("u(t = {t:e} s)"), u, &force)?;
         }
         let series: [(&str, &[f64], &RangeInclusive<f64>); 5] = [
@@ -237,9 +285,12 @@ mod tests {
         assert_eq!(plan().check(&EXPECTED), Ok(()));
     }
 
+    /// A change to a plan and the field its refusal must name.
+    type Forgery = (fn(&mut Plan), &'static str);
+
     #[test]
     fn a_forged_value_is_refused_naming_the_field() {
-        let cases: [(fn(&mut Plan), &str); 8] = [
+        let cases: [Forgery; 8] = [
             (|p| p.hop_duration_s = 1.7e124, "hop_duration_s"),
             (|p| p.com_height_m[3] = f64::NAN, "com_height_m[3]"),
             (|p| p.com_velocity_mps[0] = 1e9, "com_velocity_mps[0]"),
@@ -247,7 +298,10 @@ mod tests {
             (|p| p.u_coefficients[4] = 1e12, "u(t = "),
             (|p| p.lift_off_accel_mps2 = 0.0, "lift_off_accel_mps2"),
             (|p| p.held_force_n = f64::INFINITY, "held_force_n"),
-            (|p| p.unloading_compliance_m_per_n = -1.0, "unloading_compliance"),
+            (
+                |p| p.unloading_compliance_m_per_n = -1.0,
+                "unloading_compliance",
+            ),
         ];
         for (forge, field) in cases {
             let mut p = plan();
@@ -267,12 +321,18 @@ mod tests {
         assert!(matches!(p.check(&EXPECTED), Err(PlanFault::SampleCount(_))));
         let mut p = plan();
         p.sample_period_s = 2e-3;
-        assert!(matches!(p.check(&EXPECTED), Err(PlanFault::SamplePeriod { .. })));
+        assert!(matches!(
+            p.check(&EXPECTED),
+            Err(PlanFault::SamplePeriod { .. })
+        ));
         let mut p = plan();
         p.foot_mass_kg = 0.5;
         assert!(matches!(p.check(&EXPECTED), Err(PlanFault::Masses { .. })));
         let mut p = plan();
         p.hop_duration_s = 0.05;
-        assert!(matches!(p.check(&EXPECTED), Err(PlanFault::Durations { .. })));
+        assert!(matches!(
+            p.check(&EXPECTED),
+            Err(PlanFault::Durations { .. })
+        ));
     }
 }

@@ -50,6 +50,13 @@ pub trait Publish<M> {
     /// subscriber's buffer is full) and wakes them.
     fn publish(&self, message: &M) -> Result<(), BusError>;
 
+    /// [`Publish::publish`], and whether every current subscriber got the
+    /// message: a publisher that never waits skips a subscriber whose buffer
+    /// is full. Transports that never skip one return true.
+    fn publish_to_all(&self, message: &M) -> Result<bool, BusError> {
+        self.publish(message).map(|()| true)
+    }
+
     /// Connects subscribers that appeared since the last send and hands them the
     /// topic's history (iceoryx2 does this only on send): call it while idle on
     /// topics with history, so start order does not matter.

@@ -5,6 +5,7 @@ use clap::Args;
 use granhop_config::{ConfigError, RunConfig};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 /// The arguments every process takes.
 #[derive(Args, Clone, Debug)]
@@ -77,7 +78,7 @@ fn colour_wanted(terminal: bool, no_color: Option<&std::ffi::OsStr>) -> bool {
 }
 
 /// Writes `line` to stderr, ignoring a closed stderr (see
-/// [`crate::launcher_watch::survive_closed_stderr`]).
+/// [`crate::launcher_watch::make_stderr_harmless`]).
 fn say(line: &str) {
     use std::io::Write;
     let _ = writeln!(std::io::stderr().lock(), "{line}");
@@ -106,6 +107,11 @@ fn exit_with(process: &str, result: anyhow::Result<()>) -> ExitCode {
     }
 }
 
+/// Lockstep: how long a publisher waits for a subscriber whose buffer is full
+/// (a recorder starved of CPU) before it skips it as stalled
+/// (`granhop_bus::slow_subscribers`). In real time nothing waits.
+pub const LOCKSTEP_SUBSCRIBER_WAIT: Duration = Duration::from_millis(50);
+
 /// The whole life of a process binary: logging, config (exit 2 if refused), the
 /// chosen bus on the run id, then `body`; its error becomes exit code 1.
 pub fn run_process(
@@ -120,10 +126,18 @@ pub fn run_process(
         Err(code) => return code,
     };
     crate::realtime_os::apply(name, &cfg.timing);
+    let lockstep = cfg.timing.mode == granhop_config::ClockMode::Lockstep;
     exit_with(
         name,
         args.transport
             .open(&args.run_id)
+            .map(|bus| {
+                if lockstep {
+                    bus.waiting_for_slow_subscribers(LOCKSTEP_SUBSCRIBER_WAIT)
+                } else {
+                    bus
+                }
+            })
             .map_err(Into::into)
             .and_then(|bus| body(&bus, &cfg)),
     )

@@ -236,8 +236,15 @@ fn write_pids(dir: &Path, running: &[Running]) -> anyhow::Result<()> {
 /// writes the summary. One that takes longer is stopped or hung.
 const RECORDER_FINISH: Duration = Duration::from_secs(10);
 
+/// How long after the sim's exit the recorder may take to stop by itself
+/// before it is told to (SIGTERM: it drains and closes the file). A recorder
+/// that fell behind may have missed the message that ends the run, and with
+/// the sim gone nothing more can come.
+const RECORDER_CATCH_UP: Duration = Duration::from_secs(1);
+
 fn watch(running: &mut [Running], interrupted: &AtomicBool) -> Ending {
-    let mut run_over_at = None;
+    let mut run_over_at: Option<Instant> = None;
+    let mut recorder_told = false;
     loop {
         if interrupted.load(Ordering::SeqCst) {
             return Ending::Interrupted;
@@ -249,8 +256,8 @@ fn watch(running: &mut [Running], interrupted: &AtomicBool) -> Ending {
             if r.name == "recorder" && status.success() {
                 return Ending::Completed;
             }
-            let run_over = status.success()
-                || status.code() == Some(i32::from(crate::args::EXIT_RUN_FAILED));
+            let run_over =
+                status.success() || status.code() == Some(i32::from(crate::args::EXIT_RUN_FAILED));
             if r.name == "sim" && run_over {
                 // The run is over (its outcome is in the last state); the
                 // recorder is closing the file.
@@ -274,6 +281,15 @@ fn watch(running: &mut [Running], interrupted: &AtomicBool) -> Ending {
                 process: r.name.to_string(),
                 reason,
             };
+        }
+        if !recorder_told && run_over_at.is_some_and(|at| at.elapsed() > RECORDER_CATCH_UP) {
+            recorder_told = true;
+            eprintln!(
+                "warning: the run is over but the recorder has not seen its end: stopping it"
+            );
+            for r in running.iter_mut().filter(|r| r.name == "recorder") {
+                terminate(r);
+            }
         }
         if run_over_at.is_some_and(|at| at.elapsed() > RECORDER_FINISH) {
             return Ending::ProcessFailed {

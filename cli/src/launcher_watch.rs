@@ -28,16 +28,41 @@ pub fn end_with_launcher() {
     }
 }
 
-/// Makes writes to a closed stderr fail instead of killing the process: a
-/// child's stderr is a pipe to its launcher, and a launcher that died closed
-/// it, so the next log line would end the child by SIGPIPE before it could
-/// stop cleanly. Every write to stderr in a process ignores its error.
+/// Makes stderr unable to stop the process. A child's stderr is a pipe to its
+/// launcher: a launcher that died closed it, so the next log line would end
+/// the child by SIGPIPE before it could stop cleanly (SIGPIPE is ignored: the
+/// write fails); a launcher that is stopped (SIGSTOP) reads nothing, so a
+/// full pipe would block the next log line and with it the sim's ticks or the
+/// recorder (the pipe is made non-blocking: lines that do not fit are
+/// dropped). Every write to stderr in a process ignores its error.
 #[allow(unsafe_code)]
-pub fn survive_closed_stderr() {
+pub fn make_stderr_harmless() {
     // SAFETY: called first in the process, before any thread exists; SIG_IGN
     // is always a valid disposition.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_IGN);
+    }
+    if std::env::var_os(LAUNCHER_PID_ENV).is_some() && stderr_is_a_pipe() {
+        // SAFETY: fcntl on fd 2 with F_GETFL/F_SETFL reads and sets its flags
+        // only; the pipe's open file description belongs to this child alone
+        // (the launcher made one pipe per child).
+        unsafe {
+            let flags = libc::fcntl(libc::STDERR_FILENO, libc::F_GETFL);
+            if flags >= 0 {
+                libc::fcntl(libc::STDERR_FILENO, libc::F_SETFL, flags | libc::O_NONBLOCK);
+            }
+        }
+    }
+}
+
+/// Whether fd 2 is a pipe (not a terminal or file shared with a shell).
+#[allow(unsafe_code)]
+fn stderr_is_a_pipe() -> bool {
+    // SAFETY: fstat writes only into the zeroed struct it is given.
+    unsafe {
+        let mut stat: libc::stat = std::mem::zeroed();
+        libc::fstat(libc::STDERR_FILENO, &mut stat) == 0
+            && stat.st_mode & libc::S_IFMT == libc::S_IFIFO
     }
 }
 

@@ -288,7 +288,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let command = match cli.command {
         Cmd::Process(process) => {
-            granhop::launcher_watch::survive_closed_stderr();
+            granhop::launcher_watch::make_stderr_harmless();
             return process.run();
         }
         other => other,
@@ -574,20 +574,48 @@ fn run(
         (Ending::Completed, Err(e)) => {
             Err(anyhow::Error::from(e).context("analysing the recording"))
         }
-        (Ending::ProcessFailed { process, reason }, _) => {
+        (Ending::ProcessFailed { process, reason }, analysed) => {
             eprintln!(
                 "error: {process} {reason}; run stopped (recording so far: {})",
-                mcap.display()
+                recording_so_far(&mcap, &analysed)
             );
             Ok(ExitCode::FAILURE)
         }
-        (Ending::Interrupted, _) => {
+        (Ending::Interrupted, analysed) => {
             eprintln!(
                 "interrupted: all processes stopped (recording so far: {})",
-                mcap.display()
+                recording_so_far(&mcap, &analysed)
             );
             Ok(ExitCode::from(130))
         }
+    }
+}
+
+/// What the recording of a run that stopped early holds: how far its states
+/// reach, whether the recorder closed it, and what the report says is missing.
+fn recording_so_far<E: std::fmt::Display>(
+    mcap: &std::path::Path,
+    analysed: &Result<(granhop_recorder::RunRecord, report::RunAnalysis), E>,
+) -> String {
+    match analysed {
+        Ok((record, analysis)) => {
+            let until_s = record
+                .states
+                .last()
+                .map_or(0.0, |s| s.sim_time_ns as f64 * 1e-9);
+            let closed = if record.complete {
+                "closed"
+            } else {
+                "not closed: read up to its last whole chunk"
+            };
+            format!(
+                "{}: {} state(s) to t = {until_s:.3} s, {closed}; {}",
+                mcap.display(),
+                record.states.len(),
+                report::ending_line(analysis)
+            )
+        }
+        Err(e) => format!("{} (unreadable: {e})", mcap.display()),
     }
 }
 

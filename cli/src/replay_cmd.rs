@@ -132,7 +132,10 @@ pub fn run_replay(request: &ReplayRequest) -> anyhow::Result<()> {
         );
     }
     // Every message reaches a slow reader: the replay waits for it.
-    let bus = request.transport.open(&request.run_id)?.waiting_for_subscribers();
+    let bus = request
+        .transport
+        .open(&request.run_id)?
+        .waiting_for_subscribers();
     wait_for_subscribers(&bus, &request.wait_for, request.wait_timeout)?;
     let mut progress = Progress::new("replaying");
     let summary = replay(

@@ -361,7 +361,9 @@ pub struct ControllerSection {
     pub leg_kp_n_per_m: f64,
     /// Flight PD on `q̇_b − q̇_f`: derivative gain in N·s/m.
     pub leg_kd_n_s_per_m: f64,
-    /// State older than this (wall clock) puts the controller in safe mode, in s.
+    /// Real time: state older than this (wall clock) puts the controller in
+    /// safe mode, in s. Lockstep: after this long without state the controller
+    /// says it is waiting (no time passes in the world between states).
     pub stale_state_timeout_s: f64,
 }
 

@@ -1,5 +1,5 @@
 //! The controller process: request a plan, then answer every state with a command,
-//! event-driven on state messages; safe mode when state goes stale.
+//! event-driven on state messages; in real time, safe mode when state goes stale.
 
 use crate::law::Controller;
 use anyhow::{bail, Context};
@@ -45,6 +45,7 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     // Only in real-time mode do the commands carry the late ticks: in lockstep
     // the payloads must not depend on wall time.
     let realtime = cfg.timing.mode == ClockMode::RealTime;
+    let mut waiting_noted = false;
     // Lockstep: the longest wall time a due re-plan is waited for (then the
     // previous plan is kept, and the run is no longer reproducible).
     let plan_wait = Duration::from_secs_f64(cfg.timing.tick_deadline_s / 2.0);
@@ -54,6 +55,7 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                 let received = Instant::now();
                 last_state = received;
                 started = true;
+                waiting_noted = false;
                 if let Some((_, command)) = answered.filter(|(last, _)| same_message(last, &state))
                 {
                     repeats += 1;
@@ -90,9 +92,22 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                     late_ticks = late_ticks.saturating_add(1);
                 }
             }
+            // In lockstep no time passes in the world while no state comes (a
+            // paused sim, a slow DEM tick): the controller waits.
             None if started
                 && !finished
                 && !law.is_safe()
+                && !realtime
+                && !waiting_noted
+                && Instant::now() > last_state + stale =>
+            {
+                tracing::warn!(last_seq, "no state for {stale:?}; lockstep: waiting for it");
+                waiting_noted = true;
+            }
+            None if started
+                && !finished
+                && !law.is_safe()
+                && realtime
                 && Instant::now() > last_state + stale =>
             {
                 tracing::warn!(last_seq, "state stale: safe mode (motor off)");

@@ -7,7 +7,7 @@ use granhop_bus::{
     control_phase, MotorCommand, Plan, PlanRequest, Publish, RobotState, Subscribe, Topic,
     Transport,
 };
-use granhop_config::RunConfig;
+use granhop_config::{ClockMode, RunConfig};
 use granhop_sim::HopWorld;
 use std::time::{Duration, Instant};
 
@@ -32,7 +32,7 @@ struct Harness {
 }
 
 impl Harness {
-    fn start(stale_state_timeout_s: f64) -> Self {
+    fn start(stale_state_timeout_s: f64, mode: ClockMode) -> Self {
         let bus = InProcess::default();
         let requests = bus
             .subscriber::<PlanRequest>(Topic::PlanRequest)
@@ -42,6 +42,7 @@ impl Harness {
             .expect("commands");
         let mut cfg = RunConfig::default();
         cfg.controller.stale_state_timeout_s = stale_state_timeout_s;
+        cfg.timing.mode = mode;
         let controller_bus = bus.clone();
         let controller =
             std::thread::spawn(move || granhop_controller::process::run(&controller_bus, &cfg));
@@ -92,9 +93,11 @@ impl Harness {
     }
 }
 
+/// In real time a state that stops coming means the world goes on without
+/// control: the motor goes off.
 #[test]
 fn stale_state_puts_the_controller_in_safe_mode() {
-    let h = Harness::start(0.05);
+    let h = Harness::start(0.05, ClockMode::RealTime);
     h.send(&Harness::state(0));
     let first = h.command();
     assert_eq!((first.seq, first.control_phase), (0, control_phase::STANCE));
@@ -117,19 +120,40 @@ fn stale_state_puts_the_controller_in_safe_mode() {
     h.stop();
 }
 
+/// In lockstep no time passes in the world between states, so a late state
+/// (a paused sim, a slow DEM tick) is waited for: no safe mode, and the next
+/// state gets the law's answer.
+#[test]
+fn in_lockstep_a_late_state_is_waited_for() {
+    let h = Harness::start(0.05, ClockMode::Lockstep);
+    h.send(&Harness::state(0));
+    let first = h.command();
+    assert_eq!(first.control_phase, control_phase::STANCE);
+    std::thread::sleep(Duration::from_millis(300));
+    h.send(&Harness::state(1));
+    let next = h.command();
+    assert_eq!(
+        (next.seq, next.control_phase),
+        (1, control_phase::STANCE),
+        "{next:?}"
+    );
+    assert!(next.force_n.is_finite());
+    h.stop();
+}
+
 /// A state the sim sent again (its answer may have been lost) gets the first
 /// answer again, bit for bit, and the next tick's answer is the one a single
 /// copy would have given.
 #[test]
 fn a_repeated_state_gets_the_first_answer_again_and_changes_nothing_after() {
-    let single = Harness::start(5.0);
+    let single = Harness::start(5.0, ClockMode::Lockstep);
     single.send(&Harness::state(0));
     let _ = single.command();
     single.send(&Harness::state(1));
     let next_single = single.command();
     single.stop();
 
-    let h = Harness::start(5.0);
+    let h = Harness::start(5.0, ClockMode::Lockstep);
     h.send(&Harness::state(0));
     let first = h.command();
     h.send(&Harness::state(0));

@@ -17,7 +17,7 @@ use granhop_bus::{
     run_status, MotorCommand, Plan, PlanRequest, RobotState, Schema, Topic, MAX_PLAN_SAMPLES,
 };
 use granhop_recorder::layout::{
-    channel_topic, json_schema, type_name, MESSAGE_ENCODING, METADATA_NAME, SCHEMA_ENCODING,
+    channel_topic, type_name, MESSAGE_ENCODING, METADATA_NAME, SCHEMA_ENCODING,
 };
 use granhop_recorder::reader::{for_each_record_in, read_run_bytes, RECORD_LENGTH_LIMIT};
 use granhop_recorder::{RunInfo, RunRecord, RunWriter};
@@ -31,8 +31,12 @@ use std::time::Duration;
 #[global_allocator]
 static ALLOC: alloc::Bounded = alloc::Bounded;
 
-/// Ticks in a seed recording.
+/// Ticks in a seed recording as the recorder writes it.
 const TICKS: u64 = 24;
+
+/// Ticks in a seed recording without compression (kept small: a plan alone
+/// is 20 KB of JSON).
+const PLAIN_TICKS: u64 = 6;
 
 /// A change to a recording, by byte or by record.
 #[derive(Clone, Debug, TypeGenerator)]
@@ -202,15 +206,26 @@ fn allocation_bound(len: usize) -> usize {
     2 * (RECORD_LENGTH_LIMIT + len) + (1 << 20)
 }
 
+/// What a read of `len` bytes is allowed to reserve in this target.
+fn allowed(len: usize) -> usize {
+    allocation_bound(len)
+}
+
+/// [`alloc::largest_during`] with the allocator's cap just above [`allowed`],
+/// so an allocation past it is reported by the assertion, not by an abort.
+fn measured<R>(len: usize, f: impl FnOnce() -> R) -> (R, usize) {
+    alloc::with_cap(allowed(len).saturating_add(1), || alloc::largest_during(f))
+}
+
 fn check_one(name: &str, seed: &[u8], whole: &RunRecord, input: &Input) {
     let origin = Path::new(name);
     let mut bytes = seed.to_vec();
     for m in &input.mutations {
         m.apply(&mut bytes);
     }
-    let (read, largest) = alloc::largest_during(|| read_run_bytes(&bytes, origin));
+    let (read, largest) = measured(bytes.len(), || read_run_bytes(&bytes, origin));
     assert!(
-        largest <= allocation_bound(bytes.len()),
+        largest <= allowed(bytes.len()),
         "{name}: an allocation of {largest} bytes for a {}-byte file",
         bytes.len()
     );
@@ -226,13 +241,13 @@ fn check_one(name: &str, seed: &[u8], whole: &RunRecord, input: &Input) {
     }
     let mut seen = 0u32;
     let stop = u32::from(input.stop_after);
-    let (visited, largest) = alloc::largest_during(|| {
+    let (visited, largest) = measured(bytes.len(), || {
         for_each_record_in(&bytes, origin, |_| {
             seen += 1;
             Ok(seen <= stop)
         })
     });
-    assert!(largest <= allocation_bound(bytes.len()), "{name}: {largest} bytes");
+    assert!(largest <= allowed(bytes.len()), "{name}: {largest} bytes");
     if input.mutations.is_empty() {
         visited.unwrap_or_else(|e| panic!("{name}: the seed fails when visiting: {e}"));
     }
@@ -266,28 +281,37 @@ fn seeds() -> Vec<(String, Vec<u8>, RunRecord)> {
         .collect()
 }
 
+static CHECKED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 #[test]
 fn mcap_reader() {
     let seeds = seeds();
     bolero::check!(name = "mcap_reader")
         .with_type::<Input>()
-        .with_iterations(400)
+        .with_iterations(8000)
         .for_each(|input| {
+            common::count(&CHECKED);
             for (name, bytes, whole) in &seeds {
                 check_one(name, bytes, whole, input);
             }
         });
+    common::say_checked("mcap_reader", &CHECKED);
 }
 
 /// What the seeds must hold: the messages [`seed_messages`] makes.
 #[test]
 fn seeds_hold_the_messages_they_were_made_of() {
-    let messages = SeedMessages::new();
     for (name, _, record) in seeds() {
+        let ticks = if name.starts_with("plain") {
+            PLAIN_TICKS
+        } else {
+            TICKS
+        };
+        let messages = SeedMessages::new(ticks);
         assert_eq!(record.states, messages.states, "{name}");
         assert_eq!(record.commands, messages.commands, "{name}");
         assert_eq!(record.plan_requests, messages.plan_requests, "{name}");
-        let plans = if name.contains("chunked") {
+        let plans = if name == "plain-chunked.mcap" {
             Vec::new()
         } else {
             messages.plans.clone()
@@ -312,7 +336,7 @@ struct SeedMessages {
 }
 
 impl SeedMessages {
-    fn new() -> Self {
+    fn new(ticks: u64) -> Self {
         let state = |seq: u64| {
             let x = seq as f64;
             RobotState {
@@ -331,7 +355,7 @@ impl SeedMessages {
                 rejected_commands: (seq % 2) as u32,
                 ground_phase: (seq % 3) as u8,
                 fallback_active: 0,
-                run_status: if seq + 1 == TICKS {
+                run_status: if seq + 1 == ticks {
                     run_status::FINISHED
                 } else {
                     run_status::RUNNING
@@ -350,7 +374,7 @@ impl SeedMessages {
             missed_plans: 0,
             late_ticks: 0,
             control_phase: 1,
-            run_complete: u8::from(seq + 1 == TICKS),
+            run_complete: u8::from(seq + 1 == ticks),
         };
         let request = PlanRequest {
             seq: 0,
@@ -375,8 +399,8 @@ impl SeedMessages {
         }
         assert!(plan.sample_count as usize <= MAX_PLAN_SAMPLES);
         Self {
-            states: (0..TICKS).map(state).collect(),
-            commands: (0..TICKS).map(command).collect(),
+            states: (0..ticks).map(state).collect(),
+            commands: (0..ticks).map(command).collect(),
             plan_requests: vec![request],
             plans: vec![plan],
         }
@@ -386,7 +410,11 @@ impl SeedMessages {
     /// publishes them; without the plan when `with_plan` is false.
     fn in_order(&self, with_plan: bool) -> Vec<(Topic, u64, Vec<u8>)> {
         let json = |m: &dyn Fn() -> serde_json::Value| serde_json::to_vec(&m()).expect("JSON");
-        let mut out = vec![(Topic::PlanRequest, 0, json(&|| self.plan_requests[0].to_json()))];
+        let mut out = vec![(
+            Topic::PlanRequest,
+            0,
+            json(&|| self.plan_requests[0].to_json()),
+        )];
         if with_plan {
             out.push((Topic::Plan, 0, json(&|| self.plans[0].to_json())));
         }
@@ -410,7 +438,7 @@ fn info() -> RunInfo<'static> {
 /// flushed every 8 ticks; when `killed`, without its last chunk's end and its
 /// summary, as SIGKILL leaves it.
 fn recorder_seed(path: &Path, killed: bool) {
-    let messages = SeedMessages::new();
+    let messages = SeedMessages::new(TICKS);
     let mut writer = RunWriter::create(path, &info(), Duration::from_secs(3600)).expect("create");
     for (i, (topic, sim_time_ns, data)) in messages.in_order(true).into_iter().enumerate() {
         let record = granhop_recorder::JsonRecord { sim_time_ns, data };
@@ -430,22 +458,28 @@ fn recorder_seed(path: &Path, killed: bool) {
 
 /// A recording in the recorder's layout without compression or CRCs, so a
 /// change to a message reaches the JSON decoder: chunked (small chunks, no
-/// plan) or unchunked (with the plan).
+/// plan, a summary) or unchunked (with the plan, no summary).
 fn plain_seed(chunked: bool) -> Vec<u8> {
-    let messages = SeedMessages::new();
+    let messages = SeedMessages::new(PLAIN_TICKS);
     let options = WriteOptions::new()
         .compression(None)
         .use_chunks(chunked)
         .chunk_size(Some(1500))
+        .emit_summary_records(chunked)
+        .emit_summary_offsets(chunked)
+        .emit_message_indexes(chunked)
+        .emit_chunk_indexes(chunked)
+        .emit_statistics(chunked)
         .calculate_chunk_crcs(false)
         .calculate_data_section_crc(false)
         .calculate_summary_section_crc(false);
     let mut writer = options.create(Cursor::new(Vec::new())).expect("writer");
     let mut channels = BTreeMap::new();
     for topic in Topic::ALL {
-        let schema = serde_json::to_vec(&json_schema(topic)).expect("schema");
+        // The reader does not use the schemas: a stand-in keeps the seed small.
+        let schema = serde_json::json!({ "title": type_name(topic) }).to_string();
         let schema_id = writer
-            .add_schema(type_name(topic), SCHEMA_ENCODING, &schema)
+            .add_schema(type_name(topic), SCHEMA_ENCODING, schema.as_bytes())
             .expect("schema");
         let id = writer
             .add_channel(
@@ -496,4 +530,48 @@ fn write_seed_recordings() {
     for (name, bytes) in common::seed_files("mcap") {
         assert!(bytes.len() < 32 << 10, "{name}: {} bytes", bytes.len());
     }
+}
+
+/// The header record's profile string (its first field) given a length of
+/// 2^31: the record is 30 bytes long, yet reading it reserves 2 GiB.
+/// Found by this target; fixed by `granhop_recorder::record_lengths`.
+#[test]
+fn a_string_length_inside_a_record_is_not_allocated_up_front() {
+    let seed = read_seed("recorder.mcap");
+    let mut bytes = seed.clone();
+    let header = records(&bytes)[0];
+    assert_eq!(bytes[header.opcode], 0x01, "the first record is the header");
+    common::put(&mut bytes, header.body, &(1u32 << 31).to_le_bytes());
+    let (read, largest) = alloc::with_cap(usize::MAX, || {
+        alloc::largest_during(|| read_run_bytes(&bytes, Path::new("header.mcap")))
+    });
+    assert!(read.is_err(), "a damaged header is refused");
+    assert!(
+        largest <= allocation_bound(bytes.len()),
+        "reading a {}-byte file reserved {largest} bytes at once",
+        bytes.len()
+    );
+}
+
+/// The first record of the first chunk made one byte longer than the chunk.
+/// Found by this target (mcap's `LinearReader` subtracted past zero); fixed
+/// by `granhop_recorder::record_lengths`.
+#[test]
+fn an_inner_record_longer_than_its_chunk_is_refused() {
+    let mut bytes = read_seed("plain-chunked.mcap");
+    let chunk = records(&bytes)
+        .into_iter()
+        .find(|r| bytes[r.opcode] == 0x06)
+        .expect("a chunk");
+    let records_len = u64_at(&bytes, chunk.body + 32).expect("records length");
+    common::put(
+        &mut bytes,
+        chunk.body + 40 + 1,
+        &(records_len - 8).to_le_bytes(),
+    );
+    let read = std::panic::catch_unwind(|| read_run_bytes(&bytes, Path::new("chunk.mcap")));
+    assert!(
+        matches!(read, Ok(Err(_))),
+        "refused with an error, not a panic"
+    );
 }

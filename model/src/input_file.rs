@@ -17,10 +17,7 @@ pub fn read_bounded(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
     let file = std::fs::File::open(path)?;
     let kind = file.metadata()?.file_type();
     if kind.is_char_device() || kind.is_block_device() {
-        return Err(Error::new(
-            ErrorKind::InvalidInput,
-            "a device, not a file",
-        ));
+        return Err(Error::new(ErrorKind::InvalidInput, "a device, not a file"));
     }
     let mut bytes = Vec::new();
     file.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;

@@ -24,6 +24,7 @@ pub mod live;
 pub mod mcap_writer;
 pub mod process;
 pub mod reader;
+pub mod record_lengths;
 pub mod reexecute;
 pub mod replay;
 pub mod scene;

@@ -123,10 +123,14 @@ impl RunWriter {
         };
         let file = File::create(path).map_err(io_error)?;
         // One compression thread: chunks are small and the recorder shares the
-        // machine with the lockstep processes.
+        // machine with the lockstep processes. Without seeking, each chunk is
+        // built in memory and written whole: a killed recorder leaves whole
+        // chunks and at most one cut-off write at the end, never a chunk
+        // header with placeholder lengths that other readers stop at.
         let options = WriteOptions::new()
             .compression(Some(Compression::Zstd))
-            .compression_threads(0);
+            .compression_threads(0)
+            .disable_seeking(true);
         let mut writer = options.create(BufWriter::new(file)).map_err(mcap_error)?;
         let mut channels = [0; 4];
         for topic in Topic::ALL {

@@ -27,6 +27,10 @@ const IDLE_WAIT: Duration = Duration::from_millis(5);
 /// state within this time, and the file then holds it.
 const TERMINATION_GRACE: Duration = Duration::from_millis(500);
 
+/// At most one warning about missed states per this interval (the total is in
+/// each, and in the log line that ends the recording).
+const GAP_WARNING_INTERVAL: Duration = Duration::from_secs(1);
+
 /// Most messages taken from one topic per pass, so that a flood on one topic
 /// does not hold off the stop checks.
 const PASS_LIMIT: usize = 256;
@@ -79,6 +83,8 @@ struct Recording {
     last_command: Option<MotorCommand>,
     repeats: u64,
     state_gaps: SeqGaps,
+    /// When the last warning about missed states was logged.
+    last_gap_warning: Option<Instant>,
 }
 
 impl Recording {
@@ -98,10 +104,14 @@ impl Recording {
         }
         let missing = self.state_gaps.missing();
         self.state_gaps.note(state.seq);
-        if self.state_gaps.missing() > missing {
+        let quiet = self
+            .last_gap_warning
+            .is_some_and(|at| at.elapsed() < GAP_WARNING_INTERVAL);
+        if self.state_gaps.missing() > missing && !quiet {
+            self.last_gap_warning = Some(Instant::now());
             tracing::warn!(
                 seq = state.seq,
-                missing = self.state_gaps.missing() - missing,
+                missing_so_far = self.state_gaps.missing(),
                 "states missed: the recorder fell behind the sim"
             );
         }
@@ -317,6 +327,7 @@ pub fn run<T: Transport + FrameTransport>(
         last_command: None,
         repeats: 0,
         state_gaps: SeqGaps::default(),
+        last_gap_warning: None,
     };
     tracing::info!(path = %out.display(), run_id, "recording");
 

@@ -3,6 +3,7 @@
 //! up to its last complete chunk.
 
 use crate::layout::{channel_topic, METADATA_NAME};
+use crate::record_lengths::{check_fields, first_malformed_record};
 use granhop_bus::{
     MotorCommand, Plan, PlanExpectation, PlanFault, PlanRequest, RobotState, Schema, Topic,
 };
@@ -87,6 +88,14 @@ pub enum ReadError {
         /// The reader's error.
         source: McapError,
     },
+    /// A record's inner lengths do not fit in it.
+    #[error("damaged recording {path}: {detail}")]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// Which record and length.
+        detail: String,
+    },
     /// A message is not valid JSON of its topic's type.
     #[error("recording {path}: message {index} on {topic} is not a valid {type_name}: {detail}")]
     Message {
@@ -147,9 +156,11 @@ pub const RECORDING_SIZE_LIMIT: u64 = 64 << 30;
 /// The bytes of the recording at `path`: a regular file of at most
 /// [`RECORDING_SIZE_LIMIT`] bytes.
 fn read_recording(path: &Path) -> Result<Vec<u8>, ReadError> {
-    granhop_model::input_file::read_bounded(path, RECORDING_SIZE_LIMIT).map_err(|source| ReadError::Io {
-        path: path.to_owned(),
-        source,
+    granhop_model::input_file::read_bounded(path, RECORDING_SIZE_LIMIT).map_err(|source| {
+        ReadError::Io {
+            path: path.to_owned(),
+            source,
+        }
     })
 }
 
@@ -183,13 +194,29 @@ pub fn for_each_record_in(
         });
     }
     let complete = bytes.len() >= 2 * MAGIC.len() && bytes.ends_with(MAGIC);
+    let malformed = |detail: String| ReadError::Malformed {
+        path: path.to_owned(),
+        detail,
+    };
+    // A complete file with a malformed record is damaged; a truncated one is
+    // read up to that record, as up to a torn chunk.
+    let mut rest: &[u8] = bytes;
+    if let Some((at, detail)) = first_malformed_record(bytes) {
+        if complete {
+            return Err(malformed(format!("at byte {at}: {detail}")));
+        }
+        rest = &bytes[..at];
+    }
+    let mcap_error = |source: McapError| ReadError::Mcap {
+        path: path.to_owned(),
+        source,
+    };
     let options = LinearReaderOptions::default()
         .with_skip_end_magic(!complete)
         .with_prevalidate_chunk_crcs(true)
         .with_validate_data_section_crc(complete)
         .with_record_length_limit(RECORD_LENGTH_LIMIT);
     let mut reader = LinearReader::new_with_options(options);
-    let mut rest: &[u8] = bytes;
     let mut visiting = true;
     while let Some(event) = reader.next_event() {
         let record = match event {
@@ -200,8 +227,10 @@ pub fn for_each_record_in(
                 rest = &rest[n..];
                 continue;
             }
-            Ok(LinearReadEvent::Record { data, opcode }) => mcap::parse_record(opcode, data),
-            Err(e) => Err(e),
+            Ok(LinearReadEvent::Record { data, opcode }) => check_fields(opcode, data)
+                .map_err(malformed)
+                .and_then(|()| mcap::parse_record(opcode, data).map_err(mcap_error)),
+            Err(e) => Err(mcap_error(e)),
         };
         match record {
             // The summary repeats the schemas and channels: stop at the data end.
@@ -216,12 +245,7 @@ pub fn for_each_record_in(
             }
             // A truncated file ends with a cut-off record or a torn chunk.
             Err(_) if !complete => break,
-            Err(source) => {
-                return Err(ReadError::Mcap {
-                    path: path.to_owned(),
-                    source,
-                })
-            }
+            Err(e) => return Err(e),
         }
     }
     Ok(complete)

@@ -111,8 +111,8 @@ fn run_world<T: Transport + FrameTransport, W: HopWorld>(
         } else {
             failure::CONTROLLER_SILENT
         };
-        states.publish(&counters.stamp(world.robot_state(), 0))?;
-        return finish(bus, 0, counters);
+        let last = counters.stamp(world.robot_state(), 0);
+        return finish(bus, 0, counters, || Ok(states.publish_to_all(&last)?));
     }
     if cfg.timing.mode == ClockMode::RealTime {
         return crate::realtime::run_ticks(
@@ -158,14 +158,11 @@ fn run_world<T: Transport + FrameTransport, W: HopWorld>(
         let force = match outcome {
             Some(GateOutcome::Command(c)) => {
                 if c.run_complete == 1 {
-                    return finish(
-                        bus,
-                        seq + 1,
-                        Counters {
-                            run_status: run_status::FINISHED,
-                            ..counters
-                        },
-                    );
+                    let counters = Counters {
+                        run_status: run_status::FINISHED,
+                        ..counters
+                    };
+                    return finish(bus, seq + 1, counters, || Ok(true));
                 }
                 consecutive_missed = 0;
                 counters.fallback_active = false;
@@ -301,15 +298,22 @@ pub(crate) fn end_failed<T: Transport>(
     counters.run_status = run_status::FAILED;
     counters.failure = code;
     tracing::warn!(seq, reason = failure::name(code), "run failed");
-    states.publish(&counters.stamp(last, seq))?;
-    finish(bus, seq, counters)
+    let last = counters.stamp(last, seq);
+    finish(bus, seq, counters, || Ok(states.publish_to_all(&last)?))
 }
 
+/// Logs the run's counters and lingers (see [`LINGER`]). `send_last` sends the
+/// run's final state, if it has one, and says whether every subscriber got it:
+/// it is sent again while lingering until they all have (a recorder that fell
+/// behind has a full buffer, and the final state is what tells it the run is
+/// over).
 pub(crate) fn finish<T: Transport>(
     bus: &T,
     ticks: u64,
     counters: Counters,
+    mut send_last: impl FnMut() -> anyhow::Result<bool>,
 ) -> anyhow::Result<Outcome> {
+    let mut delivered = send_last()?;
     let r = counters.rejects;
     tracing::info!(
         ticks,
@@ -331,6 +335,12 @@ pub(crate) fn finish<T: Transport>(
     let (at_least, at_most) = (start + MIN_LINGER, start + LINGER);
     while Instant::now() < at_most && !(Instant::now() >= at_least && bus.termination_requested()) {
         std::thread::sleep(Duration::from_millis(5));
+        if !delivered {
+            delivered = send_last()?;
+        }
+    }
+    if !delivered {
+        tracing::warn!("the final state did not reach every subscriber (one fell behind)");
     }
     Ok(Outcome {
         run_status: counters.run_status,

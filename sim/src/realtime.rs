@@ -5,7 +5,9 @@
 //! driver would. The clock starts when the first command arrives (tick 0
 //! waits for it up to `timing.startup_timeout_s`). A tick without a fresh command is a missed command; one
 //! answering an earlier state is late (and still replaces an older one). Too
-//! many missed ticks in a row apply the fallback and fail the run.
+//! many missed ticks in a row apply the fallback and fail the run; a sim that
+//! itself falls as many ticks behind the wall clock fails as `sim behind real
+//! time` instead.
 
 use crate::frames::FrameSchedule;
 use crate::hop_world::{Counters, HopWorld};
@@ -52,9 +54,20 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld, F: PublishFrame>(
     let outcome = loop {
         let tick_start = start + Duration::from_nanos(period_ns.saturating_mul(seq));
         sleep_until(tick_start);
-        deadlines
-            .tick_start
-            .record(Instant::now().saturating_duration_since(tick_start));
+        let behind = Instant::now().saturating_duration_since(tick_start);
+        deadlines.tick_start.record(behind);
+        if seq > 0 && behind >= period * cfg.timing.max_missed_ticks {
+            // The sim's own lateness: its ticks would count as missed commands
+            // and blame a controller that had nothing to answer.
+            counters.fallback_active = true;
+            tracing::warn!(
+                seq,
+                behind_s = behind.as_secs_f64(),
+                "the sim fell behind real time"
+            );
+            let last = with_fallback(world.robot_state(), cfg.timing.fallback);
+            break end_failed(bus, states, last, seq, counters, failure::SIM_BEHIND)?;
+        }
         if let Some(stopped) =
             progress_or_stop(bus, cfg, world, (states, frames), seq, &mut counters)?
         {
@@ -114,7 +127,7 @@ pub(crate) fn run_ticks<T: Transport, W: HopWorld, F: PublishFrame>(
         let force = match held {
             Some(c) if c.run_complete == 1 => {
                 counters.run_status = run_status::FINISHED;
-                break finish(bus, seq + 1, counters)?;
+                break finish(bus, seq + 1, counters, || Ok(true))?;
             }
             Some(c) => c.force_n,
             None => fallback_force(cfg.timing.fallback, world.applied_force_n()),

@@ -204,10 +204,7 @@ pub fn analyse(record: &RunRecord, params: &HopperParams) -> Result<RunAnalysis,
 /// errors name the file. Recorded plans are checked as the controller checks
 /// them ([`granhop_bus::Plan::check`]): one that fails is left out and counted
 /// in [`RunAnalysis::refused_plans`].
-pub fn analyse_file(
-    path: &Path,
-    cfg: &RunConfig,
-) -> Result<(RunRecord, RunAnalysis), ReportError> {
+pub fn analyse_file(path: &Path, cfg: &RunConfig) -> Result<(RunRecord, RunAnalysis), ReportError> {
     let mut record = read_run(path)?;
     let refused = record.drop_unusable_plans(&granhop_controller::plan_expectation(cfg));
     for (seq, fault) in &refused {

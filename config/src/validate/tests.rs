@@ -231,5 +231,8 @@ fn a_device_as_config_path_is_refused_without_reading_it() {
     let err = load(Path::new("/dev/zero"), &[]).expect_err("refused");
     let text = err.to_string();
     assert!(matches!(err, ConfigError::Read { .. }), "{text}");
-    assert!(text.contains("/dev/zero") && text.contains("device"), "{text}");
+    assert!(
+        text.contains("/dev/zero") && text.contains("device"),
+        "{text}"
+    );
 }

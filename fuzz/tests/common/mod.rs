@@ -7,6 +7,18 @@
 
 pub mod alloc;
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Counts one input checked by a target.
+pub fn count(checked: &AtomicU64) {
+    checked.fetch_add(1, Ordering::Relaxed);
+}
+
+/// Says how many inputs the target `name` checked (for the fuzz runs' record).
+pub fn say_checked(name: &str, checked: &AtomicU64) {
+    eprintln!("{name}: {} inputs checked", checked.load(Ordering::Relaxed));
+}
+
 use bolero::TypeGenerator;
 use std::path::{Path, PathBuf};
 
