@@ -330,6 +330,17 @@ fn check(fault: Fault, victim: &str, mode: Mode, seen: &Seen) -> Result<(), Stri
             complete()?;
             ends((2, SIM_BEHIND))
         }
+        (Fault::Pause, "recorder") if mode == Mode::Lockstep => {
+            went_on()?;
+            // The sim went on while the recorder was stopped (a second at
+            // thousands of ticks per second overflows its 4096-state buffer):
+            // it did not wait for it.
+            let seq = seen.last_state()["seq"].as_u64().unwrap_or(0);
+            if (seq + 1).saturating_sub(seen.states()) == 0 {
+                return Err("no state was skipped: the sim waited for the stopped recorder".into());
+            }
+            Ok(())
+        }
         (Fault::Pause, _) => went_on(),
     }
 }

@@ -46,7 +46,7 @@ fn file_missing_its_last_100_bytes_reads_every_message() {
 }
 
 #[test]
-fn killed_writer_keeps_the_flushed_chunks_and_drops_the_torn_one() {
+fn killed_writer_keeps_the_flushed_chunks_and_writes_no_part_of_the_open_one() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("killed.mcap");
     let mut writer = RunWriter::create(&path, &info(), Duration::from_secs(3600)).expect("create");
@@ -56,18 +56,20 @@ fn killed_writer_keeps_the_flushed_chunks_and_drops_the_torn_one() {
     }
     writer.flush().expect("flush");
     let flushed_len = file_len(&path);
-    // Enough for zstd and the BufWriter to push part of the open chunk into the
-    // file (a torn chunk with its placeholder header), but less than a whole
-    // chunk, so the writer does not end the chunk by itself.
+    // Less than a whole chunk, so the writer does not end the chunk by itself:
+    // the open chunk is built in memory and written whole, so a kill leaves
+    // none of it (no chunk header with placeholder lengths for other readers
+    // to stop at).
     for seq in 10..2000 {
         writer
             .write(Topic::State, &state(seq, run_status::RUNNING))
             .expect("write");
     }
     kill(writer);
-    assert!(
-        file_len(&path) > flushed_len,
-        "the torn chunk should be in the file"
+    assert_eq!(
+        file_len(&path),
+        flushed_len,
+        "part of the open chunk was written"
     );
 
     let record = read_run(&path).expect("reads the killed file");
