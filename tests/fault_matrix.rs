@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 enum Fault {
     /// SIGKILL.
     Kill,
-    /// SIGSTOP, one second, SIGCONT.
+    /// SIGSTOP, a while ([`pause`]), SIGCONT.
     Pause,
 }
 
@@ -42,8 +42,15 @@ impl Mode {
     }
 }
 
-/// How long a paused process stays stopped.
-const PAUSE: Duration = Duration::from_secs(1);
+/// How long a paused process stays stopped: a second, and for the recorder
+/// in real time five (past its 4096-state buffer at 1 kHz), so that a paused
+/// recorder always overflows its buffer and the run must go on without it.
+fn pause(victim: &str, mode: Mode) -> Duration {
+    match (victim, mode) {
+        ("recorder", Mode::RealTime) => Duration::from_secs(5),
+        _ => Duration::from_secs(1),
+    }
+}
 
 /// How long a run that goes on after a pause is watched before Ctrl-C.
 const WATCH_AFTER_PAUSE: Duration = Duration::from_millis(1500);
@@ -181,7 +188,7 @@ fn run_cell(fault: Fault, victim: &str, mode: Mode) -> Seen {
         Fault::Kill => signal(victim_pid, libc::SIGKILL),
         Fault::Pause => {
             signal(victim_pid, libc::SIGSTOP);
-            std::thread::sleep(PAUSE);
+            std::thread::sleep(pause(victim, mode));
             signal(victim_pid, libc::SIGCONT);
             // A run that goes on is watched, then stopped as a user would.
             let watch_until = Instant::now() + WATCH_AFTER_PAUSE;
@@ -330,11 +337,11 @@ fn check(fault: Fault, victim: &str, mode: Mode, seen: &Seen) -> Result<(), Stri
             complete()?;
             ends((2, SIM_BEHIND))
         }
-        (Fault::Pause, "recorder") if mode == Mode::Lockstep => {
+        (Fault::Pause, "recorder") => {
             went_on()?;
-            // The sim went on while the recorder was stopped (a second at
-            // thousands of ticks per second overflows its 4096-state buffer):
-            // it did not wait for it.
+            // The sim went on while the recorder was stopped past its buffer
+            // (lockstep: a second at thousands of ticks per second): it did
+            // not wait for it.
             let seq = seen.last_state()["seq"].as_u64().unwrap_or(0);
             if (seq + 1).saturating_sub(seen.states()) == 0 {
                 return Err("no state was skipped: the sim waited for the stopped recorder".into());

@@ -144,16 +144,27 @@ fn walk(bytes: &[u8], mut at: usize, end: usize, out: &mut Vec<RecordAt>, depth:
     }
 }
 
+/// Record `record` of `bytes`, counted mod the records there are.
+fn record_at(bytes: &[u8], record: u16) -> Option<RecordAt> {
+    let all = records(bytes);
+    (!all.is_empty()).then(|| all[usize::from(record) % all.len()])
+}
+
+/// Writes `value` into the body of record `record` (mod the record count) at
+/// `offset` (mod the body's length).
+fn put_in_body(bytes: &mut [u8], record: u16, offset: u16, value: &[u8]) {
+    if let Some(r) = record_at(bytes, record) {
+        let at = r.body + usize::from(offset) % (r.end - r.body).max(1);
+        common::put(bytes, at, value);
+    }
+}
+
 impl McapMutation {
     fn apply(&self, bytes: &mut Vec<u8>) {
-        let at_record = |bytes: &[u8], record: u16| {
-            let all = records(bytes);
-            (!all.is_empty()).then(|| all[usize::from(record) % all.len()])
-        };
         match self {
             Self::Bytes(m) => m.apply(bytes),
             Self::Length { record, value } => {
-                if let Some(r) = at_record(bytes, *record) {
+                if let Some(r) = record_at(bytes, *record) {
                     common::put(bytes, r.opcode + 1, &value.get().to_le_bytes());
                 }
             }
@@ -161,24 +172,14 @@ impl McapMutation {
                 record,
                 offset,
                 value,
-            } => {
-                if let Some(r) = at_record(bytes, *record) {
-                    let at = r.body + usize::from(*offset) % (r.end - r.body).max(1);
-                    common::put(bytes, at, &value.get().to_le_bytes());
-                }
-            }
+            } => put_in_body(bytes, *record, *offset, &value.get().to_le_bytes()),
             Self::BodyU32 {
                 record,
                 offset,
                 value,
-            } => {
-                if let Some(r) = at_record(bytes, *record) {
-                    let at = r.body + usize::from(*offset) % (r.end - r.body).max(1);
-                    common::put(bytes, at, &value.get_u32().to_le_bytes());
-                }
-            }
+            } => put_in_body(bytes, *record, *offset, &value.get_u32().to_le_bytes()),
             Self::Opcode { record, opcode } => {
-                if let Some(r) = at_record(bytes, *record) {
+                if let Some(r) = record_at(bytes, *record) {
                     bytes[r.opcode] = *opcode;
                 }
             }
