@@ -42,12 +42,14 @@ impl Mode {
     }
 }
 
-/// How long a paused process stays stopped: a second, and for the recorder
-/// in real time five (past its 4096-state buffer at 1 kHz), so that a paused
-/// recorder always overflows its buffer and the run must go on without it.
+/// How long a paused process stays stopped: a second; the recorder longer,
+/// so that it always overflows its 4096-state buffer and the run must go on
+/// without it (real time: five seconds at 1 kHz; lockstep: two seconds, at
+/// thousands of ticks a second even on a slow machine).
 fn pause(victim: &str, mode: Mode) -> Duration {
     match (victim, mode) {
         ("recorder", Mode::RealTime) => Duration::from_secs(5),
+        ("recorder", Mode::Lockstep) => Duration::from_secs(2),
         _ => Duration::from_secs(1),
     }
 }
@@ -339,9 +341,8 @@ fn check(fault: Fault, victim: &str, mode: Mode, seen: &Seen) -> Result<(), Stri
         }
         (Fault::Pause, "recorder") => {
             went_on()?;
-            // The sim went on while the recorder was stopped past its buffer
-            // (lockstep: a second at thousands of ticks per second): it did
-            // not wait for it.
+            // The sim went on while the recorder was stopped past its buffer:
+            // it did not wait for it.
             let seq = seen.last_state()["seq"].as_u64().unwrap_or(0);
             if (seq + 1).saturating_sub(seen.states()) == 0 {
                 return Err("no state was skipped: the sim waited for the stopped recorder".into());
