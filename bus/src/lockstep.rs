@@ -1,4 +1,5 @@
-//! The sim's side of the lockstep protocol (DESIGN.md §3): after publishing
+//! The sim's side of the lockstep protocol (`docs/ARCHITECTURE.md`, Time:
+//! lockstep): after publishing
 //! state `k` it waits, until a wall-clock deadline, for the command answering `k`.
 //! Every command is untrusted: stale, non-finite or out-of-range ones are counted
 //! by reason and never applied.

@@ -150,7 +150,7 @@ bus_message! {
         /// Re-plans that missed their deadline so far (the previous plan kept).
         pub missed_plans: u32,
         /// Ticks on which the controller answered later than its control period,
-        /// for real-time mode (issue 5); 0 in lockstep, where the sim waits for
+        /// in real-time mode; 0 in lockstep, where the sim waits for
         /// every command and payloads must not depend on wall time (the
         /// controller logs its late ticks instead).
         pub late_ticks: u32,

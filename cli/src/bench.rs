@@ -325,7 +325,7 @@ fn across(remote: &RemoteEcho, ticks: usize) -> anyhow::Result<Percentiles> {
     timed
 }
 
-/// DEM throughput on a bench-kit bed (`../shared/bench/dem-peers/beds/*.data.gz`)
+/// DEM throughput on a bench-kit bed (the kit's `beds/*.data.gz`)
 /// with the kit's material parameters (`params.lmp`): particle-steps per second
 /// on one thread and on all threads, the one-thread figure the baseline; with
 /// `peers` (the kit's folder), LAMMPS and LIGGGHTS on the same bed too, each

@@ -1,4 +1,4 @@
-//! The peer DEM codes of the bench kit (`../shared/bench/dem-peers/`), timed on
+//! The peer DEM codes of the bench kit (`granhop bench dem --peers KIT`), timed on
 //! the same settled bed in the same run as granhop's engine: LAMMPS
 //! `gran/hertz/history` and LIGGGHTS `hertz tangential history`, one MPI rank,
 //! through the kit's own `run.sh` (Debian's `lammps`, `liggghts`, `openmpi-bin`).

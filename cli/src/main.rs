@@ -219,13 +219,13 @@ enum BenchCmd {
     },
     /// DEM throughput on a bench-kit bed (LAMMPS data file, plain or .gz).
     Dem {
-        /// The bed, e.g. ../shared/bench/dem-peers/beds/bed_small.data.gz.
+        /// The bed, e.g. the kit's `beds/bed_small.data.gz`.
         bed: PathBuf,
         /// Steps to time.
         #[arg(long, default_value_t = 200)]
         steps: usize,
         /// Also time LAMMPS and LIGGGHTS on the same bed through the kit's run.sh
-        /// (the kit's folder, e.g. ../shared/bench/dem-peers).
+        /// (the kit's folder, holding `run.sh` and `params.lmp`).
         #[arg(long, value_name = "KIT")]
         peers: Option<PathBuf>,
     },

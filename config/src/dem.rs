@@ -1,4 +1,4 @@
-//! The sections that describe a DEM scene (issue 2): the granular bed, the
+//! The sections that describe a DEM scene: the granular bed, the
 //! contact law and the time step. Shared by every command that simulates grains
 //! (`granhop intrude`, and later the monopod on a DEM bed). SI units throughout;
 //! the Chrono JSON files of the thesis are in CGS, and the conversions are
@@ -114,7 +114,7 @@ pub enum ContactSection {
 }
 
 impl ContactSection {
-    /// The glass beads of the peer benchmark kit (`../shared/bench/dem-peers/params.lmp`):
+    /// The glass beads of the peer DEM benchmark kit (its `params.lmp`):
     /// E = 1e8 Pa, ν = 0.25, e = 0.7, μ = 0.385.
     pub const BENCH_KIT: ContactSection = ContactSection::Material {
         youngs_modulus_pa: 1e8,

@@ -46,7 +46,8 @@ impl Default for PlateSection {
     }
 }
 
-/// The plate's motion and the extraction of α (`../shared/data/README.md`).
+/// The plate's motion and the extraction of α (as the thesis's tables were
+/// extracted: `docs/VALIDATION.md`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct IntrusionSection {

@@ -391,7 +391,8 @@ impl Default for ControllerSection {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ClockMode {
-    /// Publish state(k), wait for command(k), step: deterministic (DESIGN.md §3).
+    /// Publish state(k), wait for command(k), step: deterministic
+    /// (`docs/ARCHITECTURE.md`, Time: lockstep).
     Lockstep,
     /// Ticks paced to the wall clock; the newest valid command is held (zero-
     /// order hold); late and missing commands are counted, as a motor driver

@@ -534,8 +534,8 @@ fn write_seed_recordings() {
 }
 
 /// The header record's profile string (its first field) given a length of
-/// 2^31: the record is 30 bytes long, yet reading it reserves 2 GiB.
-/// Found by this target; fixed by `granhop_recorder::record_lengths`.
+/// 2^31: the record is 30 bytes long, and reading it must not reserve 2 GiB
+/// (`granhop_recorder::record_lengths` checks the length first).
 #[test]
 fn a_string_length_inside_a_record_is_not_allocated_up_front() {
     let seed = read_seed("recorder.mcap");
@@ -554,9 +554,9 @@ fn a_string_length_inside_a_record_is_not_allocated_up_front() {
     );
 }
 
-/// The first record of the first chunk made one byte longer than the chunk.
-/// Found by this target (mcap's `LinearReader` subtracted past zero); fixed
-/// by `granhop_recorder::record_lengths`.
+/// The first record of the first chunk made one byte longer than the chunk:
+/// refused with an error (mcap's `LinearReader` alone would subtract past
+/// zero; `granhop_recorder::record_lengths` walks such chunks first).
 #[test]
 fn an_inner_record_longer_than_its_chunk_is_refused() {
     let mut bytes = read_seed("plain-chunked.mcap");

@@ -1,4 +1,5 @@
-//! The α table CSV of the thesis author's sweeps (`../shared/data/foot_robot/data*.csv`):
+//! The α table CSV of the thesis author's sweeps (the layout of the thesis's
+//! `foot_robot/data*.csv` tables):
 //! a header row of intrusion angles γ (rad), then one row per attack angle β
 //! (rad, first cell) of α_z in N/cm³; then the same header and β rows for α_x.
 //! Lines starting with `#` and blank lines are skipped. `granhop sweep` writes

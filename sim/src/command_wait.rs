@@ -1,4 +1,5 @@
-//! The lockstep wait for a tick's command (DESIGN.md §3), with the state sent
+//! The lockstep wait for a tick's command (`docs/ARCHITECTURE.md`, Time:
+//! lockstep), with the state sent
 //! again while no answer comes.
 //!
 //! Zenoh's reliability holds only while a link holds: when a link goes down

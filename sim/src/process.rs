@@ -1,5 +1,6 @@
 //! The sim process: publish state(k) → wait for command(k) until the deadline →
-//! step → k+1 (DESIGN.md §3). A missed or refused command gets the fallback; too
+//! step → k+1 (`docs/ARCHITECTURE.md`, Time: lockstep). A missed or refused
+//! command gets the fallback; too
 //! many missed ticks in a row, a stroke end stop, or the time limit end the run as
 //! failed. After the run the process stays until asked to stop, so that its last
 //! samples remain readable by the recorder.

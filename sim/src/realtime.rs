@@ -1,4 +1,5 @@
-//! Real-time mode (DESIGN.md §3): ticks paced to the wall clock at the control
+//! Real-time mode (`docs/ARCHITECTURE.md`, Time: real time): ticks paced to
+//! the wall clock at the control
 //! rate. At each tick the sim publishes the state, takes commands until the
 //! tick ends (or until the one answering this state arrives), and steps the
 //! world with the newest valid command held (zero-order hold), as a motor

@@ -1,7 +1,7 @@
 //! The plate-intrusion experiment of thesis Chapter 2: a rigid plate at attack
 //! angle β driven at constant velocity along intrusion angle γ into a settled
 //! bed, the grains' force on it averaged over sample windows, and α_x, α_z
-//! extracted as in `../shared/data/README.md`: stress = force / plate area, the
+//! extracted as the thesis's tables were: stress = force / plate area, the
 //! surface is the plate centre's height at the first `F_z` ≥ a threshold (of a
 //! contact that lasts: one followed by a sample window without force was a
 //! stray sphere above the bed, and is counted but not taken), the
@@ -142,7 +142,7 @@ pub fn check_path(
 /// The plate's velocity for intrusion angle γ at `speed`: towards −x and down,
 /// `v = speed (−cos γ, 0, −sin γ)` (γ = 90°: straight down). With
 /// [`plate_rotation`] these are the conventions of the thesis's α tables
-/// (`../shared/data/foot_robot/`): α_x > 0 is a force against the horizontal
+/// (`foot_robot/`): α_x > 0 is a force against the horizontal
 /// motion, and at β > 0 the leading edge is raised.
 pub fn plate_velocity(intrusion: &IntrusionSection) -> Vector3<f64> {
     let gamma = intrusion.gamma_deg.to_radians();

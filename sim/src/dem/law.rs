@@ -1,7 +1,7 @@
 //! Hertz–Mindlin contact laws with tangential history and a Coulomb limit, in
-//! the two parameterisations of issue 2 (SI units throughout):
+//! two parameterisations (SI units throughout):
 //!
-//! * **Chrono::Gpu's** (the thesis's JSON files, `../shared/data/README.md`):
+//! * **Chrono::Gpu's** (the thesis's JSON scene files):
 //!   `F_n = √(δ/R)·(K_n δ − Γ_n m_eff v_n)`,
 //!   `F_t = √(δ/R)·(−K_t δ_t − Γ_t m_eff v_t)`, with `K` in N/m (the JSON's
 //!   g/s² × 1e-3), `Γ` in 1/s and `R` the sphere radius (Chrono's

@@ -1,4 +1,4 @@
-//! The DEM engine (issue 2): Hertz–Mindlin contact laws, spheres in
+//! The DEM engine: Hertz–Mindlin contact laws, spheres in
 //! structure-of-arrays storage kept in cell order, a flat cell grid and a half
 //! Verlet list, plane walls, box intruders, the parallel,
 //! thread-count-independent step and the time-step check, seeded beds with

@@ -1,4 +1,4 @@
-//! The time-step check of issue 2: a step must resolve the fastest contact the
+//! The time-step check: a step must resolve the fastest contact the
 //! scene can have (the Hertz collision at its highest expected speed, at least
 //! [`STEPS_PER_COLLISION`] steps) and stay below one Rayleigh time.
 
@@ -93,7 +93,8 @@ mod tests {
 
     #[test]
     fn bench_kit_times_match_its_readme() {
-        // ../shared/bench/dem-peers/README.md: T_R = 8.28e-5 s; a 1 m/s collision takes 5 steps of 5e-5 s.
+        // The bench kit's figures: T_R = 8.28e-5 s; a 1 m/s collision takes 5
+        // steps of 5e-5 s.
         let (rayleigh, collision) = contact_times(&kit(), 3e-3, 2600.0, 1.0);
         assert!((rayleigh - 8.28e-5).abs() < 0.01e-5, "{rayleigh}");
         assert!((collision / 5e-5 - 5.0).abs() < 0.1, "{collision}");
