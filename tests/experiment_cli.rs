@@ -52,10 +52,17 @@ overrides = [
         .count();
     assert_eq!(calibrations, 1, "one calibration for the grid's one foot");
     let trials = std::fs::read_to_string(out.join("trials.csv")).expect("trials.csv");
-    let rows: Vec<&str> = trials.lines().skip(1).collect();
+    let mut table = csv::Reader::from_reader(trials.as_bytes());
+    let status = table
+        .headers()
+        .expect("header")
+        .iter()
+        .position(|h| h == "status")
+        .expect("a status column");
+    let rows: Vec<csv::StringRecord> = table.records().map(|r| r.expect("row")).collect();
     assert_eq!(rows.len(), 4, "{trials}");
     assert!(
-        rows.iter().all(|r| r.contains(",finished,")),
+        rows.iter().all(|r| &r[status] == "finished"),
         "every trial finished: {trials}"
     );
     for file in [

@@ -74,7 +74,8 @@ fn intrusion_writes_forces_summary_and_plot_and_reuses_the_bed() {
                 .collect()
         })
         .collect();
-    let deepest = rows.iter().map(|r| r[1]).fold(f64::MIN, f64::max);
+    let depth = header.iter().position(|h| h == "depth_m").expect("depth_m");
+    let deepest = rows.iter().map(|r| r[depth]).fold(f64::MIN, f64::max);
     assert!(deepest >= 0.012 - 1e-3, "ran to the final depth: {deepest}");
     assert!(
         rows.iter().all(|r| r.iter().all(|v| v.is_finite())),

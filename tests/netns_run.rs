@@ -9,8 +9,8 @@
 //!   viewer publishes valid-looking commands (access control drops them), a
 //!   peer without credentials cannot connect, and a buggy authorised peer's
 //!   malformed commands are refused and counted;
-//! - with netem delay and loss on the link the hops are still the same (where
-//!   the kernel has netem);
+//! - with netem delay and loss on the link the hops are still the same (a
+//!   test of its own, run where the kernel has netem);
 //! - with the link down for a second within generous deadlines the run waits
 //!   and resumes, with the same hops;
 //! - with the link cut mid-run the sim applies its fallback and fails the run
@@ -177,12 +177,10 @@ fn run_through_a_bad_link(ns: &Namespaces, dir: &Path, local: &str) {
     let netem = [
         "qdisc", "add", "dev", &ns.veth, "root", "netem", "delay", "1ms", "loss", "0.5%",
     ];
-    if !tc(&ns.a, &netem) {
-        // Some kernels (this project's CI VM among them) have no netem qdisc;
-        // the cut link below is the fault every kernel can make.
-        eprintln!("netem phase skipped: this kernel has no netem qdisc");
-        return;
-    }
+    assert!(
+        tc(&ns.a, &netem),
+        "this kernel has no netem qdisc (`tc qdisc add … netem` fails): run this test where it works"
+    );
     same_hops_despite(
         ns,
         dir,
@@ -288,7 +286,21 @@ fn five_hops_across_namespaces_over_tls_survive_intruders_and_link_faults() {
     let dir = out_dir("netns-run");
     let local = local_hops(&dir.join("local"), &config("five_hops_rft.toml"), &[]);
     secure_run_with_intruders(&ns, &dir, &local);
-    run_through_a_bad_link(&ns, &dir, &local);
     run_through_a_short_outage(&ns, &dir, &local);
     run_with_the_link_cut(&ns, &dir);
+}
+
+/// The netem phase: delay and loss on the link, and the hops are still the
+/// local run's. Kernels without the netem qdisc cannot run it; scripts/test
+/// runs it (one test at a time: both use the same namespaces) where
+/// `tc qdisc add … netem` works and says so where it does not.
+#[test]
+#[ignore = "needs root, two network namespaces and the kernel's netem qdisc: scripts/test runs it where tc can add netem"]
+fn five_hops_across_namespaces_survive_a_delayed_lossy_link() {
+    let ns = namespaces().expect(
+        "no GRANHOP_NETNS (as root: export GRANHOP_NETNS=$(scripts/netns.sh up), or run scripts/test)",
+    );
+    let dir = out_dir("netns-netem");
+    let local = local_hops(&dir.join("local"), &config("five_hops_rft.toml"), &[]);
+    run_through_a_bad_link(&ns, &dir, &local);
 }

@@ -134,11 +134,20 @@ fn fit_rft_on_the_thesis_sweeps_writes_a_ground_the_run_config_loads() {
         assert!(dir.join(file).exists(), "{file}");
     }
     let errors = std::fs::read_to_string(dir.join("fit_errors.csv")).expect("errors");
-    let order2_z: f64 = errors
-        .lines()
-        .find(|l| l.starts_with("fit,2,alpha_z,"))
-        .and_then(|l| l.split(',').nth(3))
-        .and_then(|v| v.parse().ok())
+    let mut table = csv::Reader::from_reader(errors.as_bytes());
+    let header = table.headers().expect("header").clone();
+    let column = |name: &str| header.iter().position(|h| h == name).expect(name);
+    let (model, order, component, mean) = (
+        column("model"),
+        column("order"),
+        column("component"),
+        column("mean_abs_error_n_per_cm3"),
+    );
+    let order2_z: f64 = table
+        .records()
+        .map(|r| r.expect("row"))
+        .find(|r| (&r[model], &r[order], &r[component]) == ("fit", "2", "alpha_z"))
+        .and_then(|r| r[mean].parse().ok())
         .expect("order-2 alpha_z row");
     assert!(order2_z <= 0.0211, "{errors}");
     // The fitted file is a ground: the planner's k_g comes from α_z(0, π/2).
