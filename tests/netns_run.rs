@@ -277,14 +277,21 @@ fn run_with_the_link_cut(ns: &Namespaces, dir: &Path) {
     );
 }
 
-#[test]
-#[ignore = "needs root and two network namespaces: scripts/test makes them as root and runs it"]
-fn five_hops_across_namespaces_over_tls_survive_intruders_and_link_faults() {
+/// The namespaces (from `GRANHOP_NETNS`), a fresh output folder named `name`,
+/// and the hops of the same five-hop run on this machine alone.
+fn prepare(name: &str) -> (Namespaces, PathBuf, String) {
     let ns = namespaces().expect(
         "no GRANHOP_NETNS (as root: export GRANHOP_NETNS=$(scripts/netns.sh up), or run scripts/test)",
     );
-    let dir = out_dir("netns-run");
+    let dir = out_dir(name);
     let local = local_hops(&dir.join("local"), &config("five_hops_rft.toml"), &[]);
+    (ns, dir, local)
+}
+
+#[test]
+#[ignore = "needs root and two network namespaces: scripts/test makes them as root and runs it"]
+fn five_hops_across_namespaces_over_tls_survive_intruders_and_link_faults() {
+    let (ns, dir, local) = prepare("netns-run");
     secure_run_with_intruders(&ns, &dir, &local);
     run_through_a_short_outage(&ns, &dir, &local);
     run_with_the_link_cut(&ns, &dir);
@@ -297,10 +304,6 @@ fn five_hops_across_namespaces_over_tls_survive_intruders_and_link_faults() {
 #[test]
 #[ignore = "needs root, two network namespaces and the kernel's netem qdisc: scripts/test runs it where tc can add netem"]
 fn five_hops_across_namespaces_survive_a_delayed_lossy_link() {
-    let ns = namespaces().expect(
-        "no GRANHOP_NETNS (as root: export GRANHOP_NETNS=$(scripts/netns.sh up), or run scripts/test)",
-    );
-    let dir = out_dir("netns-netem");
-    let local = local_hops(&dir.join("local"), &config("five_hops_rft.toml"), &[]);
+    let (ns, dir, local) = prepare("netns-netem");
     run_through_a_bad_link(&ns, &dir, &local);
 }

@@ -33,6 +33,7 @@ pub mod replay_cmd;
 pub mod report;
 pub mod report_cmd;
 pub mod rft_compare_cmd;
+pub mod run_cmd;
 pub mod stance_compare_cmd;
 pub mod sweep_cmd;
 pub mod transport_args;

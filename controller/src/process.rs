@@ -92,30 +92,24 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                     late_ticks = late_ticks.saturating_add(1);
                 }
             }
-            // In lockstep no time passes in the world while no state comes (a
-            // paused sim, a slow DEM tick): the controller waits.
             None if started
                 && !finished
                 && !law.is_safe()
-                && !realtime
-                && !waiting_noted
                 && Instant::now() > last_state + stale =>
             {
-                tracing::warn!(last_seq, "no state for {stale:?}; lockstep: waiting for it");
-                waiting_noted = true;
-            }
-            None if started
-                && !finished
-                && !law.is_safe()
-                && realtime
-                && Instant::now() > last_state + stale =>
-            {
-                tracing::warn!(last_seq, "state stale: safe mode (motor off)");
-                law.enter_safe_mode();
-                // From now on every state, a repeated one too, gets the safe answer.
-                answered = None;
-                // Tell the motor driver (and the recording) at once, not only on the next state.
-                commands.publish(&law.safe_command(last_seq + 1))?;
+                if realtime {
+                    tracing::warn!(last_seq, "state stale: safe mode (motor off)");
+                    law.enter_safe_mode();
+                    // From now on every state, a repeated one too, gets the safe answer.
+                    answered = None;
+                    // Tell the motor driver (and the recording) at once, not only on the next state.
+                    commands.publish(&law.safe_command(last_seq + 1))?;
+                } else if !waiting_noted {
+                    // In lockstep no time passes in the world while no state
+                    // comes (a paused sim, a slow DEM tick): the controller waits.
+                    tracing::warn!(last_seq, "no state for {stale:?}; lockstep: waiting for it");
+                    waiting_noted = true;
+                }
             }
             None => {}
         }

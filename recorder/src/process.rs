@@ -331,7 +331,7 @@ pub fn run<T: Transport + FrameTransport>(
     };
     tracing::info!(path = %out.display(), run_id, "recording");
 
-    let mut stop = rec
+    let stop = rec
         .follow(bus, &subs, None, true)?
         .unwrap_or(StopReason::Terminated);
     if stop == StopReason::Terminated {
@@ -342,7 +342,6 @@ pub fn run<T: Transport + FrameTransport>(
         {
             tracing::info!(run_status, "terminated; the sim's final state recorded");
         }
-        stop = StopReason::Terminated;
     }
     rec.drain(&subs)?;
     let frames = rec.writer.frames_written();

@@ -1,8 +1,7 @@
 //! The sim process: publish state(k) → wait for command(k) until the deadline →
 //! step → k+1 (`docs/ARCHITECTURE.md`, Time: lockstep). A missed or refused
-//! command gets the fallback; too
-//! many missed ticks in a row, a stroke end stop, or the time limit end the run as
-//! failed. After the run the process stays until asked to stop, so that its last
+//! command gets the fallback; too many missed ticks in a row, a stroke end
+//! stop, or the time limit end the run as failed. After the run the process stays until asked to stop, so that its last
 //! samples remain readable by the recorder.
 
 use crate::command_wait::{await_command, TickPorts};
@@ -106,14 +105,12 @@ fn run_world<T: Transport + FrameTransport, W: HopWorld>(
     let frames = FrameSchedule::open(bus, cfg, &world)?;
     let mut counters = Counters::default();
     if !wait_for_peers(bus, cfg, peers, frames.enabled())? {
-        counters.run_status = run_status::FAILED;
-        counters.failure = if bus.termination_requested() {
+        let code = if bus.termination_requested() {
             failure::TERMINATED
         } else {
             failure::CONTROLLER_SILENT
         };
-        let last = counters.stamp(world.robot_state(), 0);
-        return finish(bus, 0, counters, || Ok(states.publish_to_all(&last)?));
+        return end_failed(bus, &states, world.robot_state(), 0, counters, code);
     }
     if cfg.timing.mode == ClockMode::RealTime {
         return crate::realtime::run_ticks(
