@@ -576,3 +576,22 @@ fn an_inner_record_longer_than_its_chunk_is_refused() {
         "refused with an error, not a panic"
     );
 }
+
+/// The first chunk (without compression) given a length past the end of a
+/// file that still ends with the magic: refused as damage, not read on into
+/// the records after it.
+#[test]
+fn a_chunk_longer_than_the_file_is_refused() {
+    let mut bytes = read_seed("plain-chunked.mcap");
+    let chunk = records(&bytes)
+        .into_iter()
+        .find(|r| bytes[r.opcode] == 0x06)
+        .expect("a chunk");
+    let past_the_end = (bytes.len() as u64) * 4;
+    common::put(&mut bytes, chunk.opcode + 1, &past_the_end.to_le_bytes());
+    let read = std::panic::catch_unwind(|| read_run_bytes(&bytes, Path::new("long.mcap")));
+    assert!(
+        matches!(read, Ok(Err(_))),
+        "refused with an error, not a panic"
+    );
+}

@@ -128,17 +128,31 @@ fn check_inner_records(records: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
-/// The first top-level record of the recording `bytes` whose inner lengths do
-/// not fit ([`check_fields`], and for a chunk without compression each record
-/// inside it): its offset and what is wrong. The walk ends at the footer or at
-/// a record cut off by the end of `bytes` (a truncated file).
+/// The first top-level record of the recording `bytes` that is cut off by the
+/// end of `bytes` or whose inner lengths do not fit ([`check_fields`], and for
+/// a chunk without compression each record inside it): its offset and what is
+/// wrong. The walk ends at the footer. A cut-off record is where a truncated
+/// file ends (nothing in it is usable: chunks are used only whole and
+/// CRC-checked); in a complete file it is damage (`mcap` would otherwise read
+/// an uncompressed chunk that claims more than the file holds into the records
+/// that follow it).
 pub fn first_malformed_record(bytes: &[u8]) -> Option<(usize, String)> {
     let mut at = MAGIC.len();
     while at < bytes.len() {
         let opcode = bytes[at];
-        let len = usize::try_from(uint_at(bytes, at + 1, 8)?).ok()?;
+        let cut = || {
+            Some((
+                at,
+                format!("record {opcode:#04x} runs past the end of the file"),
+            ))
+        };
+        let Some(len) = uint_at(bytes, at + 1, 8).and_then(|l| usize::try_from(l).ok()) else {
+            return cut();
+        };
         let start = at + 9;
-        let end = start.checked_add(len).filter(|end| *end <= bytes.len())?;
+        let Some(end) = start.checked_add(len).filter(|end| *end <= bytes.len()) else {
+            return cut();
+        };
         let body = &bytes[start..end];
         let checked = check_fields(opcode, body).and_then(|()| match opcode {
             0x06 => chunk_records_if_uncompressed(body).map_or(Ok(()), check_inner_records),

@@ -72,7 +72,10 @@ fn a_record_claiming_an_enormous_length_is_an_error_not_an_abort() {
         crafted[at + 1..at + 9].copy_from_slice(&len.to_le_bytes());
         let path = write(dir.path(), "crafted.mcap", &crafted);
         let err = read_run(&path).expect_err("refused");
-        assert!(matches!(err, ReadError::Mcap { .. }), "{len}: {err}");
+        assert!(
+            matches!(err, ReadError::Mcap { .. } | ReadError::Malformed { .. }),
+            "{len}: {err}"
+        );
     }
 }
 
