@@ -4,8 +4,8 @@
 
 use crate::intrude_cmd::setup_error;
 use crate::progress::Progress;
-use granhop_config::{BedSection, ContactSection, GroundModel, RunConfig, StepSection};
-use granhop_sim::dem::{prepare_bed, PreparedBed, SettleProgress};
+use granhop_config::{BedSection, ContactLaw, GroundModel, RunConfig, StepSection};
+use granhop_sim::bed_scene::{prepare_bed, PreparedBed, SettleProgress};
 use granhop_sim::dem_hop::first_contact_height;
 use std::path::Path;
 use std::time::Instant;
@@ -15,7 +15,7 @@ use std::time::Instant;
 /// what it did on stderr.
 pub fn settled_bed(
     bed: &BedSection,
-    contact: &ContactSection,
+    contact: &ContactLaw,
     step: &StepSection,
     speed_mps: f64,
     cache: &Path,

@@ -335,7 +335,7 @@ pub fn dem(
     steps: usize,
     peers: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
-    use granhop_sim::dem::{read_data, ContactLaw, DemWorld, Wall};
+    use granhop_dem::{read_data, ContactLaw, DemWorld, Wall};
     use nalgebra::Vector3;
     let data = read_data(bed)?;
     let law = ContactLaw::BENCH_KIT;

@@ -18,14 +18,12 @@ use crate::progress::Progress;
 use crate::report::{plot_calibration, CalibrationPlot, CalibrationSeries};
 use anyhow::{bail, Context};
 use granhop_config::{ConfigError, GroundWorld, IntrusionSection, PlateSection, RunConfig};
+use granhop_dem::{key_of, DemWorld, Intruder, Motion};
+use granhop_lab::{check_path, drive, place_plate, ForceSample, Intrusion};
 use granhop_model::calibrated_ground::{
     fit_depth_and_speed, fit_through_origin, fit_unloading_compliance, ReleaseTest,
 };
 use granhop_model::{CalibratedGround, SpeedFit};
-use granhop_sim::dem::intrusion::ForceSample;
-use granhop_sim::dem::{
-    check_path, drive, key_of, place_plate, DemWorld, Intruder, Intrusion, Motion,
-};
 use granhop_sim::dem_hop::{first_contact_height, FLOOR_CLEARANCE_DIAMETERS};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
@@ -542,7 +540,7 @@ pub fn calibrate(request: &CalibrateRequest) -> anyhow::Result<()> {
     let cfg = granhop_config::load(&request.config, &request.overrides)?;
     let cache = ground_cache(&request.bed_cache);
     let calibration = calibrated(&cfg, &request.bed_cache, &cache).map_err(|e| {
-        match e.downcast::<granhop_sim::dem::SceneSetupError>() {
+        match e.downcast::<granhop_sim::bed_scene::SceneSetupError>() {
             Ok(setup) => setup_error(setup),
             Err(other) => other,
         }

@@ -9,8 +9,8 @@ use crate::bed_prep::settled_bed;
 use crate::experiment_report::write_results;
 use crate::trial_pool::Pool;
 use granhop_config::{
-    load_experiment, BedSection, ContactSection, ExperimentConfig, GroundModel, GroundWorld,
-    RunConfig, StepSection, TrialSpec,
+    load_experiment, BedSection, ContactLaw, ExperimentConfig, GroundModel, GroundWorld, RunConfig,
+    StepSection, TrialSpec,
 };
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -132,7 +132,7 @@ pub fn experiment(request: &ExperimentRequest) -> anyhow::Result<bool> {
 /// grounds of the trials with `ground.model = "calibrated"` (so that no two
 /// workers make the same calibration at once).
 fn settle_beds(cfg: &ExperimentConfig, pending: &[&Trial], cache: &Path) -> anyhow::Result<()> {
-    let mut beds: Vec<(BedSection, ContactSection, StepSection, f64)> = Vec::new();
+    let mut beds: Vec<(BedSection, ContactLaw, StepSection, f64)> = Vec::new();
     let mut to_calibrate: Vec<RunConfig> = Vec::new();
     for trial in pending {
         let run: RunConfig = granhop_config::load(&cfg.run_config, &trial.overrides)?;

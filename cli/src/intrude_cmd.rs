@@ -8,9 +8,8 @@ use crate::progress::Progress;
 use crate::report::{plot_stress, StressLine, StressPlot};
 use anyhow::Context;
 use granhop_config::{ConfigError, IntrudeConfig};
-use granhop_sim::dem::{
-    check_path, drive, fit_alpha, place_plate, DriveProgress, Intrusion, LinearFit, SceneSetupError,
-};
+use granhop_lab::{check_path, drive, fit_alpha, place_plate, DriveProgress, Intrusion, LinearFit};
+use granhop_sim::bed_scene::SceneSetupError;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -189,7 +189,7 @@ impl DemPlace {
         (
             out_dir(config, self.out, fallback),
             self.bed_cache
-                .unwrap_or_else(granhop_sim::dem::scene::default_bed_cache),
+                .unwrap_or_else(granhop_sim::bed_scene::default_bed_cache),
         )
     }
 }

@@ -5,8 +5,8 @@
 
 use crate::report::{plot_force_compare, ForceCompare, ForcePair};
 use anyhow::{bail, Context};
+use granhop_lab::plate_velocity;
 use granhop_model::{RftModel, RftPlate};
-use granhop_sim::dem::plate_velocity;
 use std::fmt::Write as _;
 use std::path::Path;
 

@@ -4,6 +4,7 @@
 //! the Chrono JSON files of the thesis are in CGS, and the conversions are
 //! written next to each field.
 
+use granhop_dem::Lattice;
 use serde::{Deserialize, Serialize};
 
 /// A granular bed: equal spheres in an open box (floor and four side walls,
@@ -62,79 +63,6 @@ impl Default for BedSection {
             settled_kinetic_energy_j: 1e-9,
             max_settle_time_s: 5.0,
         }
-    }
-}
-
-/// The initial arrangement of a bed's spheres, layer by layer from the floor.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Lattice {
-    /// Simple cubic (the bench kit's beds).
-    #[default]
-    #[serde(rename = "cubic")]
-    Cubic,
-    /// Triangular (hexagonal) layers stacked straight above each other, the
-    /// layer pitch equal to the spacing: what the thesis's Chrono code makes
-    /// (`HCPSampler(2.05 r).SampleBox` one layer at a time, 2.05 r apart).
-    #[serde(rename = "hexagonal_layers")]
-    HexagonalLayers,
-}
-
-/// Which contact law, and its parameters.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "law", deny_unknown_fields)]
-pub enum ContactSection {
-    /// Chrono::Gpu's mass-scaled Hertzian law, as the thesis's JSON files:
-    /// `F_n = √(δ/r)(K_n δ − Γ_n m_eff v_n)`, the tangential spring alike.
-    #[serde(rename = "chrono")]
-    Chrono {
-        /// `K_n`, N/m (the JSON's `normalStiffS2S` in g/s² × 1e-3).
-        normal_stiffness_n_per_m: f64,
-        /// `Γ_n`, 1/s (the JSON's `normalDampS2S`, already 1/s).
-        normal_damping_per_s: f64,
-        /// `K_t`, N/m (`tangentStiffS2S` × 1e-3).
-        tangential_stiffness_n_per_m: f64,
-        /// `Γ_t`, 1/s (`tangentDampS2S`).
-        tangential_damping_per_s: f64,
-        /// Coulomb friction coefficient (`static_friction_coeffS2S`).
-        friction: f64,
-    },
-    /// Hertz–Mindlin from material constants with Tsuji damping (LIGGGHTS
-    /// `hertz tangential history`, LAMMPS `pair granular hertz/material`).
-    #[serde(rename = "material")]
-    Material {
-        /// Young's modulus, Pa.
-        youngs_modulus_pa: f64,
-        /// Poisson's ratio.
-        poisson_ratio: f64,
-        /// Coefficient of restitution, (0, 1].
-        restitution: f64,
-        /// Coulomb friction coefficient.
-        friction: f64,
-    },
-}
-
-impl ContactSection {
-    /// The glass beads of the peer DEM benchmark kit (its `params.lmp`):
-    /// E = 1e8 Pa, ν = 0.25, e = 0.7, μ = 0.385.
-    pub const BENCH_KIT: ContactSection = ContactSection::Material {
-        youngs_modulus_pa: 1e8,
-        poisson_ratio: 0.25,
-        restitution: 0.7,
-        friction: 0.385,
-    };
-
-    /// Coulomb friction coefficient.
-    pub fn friction(&self) -> f64 {
-        match *self {
-            Self::Chrono { friction, .. } | Self::Material { friction, .. } => friction,
-        }
-    }
-}
-
-impl Default for ContactSection {
-    /// The bench kit's glass beads.
-    fn default() -> Self {
-        Self::BENCH_KIT
     }
 }
 

@@ -2,7 +2,8 @@
 //! thesis Chapter 2): a DEM bed, a rigid plate driven into it at a fixed
 //! orientation and velocity, and how α is extracted from the force.
 
-use crate::dem::{BedSection, ContactSection, StepSection};
+use crate::dem::{BedSection, StepSection};
+use granhop_dem::ContactLaw;
 use serde::{Deserialize, Serialize};
 
 /// A whole intrusion experiment.
@@ -12,7 +13,7 @@ pub struct IntrudeConfig {
     /// The granular bed.
     pub bed: BedSection,
     /// The contact law (sphere–sphere, sphere–wall and sphere–plate).
-    pub contact: ContactSection,
+    pub contact: ContactLaw,
     /// Time step, neighbour skin, gravity.
     pub step: StepSection,
     /// The plate.

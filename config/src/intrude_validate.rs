@@ -2,11 +2,12 @@
 //! checked against the contact law by the sim when it builds the scene (the
 //! contact-time formulas live with the law).
 
-use crate::dem::{BedSection, ContactSection, StepSection};
+use crate::dem::{BedSection, StepSection};
 use crate::intrude::IntrudeConfig;
 use crate::load::ConfigFile;
 use crate::validate::{duration, invalid, non_negative, positive};
 use crate::ConfigError;
+use granhop_dem::ContactLaw;
 
 /// Longest box edge accepted, m.
 const MAX_BOX_M: f64 = 100.0;
@@ -97,49 +98,47 @@ impl BedSection {
     }
 }
 
-impl ContactSection {
-    /// Checks the law's parameters.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        match *self {
-            ContactSection::Chrono {
-                normal_stiffness_n_per_m,
-                normal_damping_per_s,
+/// Checks the contact law's parameters (the `[contact]` section).
+pub(crate) fn validate_contact(law: &ContactLaw) -> Result<(), ConfigError> {
+    match *law {
+        ContactLaw::Chrono {
+            normal_stiffness_n_per_m,
+            normal_damping_per_s,
+            tangential_stiffness_n_per_m,
+            tangential_damping_per_s,
+            friction,
+        } => {
+            positive("contact.normal_stiffness_n_per_m", normal_stiffness_n_per_m)?;
+            non_negative("contact.normal_damping_per_s", normal_damping_per_s)?;
+            non_negative(
+                "contact.tangential_stiffness_n_per_m",
                 tangential_stiffness_n_per_m,
-                tangential_damping_per_s,
-                friction,
-            } => {
-                positive("contact.normal_stiffness_n_per_m", normal_stiffness_n_per_m)?;
-                non_negative("contact.normal_damping_per_s", normal_damping_per_s)?;
-                non_negative(
-                    "contact.tangential_stiffness_n_per_m",
-                    tangential_stiffness_n_per_m,
-                )?;
-                non_negative("contact.tangential_damping_per_s", tangential_damping_per_s)?;
-                within("contact.friction", friction, 0.0, 10.0)
+            )?;
+            non_negative("contact.tangential_damping_per_s", tangential_damping_per_s)?;
+            within("contact.friction", friction, 0.0, 10.0)
+        }
+        ContactLaw::Material {
+            youngs_modulus_pa,
+            poisson_ratio,
+            restitution,
+            friction,
+        } => {
+            positive("contact.youngs_modulus_pa", youngs_modulus_pa)?;
+            if !(poisson_ratio.is_finite() && poisson_ratio > -1.0 && poisson_ratio < 0.5) {
+                return Err(invalid(
+                    "contact.poisson_ratio",
+                    poisson_ratio,
+                    "must be in (-1, 0.5)",
+                ));
             }
-            ContactSection::Material {
-                youngs_modulus_pa,
-                poisson_ratio,
-                restitution,
-                friction,
-            } => {
-                positive("contact.youngs_modulus_pa", youngs_modulus_pa)?;
-                if !(poisson_ratio.is_finite() && poisson_ratio > -1.0 && poisson_ratio < 0.5) {
-                    return Err(invalid(
-                        "contact.poisson_ratio",
-                        poisson_ratio,
-                        "must be in (-1, 0.5)",
-                    ));
-                }
-                if !(restitution.is_finite() && restitution > 0.0 && restitution <= 1.0) {
-                    return Err(invalid(
-                        "contact.restitution",
-                        restitution,
-                        "must be in (0, 1]",
-                    ));
-                }
-                within("contact.friction", friction, 0.0, 10.0)
+            if !(restitution.is_finite() && restitution > 0.0 && restitution <= 1.0) {
+                return Err(invalid(
+                    "contact.restitution",
+                    restitution,
+                    "must be in (0, 1]",
+                ));
             }
+            within("contact.friction", friction, 0.0, 10.0)
         }
     }
 }
@@ -166,7 +165,7 @@ impl IntrudeConfig {
     /// Checks every value; the error names the first bad field and its value.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.bed.validate()?;
-        self.contact.validate()?;
+        validate_contact(&self.contact)?;
         self.step.validate()?;
         self.validate_plate()?;
         self.validate_intrusion()

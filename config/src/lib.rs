@@ -12,11 +12,12 @@ mod sweep;
 mod validate;
 mod validate_dem;
 
-pub use dem::{BedSection, ContactSection, Lattice, StepSection};
+pub use dem::{BedSection, StepSection};
 pub use experiment::{
     load_experiment, ExperimentConfig, TrialSpec, VelocityOverrides, THESIS_FOOT_SIDES_M,
     THESIS_IMPACT_VELOCITIES_MPS,
 };
+pub use granhop_dem::{ContactLaw, Lattice};
 pub use intrude::{IntrudeConfig, IntrusionSection, PlateSection};
 pub use intrude_validate::load_intrude;
 pub use load::{load, load_defaults, load_file, load_text, ConfigError, ConfigFile};

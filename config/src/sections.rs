@@ -1,6 +1,7 @@
 //! The sections of a run configuration. Defaults are the thesis's values.
 
-use crate::dem::{BedSection, ContactSection, StepSection};
+use crate::dem::{BedSection, StepSection};
+use granhop_dem::ContactLaw;
 use granhop_model::HopperParams;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -20,7 +21,7 @@ pub struct RunConfig {
     /// The DEM bed (used when `ground.world = "dem"`).
     pub bed: BedSection,
     /// The DEM contact law (sphere–sphere, sphere–wall, sphere–foot).
-    pub contact: ContactSection,
+    pub contact: ContactLaw,
     /// The DEM time step, neighbour skin and gravity.
     pub step: StepSection,
     /// How `ground.model = "calibrated"` is fitted (`granhop calibrate`).

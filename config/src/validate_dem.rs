@@ -1,6 +1,7 @@
 //! Checks of a run on DEM ground (`ground.world = "dem"`): the bed, law and
 //! step sections, and how the robot's foot and clock fit them.
 
+use crate::intrude_validate::validate_contact;
 use crate::validate::{invalid, is_multiple, positive};
 use crate::{ConfigError, GroundWorld, RunConfig};
 
@@ -12,7 +13,7 @@ impl RunConfig {
             return Ok(());
         }
         self.bed.validate()?;
-        self.contact.validate()?;
+        validate_contact(&self.contact)?;
         self.step.validate()?;
         if self.ground.world_stiffness_scale != 1.0 {
             return Err(invalid(

@@ -1,5 +1,5 @@
 //! Fuzz target `lammps_reader`: LAMMPS data files
-//! (`granhop_sim::dem::lammps::read_data_from`), plain and gzip-compressed,
+//! (`granhop_dem::lammps::read_data_from`), plain and gzip-compressed,
 //! from the seeds in `seeds/lammps/` with lines deleted, repeated or changed
 //! (fields replaced by NaN, infinities, huge or negative numbers, section
 //! names), bytes changed, and, for `.gz`, the compressed bytes changed too.
@@ -13,8 +13,8 @@ mod common;
 
 use bolero::TypeGenerator;
 use common::{alloc, Float, Mutation};
-use granhop_sim::dem::lammps::{read_data_from, DATA_SIZE_LIMIT, LINE_LENGTH_LIMIT};
-use granhop_sim::dem::DataBed;
+use granhop_dem::lammps::{read_data_from, DATA_SIZE_LIMIT, LINE_LENGTH_LIMIT};
+use granhop_dem::DataBed;
 use std::io::{Read, Write};
 use std::path::Path;
 

@@ -4,7 +4,7 @@
 //! velocity; the fitted |α| give the magnitudes and each component opposes the
 //! motion, as the thesis prescribes.
 //!
-//! Conventions are the DEM intrusion's (`granhop_sim::dem::intrusion`): the
+//! Conventions are the DEM intrusion's (`granhop_lab::intrusion`): the
 //! plate's long axis is its local x turned by β about +y, so the axis runs
 //! along `(cos β, −sin β)` in (x, z); the velocity is `v (−cos γ, −sin γ)`, so
 //! γ = π/2 is straight down and γ < 0 extracts.

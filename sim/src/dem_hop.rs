@@ -15,10 +15,10 @@
 //! height is reported with the state. The disturbed bed is never re-settled
 //! between hops.
 
-use crate::dem::{DemWorld, Intruder, Motion, SceneError};
 use crate::hop_world::{frame_header, HopWorld, RobotReport, TickReport, WorldError};
 use granhop_bus::{BusError, PublishFrame, RobotState, Sphere};
 use granhop_config::RunConfig;
+use granhop_dem::{DemWorld, Intruder, Motion, SceneError};
 use granhop_model::{GroundPhase, HopperParams, HopperState};
 use nalgebra::Vector3;
 

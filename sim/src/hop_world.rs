@@ -114,7 +114,7 @@ pub enum WorldError {
     Hopper(#[from] StepError),
     /// The DEM step went wrong (a non-finite or escaped sphere).
     #[error(transparent)]
-    Grains(#[from] crate::dem::StepFault),
+    Grains(#[from] granhop_dem::StepFault),
     /// The leg reached an end stop of its stroke on the DEM bed.
     #[error("leg stroke limit reached on the DEM bed: q_b - q_f = {spacing_m:.6} m")]
     StrokeLimit {

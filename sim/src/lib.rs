@@ -2,8 +2,8 @@
 //! DEM bed, advanced one control tick at a time by a pure step, and the sim
 //! process that runs it in lockstep with the controller over the bus.
 
+pub mod bed_scene;
 mod command_wait;
-pub mod dem;
 pub mod dem_hop;
 mod frames;
 pub mod hop_world;

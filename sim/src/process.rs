@@ -4,8 +4,8 @@
 //! stop, or the time limit end the run as failed. After the run the process stays until asked to stop, so that its last
 //! samples remain readable by the recorder.
 
+use crate::bed_scene::{default_bed_cache, prepare_bed};
 use crate::command_wait::{await_command, TickPorts};
-use crate::dem::scene::{default_bed_cache, prepare_bed};
 use crate::dem_hop::DemHopWorld;
 use crate::frames::FrameSchedule;
 use crate::hop_world::{Counters, HopWorld};

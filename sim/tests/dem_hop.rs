@@ -5,7 +5,7 @@
 
 use granhop_bus::{failure, RobotState};
 use granhop_config::RunConfig;
-use granhop_sim::dem::prepare_bed;
+use granhop_sim::bed_scene::prepare_bed;
 use granhop_sim::{DemHopWorld, HopWorld, WorldError};
 use std::path::PathBuf;
 
@@ -58,8 +58,7 @@ fn a_foot_dropped_from_above_touches_down_at_the_free_fall_time() {
     let mut w = world(&config(&[]));
     let drop_m = 0.01;
     w.grains.intruders[0].center.z += drop_m;
-    if let granhop_sim::dem::Motion::DynamicZ { velocity_z, .. } = &mut w.grains.intruders[0].motion
-    {
+    if let granhop_dem::Motion::DynamicZ { velocity_z, .. } = &mut w.grains.intruders[0].motion {
         *velocity_z = 0.0;
     }
     w.body_height_m += drop_m;

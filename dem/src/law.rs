@@ -17,9 +17,65 @@
 
 use nalgebra::Vector3;
 
-/// A contact law and its parameters: the config's `[contact]` section is the
-/// law itself (one definition, SI units; see `granhop_config::ContactSection`).
-pub use granhop_config::ContactSection as ContactLaw;
+/// Which contact law, and its parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "law", deny_unknown_fields))]
+pub enum ContactLaw {
+    /// Chrono::Gpu's mass-scaled Hertzian law, as the thesis's JSON files:
+    /// `F_n = √(δ/r)(K_n δ − Γ_n m_eff v_n)`, the tangential spring alike.
+    #[cfg_attr(feature = "serde", serde(rename = "chrono"))]
+    Chrono {
+        /// `K_n`, N/m (the JSON's `normalStiffS2S` in g/s² × 1e-3).
+        normal_stiffness_n_per_m: f64,
+        /// `Γ_n`, 1/s (the JSON's `normalDampS2S`, already 1/s).
+        normal_damping_per_s: f64,
+        /// `K_t`, N/m (`tangentStiffS2S` × 1e-3).
+        tangential_stiffness_n_per_m: f64,
+        /// `Γ_t`, 1/s (`tangentDampS2S`).
+        tangential_damping_per_s: f64,
+        /// Coulomb friction coefficient (`static_friction_coeffS2S`).
+        friction: f64,
+    },
+    /// Hertz–Mindlin from material constants with Tsuji damping (LIGGGHTS
+    /// `hertz tangential history`, LAMMPS `pair granular hertz/material`).
+    #[cfg_attr(feature = "serde", serde(rename = "material"))]
+    Material {
+        /// Young's modulus, Pa.
+        youngs_modulus_pa: f64,
+        /// Poisson's ratio.
+        poisson_ratio: f64,
+        /// Coefficient of restitution, (0, 1].
+        restitution: f64,
+        /// Coulomb friction coefficient.
+        friction: f64,
+    },
+}
+
+impl ContactLaw {
+    /// The glass beads of the peer DEM benchmark kit (its `params.lmp`):
+    /// E = 1e8 Pa, ν = 0.25, e = 0.7, μ = 0.385.
+    pub const BENCH_KIT: ContactLaw = ContactLaw::Material {
+        youngs_modulus_pa: 1e8,
+        poisson_ratio: 0.25,
+        restitution: 0.7,
+        friction: 0.385,
+    };
+
+    /// Coulomb friction coefficient.
+    pub fn friction(&self) -> f64 {
+        match *self {
+            Self::Chrono { friction, .. } | Self::Material { friction, .. } => friction,
+        }
+    }
+}
+
+impl Default for ContactLaw {
+    /// The bench kit's glass beads.
+    fn default() -> Self {
+        Self::BENCH_KIT
+    }
+}
 
 /// What a contact's force depends on besides the law: the pair's effective
 /// radius and mass (`R/2`, `m/2` for two equal spheres; `R`, `m` for a sphere

@@ -6,8 +6,22 @@
 use super::checks::StepFault;
 use super::law::ContactLaw;
 use super::world::{DemWorld, Particles, Wall};
-use granhop_config::Lattice;
 use nalgebra::Vector3;
+
+/// The initial arrangement of a bed's spheres, layer by layer from the floor.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Lattice {
+    /// Simple cubic (the bench kit's beds).
+    #[default]
+    #[cfg_attr(feature = "serde", serde(rename = "cubic"))]
+    Cubic,
+    /// Triangular (hexagonal) layers stacked straight above each other, the
+    /// layer pitch equal to the spacing: what the thesis's Chrono code makes
+    /// (`HCPSampler(2.05 r).SampleBox` one layer at a time, 2.05 r apart).
+    #[cfg_attr(feature = "serde", serde(rename = "hexagonal_layers"))]
+    HexagonalLayers,
+}
 
 /// How to make a bed.
 #[derive(Clone, Copy, Debug, PartialEq)]

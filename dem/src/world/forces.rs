@@ -6,9 +6,9 @@
 
 use super::body_springs::{BlockSprings, BodySprings, Rewrite};
 use super::{Particles, Wall};
-use crate::dem::intruder::Intruder;
-use crate::dem::law::{ContactPair, PreparedLaw};
-use crate::dem::neighbours::NeighbourList;
+use crate::intruder::Intruder;
+use crate::law::{ContactPair, PreparedLaw};
+use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::ops::Range;

@@ -3,8 +3,8 @@
 //! over from the old list.
 
 use super::{forces, DemWorld};
-use crate::dem::grid::Grid;
-use crate::dem::neighbours::NeighbourList;
+use crate::grid::Grid;
+use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 

@@ -232,8 +232,8 @@ impl DemWorld {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::bed::BedSpec;
-    use crate::dem::law::ContactLaw;
+    use crate::bed::BedSpec;
+    use crate::law::ContactLaw;
 
     #[test]
     fn save_load_continue_equals_an_uninterrupted_run_bit_for_bit() {
@@ -242,7 +242,7 @@ mod tests {
             radius: 3e-3,
             density: 2600.0,
             count: 80,
-            lattice: granhop_config::Lattice::Cubic,
+            lattice: crate::Lattice::Cubic,
             spacing_factor: 1.2,
             jitter_fraction: 0.08,
             floor_gap: 0.0,

@@ -3,12 +3,11 @@
 //! cached as snapshots keyed by everything that defines them, so a second run
 //! with the same bed loads it instead of settling again.
 
-use super::bed::{settle, BedError, BedSpec};
-use super::checks::SceneError;
-use super::snapshot::{key_of, SnapshotError};
-use super::timestep::{check as check_time_step, TimeStepError};
-use super::world::DemWorld;
-use granhop_config::{BedSection, ContactSection, StepSection};
+use granhop_config::{BedSection, ContactLaw, StepSection};
+use granhop_dem::{
+    check_time_step, key_of, settle, BedError, BedSpec, DemWorld, SceneError, SnapshotError,
+    TimeStepError,
+};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
@@ -109,7 +108,7 @@ fn settling_speed_mps(world: &DemWorld, bed: &BedSection, gravity_z: f64) -> f64
 /// take fewer steps than the law needs.
 pub fn check_step(
     bed: &BedSection,
-    contact: &ContactSection,
+    contact: &ContactLaw,
     step: &StepSection,
     speed_mps: f64,
 ) -> Result<(), SceneSetupError> {
@@ -129,7 +128,7 @@ pub fn check_step(
 /// grains later (the time step is checked against it too).
 pub fn prepare_bed(
     bed: &BedSection,
-    contact: &ContactSection,
+    contact: &ContactLaw,
     step: &StepSection,
     extra_speed_mps: f64,
     cache_dir: &Path,

@@ -3,8 +3,9 @@
 //! plate asked to go deeper than the bed stopped with a clear error, and an
 //! extraction sampled on its way up only.
 
-use granhop_config::{BedSection, ContactSection, IntrusionSection, PlateSection, StepSection};
-use granhop_sim::dem::{drive, place_plate, prepare_bed, IntrusionError};
+use granhop_config::{BedSection, ContactLaw, IntrusionSection, PlateSection, StepSection};
+use granhop_lab::{drive, place_plate, IntrusionError};
+use granhop_sim::bed_scene::prepare_bed;
 
 fn bed() -> BedSection {
     BedSection {
@@ -19,7 +20,7 @@ fn a_bed_is_settled_once_then_loaded_a_too_deep_run_is_stopped_and_a_plate_extra
     let cache = std::env::temp_dir().join(format!("granhop-dem-intrusion-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&cache);
     // The Chapter 2 law (soft enough for a 5 cm drop at 5e-5 s).
-    let contact = ContactSection::Chrono {
+    let contact = ContactLaw::Chrono {
         normal_stiffness_n_per_m: 1e3,
         normal_damping_per_s: 6e3,
         tangential_stiffness_n_per_m: 1e3,

@@ -189,9 +189,9 @@ impl DemWorld {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::intruder::{Intruder, Motion};
-    use crate::dem::law::ContactLaw;
-    use crate::dem::world::{Particles, Wall};
+    use crate::intruder::{Intruder, Motion};
+    use crate::law::ContactLaw;
+    use crate::world::{Particles, Wall};
     use nalgebra::Vector3;
 
     const R: f64 = 3e-3;

@@ -3,7 +3,7 @@
 //! carries the weight of the spheres above it (seen in the overlaps, which
 //! grow down the column as Hertz's law says: δ ∝ F^(2/3)).
 
-use granhop_sim::dem::{ContactLaw, DemWorld, Intruder, Motion, Particles};
+use granhop_dem::{ContactLaw, DemWorld, Intruder, Motion, Particles};
 use nalgebra::Vector3;
 
 const R: f64 = 3e-3;

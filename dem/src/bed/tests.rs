@@ -1,5 +1,5 @@
 use super::*;
-use crate::dem::intruder::{Intruder, Motion};
+use crate::intruder::{Intruder, Motion};
 
 fn glass_beads(count: usize) -> BedSpec {
     BedSpec {
@@ -7,7 +7,7 @@ fn glass_beads(count: usize) -> BedSpec {
         radius: 3e-3,
         density: 2600.0,
         count,
-        lattice: granhop_config::Lattice::Cubic,
+        lattice: crate::Lattice::Cubic,
         spacing_factor: 1.2,
         jitter_fraction: 0.08,
         floor_gap: 0.0,
@@ -56,7 +56,7 @@ fn the_lattice_fits_without_overlaps_and_is_seeded() {
 fn hexagonal_layers_are_triangular_and_stacked_straight_up() {
     // The thesis's Chrono fill: HCPSampler(2.05 r) one layer at a time, 2.05 r apart.
     let spec = BedSpec {
-        lattice: granhop_config::Lattice::HexagonalLayers,
+        lattice: crate::Lattice::HexagonalLayers,
         spacing_factor: 1.025,
         jitter_fraction: 0.0,
         ..glass_beads(400)

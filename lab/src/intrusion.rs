@@ -8,10 +8,10 @@
 //! depth is the surface minus the plate centre's height, α the slope of a
 //! linear fit of stress against depth over a depth range.
 
-use super::checks::StepFault;
-use super::intruder::{Intruder, Motion};
-use super::world::DemWorld;
 use granhop_config::{IntrusionSection, PlateSection};
+use granhop_dem::DemWorld;
+use granhop_dem::StepFault;
+use granhop_dem::{Intruder, Motion};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 /// An intrusion stops, as too deep for the bed, when the plate's lowest point
