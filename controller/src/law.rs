@@ -5,23 +5,6 @@ use granhop_bus::{control_phase, run_status, MotorCommand, Plan, PlanRequest, Ro
 use granhop_config::{ComFeedback, ControllerMode, ControllerSection, HopRule, ReplanRule};
 use granhop_model::{HopperParams, HopperState};
 
-/// CoM height and velocity of the robot of `params` in `state`:
-/// `(m_b q + m_f q_f) / (m_b + m_f)` for heights and for velocities.
-pub fn centre_of_mass(state: &RobotState, params: &HopperParams) -> (f64, f64) {
-    let robot = hopper_state(state);
-    (robot.com_height_m(params), robot.com_velocity_mps(params))
-}
-
-/// The heights and velocities of a state message.
-fn hopper_state(state: &RobotState) -> HopperState {
-    HopperState {
-        body_height_m: state.body_height_m,
-        foot_height_m: state.foot_height_m,
-        body_velocity_mps: state.body_velocity_mps,
-        foot_velocity_mps: state.foot_velocity_mps,
-    }
-}
-
 /// Plans kept that answer requests not yet made.
 const EARLY_PLANS: usize = 4;
 
@@ -195,7 +178,7 @@ impl Controller {
         self.request(
             seq,
             state.sim_time_ns,
-            &hopper_state(state),
+            &state.hopper_state(),
             state.touchdown_foot_height_m,
         )
     }
@@ -379,7 +362,7 @@ impl Controller {
             return 0.0;
         }
         let p = &self.params;
-        let (com, com_v) = centre_of_mass(state, p);
+        let (com, com_v) = state.centre_of_mass(p);
         let (want, want_v) = desired_com(plan, t);
         let s = &self.settings;
         let pd = match s.com_feedback {

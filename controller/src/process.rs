@@ -6,7 +6,8 @@ use anyhow::{bail, Context};
 use granhop_bus::latency::LatencyHistogram;
 use granhop_bus::wire::same_message;
 use granhop_bus::{
-    MotorCommand, Plan, PlanRequest, Publish, RobotState, Subscribe, Topic, Transport,
+    MotorCommand, Plan, PlanExpectation, PlanRequest, Publish, RobotState, Subscribe, Topic,
+    Transport,
 };
 use granhop_config::{ClockMode, RunConfig};
 use std::time::{Duration, Instant};
@@ -216,5 +217,8 @@ fn await_plan<T: Transport>(
 /// A plan from the bus is untrusted: the one check every reader of plans
 /// runs ([`Plan::check`]), against this robot and control rate.
 fn check_plan(plan: &Plan, cfg: &RunConfig) -> Result<(), granhop_bus::PlanFault> {
-    plan.check(&crate::plan_expectation(cfg))
+    plan.check(&PlanExpectation::of(
+        &cfg.robot,
+        cfg.timing.control_period_s(),
+    ))
 }

@@ -108,7 +108,7 @@ fn height_errors(cfg: &RunConfig, run: &Run) -> Vec<f64> {
         };
         let (a, b) = (&run.states[i - 1], &run.states[i]);
         let w = (end_ns - a.sim_time_ns) as f64 / (b.sim_time_ns - a.sim_time_ns) as f64;
-        let com = |s: &RobotState| granhop_controller::centre_of_mass(s, p).0;
+        let com = |s: &RobotState| s.centre_of_mass(p).0;
         let actual = com(a) + w * (com(b) - com(a));
         errors.push((actual - desired) / desired * 100.0);
     }

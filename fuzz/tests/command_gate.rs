@@ -1,29 +1,24 @@
 //! Fuzz target `command_gate`: motor commands as the iceoryx2 transport hands
 //! them over, a `#[repr(C)]` struct of whatever bits a peer wrote into shared
-//! memory, judged by the sim's `CommandGate` (built as `sim/src/process.rs`
-//! and `sim/src/realtime.rs` build it, from `robot.motor_force_limit_n`).
+//! memory, judged by the sim's `CommandGate` (built as the sim's tick loop
+//! builds it, from `robot.motor_force_limit_n`).
 //!
 //! Every field of a `MotorCommand` is a number, so any bit pattern is a value;
 //! the input sets each field from fuzz data (raw bits, or values next to the
 //! force limit and to the state answered). The invariants: a command with a
 //! non-finite force or one whose |force| is above the limit is never accepted,
-//! by `check`, `check_realtime` or `await_command`; each refusal has the
-//! reason the gate's documentation gives (checked against an independent
-//! statement of its rules); `await_command` accounts for every command it
-//! took off the queue (refused, repeated or accepted).
+//! by `check`, `check_realtime` or `admit`; each refusal has the reason the
+//! gate's documentation gives (checked against an independent statement of
+//! its rules); the lockstep `admit` over a tick's arrivals accounts for every
+//! command it judged (refused, repeated or accepted).
 
 mod common;
 
 use bolero::TypeGenerator;
 use common::Float;
-use granhop_bus::lockstep::RejectReason;
-use granhop_bus::{
-    control_phase, BusError, CommandGate, GateOutcome, MotorCommand, Subscribe, Timeliness,
-};
-use std::cell::RefCell;
-use std::collections::VecDeque;
+use granhop_bus::command_gate::RejectReason;
+use granhop_bus::{control_phase, Admission, AdmissionRule, CommandGate, MotorCommand, Timeliness};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::{Duration, Instant};
 
 /// A force limit a validated config can hold (finite, > 0).
 #[derive(Clone, Copy, Debug, TypeGenerator)]
@@ -145,20 +140,6 @@ struct Input {
     arrivals: Vec<Arrival>,
 }
 
-/// Commands waiting in shared memory, handed over as they lie.
-struct Queue(RefCell<VecDeque<MotorCommand>>);
-
-impl Subscribe<MotorCommand> for Queue {
-    fn try_receive(&self) -> Result<Option<MotorCommand>, BusError> {
-        Ok(self.0.borrow_mut().pop_front())
-    }
-
-    fn receive_timeout(&self, _timeout: Duration) -> Result<Option<MotorCommand>, BusError> {
-        // Everything has arrived already: an empty queue is the deadline.
-        self.try_receive()
-    }
-}
-
 /// Whether the command's content may be applied: finite forces, |force|
 /// within the limit, valid codes.
 fn content_ok(c: &MotorCommand, limit: f64) -> bool {
@@ -217,7 +198,7 @@ fn realtime_reason(
     })
 }
 
-/// How many inputs reached each outcome of `await_command`: a run that never
+/// How many inputs reached each outcome of the lockstep wait: a run that never
 /// accepts, or never refuses, tests little.
 struct Reached {
     accepted: AtomicU64,
@@ -267,14 +248,18 @@ fn check(input: &Input) {
         }
     }
 
-    // The lockstep wait over the whole queue.
-    let queue = Queue(RefCell::new(commands.iter().copied().collect()));
+    // The lockstep wait over the tick's arrivals: judged in order until one
+    // is accepted.
     let mut gate = CommandGate::new(limit);
-    let outcome = gate
-        .await_command(&queue, seq, t, Instant::now())
-        .expect("the queue does not fail");
-    let left = queue.0.borrow().len();
-    let taken = commands.len() - left;
+    let mut taken = 0;
+    let mut outcome = None;
+    for c in &commands {
+        taken += 1;
+        if let Admission::Accepted(_) = gate.admit(c, seq, t, AdmissionRule::Lockstep) {
+            outcome = Some(*c);
+            break;
+        }
+    }
     let counts = gate.counts();
     if counts.out_of_range > 0 {
         count(&REACHED.over_limit_refused);
@@ -283,7 +268,7 @@ fn check(input: &Input) {
         count(&REACHED.non_finite_refused);
     }
     let accepted = match outcome {
-        GateOutcome::Command(c) => {
+        Some(c) => {
             assert!(
                 content_ok(&c, limit),
                 "accepted {c:?} with a {limit} N limit"
@@ -293,15 +278,10 @@ fn check(input: &Input) {
                 (seq, t),
                 "accepted another tick's answer"
             );
-            assert!(
-                wire_same(&c, &commands[taken - 1]),
-                "not the command taken last"
-            );
             count(&REACHED.accepted);
             1
         }
-        GateOutcome::Missed => {
-            assert_eq!(left, 0, "missed with commands waiting");
+        None => {
             assert!(
                 commands
                     .iter()
@@ -317,10 +297,6 @@ fn check(input: &Input) {
         taken as u64,
         "every command taken is refused, repeated or accepted: {counts:?}"
     );
-}
-
-fn wire_same(a: &MotorCommand, b: &MotorCommand) -> bool {
-    granhop_bus::wire::same_message(a, b)
 }
 
 static CHECKED: AtomicU64 = AtomicU64::new(0);

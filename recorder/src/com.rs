@@ -26,7 +26,7 @@ pub fn com_schema() -> Value {
 
 /// The `/com` message of `state` for a robot of `params`, as JSON bytes.
 pub fn com_message(state: &RobotState, params: &HopperParams) -> Vec<u8> {
-    let (height, velocity) = granhop_controller::centre_of_mass(state, params);
+    let (height, velocity) = state.centre_of_mass(params);
     let number = |v: f64| serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number);
     json!({
         "sim_time_ns": state.sim_time_ns,

@@ -14,8 +14,6 @@
 //! - [`scene_reader`]: the frames back from a recording, for pictures.
 //! - [`live`]: [`live::LiveView`], the recorded topics served over the Foxglove
 //!   WebSocket protocol while the run goes on.
-//! - [`reexecute`]: recorded states fed to the controller law, its commands
-//!   compared bit for bit with the recorded ones.
 
 pub mod com;
 pub mod gaps;
@@ -25,7 +23,6 @@ pub mod mcap_writer;
 pub mod process;
 pub mod reader;
 pub mod record_lengths;
-pub mod reexecute;
 pub mod replay;
 pub mod scene;
 pub mod scene_reader;

@@ -1,51 +1,57 @@
-//! The lockstep wait for a tick's command (`docs/ARCHITECTURE.md`, Time:
-//! lockstep), with the state sent
-//! again while no answer comes.
+//! The wait for a tick's command, the same in both clock modes: receive until
+//! the pacing has the tick's answer, the deadline passes or a stop is asked
+//! for, in slices so a stop request ends the wait; in lockstep the tick's state
+//! is sent again while no answer comes.
 //!
 //! Zenoh's reliability holds only while a link holds: when a link goes down
 //! and comes back, messages in flight on it are lost. A lost state or command
 //! would stall the tick until its deadline and then apply the fallback, so a
-//! brief outage would change the run. Instead the sim publishes the same state
-//! again after `timing.state_resend_s` without an answer, then after twice that,
-//! and so on up to a second; the controller answers a repeated state with its first answer,
-//! and the gate drops copies of the command it accepted last.
+//! brief outage would change the run. Instead the lockstep sim publishes the
+//! same state again after `timing.state_resend_s` without an answer, then
+//! after twice that, and so on up to a second; the controller answers a
+//! repeated state with its first answer, and the gate drops copies of the
+//! command it accepted last.
 
+use crate::clock::Clock;
 use crate::hop_world::Counters;
-use crate::process::WAIT_SLICE;
-use granhop_bus::{
-    CommandGate, GateOutcome, MotorCommand, Publish, RobotState, Subscribe, Transport,
-};
+use granhop_bus::{CommandGate, MotorCommand, Publish, RobotState, Subscribe, Transport};
 use std::time::{Duration, Instant};
 
-/// The ports of one tick's wait: the commands to take, and the state publisher
-/// that sends the tick's state again.
-pub(crate) struct TickPorts<'a, S, C> {
-    /// The sim's state publisher.
-    pub states: &'a S,
-    /// The sim's command subscriber.
-    pub commands: &'a C,
-}
+/// Longest slice of a blocking wait, so a stop request is seen promptly.
+pub(crate) const WAIT_SLICE: Duration = Duration::from_millis(20);
 
 /// The longest interval between resends (unless `timing.state_resend_s` is
 /// longer): within a long deadline, a link that comes back after an outage
 /// carries the state again within a second.
 const MAX_RESEND_INTERVAL: Duration = Duration::from_secs(1);
 
+/// How a tick's wait ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum WaitEnd {
+    /// The pacing has the tick's answer.
+    Answered,
+    /// The deadline passed first.
+    Deadline,
+    /// A stop was asked for.
+    Stopped,
+}
+
 /// When the tick's state is next sent again: the interval doubles after each
 /// resend up to [`MAX_RESEND_INTERVAL`], so a controller that is merely slow (a
 /// planner still solving before tick 0) gets a few copies, not a flood.
-struct ResendClock {
+pub(crate) struct ResendClock {
     interval: Duration,
     cap: Duration,
     next: Instant,
 }
 
 impl ResendClock {
-    fn new(first: Duration) -> Self {
+    /// The first resend `first` after `now`.
+    pub(crate) fn new(first: Duration, now: Instant) -> Self {
         Self {
             interval: first,
             cap: first.max(MAX_RESEND_INTERVAL),
-            next: Instant::now() + first,
+            next: now + first,
         }
     }
 
@@ -60,58 +66,73 @@ impl ResendClock {
     }
 }
 
-/// Waits for the command answering `state` until `deadline`, in slices so a
-/// stop request ends the wait, sending `state` again `resend_after` without an
-/// answer and then on the doubling resend clock;
-/// `None` when asked to stop. Resends and repeated answers are counted in
-/// `counters`.
-pub(crate) fn await_command<T, S, C>(
+/// The tick's state and where to send it again (lockstep only).
+pub(crate) struct Resend<'a, S> {
+    /// When.
+    pub clock: ResendClock,
+    /// The sim's state publisher.
+    pub states: &'a S,
+    /// The tick's state.
+    pub state: &'a RobotState,
+}
+
+/// Receives commands until `take` says the tick has its answer (it sees each
+/// one with the gate), `deadline` passes or a stop is asked for; `resend`, if
+/// given, sends the tick's state again on its clock. Resends and the
+/// transport's refusals are counted.
+pub(crate) fn receive_commands<T, S, C>(
     bus: &T,
-    gate: &mut CommandGate,
-    ports: &TickPorts<'_, S, C>,
-    state: &RobotState,
-    resend_after: Duration,
+    (commands, gate): (&C, &mut CommandGate),
+    clock: &impl Clock,
     deadline: Instant,
+    mut resend: Option<Resend<'_, S>>,
     counters: &mut Counters,
-) -> anyhow::Result<Option<GateOutcome>>
+    mut take: impl FnMut(&mut CommandGate, MotorCommand) -> bool,
+) -> anyhow::Result<WaitEnd>
 where
     T: Transport,
     S: Publish<RobotState>,
     C: Subscribe<MotorCommand>,
 {
-    let mut resend = ResendClock::new(resend_after);
-    let outcome = loop {
-        let slice_end = deadline.min(Instant::now() + WAIT_SLICE).min(resend.next);
-        let now =
-            match gate.await_command(ports.commands, state.seq, state.sim_time_ns, slice_end)? {
-                GateOutcome::Command(c) => break Some(GateOutcome::Command(c)),
-                GateOutcome::Missed => Instant::now(),
-            };
+    loop {
+        let now = clock.now();
+        let mut slice_end = deadline.min(now + WAIT_SLICE);
+        if let Some(r) = &resend {
+            slice_end = slice_end.min(r.clock.next);
+        }
+        let received = commands.receive_timeout(slice_end.saturating_duration_since(now))?;
+        gate.note_wire_rejects(commands.wire_rejects());
+        if let Some(command) = received {
+            if take(gate, command) {
+                return Ok(WaitEnd::Answered);
+            }
+            continue;
+        }
+        let now = clock.now();
         if now >= deadline {
-            break Some(GateOutcome::Missed);
+            return Ok(WaitEnd::Deadline);
         }
         if bus.termination_requested() {
-            break None;
+            return Ok(WaitEnd::Stopped);
         }
-        if resend.due(now) {
-            ports.states.publish(state)?;
-            counters.resent_states += 1;
+        if let Some(r) = &mut resend {
+            if r.clock.due(now) {
+                r.states.publish(r.state)?;
+                counters.resent_states += 1;
+            }
         }
-    };
-    counters.repeated_commands = gate.repeats();
-    Ok(outcome)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::ResendClock;
-    use std::time::Duration;
+    use std::time::{Duration, Instant};
 
     #[test]
     fn resends_come_at_doubling_intervals_up_to_a_second() {
-        let first = Duration::from_millis(50);
-        let mut clock = ResendClock::new(first);
-        let start = clock.next - first;
+        let start = Instant::now();
+        let mut clock = ResendClock::new(Duration::from_millis(50), start);
         let at = |ms| start + Duration::from_millis(ms);
         let due: Vec<u64> = (0..=4000).filter(|&ms| clock.due(at(ms))).collect();
         // Doubling up to the one-second cap.

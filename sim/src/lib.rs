@@ -1,14 +1,18 @@
 //! The world: the monopod on the RFT (unidirectional-spring) ground or on a
 //! DEM bed, advanced one control tick at a time by a pure step, and the sim
-//! process that runs it in lockstep with the controller over the bus.
+//! process that runs it against the controller over the bus, in lockstep or in
+//! real time, through one tick loop.
 
 pub mod bed_scene;
+mod clock;
 mod command_wait;
 pub mod dem_hop;
 mod frames;
 pub mod hop_world;
+mod pacing;
 pub mod process;
-mod realtime;
+mod run_end;
+mod tick_loop;
 pub mod world;
 
 pub use dem_hop::DemHopWorld;

@@ -3,7 +3,7 @@
 
 use super::com::{com_at, desired_end_height, hop_starts, seconds, solved_plan};
 use super::error::ReportError;
-use granhop_bus::{failure, run_status, Plan};
+use granhop_bus::{failure, run_status, Plan, PlanExpectation};
 use granhop_config::RunConfig;
 use granhop_model::HopperParams;
 use granhop_recorder::{read_run, RunRecord};
@@ -206,7 +206,10 @@ pub fn analyse(record: &RunRecord, params: &HopperParams) -> Result<RunAnalysis,
 /// in [`RunAnalysis::refused_plans`].
 pub fn analyse_file(path: &Path, cfg: &RunConfig) -> Result<(RunRecord, RunAnalysis), ReportError> {
     let mut record = read_run(path)?;
-    let refused = record.drop_unusable_plans(&granhop_controller::plan_expectation(cfg));
+    let refused = record.drop_unusable_plans(&PlanExpectation::of(
+        &cfg.robot,
+        cfg.timing.control_period_s(),
+    ));
     for (seq, fault) in &refused {
         tracing::warn!("{}: recorded plan {seq} refused: {fault}", path.display());
     }

@@ -17,7 +17,7 @@ pub(crate) fn time_s(s: &RobotState) -> f64 {
 
 /// CoM height and velocity of a state: `(m_b q_b + m_f q_f) / (m_b + m_f)`.
 pub(crate) fn com(s: &RobotState, p: &HopperParams) -> (f64, f64) {
-    granhop_controller::centre_of_mass(s, p)
+    s.centre_of_mass(p)
 }
 
 /// CoM height and velocity at time `t` (s), linearly interpolated between the

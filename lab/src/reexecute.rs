@@ -3,11 +3,11 @@
 //! recorded commands bit for bit. The tool to check a changed controller
 //! against a recorded hop: equality, or the first tick where they part.
 
-use crate::reader::RunRecord;
 use granhop_bus::wire::encode;
-use granhop_bus::{MotorCommand, Plan};
+use granhop_bus::{MotorCommand, Plan, PlanExpectation};
 use granhop_config::RunConfig;
 use granhop_controller::Controller;
+use granhop_recorder::RunRecord;
 use std::collections::{HashMap, VecDeque};
 
 /// The first command that differs from the recording.
@@ -55,7 +55,10 @@ pub enum ReexecuteError {
 /// recorded plan that fails is not used.
 pub fn reexecute(record: &RunRecord, cfg: &RunConfig) -> Result<Reexecution, ReexecuteError> {
     let mut record = record.clone();
-    record.drop_unusable_plans(&granhop_controller::plan_expectation(cfg));
+    record.drop_unusable_plans(&PlanExpectation::of(
+        &cfg.robot,
+        cfg.timing.control_period_s(),
+    ));
     let record = &record;
     let plan: &Plan = record
         .plans

@@ -1,13 +1,11 @@
-//! The sim's side of the lockstep protocol (`docs/ARCHITECTURE.md`, Time:
-//! lockstep): after publishing
-//! state `k` it waits, until a wall-clock deadline, for the command answering `k`.
-//! Every command is untrusted: stale, non-finite or out-of-range ones are counted
-//! by reason and never applied.
+//! The command gate: the sim's check of every command it receives against the
+//! state it must answer (`docs/ARCHITECTURE.md`, Time). A pure check: the
+//! sim's wait feeds it what arrives, it says what to do with each and counts
+//! refusals by reason. Every command is untrusted: stale, non-finite or
+//! out-of-range ones are counted and never applied.
 
-use crate::transport::{BusError, Subscribe};
 use crate::wire::{same_message, WireRejects};
 use crate::MotorCommand;
-use std::time::Instant;
 
 /// Why a command was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -64,13 +62,30 @@ pub enum Timeliness {
     Late,
 }
 
-/// What waiting for a tick's command produced.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum GateOutcome {
-    /// A valid command for this tick.
-    Command(MotorCommand),
-    /// No valid command before the deadline.
-    Missed,
+/// What the gate makes of one received command ([`CommandGate::admit`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Admission {
+    /// Valid: apply it (in lockstep only an answer to this tick is).
+    Accepted(Timeliness),
+    /// A copy of an answer already judged (the controller's answer to a state
+    /// the sim sent again): dropped, not a refusal.
+    Repeat,
+    /// Refused for this reason (counted).
+    Refused(RejectReason),
+}
+
+/// The rule a command is admitted by: the clock mode's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AdmissionRule {
+    /// Lockstep: only the answer to this tick ([`CommandGate::check`]);
+    /// copies of the last accepted or last stale answer are repeats.
+    Lockstep,
+    /// Real time: the newest valid command, a late one too, replaces the one
+    /// held (`held_seq`) ([`CommandGate::check_realtime`]).
+    RealTime {
+        /// The `seq` of the command held now.
+        held_seq: Option<u64>,
+    },
 }
 
 /// Validates commands against the state they must answer.
@@ -97,7 +112,7 @@ impl CommandGate {
 
     /// Copies of the command accepted last, or of a well-formed one refused
     /// last as stale, dropped and not counted as refusals: the controller's answers to a state the sim
-    /// sent again (see [`CommandGate::await_command`]).
+    /// sent again (see [`CommandGate::admit`]).
     pub fn repeats(&self) -> u64 {
         self.repeats
     }
@@ -148,8 +163,7 @@ impl CommandGate {
         })
     }
 
-    /// Counts a refusal found by [`CommandGate::check_realtime`].
-    pub fn refuse(&mut self, reason: RejectReason) {
+    fn refuse(&mut self, reason: RejectReason) {
         self.counts.count(reason);
     }
 
@@ -172,47 +186,49 @@ impl CommandGate {
         Ok(())
     }
 
-    /// Receives until a valid command for `(seq, sim_time_ns)` arrives or the
-    /// deadline passes; everything else received meanwhile is counted and
-    /// dropped. A copy (bit for bit) of the command accepted last, or of the
-    /// last one refused only as stale (finite, in range), is the controller's
-    /// answer to a state sent again: it is
-    /// dropped and counted as a repeat, so that a late answer is one refusal
-    /// however often its state was resent (a peer replaying such a command is
-    /// counted so too). Copies of a non-finite, out-of-range or future command
-    /// are each a refusal.
-    pub fn await_command(
+    /// Judges `command` received while the state `(seq, sim_time_ns)` waits
+    /// for its answer, under `rule`, and counts a refusal. In lockstep a copy
+    /// (bit for bit) of the command accepted last, or of the last one refused
+    /// only as stale (finite, in range), is the controller's answer to a state
+    /// sent again: a [`Admission::Repeat`], so that a late answer is one
+    /// refusal however often its state was resent (a peer replaying such a
+    /// command is counted so too). Copies of a non-finite, out-of-range or
+    /// future command are each a refusal.
+    pub fn admit(
         &mut self,
-        commands: &impl Subscribe<MotorCommand>,
+        command: &MotorCommand,
         seq: u64,
         sim_time_ns: u64,
-        deadline: Instant,
-    ) -> Result<GateOutcome, BusError> {
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            let received = commands.receive_timeout(left)?;
-            self.note_wire_rejects(commands.wire_rejects());
-            let Some(command) = received else {
-                return Ok(GateOutcome::Missed);
-            };
-            let copy_of =
-                |last: Option<MotorCommand>| last.is_some_and(|l| same_message(&l, &command));
-            if copy_of(self.last_accepted) || copy_of(self.last_stale) {
-                self.repeats += 1;
-                continue;
+        rule: AdmissionRule,
+    ) -> Admission {
+        let judged = match rule {
+            AdmissionRule::RealTime { held_seq } => {
+                self.check_realtime(command, seq, sim_time_ns, held_seq)
             }
-            match self.check(&command, seq, sim_time_ns) {
-                Ok(()) => {
-                    self.last_accepted = Some(command);
-                    return Ok(GateOutcome::Command(command));
+            AdmissionRule::Lockstep => {
+                let copy_of =
+                    |last: Option<MotorCommand>| last.is_some_and(|l| same_message(&l, command));
+                if copy_of(self.last_accepted) || copy_of(self.last_stale) {
+                    self.repeats += 1;
+                    return Admission::Repeat;
                 }
-                Err(reason) => {
+                let judged = self.check(command, seq, sim_time_ns);
+                match judged {
+                    Ok(()) => self.last_accepted = Some(*command),
                     // A late answer from the controller is finite and in range.
-                    if reason == RejectReason::Stale && self.check_content(&command).is_ok() {
-                        self.last_stale = Some(command);
+                    Err(RejectReason::Stale) if self.check_content(command).is_ok() => {
+                        self.last_stale = Some(*command);
                     }
-                    self.refuse(reason);
+                    Err(_) => {}
                 }
+                judged.map(|()| Timeliness::OnTime)
+            }
+        };
+        match judged {
+            Ok(timeliness) => Admission::Accepted(timeliness),
+            Err(reason) => {
+                self.refuse(reason);
+                Admission::Refused(reason)
             }
         }
     }
@@ -221,20 +237,6 @@ impl CommandGate {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::in_process::InProcess;
-    use crate::{Publish, Topic, Transport};
-    use std::time::Duration;
-
-    /// A command subscriber and a publisher to it.
-    fn command_ports() -> (
-        <InProcess as Transport>::Subscriber<MotorCommand>,
-        <InProcess as Transport>::Publisher<MotorCommand>,
-    ) {
-        let bus = InProcess::default();
-        let sub = bus.subscriber::<MotorCommand>(Topic::Command).expect("sub");
-        let publisher = bus.publisher::<MotorCommand>(Topic::Command).expect("pub");
-        (sub, publisher)
-    }
 
     fn command(seq: u64, force_n: f64) -> MotorCommand {
         MotorCommand {
@@ -252,54 +254,63 @@ mod tests {
         }
     }
 
+    /// What the lockstep gate makes of `arrivals` while state `seq` waits.
+    fn lockstep(gate: &mut CommandGate, seq: u64, arrivals: &[MotorCommand]) -> Vec<Admission> {
+        arrivals
+            .iter()
+            .map(|c| gate.admit(c, seq, seq * 1_000_000, AdmissionRule::Lockstep))
+            .collect()
+    }
+
+    const ON_TIME: Admission = Admission::Accepted(Timeliness::OnTime);
+
     #[test]
     fn bad_commands_are_counted_by_reason_and_the_good_one_passes() {
-        let (sub, publisher) = command_ports();
-        for c in [
+        let mut gate = CommandGate::new(90.0);
+        let arrivals = [
             command(4, 1.0),
             command(5, f64::NAN),
             command(5, 1e6),
             command(9, 1.0),
             command(5, 2.0),
-        ] {
-            publisher.publish(&c).expect("publish");
-        }
-        let mut gate = CommandGate::new(90.0);
-        let deadline = Instant::now() + Duration::from_secs(5);
-        let got = gate
-            .await_command(&sub, 5, 5_000_000, deadline)
-            .expect("bus");
-        assert_eq!(got, GateOutcome::Command(command(5, 2.0)));
+        ];
+        let judged = lockstep(&mut gate, 5, &arrivals);
+        let refused = |r| Admission::Refused(r);
+        assert_eq!(
+            judged,
+            [
+                refused(RejectReason::Stale),
+                refused(RejectReason::NonFinite),
+                refused(RejectReason::OutOfRange),
+                refused(RejectReason::Future),
+                ON_TIME
+            ]
+        );
         let c = gate.counts();
         assert_eq!(
             (c.stale, c.non_finite, c.out_of_range, c.future),
             (1, 1, 1, 1)
         );
-        let missed = gate
-            .await_command(
-                &sub,
-                6,
-                6_000_000,
-                Instant::now() + Duration::from_millis(20),
-            )
-            .expect("bus");
-        assert_eq!(missed, GateOutcome::Missed);
     }
 
     #[test]
     fn a_repeat_of_the_accepted_command_is_dropped_uncounted_but_an_altered_copy_is_stale() {
-        let (sub, publisher) = command_ports();
         let mut gate = CommandGate::new(90.0);
-        let deadline = Instant::now() + Duration::from_secs(5);
-        publisher.publish(&command(5, 2.0)).expect("publish");
-        let first = gate.await_command(&sub, 5, 5_000_000, deadline);
-        assert_eq!(first.expect("bus"), GateOutcome::Command(command(5, 2.0)));
+        assert_eq!(lockstep(&mut gate, 5, &[command(5, 2.0)]), [ON_TIME]);
         // The answer to state 5 sent again, a forged variant of it, then tick 6's.
-        for c in [command(5, 2.0), command(5, 3.0), command(6, 1.0)] {
-            publisher.publish(&c).expect("publish");
-        }
-        let next = gate.await_command(&sub, 6, 6_000_000, deadline);
-        assert_eq!(next.expect("bus"), GateOutcome::Command(command(6, 1.0)));
+        let judged = lockstep(
+            &mut gate,
+            6,
+            &[command(5, 2.0), command(5, 3.0), command(6, 1.0)],
+        );
+        assert_eq!(
+            judged,
+            [
+                Admission::Repeat,
+                Admission::Refused(RejectReason::Stale),
+                ON_TIME
+            ]
+        );
         assert_eq!(gate.repeats(), 1);
         assert_eq!(gate.counts().stale, 1);
         assert_eq!(gate.counts().total(), 1);
@@ -307,30 +318,38 @@ mod tests {
 
     #[test]
     fn a_late_answer_is_one_refusal_however_often_its_state_was_resent() {
-        let (sub, publisher) = command_ports();
         let mut gate = CommandGate::new(90.0);
         // Tick 5 was missed; its answer and two copies (one per resend) come late.
-        for c in [
+        let late = [
             command(5, 2.0),
             command(5, 2.0),
             command(5, 2.0),
             command(6, 1.0),
-        ] {
-            publisher.publish(&c).expect("publish");
-        }
-        let deadline = Instant::now() + Duration::from_secs(5);
-        let got = gate.await_command(&sub, 6, 6_000_000, deadline);
-        assert_eq!(got.expect("bus"), GateOutcome::Command(command(6, 1.0)));
+        ];
+        assert_eq!(lockstep(&mut gate, 6, &late).last(), Some(&ON_TIME));
         assert_eq!((gate.counts().stale, gate.repeats()), (1, 2));
         // Copies of a NaN command, current or stale, are each refused: no
         // resend makes one.
-        for seq in [7, 7, 7, 2, 2, 2] {
-            publisher.publish(&command(seq, f64::NAN)).expect("publish");
-        }
-        publisher.publish(&command(7, 1.0)).expect("publish");
-        let got = gate.await_command(&sub, 7, 7_000_000, deadline);
-        assert_eq!(got.expect("bus"), GateOutcome::Command(command(7, 1.0)));
+        let mut arrivals: Vec<MotorCommand> = [7, 7, 7, 2, 2, 2]
+            .into_iter()
+            .map(|seq| command(seq, f64::NAN))
+            .collect();
+        arrivals.push(command(7, 1.0));
+        assert_eq!(lockstep(&mut gate, 7, &arrivals).last(), Some(&ON_TIME));
         let c = gate.counts();
         assert_eq!((c.non_finite, c.stale, gate.repeats()), (3, 4, 2));
+    }
+
+    #[test]
+    fn in_real_time_a_late_command_replaces_an_older_one_but_not_a_newer() {
+        let mut gate = CommandGate::new(90.0);
+        let rule = |held_seq| AdmissionRule::RealTime { held_seq };
+        let late = gate.admit(&command(4, 1.0), 6, 6_000_000, rule(Some(3)));
+        assert_eq!(late, Admission::Accepted(Timeliness::Late));
+        let older = gate.admit(&command(3, 1.0), 6, 6_000_000, rule(Some(4)));
+        assert_eq!(older, Admission::Refused(RejectReason::Stale));
+        let now = gate.admit(&command(6, 1.0), 6, 6_000_000, rule(Some(4)));
+        assert_eq!(now, ON_TIME);
+        assert_eq!(gate.counts().total(), 1);
     }
 }
