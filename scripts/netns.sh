@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Two network namespaces joined by a veth pair: two "machines" on one host,
-# for tests/netns_run.rs (and for trying remote runs by hand). Needs root and
+# for cli/tests/netns_run.rs (and for trying remote runs by hand). Needs root and
 # iproute2.
 #
 #   scripts/netns.sh up      # granhop-a (10.77.0.1) <-> granhop-b (10.77.0.2)

@@ -2,9 +2,9 @@
 //! processes on one run id, watches them, stops them cleanly at the end, on a
 //! failure or on Ctrl-C, then analyses the recording.
 
-use crate::progress::Progress;
 use anyhow::{bail, Context};
 use granhop_recorder::live::LiveAddress;
+use granhop_report::progress::Progress;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};

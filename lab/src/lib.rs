@@ -1,11 +1,39 @@
 //! The offline thesis lab: experiments that run the DEM engine or the hop
-//! outside the robot's processes: the plate-intrusion experiment of thesis
-//! Chapter 2 (`granhop intrude`, and the foot drives of `granhop calibrate`),
-//! and the re-execution of a recorded run's controller (`granhop replay
-//! --reexecute`).
+//! outside the robot's processes, and what they write (CSV, JSON, plots).
+//!
+//! - [`intrusion`]: the plate-intrusion experiment of thesis Chapter 2 (a plate
+//!   driven into a settled bed, α fitted); [`intrude`] runs one from a config
+//!   (`granhop intrude`), [`sweep`] a (β, γ) grid of them as separate
+//!   processes ([`trial_pool`]) into α tables (`granhop sweep`).
+//! - [`alpha_table`]: α tables (a sweep's output, the thesis's data files);
+//!   [`rft_fit`]: the RFT Fourier series fitted to them, [`fit_rft`] run from
+//!   the command line (`granhop fit-rft`); [`rft_plate`]: the RFT force on a
+//!   plate, [`rft_compare`] against a DEM intrusion (`granhop rft-compare`); [`stance_compare`]: a recorded DEM stance
+//!   against the RFT ground (`granhop stance-compare`).
+//! - [`calibrate`]: the planner's ground fitted to DEM drives of the robot's
+//!   foot (`granhop calibrate`, and `granhop run` on demand); [`bed_prep`]: the
+//!   settled beds and calibrations a run needs, made before it starts.
+//! - [`experiment`]: hop trials over impact velocities and foot sizes (thesis
+//!   Chapter 4) as `granhop run` processes, and [`experiment_report`] their
+//!   tables and figures (`granhop experiment`).
+//! - [`reexecute`]: a recorded run's states fed to the controller law again,
+//!   its commands compared bit for bit (`granhop replay --reexecute`).
 
+pub mod alpha_table;
+pub mod bed_prep;
+pub mod calibrate;
+pub mod experiment;
+pub mod experiment_report;
+pub mod fit_rft;
+pub mod intrude;
 pub mod intrusion;
 pub mod reexecute;
+pub mod rft_compare;
+pub mod rft_fit;
+pub mod rft_plate;
+pub mod stance_compare;
+pub mod sweep;
+pub mod trial_pool;
 
 pub use intrusion::{
     check_path, drive, fit_alpha, place_plate, plate_rotation, plate_velocity, DriveProgress,

@@ -1,0 +1,51 @@
+//! `granhop intrude`: one DEM plate intrusion ([`granhop_lab::intrude`]).
+
+use super::place::DemPlace;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// `granhop intrude`'s arguments.
+#[derive(clap::Args, Debug)]
+pub struct IntrudeArgs {
+    /// Intrusion configuration (TOML), e.g. configs/intrude_chapter2.toml.
+    config: PathBuf,
+    /// Attack angle β, degrees (overrides intrusion.beta_deg).
+    #[arg(long, allow_hyphen_values = true)]
+    beta: Option<f64>,
+    /// Intrusion angle γ, degrees (overrides intrusion.gamma_deg).
+    #[arg(long, allow_hyphen_values = true)]
+    gamma: Option<f64>,
+    /// Plate speed, m/s (overrides intrusion.speed_mps).
+    #[arg(long)]
+    speed: Option<f64>,
+    #[command(flatten)]
+    place: DemPlace,
+    /// Override a config value, e.g. `--set bed.seed=2`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+}
+
+impl IntrudeArgs {
+    /// Runs `granhop intrude`.
+    pub fn run(self) -> anyhow::Result<ExitCode> {
+        let flags = [
+            ("intrusion.beta_deg", self.beta),
+            ("intrusion.gamma_deg", self.gamma),
+            ("intrusion.speed_mps", self.speed),
+        ];
+        let mut overrides = self.overrides;
+        overrides.extend(
+            flags
+                .iter()
+                .filter_map(|(key, v)| v.map(|v| format!("{key}={v:?}"))),
+        );
+        let (out_dir, bed_cache) = self.place.resolve(&self.config, "intrude");
+        let request = granhop_lab::intrude::IntrudeRequest {
+            out_dir,
+            bed_cache,
+            config: self.config,
+            overrides,
+        };
+        granhop_lab::intrude::intrude(&request).map(|()| ExitCode::SUCCESS)
+    }
+}

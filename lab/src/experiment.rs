@@ -1,0 +1,187 @@
+//! `granhop experiment`: the hop grid of thesis Chapter 4 — single hops over
+//! impact velocities × foot sizes × bed seeds × controllers and multi-hop runs
+//! on the disturbed bed — one `granhop run` per trial, `workers` at a time,
+//! each seed's bed settled once first. A trial is done when its
+//! `summary.json` exists (finished or failed), so a restarted experiment
+//! skips it. Writes the tables and figures of `experiment_report`.
+
+use crate::bed_prep::settled_bed;
+use crate::experiment_report::write_results;
+use crate::trial_pool::Pool;
+use granhop_config::{
+    load_experiment, BedSection, ContactLaw, ExperimentConfig, GroundModel, GroundWorld, RunConfig,
+    StepSection, TrialSpec,
+};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What `granhop experiment` was asked to do.
+#[derive(Clone, Debug)]
+pub struct ExperimentRequest {
+    /// The experiment's config file.
+    pub config: PathBuf,
+    /// `key=value` overrides of the experiment config.
+    pub overrides: Vec<String>,
+    /// Output folder.
+    pub out_dir: PathBuf,
+    /// Where settled beds are cached.
+    pub bed_cache: PathBuf,
+}
+
+/// One run of the grid.
+#[derive(Clone, Debug)]
+pub struct Trial {
+    /// What it runs.
+    pub spec: TrialSpec,
+    /// Its `--set` overrides of the base run config.
+    pub overrides: Vec<String>,
+    /// Its output folder.
+    pub dir: PathBuf,
+}
+
+impl Trial {
+    /// The trial's `summary.json`, if it ran to a summary.
+    pub fn summary(&self) -> Option<serde_json::Value> {
+        let text = std::fs::read_to_string(self.dir.join("summary.json")).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+}
+
+fn trial_dir(out_dir: &Path, spec: &TrialSpec) -> PathBuf {
+    // `+` kept out of folder names.
+    let controller = spec.controller.name().replace('+', "");
+    out_dir
+        .join("trials")
+        .join(format!("hops{}", spec.hops))
+        .join(format!("foot{}cm", spec.foot_side_m * 100.0))
+        .join(format!("v0_{}", spec.impact_velocity_mps))
+        .join(format!("seed{}_{controller}", spec.seed))
+}
+
+/// Every trial of `cfg`, with its overrides and folder.
+pub fn grid(cfg: &ExperimentConfig, out_dir: &Path) -> anyhow::Result<Vec<Trial>> {
+    cfg.trials()
+        .into_iter()
+        .map(|spec| {
+            Ok(Trial {
+                overrides: cfg.trial_overrides(&spec)?,
+                dir: trial_dir(out_dir, &spec),
+                spec,
+            })
+        })
+        .collect()
+}
+
+/// Runs the experiment; `Ok(false)` if some trials did not run to a summary.
+pub fn experiment(request: &ExperimentRequest) -> anyhow::Result<bool> {
+    let cfg = load_experiment(&request.config, &request.overrides)?;
+    let all = grid(&cfg, &request.out_dir)?;
+    let pending: Vec<&Trial> = all.iter().filter(|t| t.summary().is_none()).collect();
+    eprintln!(
+        "experiment: {} trials, {} already done",
+        all.len(),
+        all.len() - pending.len()
+    );
+    let started = Instant::now();
+    settle_beds(&cfg, &pending, &request.bed_cache)?;
+    let args = |trial: &Trial| {
+        let mut args = vec![
+            "run".to_owned(),
+            cfg.run_config.display().to_string(),
+            format!("--out={}", trial.dir.display()),
+            format!("--bed-cache={}", request.bed_cache.display()),
+        ];
+        args.extend(trial.overrides.iter().map(|o| format!("--set={o}")));
+        args
+    };
+    let failed = |trial: &Trial, status: std::process::ExitStatus| {
+        trial
+            .summary()
+            .is_none()
+            .then(|| format!("exited with {status} before writing a summary"))
+    };
+    let failures = Pool {
+        name: "experiment",
+        workers: cfg.workers,
+        threads_per_trial: cfg.threads_per_trial,
+        dir: &|t: &Trial| t.dir.as_path(),
+        args: &args,
+        failed: &failed,
+    }
+    .run(&pending)?;
+    let wall_s = started.elapsed().as_secs_f64();
+    write_results(&cfg, &all, &request.out_dir, wall_s)?;
+    for (t, why) in &failures {
+        eprintln!(
+            "error: trial {} {why} (log: {})",
+            t.dir.display(),
+            t.dir.join("log.txt").display()
+        );
+    }
+    println!(
+        "experiment: {} trials run in {wall_s:.1} s, {} without a summary; wrote {}/{{trials.csv, foot_errors.csv, v0_errors.csv, multi_hop_errors.csv, *.png, trials/}}",
+        pending.len(),
+        failures.len(),
+        request.out_dir.display()
+    );
+    Ok(failures.is_empty())
+}
+
+/// Settles, once each, the DEM beds the pending trials use, checked against
+/// the fastest impact each bed will see, then calibrates, once each, the
+/// grounds of the trials with `ground.model = "calibrated"` (so that no two
+/// workers make the same calibration at once).
+fn settle_beds(cfg: &ExperimentConfig, pending: &[&Trial], cache: &Path) -> anyhow::Result<()> {
+    let mut beds: Vec<(BedSection, ContactLaw, StepSection, f64)> = Vec::new();
+    let mut to_calibrate: Vec<RunConfig> = Vec::new();
+    for trial in pending {
+        let run: RunConfig = granhop_config::load(&cfg.run_config, &trial.overrides)?;
+        if run.ground.world != GroundWorld::Dem {
+            continue;
+        }
+        let needs_calibration = run.ground.model == GroundModel::Calibrated
+            && run.ground.calibration_file.is_none()
+            && !to_calibrate.iter().any(|c| same_calibration(c, &run));
+        if needs_calibration {
+            to_calibrate.push(run.clone());
+        }
+        let speed = run.hop.impact_velocity_mps.abs();
+        match beds
+            .iter_mut()
+            .find(|(b, c, s, _)| *b == run.bed && *c == run.contact && *s == run.step)
+        {
+            Some(entry) => entry.3 = entry.3.max(speed),
+            None => beds.push((run.bed, run.contact, run.step, speed)),
+        }
+    }
+    for (bed, contact, step, speed) in &beds {
+        settled_bed(bed, contact, step, *speed, cache)?;
+    }
+    let grounds = crate::calibrate::ground_cache(cache);
+    for run in &to_calibrate {
+        crate::calibrate::calibrated(run, cache, &grounds)?;
+    }
+    Ok(())
+}
+
+/// Whether two runs' grounds are calibrated alike (same bed, law, step, foot
+/// and calibration settings).
+fn same_calibration(a: &RunConfig, b: &RunConfig) -> bool {
+    let foot = |r: &RunConfig| {
+        (
+            r.robot.foot_width_m,
+            r.robot.foot_length_m,
+            r.robot.foot_thickness_m,
+        )
+    };
+    let bed = |r: &RunConfig| BedSection {
+        seed: r.calibration.bed_seed.unwrap_or(r.bed.seed),
+        ..r.bed.clone()
+    };
+    bed(a) == bed(b)
+        && a.contact == b.contact
+        && a.step == b.step
+        && foot(a) == foot(b)
+        && a.ground.foot_center_xy_m == b.ground.foot_center_xy_m
+        && a.calibration == b.calibration
+}
