@@ -34,3 +34,4 @@ pub use plan_check::{PlanExpectation, PlanFault};
 pub use schema::{JsonField, Schema};
 pub use topic::Topic;
 pub use transport::{BusError, Publish, Subscribe, Transport};
+pub use wire::WIRE_VERSION;

@@ -13,9 +13,6 @@ use crate::wire::{Wire, WireField};
 use iceoryx2::prelude::ZeroCopySend;
 use serde_json::{Map, Value};
 
-/// Version of the message layouts; bumped whenever a field changes.
-pub const WIRE_VERSION: u16 = 1;
-
 /// Most samples a plan carries (stance plus lift-off at the control rate).
 pub const MAX_PLAN_SAMPLES: usize = 1024;
 
@@ -261,6 +258,27 @@ bus_message! {
         pub foot_height_m: [f64; MAX_PLAN_SAMPLES],
         /// Planned motor force (mean over each sample period), N.
         pub motor_force_n: [f64; MAX_PLAN_SAMPLES],
+    }
+}
+
+impl MotorCommand {
+    /// The answer to the state `(seq, sim_time_ns)` that applies no force:
+    /// waiting for a plan, no plan, hop 0, nothing missed or late. Fill in
+    /// what differs.
+    pub fn waiting(seq: u64, sim_time_ns: u64) -> Self {
+        Self {
+            seq,
+            sim_time_ns,
+            force_n: 0.0,
+            feedforward_n: 0.0,
+            feedback_n: 0.0,
+            plan_seq: 0,
+            hop_index: 0,
+            missed_plans: 0,
+            late_ticks: 0,
+            control_phase: control_phase::WAITING,
+            run_complete: 0,
+        }
     }
 }
 

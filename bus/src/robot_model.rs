@@ -1,9 +1,8 @@
 //! The one place where bus messages meet the model: a state message's
-//! heights and velocities as a [`HopperState`], its centre of mass, a plan
-//! request's stance start, and what a plan must fit to be followed by a
-//! robot.
+//! heights and velocities as a [`HopperState`], its centre of mass, and what
+//! a plan must fit to be followed by a robot.
 
-use crate::{PlanExpectation, PlanRequest, RobotState};
+use crate::{PlanExpectation, RobotState};
 use granhop_model::{HopperParams, HopperState};
 
 impl RobotState {
@@ -22,18 +21,6 @@ impl RobotState {
     pub fn centre_of_mass(&self, params: &HopperParams) -> (f64, f64) {
         let robot = self.hopper_state();
         (robot.com_height_m(params), robot.com_velocity_mps(params))
-    }
-}
-
-impl PlanRequest {
-    /// The heights and velocities the requested stance starts from.
-    pub fn hopper_state(&self) -> HopperState {
-        HopperState {
-            body_height_m: self.body_height_m,
-            foot_height_m: self.foot_height_m,
-            body_velocity_mps: self.body_velocity_mps,
-            foot_velocity_mps: self.foot_velocity_mps,
-        }
     }
 }
 

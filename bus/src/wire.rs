@@ -4,7 +4,8 @@
 //! untrusted: [`decode`] checks the header against the expected type before
 //! reading a field.
 
-use crate::messages::WIRE_VERSION;
+/// Version of the message layouts; bumped whenever a field changes.
+pub const WIRE_VERSION: u16 = 1;
 
 /// Bytes before the payload: version (u16), type id (u16), payload length (u32).
 pub const HEADER_LEN: usize = 8;

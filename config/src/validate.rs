@@ -3,7 +3,8 @@
 use crate::{ClockMode, ConfigError, GroundModel, GroundWorld, RunConfig};
 use granhop_model::{CalibratedGround, GroundSpring, RftModel};
 
-pub(crate) fn invalid(
+/// The error for `field` holding `value`, and why it is refused.
+pub fn invalid(
     field: &'static str,
     value: impl ToString,
     reason: impl Into<String>,
@@ -15,8 +16,17 @@ pub(crate) fn invalid(
     }
 }
 
+/// `value` must lie in `[lo, hi]`.
+pub fn within(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(invalid(field, value, format!("must be in [{lo}, {hi}]")))
+    }
+}
+
 /// `value` must be finite and strictly positive.
-pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), ConfigError> {
+pub fn positive(field: &'static str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
@@ -24,27 +34,12 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), ConfigErro
     }
 }
 
-/// `workers` and `threads_per_trial` of a grid of trial processes: 1 … 256 each.
-pub(crate) fn trial_pool(workers: usize, threads_per_trial: usize) -> Result<(), ConfigError> {
-    if !(1..=256).contains(&workers) {
-        return Err(invalid("workers", workers, "must be in 1 … 256"));
-    }
-    if !(1..=256).contains(&threads_per_trial) {
-        return Err(invalid(
-            "threads_per_trial",
-            threads_per_trial,
-            "must be in 1 … 256",
-        ));
-    }
-    Ok(())
-}
-
 /// Longest duration a time setting may have, in s (a day): longer ones are
 /// mistakes, and would overflow clocks.
 const MAX_DURATION_S: f64 = 86_400.0;
 
 /// A duration: finite, > 0 and at most [`MAX_DURATION_S`].
-pub(crate) fn duration(field: &'static str, value: f64) -> Result<(), ConfigError> {
+pub fn duration(field: &'static str, value: f64) -> Result<(), ConfigError> {
     positive(field, value)?;
     if value > MAX_DURATION_S {
         return Err(invalid(
@@ -57,7 +52,7 @@ pub(crate) fn duration(field: &'static str, value: f64) -> Result<(), ConfigErro
 }
 
 /// `value` must be finite and ≥ 0.
-pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<(), ConfigError> {
+pub fn non_negative(field: &'static str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
@@ -66,7 +61,7 @@ pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<(), Config
 }
 
 /// Whether `a / b` is a whole number (to 1e-9 relative).
-pub(crate) fn is_multiple(a: f64, b: f64) -> bool {
+pub fn is_multiple(a: f64, b: f64) -> bool {
     let ratio = a / b;
     ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() < 1e-9 * ratio.max(1.0)
 }

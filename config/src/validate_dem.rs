@@ -1,9 +1,156 @@
-//! Checks of a run on DEM ground (`ground.world = "dem"`): the bed, law and
-//! step sections, and how the robot's foot and clock fit them.
+//! Checks of the DEM scene sections (the bed, the contact law, the step; of a
+//! run and of the lab's files alike) and of a run on DEM ground
+//! (`ground.world = "dem"`): how the robot's foot and clock fit them. The
+//! time step is checked against the contact law when the scene is built (the
+//! contact-time formulas live with the law).
 
-use crate::intrude_validate::validate_contact;
-use crate::validate::{invalid, is_multiple, positive};
+use crate::dem::{BedSection, StepSection};
+use crate::validate::{duration, invalid, is_multiple, non_negative, positive, within};
 use crate::{ConfigError, GroundWorld, RunConfig};
+use granhop_dem::ContactLaw;
+
+/// Longest box edge accepted, m.
+pub const MAX_BOX_M: f64 = 100.0;
+/// Most spheres a bed may have.
+const MAX_SPHERES: u32 = 20_000_000;
+
+impl BedSection {
+    /// Checks the bed's values.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        const BOX: [&str; 3] = [
+            "bed.box_size_m[0]",
+            "bed.box_size_m[1]",
+            "bed.box_size_m[2]",
+        ];
+        for (field, &edge) in BOX.iter().zip(&self.box_size_m) {
+            positive(field, edge)?;
+            within(field, edge, 0.0, MAX_BOX_M)?;
+        }
+        positive("bed.sphere_radius_m", self.sphere_radius_m)?;
+        let narrowest = self.box_size_m[0].min(self.box_size_m[1]);
+        if 2.0 * self.sphere_radius_m > narrowest {
+            return Err(invalid(
+                "bed.sphere_radius_m",
+                self.sphere_radius_m,
+                format!("a sphere must fit the box ({narrowest} m wide)"),
+            ));
+        }
+        positive(
+            "bed.sphere_density_kg_per_m3",
+            self.sphere_density_kg_per_m3,
+        )?;
+        if !(1..=MAX_SPHERES).contains(&self.spheres) {
+            return Err(invalid(
+                "bed.spheres",
+                self.spheres,
+                format!("must be in 1..={MAX_SPHERES}"),
+            ));
+        }
+        within(
+            "bed.lattice_spacing_factor",
+            self.lattice_spacing_factor,
+            1.0,
+            10.0,
+        )?;
+        let room = (self.lattice_spacing_factor - 1.0) / 2.0;
+        if !(self.lattice_jitter_fraction.is_finite()
+            && self.lattice_jitter_fraction >= 0.0
+            && self.lattice_jitter_fraction < room)
+        {
+            return Err(invalid(
+                "bed.lattice_jitter_fraction",
+                self.lattice_jitter_fraction,
+                format!(
+                    "must be in [0, {room}) so that lattice neighbours cannot overlap at spacing factor {}",
+                    self.lattice_spacing_factor
+                ),
+            ));
+        }
+        within(
+            "bed.lattice_floor_gap_m",
+            self.lattice_floor_gap_m,
+            0.0,
+            MAX_BOX_M,
+        )?;
+        within(
+            "bed.lattice_wall_gap_m",
+            self.lattice_wall_gap_m,
+            0.0,
+            (narrowest / 2.0 - self.sphere_radius_m).max(0.0),
+        )?;
+        let [lo, hi] = self.initial_speed_range_mps;
+        within("bed.initial_speed_range_mps[0]", lo, 0.0, 100.0)?;
+        within("bed.initial_speed_range_mps[1]", hi, lo, 100.0)?;
+        positive(
+            "bed.settled_kinetic_energy_j",
+            self.settled_kinetic_energy_j,
+        )?;
+        duration("bed.max_settle_time_s", self.max_settle_time_s)
+    }
+}
+
+/// Checks the contact law's parameters (the `[contact]` section).
+pub fn validate_contact(law: &ContactLaw) -> Result<(), ConfigError> {
+    match *law {
+        ContactLaw::Chrono {
+            normal_stiffness_n_per_m,
+            normal_damping_per_s,
+            tangential_stiffness_n_per_m,
+            tangential_damping_per_s,
+            friction,
+        } => {
+            positive("contact.normal_stiffness_n_per_m", normal_stiffness_n_per_m)?;
+            non_negative("contact.normal_damping_per_s", normal_damping_per_s)?;
+            non_negative(
+                "contact.tangential_stiffness_n_per_m",
+                tangential_stiffness_n_per_m,
+            )?;
+            non_negative("contact.tangential_damping_per_s", tangential_damping_per_s)?;
+            within("contact.friction", friction, 0.0, 10.0)
+        }
+        ContactLaw::Material {
+            youngs_modulus_pa,
+            poisson_ratio,
+            restitution,
+            friction,
+        } => {
+            positive("contact.youngs_modulus_pa", youngs_modulus_pa)?;
+            if !(poisson_ratio.is_finite() && poisson_ratio > -1.0 && poisson_ratio < 0.5) {
+                return Err(invalid(
+                    "contact.poisson_ratio",
+                    poisson_ratio,
+                    "must be in (-1, 0.5)",
+                ));
+            }
+            if !(restitution.is_finite() && restitution > 0.0 && restitution <= 1.0) {
+                return Err(invalid(
+                    "contact.restitution",
+                    restitution,
+                    "must be in (0, 1]",
+                ));
+            }
+            within("contact.friction", friction, 0.0, 10.0)
+        }
+    }
+}
+
+impl StepSection {
+    /// Checks the step's values (the contact-time check is the sim's).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("step.dt_s", self.dt_s)?;
+        within("step.dt_s", self.dt_s, 0.0, 0.01)?;
+        positive("step.skin_factor", self.skin_factor)?;
+        within("step.skin_factor", self.skin_factor, 0.0, 2.0)?;
+        if !(self.gravity_z_mps2.is_finite() && self.gravity_z_mps2 < 0.0) {
+            return Err(invalid(
+                "step.gravity_z_mps2",
+                self.gravity_z_mps2,
+                "must be a finite number < 0 (the bed rests on the floor)",
+            ));
+        }
+        Ok(())
+    }
+}
 
 impl RunConfig {
     /// The DEM sections and the foot in the bed, when the world is DEM.

@@ -188,20 +188,22 @@ impl Controller {
         self.safe = true;
     }
 
-    /// The zero-force command of safe mode, for tick `seq`.
-    pub fn safe_command(&self, seq: u64) -> MotorCommand {
+    /// The answer to state `(seq, sim_time_ns)` with no force yet, in the
+    /// waiting phase, carrying the plan, hop and missed-plan counts.
+    fn answer_without_force(&self, seq: u64, sim_time_ns: u64) -> MotorCommand {
         MotorCommand {
-            seq,
-            sim_time_ns: 0,
-            force_n: 0.0,
-            feedforward_n: 0.0,
-            feedback_n: 0.0,
             plan_seq: self.plan.as_ref().map_or(0, |(p, _)| p.seq),
             hop_index: self.hop_index,
             missed_plans: self.missed_plans,
-            late_ticks: 0,
+            ..MotorCommand::waiting(seq, sim_time_ns)
+        }
+    }
+
+    /// The zero-force command of safe mode, for tick `seq`.
+    pub fn safe_command(&self, seq: u64) -> MotorCommand {
+        MotorCommand {
             control_phase: control_phase::SAFE,
-            run_complete: 0,
+            ..self.answer_without_force(seq, 0)
         }
     }
 
@@ -216,19 +218,7 @@ impl Controller {
         if state.run_status != run_status::RUNNING {
             self.enter_safe_mode();
         }
-        let mut command = MotorCommand {
-            seq: state.seq,
-            sim_time_ns: state.sim_time_ns,
-            force_n: 0.0,
-            feedforward_n: 0.0,
-            feedback_n: 0.0,
-            plan_seq: self.plan.as_ref().map_or(0, |(p, _)| p.seq),
-            hop_index: self.hop_index,
-            missed_plans: self.missed_plans,
-            late_ticks: 0,
-            control_phase: control_phase::WAITING,
-            run_complete: 0,
-        };
+        let mut command = self.answer_without_force(state.seq, state.sim_time_ns);
         if self.safe {
             command.control_phase = control_phase::SAFE;
             return command;

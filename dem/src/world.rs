@@ -11,6 +11,10 @@ pub(crate) use body_springs::{BodySpring, BodySprings};
 use forces::PairForce;
 use nalgebra::Vector3;
 
+/// Spheres per task of the parallel force pass (and per block of the body
+/// springs, which the pass rewrites block by block).
+const BLOCK: usize = 512;
+
 /// A plane wall: the half-space `(x − point)·normal ≥ 0` is inside.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Wall {

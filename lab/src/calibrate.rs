@@ -12,11 +12,11 @@
 //! cached content-addressed beside the beds (`ground-<key>/`), with its CSV
 //! and plot; `granhop run` with `ground.model = "calibrated"` calls this.
 
-use crate::bed_prep::settled_bed;
-use crate::intrude::setup_error;
+use crate::beds::{settled_bed, setup_error};
+use crate::intrude_config::{IntrusionSection, PlateSection};
 use crate::{check_path, drive, place_plate, ForceSample, Intrusion};
 use anyhow::{bail, Context};
-use granhop_config::{ConfigError, GroundWorld, IntrusionSection, PlateSection, RunConfig};
+use granhop_config::{ConfigError, GroundWorld, RunConfig};
 use granhop_dem::{key_of, DemWorld, Intruder, Motion};
 use granhop_model::calibrated_ground::{
     fit_depth_and_speed, fit_through_origin, fit_unloading_compliance, ReleaseTest,

@@ -5,47 +5,15 @@
 //! `summary.json` exists (finished or failed), so a restarted experiment
 //! skips it. Writes the tables and figures of `experiment_report`.
 
-use crate::bed_prep::settled_bed;
+use crate::beds::settled_bed;
+use crate::experiment_config::{load_experiment, ExperimentConfig, TrialSpec};
 use crate::experiment_report::write_results;
+use crate::hop_trial::Trial;
 use crate::trial_pool::Pool;
-use granhop_config::{
-    load_experiment, BedSection, ContactLaw, ExperimentConfig, GroundModel, GroundWorld, RunConfig,
-    StepSection, TrialSpec,
-};
+use crate::LabRequest;
+use granhop_config::{BedSection, ContactLaw, GroundModel, GroundWorld, RunConfig, StepSection};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// What `granhop experiment` was asked to do.
-#[derive(Clone, Debug)]
-pub struct ExperimentRequest {
-    /// The experiment's config file.
-    pub config: PathBuf,
-    /// `key=value` overrides of the experiment config.
-    pub overrides: Vec<String>,
-    /// Output folder.
-    pub out_dir: PathBuf,
-    /// Where settled beds are cached.
-    pub bed_cache: PathBuf,
-}
-
-/// One run of the grid.
-#[derive(Clone, Debug)]
-pub struct Trial {
-    /// What it runs.
-    pub spec: TrialSpec,
-    /// Its `--set` overrides of the base run config.
-    pub overrides: Vec<String>,
-    /// Its output folder.
-    pub dir: PathBuf,
-}
-
-impl Trial {
-    /// The trial's `summary.json`, if it ran to a summary.
-    pub fn summary(&self) -> Option<serde_json::Value> {
-        let text = std::fs::read_to_string(self.dir.join("summary.json")).ok()?;
-        serde_json::from_str(&text).ok()
-    }
-}
 
 fn trial_dir(out_dir: &Path, spec: &TrialSpec) -> PathBuf {
     // `+` kept out of folder names.
@@ -73,7 +41,7 @@ pub fn grid(cfg: &ExperimentConfig, out_dir: &Path) -> anyhow::Result<Vec<Trial>
 }
 
 /// Runs the experiment; `Ok(false)` if some trials did not run to a summary.
-pub fn experiment(request: &ExperimentRequest) -> anyhow::Result<bool> {
+pub fn experiment(request: &LabRequest) -> anyhow::Result<bool> {
     let cfg = load_experiment(&request.config, &request.overrides)?;
     let all = grid(&cfg, &request.out_dir)?;
     let pending: Vec<&Trial> = all.iter().filter(|t| t.summary().is_none()).collect();

@@ -8,9 +8,10 @@
 //! the plan laid on FF+FB's hops (`com_hops<N>_v0_<V0>.png`, Fig. 4.6 and
 //! 4.9) and `experiment.json`.
 
-use crate::experiment::Trial;
+use crate::experiment_config::ExperimentConfig;
+use crate::hop_trial::Trial;
 use anyhow::Context;
-use granhop_config::{ControllerMode, ExperimentConfig, RunConfig};
+use granhop_config::{ControllerMode, RunConfig};
 use granhop_report::{
     analyse_file, plot_com_runs, plot_error_bars, ErrorBarFigure, ErrorBarPanel, ErrorBarSeries,
 };

@@ -3,15 +3,15 @@
 //! the surface to the final depth with a progress bar, and writes
 //! `forces.csv`, `summary.json` and the stress-against-depth plot.
 
-use crate::bed_prep::settled_bed;
+use crate::beds::settled_bed;
+use crate::intrude_config::{load_intrude, IntrudeConfig};
+use crate::LabRequest;
 use crate::{check_path, drive, fit_alpha, place_plate, DriveProgress, Intrusion, LinearFit};
 use anyhow::Context;
-use granhop_config::{ConfigError, IntrudeConfig};
 use granhop_report::progress::Progress;
 use granhop_report::{plot_stress, StressLine, StressPlot};
-use granhop_sim::bed_scene::SceneSetupError;
 use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// Header of `forces.csv`.
@@ -22,35 +22,9 @@ pub const FORCES_CSV_HEADER: &str =
 const PER_CM3: f64 = 1e-6;
 const PER_CM2: f64 = 1e-4;
 
-/// What `granhop intrude` was asked to do.
-#[derive(Clone, Debug)]
-pub struct IntrudeRequest {
-    /// The experiment's config file.
-    pub config: PathBuf,
-    /// `section.key=value` overrides (the angle and speed flags become these).
-    pub overrides: Vec<String>,
-    /// Output folder.
-    pub out_dir: PathBuf,
-    /// Where settled beds are cached.
-    pub bed_cache: PathBuf,
-}
-
-/// The time-step refusal as the config error it is (exit code 2).
-pub(crate) fn setup_error(e: SceneSetupError) -> anyhow::Error {
-    match e {
-        SceneSetupError::TimeStep(t) => ConfigError::Invalid {
-            field: "step.dt_s",
-            value: t.dt_s.to_string(),
-            reason: t.to_string(),
-        }
-        .into(),
-        other => other.into(),
-    }
-}
-
 /// Runs the experiment and writes its outputs; prints α.
-pub fn intrude(request: &IntrudeRequest) -> anyhow::Result<()> {
-    let cfg: IntrudeConfig = granhop_config::load_intrude(&request.config, &request.overrides)?;
+pub fn intrude(request: &LabRequest) -> anyhow::Result<()> {
+    let cfg: IntrudeConfig = load_intrude(&request.config, &request.overrides)?;
     // A path through a wall is refused before minutes of settling.
     check_path(cfg.bed.box_size_m, &cfg.plate, &cfg.intrusion)?;
     let started = Instant::now();

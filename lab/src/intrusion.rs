@@ -8,7 +8,7 @@
 //! depth is the surface minus the plate centre's height, α the slope of a
 //! linear fit of stress against depth over a depth range.
 
-use granhop_config::{IntrusionSection, PlateSection};
+use crate::intrude_config::{IntrusionSection, PlateSection};
 use granhop_dem::DemWorld;
 use granhop_dem::StepFault;
 use granhop_dem::{Intruder, Motion};

@@ -11,21 +11,26 @@
 //!   plate, [`rft_compare`] against a DEM intrusion (`granhop rft-compare`); [`stance_compare`]: a recorded DEM stance
 //!   against the RFT ground (`granhop stance-compare`).
 //! - [`calibrate`]: the planner's ground fitted to DEM drives of the robot's
-//!   foot (`granhop calibrate`, and `granhop run` on demand); [`bed_prep`]: the
-//!   settled beds and calibrations a run needs, made before it starts.
-//! - [`experiment`]: hop trials over impact velocities and foot sizes (thesis
-//!   Chapter 4) as `granhop run` processes, and [`experiment_report`] their
-//!   tables and figures (`granhop experiment`).
+//!   foot (`granhop calibrate`, and `granhop run` on demand); [`beds`]: beds
+//!   settled into the cache with a progress bar; [`bed_prep`]: what a DEM run
+//!   needs made before its processes start.
+//! - [`experiment`]: hop trials ([`hop_trial`]) over impact velocities and foot
+//!   sizes (thesis Chapter 4) as `granhop run` processes, and
+//!   [`experiment_report`] their tables and figures (`granhop experiment`).
 //! - [`reexecute`]: a recorded run's states fed to the controller law again,
 //!   its commands compared bit for bit (`granhop replay --reexecute`).
 
 pub mod alpha_table;
 pub mod bed_prep;
+pub mod beds;
 pub mod calibrate;
 pub mod experiment;
+pub mod experiment_config;
 pub mod experiment_report;
 pub mod fit_rft;
+pub mod hop_trial;
 pub mod intrude;
+pub mod intrude_config;
 pub mod intrusion;
 pub mod reexecute;
 pub mod rft_compare;
@@ -33,7 +38,23 @@ pub mod rft_fit;
 pub mod rft_plate;
 pub mod stance_compare;
 pub mod sweep;
+pub mod sweep_config;
 pub mod trial_pool;
+
+use std::path::PathBuf;
+
+/// What `granhop intrude`, `sweep` and `experiment` are asked to do.
+#[derive(Clone, Debug)]
+pub struct LabRequest {
+    /// The experiment's config file.
+    pub config: PathBuf,
+    /// `section.key=value` overrides of it.
+    pub overrides: Vec<String>,
+    /// Output folder.
+    pub out_dir: PathBuf,
+    /// Where settled beds are cached.
+    pub bed_cache: PathBuf,
+}
 
 pub use intrusion::{
     check_path, drive, fit_alpha, place_plate, plate_rotation, plate_velocity, DriveProgress,

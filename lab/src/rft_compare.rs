@@ -57,7 +57,7 @@ pub fn rft_compare(run_dir: &Path, coefficients: &Path) -> anyhow::Result<()> {
                 .collect()
         })
         .unwrap_or_default();
-    let cfg = granhop_config::load_intrude(Path::new(config), &overrides)?;
+    let cfg = crate::intrude_config::load_intrude(Path::new(config), &overrides)?;
     let model = RftModel::load(coefficients)?;
     let plate = RftPlate {
         length_m: cfg.plate.size_m[0],

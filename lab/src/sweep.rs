@@ -6,24 +6,13 @@
 //! `data/foot_robot/data1.csv`), their mean (`alpha_mean.csv`) and `sweep.json`.
 
 use crate::alpha_table::AlphaTable;
-use crate::bed_prep::settled_bed;
+use crate::beds::settled_bed;
+use crate::intrude_config::load_intrude;
+use crate::sweep_config::{load_sweep, SweepConfig};
 use crate::trial_pool::Pool;
-use granhop_config::{load_intrude, load_sweep, SweepConfig};
+use crate::LabRequest;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// What `granhop sweep` was asked to do.
-#[derive(Clone, Debug)]
-pub struct SweepRequest {
-    /// The sweep's config file.
-    pub config: PathBuf,
-    /// `key=value` overrides of the sweep config.
-    pub overrides: Vec<String>,
-    /// Output folder.
-    pub out_dir: PathBuf,
-    /// Where settled beds are cached.
-    pub bed_cache: PathBuf,
-}
 
 /// One intrusion of the grid.
 #[derive(Clone, Debug, PartialEq)]
@@ -86,7 +75,7 @@ fn trials(cfg: &SweepConfig, out_dir: &Path) -> Vec<Trial> {
 
 /// Runs the sweep; `Ok(false)` if some trials failed (the tables of the
 /// complete seeds are still written).
-pub fn sweep(request: &SweepRequest) -> anyhow::Result<bool> {
+pub fn sweep(request: &LabRequest) -> anyhow::Result<bool> {
     let cfg = load_sweep(&request.config, &request.overrides)?;
     let scene = load_intrude(&cfg.intrude_config, &cfg.scene_overrides)?;
     let all = trials(&cfg, &request.out_dir);
@@ -164,7 +153,7 @@ pub fn sweep(request: &SweepRequest) -> anyhow::Result<bool> {
 /// returns the failed trials and why.
 fn run_trials(
     cfg: &SweepConfig,
-    request: &SweepRequest,
+    request: &LabRequest,
     pending: &[&Trial],
 ) -> anyhow::Result<Vec<(Trial, String)>> {
     let args = |trial: &Trial| {

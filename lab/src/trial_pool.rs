@@ -3,6 +3,8 @@
 //! `sweep` and `experiment` run their grids with.
 
 use anyhow::Context;
+use granhop_config::validate::invalid;
+use granhop_config::ConfigError;
 use granhop_report::progress::Progress;
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -82,4 +84,19 @@ impl<T: Clone> Pool<'_, T> {
         bar.finish();
         Ok(failures)
     }
+}
+
+/// `workers` and `threads_per_trial` of a grid of trial processes: 1 … 256 each.
+pub(crate) fn check_pool_size(workers: usize, threads_per_trial: usize) -> Result<(), ConfigError> {
+    if !(1..=256).contains(&workers) {
+        return Err(invalid("workers", workers, "must be in 1 … 256"));
+    }
+    if !(1..=256).contains(&threads_per_trial) {
+        return Err(invalid(
+            "threads_per_trial",
+            threads_per_trial,
+            "must be in 1 … 256",
+        ));
+    }
+    Ok(())
 }

@@ -3,7 +3,8 @@
 //! plate asked to go deeper than the bed stopped with a clear error, and an
 //! extraction sampled on its way up only.
 
-use granhop_config::{BedSection, ContactLaw, IntrusionSection, PlateSection, StepSection};
+use granhop_config::{BedSection, ContactLaw, StepSection};
+use granhop_lab::intrude_config::{IntrusionSection, PlateSection};
 use granhop_lab::{drive, place_plate, IntrusionError};
 use granhop_sim::bed_scene::prepare_bed;
 

@@ -6,6 +6,7 @@ use crate::solve::{solve, PlanStatus, Solution};
 use crate::stance::{StanceModel, StanceStart};
 use granhop_bus::{Plan, PlanRequest, MAX_PLAN_SAMPLES};
 use granhop_config::{ConfigError, RunConfig};
+use granhop_model::HopperState;
 use serde::Serialize;
 
 /// A solved (or infeasible) stance problem with the problem it solved.
@@ -52,7 +53,12 @@ pub fn plan_from(
 /// The stance start a request describes.
 pub fn request_start(request: &PlanRequest) -> StanceStart {
     StanceStart {
-        state: request.hopper_state(),
+        state: HopperState {
+            body_height_m: request.body_height_m,
+            foot_height_m: request.foot_height_m,
+            body_velocity_mps: request.body_velocity_mps,
+            foot_velocity_mps: request.foot_velocity_mps,
+        },
         surface_height_m: request.surface_height_m,
     }
 }

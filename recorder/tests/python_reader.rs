@@ -5,7 +5,7 @@ mod common;
 
 use std::process::Command;
 
-const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/python/read_mcap.py");
+const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/read_mcap.py");
 
 #[test]
 fn python_mcap_reads_the_recording() {

@@ -39,13 +39,7 @@ impl IntrudeArgs {
                 .iter()
                 .filter_map(|(key, v)| v.map(|v| format!("{key}={v:?}"))),
         );
-        let (out_dir, bed_cache) = self.place.resolve(&self.config, "intrude");
-        let request = granhop_lab::intrude::IntrudeRequest {
-            out_dir,
-            bed_cache,
-            config: self.config,
-            overrides,
-        };
+        let request = self.place.request(self.config, overrides, "intrude");
         granhop_lab::intrude::intrude(&request).map(|()| ExitCode::SUCCESS)
     }
 }

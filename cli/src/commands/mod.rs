@@ -5,10 +5,9 @@
 pub mod bench;
 pub mod bridge;
 pub mod calibrate;
-pub mod experiment;
 pub mod fit_rft;
 pub mod intrude;
-mod place;
+pub mod place;
 pub mod plan;
 pub mod render;
 pub mod replay;
@@ -16,7 +15,6 @@ pub mod report;
 pub mod rft_compare;
 pub mod run;
 pub mod stance_compare;
-pub mod sweep;
 
 use std::process::ExitCode;
 
@@ -35,12 +33,12 @@ pub enum Cmd {
     Intrude(intrude::IntrudeArgs),
     /// Run the (β, γ) × seed grid of intrusions (thesis Chapter 3) and write α
     /// tables; a rerun into the same --out skips the finished trials.
-    Sweep(sweep::SweepArgs),
+    Sweep(place::GridArgs),
     /// Run the hop grid of thesis Chapter 4 (single hops over V0 × foot size ×
     /// seed × controller, multi-hop runs over V0 × seed × controller) as
     /// parallel `granhop run` processes; a rerun into the same --out skips the
     /// finished trials.
-    Experiment(experiment::ExperimentArgs),
+    Experiment(place::GridArgs),
     /// Fit the RFT Fourier series (thesis Eq. 3.1–3.2) to α tables of DEM sweeps.
     FitRft(fit_rft::FitRftArgs),
     /// Predict a finished intrusion's force with an RFT model and compare it with the DEM's.
@@ -78,8 +76,10 @@ impl Cmd {
             Self::Plan(args) => args.run(),
             Self::Calibrate(args) => args.run(),
             Self::Intrude(args) => args.run(),
-            Self::Sweep(args) => args.run(),
-            Self::Experiment(args) => args.run(),
+            Self::Sweep(args) => granhop_lab::sweep::sweep(&args.request("sweep")).map(exit_code),
+            Self::Experiment(args) => {
+                granhop_lab::experiment::experiment(&args.request("experiment")).map(exit_code)
+            }
             Self::FitRft(args) => args.run(),
             Self::RftCompare(args) => args.run(),
             Self::StanceCompare(args) => args.run(),

@@ -1,7 +1,7 @@
 //! `granhop render`: pictures and videos of a recording's particle frames
 //! ([`granhop_report::render`]).
 
-use granhop_report::render::{render, RenderRequest};
+use granhop_report::render::render;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -31,14 +31,9 @@ pub struct RenderArgs {
 impl RenderArgs {
     /// Runs `granhop render`.
     pub fn run(self) -> anyhow::Result<ExitCode> {
-        let request = RenderRequest {
-            mcap: self.mcap,
-            at: self.at,
-            out: self.out,
-            video: self.video,
-            fps: self.fps,
-            speed_max: self.speed_max,
-        };
-        render(&request).map(|()| ExitCode::SUCCESS)
+        // clap makes --at and --out come together.
+        let picture = self.at.zip(self.out.as_deref());
+        let video = self.video.as_deref().map(|v| (v, self.fps));
+        render(&self.mcap, picture, video, self.speed_max).map(|()| ExitCode::SUCCESS)
     }
 }

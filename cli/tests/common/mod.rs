@@ -57,16 +57,16 @@ pub fn run_config(config: &Path, out: &Path, overrides: &[&str]) -> Output {
     granhop(&refs)
 }
 
-/// The recording as the Python `mcap` package reads it (see cli/tests/python/read_mcap.py).
+/// The recording as the Python `mcap` package reads it (see recorder/tests/python/read_mcap.py).
 pub fn python_read(mcap: &Path) -> serde_json::Value {
     python_check("read_mcap.py", mcap, "pip install mcap").0
 }
 
-/// The JSON that `cli/tests/python/<script>` prints about the recording `mcap`,
+/// The JSON that `recorder/tests/python/<script>` prints about the recording `mcap`,
 /// and all it said; `install` is what to install when the script fails.
 pub fn python_check(script: &str, mcap: &Path, install: &str) -> (serde_json::Value, String) {
     let out = Command::new("python3")
-        .arg(root().join("cli/tests/python").join(script))
+        .arg(root().join("recorder/tests/python").join(script))
         .arg(mcap)
         .output()
         .expect("python3 must be installed");

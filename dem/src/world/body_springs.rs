@@ -5,7 +5,7 @@
 //! buffers, swapped, so a warm world allocates nothing) and re-sorted when the
 //! spheres are.
 
-use super::forces::BLOCK;
+use super::BLOCK;
 use nalgebra::Vector3;
 
 /// One touching contact's spring. Bodies are numbered walls first, then

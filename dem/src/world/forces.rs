@@ -5,16 +5,13 @@
 //! the thread count.
 
 use super::body_springs::{BlockSprings, BodySprings, Rewrite};
-use super::{Particles, Wall};
+use super::{Particles, Wall, BLOCK};
 use crate::intruder::Intruder;
 use crate::law::{ContactPair, PreparedLaw};
 use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::ops::Range;
-
-/// Spheres per task.
-pub(super) const BLOCK: usize = 512;
 
 /// One contact's force on its first body and the couple `n × F_t` (the
 /// torque on a sphere of radius r is `−r n × F_t`, for both spheres of a pair).

@@ -9,42 +9,32 @@ pub mod video;
 use anyhow::{bail, Context};
 use granhop_recorder::scene_reader::{for_each_frame, SceneFrame};
 use section::View;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// What `granhop render` draws.
-#[derive(Clone, Debug)]
-pub struct RenderRequest {
-    /// The recording (`run.mcap` of a run with `frames.rate_hz` > 0).
-    pub mcap: PathBuf,
-    /// Sim time of the picture, s (the nearest frame is drawn).
-    pub at: Option<f64>,
-    /// The picture (PNG).
-    pub out: Option<PathBuf>,
-    /// A video of every frame (MP4, H.264; needs ffmpeg on the PATH).
-    pub video: Option<PathBuf>,
-    /// Video frames per second (the default, 25, shows 100 Hz frames at quarter speed).
-    pub fps: u32,
-    /// Speed at the top of the colour scale, m/s (default: the 99th
-    /// percentile of the drawn frames' sphere speeds).
-    pub speed_max: Option<f64>,
-}
-
-/// Runs `granhop render`.
-pub fn render(args: &RenderRequest) -> anyhow::Result<()> {
-    if args.out.is_none() && args.video.is_none() {
+/// Draws from the recording `mcap`: with `picture = (t, out)` the frame
+/// nearest sim time `t` (s) as a PNG at `out`, with `video = (out, fps)` every
+/// frame as an MP4; `speed_max` (m/s) tops the colour scale (default: the
+/// 99th percentile of the drawn frames' sphere speeds).
+pub fn render(
+    mcap: &Path,
+    picture: Option<(f64, &Path)>,
+    video: Option<(&Path, u32)>,
+    speed_max: Option<f64>,
+) -> anyhow::Result<()> {
+    if picture.is_none() && video.is_none() {
         bail!("nothing to render: give --at T --out PATH.png, or --video PATH.mp4");
     }
-    if let Some(max) = args.speed_max {
+    if let Some(max) = speed_max {
         if !(max.is_finite() && max > 0.0) {
             bail!("--speed-max {max}: must be a finite speed > 0 (m/s)");
         }
     }
-    if let (Some(at), Some(out)) = (args.at, &args.out) {
+    if let Some((at, out)) = picture {
         if !at.is_finite() {
             bail!("--at {at}: must be a finite sim time in s");
         }
-        let frame = nearest_frame(&args.mcap, at)?;
-        let view = view_of(std::slice::from_ref(&frame), args.speed_max);
+        let frame = nearest_frame(mcap, at)?;
+        let view = view_of(std::slice::from_ref(&frame), speed_max);
         write_whole(out, |part| {
             section::draw_png(&frame, &view, part).map_err(anyhow::Error::msg)
         })?;
@@ -55,8 +45,8 @@ pub fn render(args: &RenderRequest) -> anyhow::Result<()> {
             frame.spheres.len()
         );
     }
-    if let Some(video) = &args.video {
-        video::render_video(&args.mcap, video, args.fps, args.speed_max)?;
+    if let Some((out, fps)) = video {
+        video::render_video(mcap, out, fps, speed_max)?;
     }
     Ok(())
 }

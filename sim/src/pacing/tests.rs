@@ -23,18 +23,25 @@ fn state(cfg: &RunConfig, seq: u64) -> RobotState {
 /// The controller's answer to the state of tick `seq`.
 fn answer(seq: u64) -> MotorCommand {
     MotorCommand {
-        seq,
-        sim_time_ns: seq * 1_000_000,
         force_n: 1.0,
         feedforward_n: 1.0,
-        feedback_n: 0.0,
-        plan_seq: 0,
-        hop_index: 0,
-        missed_plans: 0,
-        late_ticks: 0,
         control_phase: control_phase::STANCE,
-        run_complete: 0,
+        ..MotorCommand::waiting(seq, seq * 1_000_000)
     }
+}
+
+/// Real-time pacing on `clock` whose tick 0 has had its answer (the clock
+/// started), and its gate.
+fn started<'c>(
+    cfg: &RunConfig,
+    clock: &'c ManualClock,
+) -> (RealTime<'c, ManualClock>, CommandGate) {
+    let mut pacing = RealTime::new(cfg, clock);
+    let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
+    assert_eq!(pacing.start_tick(0), None);
+    assert!(pacing.offer(&mut gate, answer(0), &state(cfg, 0)));
+    pacing.take(0);
+    (pacing, gate)
 }
 
 const MS: Duration = Duration::from_millis(1);
@@ -68,11 +75,7 @@ fn real_time_ticks_follow_the_clock_from_the_first_command() {
 fn a_late_command_is_held_and_counted_but_is_not_fresh() {
     let cfg = config();
     let clock = ManualClock::new();
-    let mut pacing = RealTime::new(&cfg, &clock);
-    let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
-    pacing.start_tick(0);
-    pacing.offer(&mut gate, answer(0), &state(&cfg, 0));
-    pacing.take(0);
+    let (mut pacing, mut gate) = started(&cfg, &clock);
     for seq in 1..=2 {
         assert_eq!(pacing.start_tick(seq), None);
         let tick = pacing.take(seq);
@@ -92,11 +95,7 @@ fn a_late_command_is_held_and_counted_but_is_not_fresh() {
 fn a_sim_that_falls_max_missed_ticks_behind_fails_as_sim_behind_and_overruns_are_counted() {
     let cfg = config();
     let clock = ManualClock::new();
-    let mut pacing = RealTime::new(&cfg, &clock);
-    let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
-    pacing.start_tick(0);
-    pacing.offer(&mut gate, answer(0), &state(&cfg, 0));
-    pacing.take(0);
+    let (mut pacing, _) = started(&cfg, &clock);
     assert_eq!(pacing.start_tick(1), None);
     pacing.take(1);
     // Tick 1's step takes 3 periods: an overrun, and tick 2 starts 2 late.

@@ -1,9 +1,9 @@
 //! `granhop sweep`'s configuration: an intrusion scene (an `intrude` config
 //! file) and the (β, γ) grid and bed seeds to run it over (thesis Chapter 3).
 
-use crate::load::ConfigFile;
-use crate::validate::invalid;
-use crate::ConfigError;
+use crate::trial_pool::check_pool_size;
+use granhop_config::validate::invalid;
+use granhop_config::{ConfigError, ConfigFile};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -109,13 +109,13 @@ impl ConfigFile for SweepConfig {
         if self.seeds.is_empty() {
             return Err(invalid("seeds", "[]", "must list at least one bed seed"));
         }
-        crate::validate::trial_pool(self.workers, self.threads_per_trial)?;
+        check_pool_size(self.workers, self.threads_per_trial)?;
         // The scene must load too, now rather than in every trial.
-        crate::load_intrude(&self.intrude_config, &self.scene_overrides).map(|_| ())
+        crate::intrude_config::load_intrude(&self.intrude_config, &self.scene_overrides).map(|_| ())
     }
 }
 
-/// Loads a sweep from `path` with `overrides` (see [`crate::load`]).
+/// Loads a sweep from `path` with `overrides` (see [`granhop_config::load`]).
 pub fn load_sweep(path: &Path, overrides: &[String]) -> Result<SweepConfig, ConfigError> {
-    crate::load::load_file(path, overrides)
+    granhop_config::load_file(path, overrides)
 }

@@ -3,9 +3,9 @@
 //! foot sizes × bed seeds × controllers, and multi-hop runs on the disturbed
 //! bed over impact velocities × seeds × controllers.
 
-use crate::load::ConfigFile;
-use crate::validate::invalid;
-use crate::{ConfigError, ControllerMode};
+use crate::trial_pool::check_pool_size;
+use granhop_config::validate::invalid;
+use granhop_config::{ConfigError, ConfigFile, ControllerMode, RunConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -111,7 +111,7 @@ impl ExperimentConfig {
         {
             out.extend(extra.set.iter().cloned());
         }
-        let base: crate::RunConfig = crate::load::load_file(&self.run_config, &out)?;
+        let base: RunConfig = granhop_config::load_file(&self.run_config, &out)?;
         let scale = (trial.foot_side_m / self.reference_foot_side_m).powi(2);
         let (r, c) = (&base.robot, &base.controller);
         let mode = trial.controller.name();
@@ -228,17 +228,17 @@ impl ConfigFile for ExperimentConfig {
         {
             return Err(invalid("foot_sides_m", s, "each side must be in (0, 1] m"));
         }
-        crate::validate::trial_pool(self.workers, self.threads_per_trial)?;
+        check_pool_size(self.workers, self.threads_per_trial)?;
         // Every trial's run config must load, now rather than in a child.
         for trial in self.trials() {
             let overrides = self.trial_overrides(&trial)?;
-            crate::load::load_file::<crate::RunConfig>(&self.run_config, &overrides)?;
+            granhop_config::load_file::<RunConfig>(&self.run_config, &overrides)?;
         }
         Ok(())
     }
 }
 
-/// Loads an experiment from `path` with `overrides` (see [`crate::load`]).
+/// Loads an experiment from `path` with `overrides` (see [`granhop_config::load`]).
 pub fn load_experiment(path: &Path, overrides: &[String]) -> Result<ExperimentConfig, ConfigError> {
-    crate::load::load_file(path, overrides)
+    granhop_config::load_file(path, overrides)
 }
