@@ -116,14 +116,15 @@ fn lockstep_waits_for_this_ticks_answer_until_its_deadline() {
     let cfg = config();
     let clock = ManualClock::new();
     let mut pacing = Lockstep::new(&cfg, &clock);
-    let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
-    assert_eq!(pacing.start_tick(0), None);
-    assert_eq!(pacing.deadline(0), clock.now() + Duration::from_secs(20));
-    assert_eq!(pacing.deadline(1), clock.now() + Duration::from_millis(250));
+    assert_eq!(pacing.start_tick(0), None, "a lockstep tick starts at once");
+    let now = clock.now();
+    let deadlines = [pacing.deadline(0), pacing.deadline(1)];
+    assert_eq!(deadlines, [now + Duration::from_secs(20), now + 250 * MS]);
     assert_eq!(
         pacing.resend_after(),
         Some(Duration::from_secs_f64(cfg.timing.state_resend_s))
     );
+    let mut gate = CommandGate::new(cfg.robot.motor_force_limit_n);
     let s = state(&cfg, 5);
     assert!(
         !pacing.offer(&mut gate, answer(4), &s),
