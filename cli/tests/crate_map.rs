@@ -9,12 +9,23 @@ use common::root;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// One row of the map: layer, folder, the granhop crates it may depend on.
+/// One row of the map: layer, folder, the granhop crates it may depend on,
+/// and those only its tests use.
 #[derive(Debug)]
 struct Row {
     layer: u32,
     folder: String,
     may_depend_on: BTreeSet<String>,
+    tests_only: BTreeSet<String>,
+}
+
+/// The crate names of a comma-separated list (`—`: none).
+fn names(list: &str) -> BTreeSet<String> {
+    list.split(',')
+        .map(str::trim)
+        .filter(|d| !d.is_empty() && *d != "—")
+        .map(str::to_owned)
+        .collect()
 }
 
 /// The crate map's rows by crate name (`granhop-dem`, …, `granhop`).
@@ -37,18 +48,15 @@ fn crate_map() -> BTreeMap<String, Row> {
         let (layer, name_cell, deps) = (cells[1], cells[2], cells[4]);
         let ticked: Vec<&str> = name_cell.split('`').collect();
         let (name, folder) = (ticked[1], ticked[3].trim_end_matches('/'));
-        // The granhop crates come before any parenthesised external ones.
+        // `normal; tests: only-for-tests`, before any parenthesised external crates.
         let granhop = deps.split('(').next().unwrap_or_default();
-        let may_depend_on = granhop
-            .split(',')
-            .map(str::trim)
-            .filter(|d| !d.is_empty() && *d != "—")
-            .map(|d| d.split_whitespace().next().unwrap_or_default().to_owned())
-            .collect();
+        let (normal, tests) = granhop.split_once(';').unwrap_or((granhop, ""));
+        let tests = tests.trim().strip_prefix("tests:").unwrap_or(tests);
         let row = Row {
             layer: layer.parse().expect("layer number"),
             folder: folder.to_owned(),
-            may_depend_on,
+            may_depend_on: names(normal),
+            tests_only: names(tests),
         };
         rows.insert(name.to_owned(), row);
     }
@@ -60,12 +68,13 @@ fn manifest(folder: &Path) -> toml::Table {
     text.parse().expect("Cargo.toml parses")
 }
 
-/// The granhop crates a manifest depends on (normal and dev), short names
-/// (`granhop-bus` → `bus`).
-fn granhop_dependencies(manifest: &toml::Table) -> BTreeSet<String> {
-    ["dependencies", "dev-dependencies"]
-        .iter()
-        .filter_map(|section| manifest.get(*section).and_then(|t| t.as_table()))
+/// The granhop crates of a manifest's `section`, short names (`granhop-bus`
+/// → `bus`).
+fn granhop_dependencies(manifest: &toml::Table, section: &str) -> BTreeSet<String> {
+    manifest
+        .get(section)
+        .and_then(|t| t.as_table())
+        .into_iter()
         .flat_map(|t| t.keys())
         .filter_map(|k| k.strip_prefix("granhop-"))
         .map(str::to_owned)
@@ -95,14 +104,29 @@ fn the_crate_map_matches_every_manifest_and_no_crate_depends_on_its_layer_or_abo
     for (name, row) in &map {
         let manifest = manifest(&root().join(&row.folder));
         assert_eq!(manifest["package"]["name"].as_str(), Some(name.as_str()));
-        let deps = granhop_dependencies(&manifest);
+        let deps = granhop_dependencies(&manifest, "dependencies");
         assert_eq!(deps, row.may_depend_on, "{name}: the map's dependencies");
+        let dev = granhop_dependencies(&manifest, "dev-dependencies");
+        let dev_only: BTreeSet<String> = dev.difference(&deps).cloned().collect();
+        assert_eq!(
+            dev_only, row.tests_only,
+            "{name}: the map's test-only dependencies"
+        );
+        let layer = |dep: &String| *layer_of.get(dep.as_str()).expect("a crate of the map");
         for dep in &deps {
-            let below = layer_of.get(dep.as_str()).expect("a crate of the map");
             assert!(
-                *below < row.layer,
-                "{name} (layer {}) depends on {dep} (layer {below})",
-                row.layer
+                layer(dep) < row.layer,
+                "{name} (layer {}) depends on {dep} (layer {})",
+                row.layer,
+                layer(dep)
+            );
+        }
+        for dep in &dev_only {
+            assert!(
+                layer(dep) <= row.layer,
+                "{name}'s tests (layer {}) use {dep} (layer {})",
+                row.layer,
+                layer(dep)
             );
         }
     }
