@@ -1,7 +1,8 @@
 //! `granhop intrude` end to end on the small scene (shrunk further by
 //! overrides): outputs written and readable, the bed settled once and then
 //! loaded from the cache with the same result bit for bit, bad configs refused
-//! with exit code 2 naming the field.
+//! with exit code 2 naming the field; `--seeds N` intrudes N beds and reports
+//! α as mean ± sd.
 
 mod common;
 
@@ -152,4 +153,63 @@ fn a_path_through_a_side_wall_is_refused_before_the_plate_moves() {
     assert_eq!(out.status.code(), Some(1), "{said}");
     assert!(said.contains("beyond the box's 0 … 0.05 m"), "{said}");
     assert!(!dir.join("out/forces.csv").exists());
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).expect("summary");
+    serde_json::from_str(&text).expect("json")
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-12)
+}
+
+#[test]
+fn intrusions_into_several_beds_report_alpha_as_mean_and_spread() {
+    let dir = out_dir("intrude-seeds");
+    let out = dir.join("run");
+    let run = intrude(&out, &dir.join("beds"), &["--seeds", "2"]);
+    assert!(run.status.success(), "{}", text(&run));
+    assert!(
+        text(&run).contains("over 2 beds: alpha_z ="),
+        "{}",
+        text(&run)
+    );
+    let mut reader = csv::Reader::from_path(out.join("seeds.csv")).expect("seeds.csv");
+    let headers = reader.headers().expect("header").clone();
+    let column = |name: &str| headers.iter().position(|h| h == name).expect("column");
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.expect("row")).collect();
+    let value =
+        |row: &csv::StringRecord, name: &str| -> f64 { row[column(name)].parse().expect("number") };
+    let seeds: Vec<f64> = rows.iter().map(|r| value(r, "seed")).collect();
+    assert_eq!(seeds, [1.0, 2.0], "bed.seed of the config, then the next");
+    let alpha_z: Vec<f64> = rows.iter().map(|r| value(r, "alpha_z_n_per_cm3")).collect();
+    for (row, seed) in rows.iter().zip(&seeds) {
+        let own = json(&out.join(format!("seed{seed}")).join("summary.json"));
+        let own_z = own["alpha_z_n_per_cm3"].as_f64().expect("alpha_z");
+        assert!(close(own_z, value(row, "alpha_z_n_per_cm3")), "seed {seed}");
+        let own_r2 = own["r_squared_z"].as_f64().expect("r_squared_z");
+        assert!(close(own_r2, value(row, "r_squared_z")), "seed {seed}");
+    }
+    assert_ne!(
+        alpha_z[0], alpha_z[1],
+        "two beds, two networks of force chains"
+    );
+    let summary = json(&out.join("summary.json"));
+    let stats = &summary["alpha_z_n_per_cm3"];
+    let mean = (alpha_z[0] + alpha_z[1]) / 2.0;
+    let sd = (alpha_z[0] - alpha_z[1]).abs() / 2f64.sqrt();
+    assert!(
+        close(stats["mean"].as_f64().expect("mean"), mean),
+        "{stats}"
+    );
+    assert!(close(stats["sd"].as_f64().expect("sd"), sd), "{stats}");
+    let r2_min = rows
+        .iter()
+        .map(|r| value(r, "r_squared_z"))
+        .fold(f64::INFINITY, f64::min);
+    assert!(close(
+        summary["r_squared_z_min"].as_f64().expect("r2"),
+        r2_min
+    ));
 }

@@ -48,6 +48,10 @@ fn a_reduced_sweep_writes_alpha_tables_and_resumes_without_rerunning() {
         "{table}"
     );
     assert!(out.join("trials/seed1/beta30_gamma90/forces.csv").exists());
+    assert!(
+        !out.join("alpha_sd.csv").exists(),
+        "one seed has no spread to write"
+    );
     // Straight down on a level plate: the bed pushes back.
     let alpha_z: f64 = lines[1]
         .split(',')

@@ -5,6 +5,7 @@
 //! Lines starting with `#` and blank lines are skipped. `granhop sweep` writes
 //! this layout and `granhop fit-rft` reads it.
 
+use crate::stats::mean_sd;
 use std::path::{Path, PathBuf};
 
 /// Angles may exceed ±π/2 by this much (the files print π/2 as 1.571).
@@ -268,6 +269,20 @@ impl AlphaTable {
     /// The cell-by-cell mean of `tables` (repeated sweeps), which must share a
     /// grid; `paths` name them in errors.
     pub fn mean(tables: &[(PathBuf, Self)]) -> Result<Self, AlphaTableError> {
+        Self::cell_by_cell(tables, |values| mean_sd(values).0)
+    }
+
+    /// The cell-by-cell sample standard deviation (n − 1) of `tables`, as
+    /// [`AlphaTable::mean`]: the spread over bed realisations.
+    pub fn sd(tables: &[(PathBuf, Self)]) -> Result<Self, AlphaTableError> {
+        Self::cell_by_cell(tables, |values| mean_sd(values).1)
+    }
+
+    /// Each cell of `tables` (one grid) reduced to one value.
+    fn cell_by_cell(
+        tables: &[(PathBuf, Self)],
+        reduce: fn(&[f64]) -> f64,
+    ) -> Result<Self, AlphaTableError> {
         let (first_path, first) = tables.first().expect("at least one table");
         for (path, t) in &tables[1..] {
             let axis = if t.gamma_rad != first.gamma_rad {
@@ -285,12 +300,15 @@ impl AlphaTable {
                 });
             }
         }
-        let n = tables.len() as f64;
         let average = |pick: fn(&Self) -> &Vec<Vec<f64>>| -> Vec<Vec<f64>> {
             (0..first.beta_rad.len())
                 .map(|r| {
                     (0..first.gamma_rad.len())
-                        .map(|c| tables.iter().map(|(_, t)| pick(t)[r][c]).sum::<f64>() / n)
+                        .map(|c| {
+                            let cell: Vec<f64> =
+                                tables.iter().map(|(_, t)| pick(t)[r][c]).collect();
+                            reduce(&cell)
+                        })
                         .collect()
                 })
                 .collect()

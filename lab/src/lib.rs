@@ -3,7 +3,8 @@
 //!
 //! - [`intrusion`]: the plate-intrusion experiment of thesis Chapter 2 (a plate
 //!   driven into a settled bed, α fitted); [`intrude`] runs one from a config
-//!   (`granhop intrude`), [`sweep`] a (β, γ) grid of them as separate
+//!   (`granhop intrude`), [`intrude_seeds`] the same on several bed
+//!   realisations with α as mean ± sd (`granhop intrude --seeds N`), [`sweep`] a (β, γ) grid of them as separate
 //!   processes ([`trial_pool`]) into α tables (`granhop sweep`).
 //! - [`alpha_table`]: α tables (a sweep's output, the thesis's data files);
 //!   [`rft_fit`]: the RFT Fourier series fitted to them, [`fit_rft`] run from
@@ -31,12 +32,14 @@ pub mod fit_rft;
 pub mod hop_trial;
 pub mod intrude;
 pub mod intrude_config;
+pub mod intrude_seeds;
 pub mod intrusion;
 pub mod reexecute;
 pub mod rft_compare;
 pub mod rft_fit;
 pub mod rft_plate;
 pub mod stance_compare;
+pub mod stats;
 pub mod sweep;
 pub mod sweep_config;
 pub mod trial_pool;

@@ -3,7 +3,9 @@
 //! settled once, here, before the trials load it from the bed cache. A trial
 //! is finished when its `summary.json` exists, so a restarted sweep skips it.
 //! Writes one α table per seed (`alpha_seed<S>.csv`, the layout of
-//! `data/foot_robot/data1.csv`), their mean (`alpha_mean.csv`) and `sweep.json`.
+//! `data/foot_robot/data1.csv`), their mean (`alpha_mean.csv`), with two or
+//! more seeds their cell-by-cell sample standard deviation (`alpha_sd.csv`),
+//! and `sweep.json`.
 
 use crate::alpha_table::AlphaTable;
 use crate::beds::settled_bed;
@@ -225,6 +227,10 @@ fn write_tables(cfg: &SweepConfig, all: &[Trial], out_dir: &Path) -> anyhow::Res
     if !tables.is_empty() && tables.len() == cfg.seeds.len() {
         let mean = AlphaTable::mean(&tables)?;
         std::fs::write(out_dir.join("alpha_mean.csv"), mean.to_csv())?;
+        if tables.len() > 1 {
+            let sd = AlphaTable::sd(&tables)?;
+            std::fs::write(out_dir.join("alpha_sd.csv"), sd.to_csv())?;
+        }
     }
     Ok(())
 }

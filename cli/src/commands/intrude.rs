@@ -18,6 +18,11 @@ pub struct IntrudeArgs {
     /// Plate speed, m/s (overrides intrusion.speed_mps).
     #[arg(long)]
     speed: Option<f64>,
+    /// Bed realisations: the same intrusion into N beds (`bed.seed`,
+    /// `bed.seed` + 1, …), in parallel where the cores allow, with α reported
+    /// as mean ± sd (`seeds.csv`, `summary.json`; each bed in `seed<S>/`).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
+    seeds: u32,
     #[command(flatten)]
     place: DemPlace,
     /// Override a config value, e.g. `--set bed.seed=2`.
@@ -40,6 +45,10 @@ impl IntrudeArgs {
                 .filter_map(|(key, v)| v.map(|v| format!("{key}={v:?}"))),
         );
         let request = self.place.request(self.config, overrides, "intrude");
-        granhop_lab::intrude::intrude(&request).map(|()| ExitCode::SUCCESS)
+        if self.seeds == 1 {
+            granhop_lab::intrude::intrude(&request).map(|()| ExitCode::SUCCESS)
+        } else {
+            granhop_lab::intrude_seeds::intrude_seeds(&request, self.seeds).map(super::exit_code)
+        }
     }
 }

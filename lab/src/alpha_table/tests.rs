@@ -35,9 +35,14 @@ fn a_table_survives_its_csv_form_and_means_average_cells() {
     );
     let mut doubled = t.clone();
     doubled.alpha_z_n_per_cm3[1][2] = 12.0;
-    let mean = AlphaTable::mean(&[("a".into(), t), ("b".into(), doubled)]).expect("same grid");
+    let tables = [("a".into(), t), ("b".into(), doubled)];
+    let mean = AlphaTable::mean(&tables).expect("same grid");
     assert_eq!(mean.alpha_z_n_per_cm3[1][2], 9.0);
     assert_eq!(mean.alpha_x_n_per_cm3[0][0], -1.0);
+    // The spread of 6 and 12 is 6/√2; equal cells have none.
+    let sd = AlphaTable::sd(&tables).expect("same grid");
+    assert!((sd.alpha_z_n_per_cm3[1][2] - 6.0 / 2f64.sqrt()).abs() < 1e-12);
+    assert_eq!(sd.alpha_x_n_per_cm3[0][0], 0.0);
 }
 
 #[test]
