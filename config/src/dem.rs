@@ -72,7 +72,15 @@ impl Default for BedSection {
 pub struct StepSection {
     /// Time step, s; checked against the contact time of the law at the
     /// scene's highest speed (the largest safe value is named if refused).
+    /// Without `settle_dt_s` it is also the settling step, and the settling
+    /// speeds count.
     pub dt_s: f64,
+    /// Time step while the bed settles, s, when it differs: a bed dropped
+    /// from high hits harder than the slow intrusion that follows, so the
+    /// settle is checked against its own speeds with this step and `dt_s`
+    /// only against the speeds after it. The settled bed is cached by this
+    /// step, whatever `dt_s` then is.
+    pub settle_dt_s: Option<f64>,
     /// Verlet skin over the sphere diameter (the kit: 0.2).
     pub skin_factor: f64,
     /// Gravity along z, m/s² (negative: down).
@@ -83,6 +91,7 @@ impl Default for StepSection {
     fn default() -> Self {
         Self {
             dt_s: 5e-5,
+            settle_dt_s: None,
             skin_factor: 0.2,
             gravity_z_mps2: -9.81,
         }

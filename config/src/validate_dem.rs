@@ -139,6 +139,10 @@ impl StepSection {
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("step.dt_s", self.dt_s)?;
         within("step.dt_s", self.dt_s, 0.0, 0.01)?;
+        if let Some(settle) = self.settle_dt_s {
+            positive("step.settle_dt_s", settle)?;
+            within("step.settle_dt_s", settle, 0.0, 0.01)?;
+        }
         positive("step.skin_factor", self.skin_factor)?;
         within("step.skin_factor", self.skin_factor, 0.0, 2.0)?;
         if !(self.gravity_z_mps2.is_finite() && self.gravity_z_mps2 < 0.0) {

@@ -54,10 +54,10 @@ pub fn settled_bed(
 /// The time-step refusal as the config error it is (exit code 2).
 pub(crate) fn setup_error(e: SceneSetupError) -> anyhow::Error {
     match e {
-        SceneSetupError::TimeStep(t) => ConfigError::Invalid {
-            field: "step.dt_s",
-            value: t.dt_s.to_string(),
-            reason: t.to_string(),
+        SceneSetupError::TimeStep { field, source } => ConfigError::Invalid {
+            field,
+            value: source.dt_s.to_string(),
+            reason: source.to_string(),
         }
         .into(),
         other => other.into(),

@@ -14,9 +14,15 @@ use std::path::{Path, PathBuf};
 /// Why a scene could not be set up.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneSetupError {
-    /// The time step is too large for the contact law at the scene's speeds.
-    #[error("invalid config: step.dt_s = {dt_s}: {source}", dt_s = .0.dt_s, source = .0)]
-    TimeStep(TimeStepError),
+    /// A time step (`field`: `step.dt_s` or `step.settle_dt_s`) is too large
+    /// for the contact law at the speeds of the phase it is used for.
+    #[error("invalid config: {field} = {dt_s}: {source}", dt_s = .source.dt_s)]
+    TimeStep {
+        /// The step's config field.
+        field: &'static str,
+        /// Why it is too large.
+        source: TimeStepError,
+    },
     /// The bed could not be filled or settled.
     #[error("bed")]
     Bed(#[from] BedError),
@@ -104,12 +110,12 @@ fn settling_speed_mps(world: &DemWorld, bed: &BedSection, gravity_z: f64) -> f64
     (2.0 * gravity_z.abs() * top).sqrt() + 2.0 * initial
 }
 
-/// Refuses `step.dt_s` if a collision at `speed_mps` (or while settling) would
-/// take fewer steps than the law needs.
+/// Refuses the step `dt_s` (the config's `field`) if a collision at
+/// `speed_mps` would take fewer steps than the law needs.
 pub fn check_step(
     bed: &BedSection,
     contact: &ContactLaw,
-    step: &StepSection,
+    (field, dt_s): (&'static str, f64),
     speed_mps: f64,
 ) -> Result<(), SceneSetupError> {
     check_time_step(
@@ -117,9 +123,9 @@ pub fn check_step(
         bed.sphere_radius_m,
         bed.sphere_density_kg_per_m3,
         speed_mps.max(1e-3),
-        step.dt_s,
+        dt_s,
     )
-    .map_err(SceneSetupError::TimeStep)
+    .map_err(|source| SceneSetupError::TimeStep { field, source })
 }
 
 /// The settled bed of these sections: loaded from `cache_dir` if a snapshot of
@@ -137,22 +143,35 @@ pub fn prepare_bed(
     let spec = bed_spec(bed);
     let law = *contact;
     let gravity = Vector3::new(0.0, 0.0, step.gravity_z_mps2);
+    let settle_dt = step.settle_dt_s.unwrap_or(step.dt_s);
     let mut world = DemWorld::new(
         spec.fill()?,
         spec.walls(),
         law,
         gravity,
-        step.dt_s,
+        settle_dt,
         step.skin_factor * 2.0 * bed.sphere_radius_m,
     );
-    let speed = settling_speed_mps(&world, bed, step.gravity_z_mps2).max(extra_speed_mps);
-    check_step(bed, contact, step, speed)?;
+    let settling = settling_speed_mps(&world, bed, step.gravity_z_mps2);
+    match step.settle_dt_s {
+        // One step for both phases: the fastest of either.
+        None => check_step(
+            bed,
+            contact,
+            ("step.dt_s", step.dt_s),
+            settling.max(extra_speed_mps),
+        )?,
+        Some(settle) => {
+            check_step(bed, contact, ("step.settle_dt_s", settle), settling)?;
+            check_step(bed, contact, ("step.dt_s", step.dt_s), extra_speed_mps)?;
+        }
+    }
     world.check_scene()?;
-    let max_steps = (bed.max_settle_time_s / step.dt_s).ceil() as usize;
+    let max_steps = (bed.max_settle_time_s / settle_dt).ceil() as usize;
     let key = key_of(&[
         &spec,
         &law,
-        &step.dt_s,
+        &settle_dt,
         &step.skin_factor,
         &gravity,
         &bed.settled_kinetic_energy_j,
@@ -166,12 +185,13 @@ pub fn prepare_bed(
     if snapshot.exists() {
         match world.load_snapshot(&snapshot, key) {
             Ok(()) => {
+                world.dt = step.dt_s;
                 return Ok(PreparedBed {
                     world,
                     key,
                     snapshot,
                     settled_steps: None,
-                })
+                });
             }
             Err(e) => tracing::warn!("{e}; settling the bed again"),
         }
@@ -195,6 +215,7 @@ pub fn prepare_bed(
         path: snapshot.clone(),
         source,
     })?;
+    world.dt = step.dt_s;
     Ok(PreparedBed {
         world,
         key,
