@@ -158,17 +158,10 @@ pub fn echo<P: Transport>(peer: &P, ready: impl FnOnce()) -> anyhow::Result<u64>
         };
         started = true;
         publisher.publish(&MotorCommand {
-            seq: s.seq,
-            sim_time_ns: s.sim_time_ns,
             force_n: 1.0,
             feedforward_n: 1.0,
-            feedback_n: 0.0,
-            plan_seq: 0,
-            hop_index: 0,
-            missed_plans: 0,
-            late_ticks: 0,
             control_phase: 1,
-            run_complete: 0,
+            ..MotorCommand::waiting(s.seq, s.sim_time_ns)
         })?;
         answered += 1;
     }

@@ -240,17 +240,10 @@ mod tests {
 
     fn command(seq: u64, force_n: f64) -> MotorCommand {
         MotorCommand {
-            seq,
-            sim_time_ns: seq * 1_000_000,
             force_n,
             feedforward_n: force_n,
-            feedback_n: 0.0,
-            plan_seq: 0,
-            hop_index: 0,
-            missed_plans: 0,
-            late_ticks: 0,
             control_phase: crate::control_phase::STANCE,
-            run_complete: 0,
+            ..MotorCommand::waiting(seq, seq * 1_000_000)
         }
     }
 

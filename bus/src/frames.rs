@@ -193,19 +193,7 @@ mod tests {
             short,
             huge,
             good[..HEADER_LEN + 10].to_vec(),
-            wire::encode(&crate::MotorCommand {
-                seq: 0,
-                sim_time_ns: 0,
-                force_n: 0.0,
-                feedforward_n: 0.0,
-                feedback_n: 0.0,
-                plan_seq: 0,
-                hop_index: 0,
-                missed_plans: 0,
-                late_ticks: 0,
-                control_phase: 0,
-                run_complete: 0,
-            }),
+            wire::encode(&crate::MotorCommand::waiting(0, 0)),
         ];
         for bytes in &cases {
             rejects.count(decode_frame(bytes).expect_err("refused"));

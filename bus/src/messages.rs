@@ -502,17 +502,9 @@ mod tests {
     #[test]
     fn nan_is_written_as_null_and_read_back_as_nan() {
         let cmd = MotorCommand {
-            seq: 1,
-            sim_time_ns: 2,
             force_n: f64::NAN,
-            feedforward_n: 0.0,
-            feedback_n: 0.0,
-            plan_seq: 0,
-            hop_index: 0,
-            missed_plans: 0,
-            late_ticks: 0,
             control_phase: 1,
-            run_complete: 0,
+            ..MotorCommand::waiting(1, 2)
         };
         let json = cmd.to_json();
         assert!(json["force_n"].is_null());

@@ -86,17 +86,10 @@ fn positive_impact_velocity_is_refused() {
 
 fn command(state: &RobotState, force_n: f64) -> MotorCommand {
     MotorCommand {
-        seq: state.seq,
-        sim_time_ns: state.sim_time_ns,
         force_n,
         feedforward_n: force_n,
-        feedback_n: 0.0,
-        plan_seq: 0,
-        hop_index: 0,
-        missed_plans: 0,
-        late_ticks: 0,
         control_phase: control_phase::STANCE,
-        run_complete: 0,
+        ..MotorCommand::waiting(state.seq, state.sim_time_ns)
     }
 }
 

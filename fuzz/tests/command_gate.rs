@@ -329,17 +329,9 @@ fn the_gate_refuses_non_finite_and_over_limit_forces() {
     let limit = 90.0;
     let gate = CommandGate::new(limit);
     let ok = MotorCommand {
-        seq: 5,
-        sim_time_ns: 5_000_000,
         force_n: limit,
-        feedforward_n: 0.0,
-        feedback_n: 0.0,
-        plan_seq: 0,
-        hop_index: 0,
-        missed_plans: 0,
-        late_ticks: 0,
         control_phase: control_phase::STANCE,
-        run_complete: 0,
+        ..MotorCommand::waiting(5, 5_000_000)
     };
     assert_eq!(gate.check(&ok, 5, 5_000_000), Ok(()));
     for force_n in [

@@ -6,13 +6,13 @@
 //! before the trials load it from the bed cache; a trial whose `summary.json`
 //! holds α is not run again.
 
-use crate::beds::settled_bed;
 use crate::check_path;
 use crate::intrude_config::{load_intrude, IntrusionSection};
+use crate::intrude_trials::{failure, intrude_args, settle_beds, trial_summary};
 use crate::stats::mean_sd;
 use crate::trial_pool::Pool;
 use crate::LabRequest;
-use granhop_config::BedSection;
+use granhop_report::render::write_whole;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -34,8 +34,7 @@ struct SeedAlpha {
 
 /// α of a finished trial (`None`: not run, failed, or nothing fitted).
 fn finished(trial: &SeedTrial) -> Option<SeedAlpha> {
-    let text = std::fs::read_to_string(trial.dir.join("summary.json")).ok()?;
-    let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let summary = trial_summary(&trial.dir)?;
     let number = |key: &str| summary[key].as_f64();
     Some(SeedAlpha {
         alpha_z_n_per_cm3: number("alpha_z_n_per_cm3")?,
@@ -59,34 +58,16 @@ pub fn intrude_seeds(request: &LabRequest, seeds: u32) -> anyhow::Result<bool> {
         })
         .collect();
     let pending: Vec<&SeedTrial> = trials.iter().filter(|t| finished(t).is_none()).collect();
-    for trial in &pending {
-        let bed = BedSection {
-            seed: trial.seed,
-            ..cfg.bed.clone()
-        };
-        let speed = cfg.intrusion.speed_mps;
-        settled_bed(&bed, &cfg.contact, &cfg.step, speed, &request.bed_cache)?;
-    }
+    settle_beds(&cfg, pending.iter().map(|t| t.seed), &request.bed_cache)?;
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
     let workers = pending.len().clamp(1, cores);
     let args = |trial: &SeedTrial| {
-        let mut args = vec!["intrude".to_owned(), request.config.display().to_string()];
-        args.extend(request.overrides.iter().map(|o| format!("--set={o}")));
-        args.extend([
-            format!("--set=bed.seed={}", trial.seed),
-            format!("--out={}", trial.dir.display()),
-            format!("--bed-cache={}", request.bed_cache.display()),
-        ]);
-        args
+        let config = (request.config.as_path(), Vec::new());
+        let (seed, dir, cache) = (trial.seed, &trial.dir, &request.bed_cache);
+        intrude_args(config, &request.overrides, seed, dir, cache)
     };
     let failed = |trial: &SeedTrial, status: std::process::ExitStatus| {
-        finished(trial).is_none().then(|| {
-            if status.success() {
-                "no α was fitted (no samples in the fit range)".to_owned()
-            } else {
-                format!("exited with {status}")
-            }
-        })
+        failure(finished(trial).is_some(), status)
     };
     let failures = Pool {
         name: "seeds",
@@ -112,12 +93,14 @@ pub fn intrude_seeds(request: &LabRequest, seeds: u32) -> anyhow::Result<bool> {
     Ok(failures.is_empty())
 }
 
-/// `seeds.csv` (one row per finished bed) and `summary.json` (mean ± sd).
+/// `seeds.csv` (one row per finished bed) and `summary.json` (mean ± sd),
+/// each written whole or not at all.
 fn write_results(
     request: &LabRequest,
     intrusion: &IntrusionSection,
     done: &[(u64, SeedAlpha)],
 ) -> anyhow::Result<()> {
+    std::fs::create_dir_all(&request.out_dir)?;
     write_seeds_csv(&request.out_dir.join("seeds.csv"), done)?;
     let column = |f: fn(&SeedAlpha) -> f64| done.iter().map(|(_, a)| f(a)).collect::<Vec<_>>();
     let z = column(|a| a.alpha_z_n_per_cm3);
@@ -143,10 +126,10 @@ fn write_results(
         "r_squared_z_min": r_z,
         "r_squared_x_min": r_x,
     });
-    std::fs::write(
-        request.out_dir.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?,
-    )?;
+    let text = serde_json::to_string_pretty(&summary)?;
+    write_whole(&request.out_dir.join("summary.json"), |part| {
+        Ok(std::fs::write(part, text)?)
+    })?;
     if let (Some(rz), Some(rx)) = (r_z, r_x) {
         let ((mz, sz), (mx, sx)) = (mean_sd(&z), mean_sd(&x));
         println!(
@@ -174,6 +157,5 @@ fn write_seeds_csv(path: &Path, done: &[(u64, SeedAlpha)]) -> anyhow::Result<()>
             a.alpha_z_n_per_cm3, a.alpha_x_n_per_cm3, a.r_squared_z, a.r_squared_x
         ));
     }
-    std::fs::write(path, out)?;
-    Ok(())
+    write_whole(path, |part| Ok(std::fs::write(part, out)?))
 }

@@ -33,6 +33,7 @@ pub mod hop_trial;
 pub mod intrude;
 pub mod intrude_config;
 pub mod intrude_seeds;
+mod intrude_trials;
 pub mod intrusion;
 pub mod reexecute;
 pub mod rft_compare;

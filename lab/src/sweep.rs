@@ -8,8 +8,8 @@
 //! and `sweep.json`.
 
 use crate::alpha_table::AlphaTable;
-use crate::beds::settled_bed;
 use crate::intrude_config::load_intrude;
+use crate::intrude_trials::{failure, intrude_args, settle_beds, trial_summary};
 use crate::sweep_config::{load_sweep, SweepConfig};
 use crate::trial_pool::Pool;
 use crate::LabRequest;
@@ -26,15 +26,9 @@ struct Trial {
     dir: PathBuf,
 }
 
-/// A trial's `summary.json`, if it finished.
-fn trial_summary(trial: &Trial) -> Option<serde_json::Value> {
-    let text = std::fs::read_to_string(trial.dir.join("summary.json")).ok()?;
-    serde_json::from_str(&text).ok()
-}
-
 /// α of a finished trial, N/cm³ (`None`: not finished).
 fn finished_alpha(trial: &Trial) -> Option<(f64, f64)> {
-    let summary = trial_summary(trial)?;
+    let summary = trial_summary(&trial.dir)?;
     Some((
         summary["alpha_z_n_per_cm3"].as_f64()?,
         summary["alpha_x_n_per_cm3"].as_f64()?,
@@ -91,29 +85,15 @@ pub fn sweep(request: &LabRequest) -> anyhow::Result<bool> {
         all.len() - pending.len()
     );
     let started = Instant::now();
-    for seed in &cfg.seeds {
-        if !pending.iter().any(|t| t.seed == *seed) {
-            continue;
-        }
-        let bed = granhop_config::BedSection {
-            seed: *seed,
-            ..scene.bed.clone()
-        };
-        let prepared = settled_bed(
-            &bed,
-            &scene.contact,
-            &scene.step,
-            scene.intrusion.speed_mps,
-            &request.bed_cache,
-        )?;
-        eprintln!("bed seed {seed}: {}", prepared.snapshot.display());
-    }
+    let unsettled = cfg.seeds.iter().copied();
+    let unsettled = unsettled.filter(|seed| pending.iter().any(|t| t.seed == *seed));
+    settle_beds(&scene, unsettled, &request.bed_cache)?;
     let failures = run_trials(&cfg, request, &pending)?;
     let wall_s = started.elapsed().as_secs_f64();
     write_tables(&cfg, &all, &request.out_dir)?;
     let trial_times: Vec<f64> = all
         .iter()
-        .filter_map(|t| trial_summary(t)?["intrusion_wall_time_s"].as_f64())
+        .filter_map(|t| trial_summary(&t.dir)?["intrusion_wall_time_s"].as_f64())
         .collect();
     let summary = serde_json::json!({
         "config": request.config.display().to_string(),
@@ -159,28 +139,16 @@ fn run_trials(
     pending: &[&Trial],
 ) -> anyhow::Result<Vec<(Trial, String)>> {
     let args = |trial: &Trial| {
-        let mut args = vec![
-            "intrude".to_owned(),
-            cfg.intrude_config.display().to_string(),
+        let flags = vec![
             format!("--beta={}", trial.beta_deg),
             format!("--gamma={}", trial.gamma_deg),
         ];
-        args.extend(cfg.scene_overrides.iter().map(|o| format!("--set={o}")));
-        args.extend([
-            format!("--set=bed.seed={}", trial.seed),
-            format!("--out={}", trial.dir.display()),
-            format!("--bed-cache={}", request.bed_cache.display()),
-        ]);
-        args
+        let (seed, dir) = (trial.seed, &trial.dir);
+        let config = (cfg.intrude_config.as_path(), flags);
+        intrude_args(config, &cfg.scene_overrides, seed, dir, &request.bed_cache)
     };
     let failed = |trial: &Trial, status: std::process::ExitStatus| {
-        finished_alpha(trial).is_none().then(|| {
-            if status.success() {
-                "no α was fitted (no samples in the fit range)".to_owned()
-            } else {
-                format!("exited with {status}")
-            }
-        })
+        failure(finished_alpha(trial).is_some(), status)
     };
     Pool {
         name: "sweep",

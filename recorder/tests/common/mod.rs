@@ -44,17 +44,11 @@ pub fn state(seq: u64, status: u8) -> RobotState {
 pub fn command(seq: u64) -> MotorCommand {
     let x = seq as f64;
     MotorCommand {
-        seq,
-        sim_time_ns: seq * TICK_NS,
         force_n: 10.0 + x,
         feedforward_n: 8.0 + x,
         feedback_n: 2.0,
-        plan_seq: 0,
-        hop_index: 0,
-        missed_plans: 0,
-        late_ticks: 0,
         control_phase: 1,
-        run_complete: 0,
+        ..MotorCommand::waiting(seq, seq * TICK_NS)
     }
 }
 
