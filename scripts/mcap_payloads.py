@@ -36,7 +36,12 @@ def digest(path):
 def main(paths):
     if len(paths) not in (1, 2):
         sys.exit(__doc__)
-    digests = [digest(path) for path in paths]
+    digests = []
+    for path in paths:
+        try:
+            digests.append(digest(path))
+        except Exception as error:  # unreadable, not MCAP, or damaged
+            sys.exit(f"{path}: cannot read the recording: {error}")
     for path, table in zip(paths, digests):
         print(path)
         for topic in sorted(table):
