@@ -213,3 +213,69 @@ fn intrusions_into_several_beds_report_alpha_as_mean_and_spread() {
         r2_min
     ));
 }
+
+/// A LAMMPS data file of `layers` square layers of 8 × 8 touching spheres of
+/// the small scene (r = 3 mm, 2600 kg/m³) stacked on the floor of a
+/// 5 × 5 × 20 cm box, at rest: a bed that needs no settling.
+fn stacked_bed(path: &Path, layers: usize) {
+    let mut atoms = String::new();
+    let mut velocities = String::new();
+    let mut id = 0;
+    for k in 0..layers {
+        for j in 0..8 {
+            for i in 0..8 {
+                id += 1;
+                let (x, y, z) = (
+                    0.003 + 0.0061 * i as f64,
+                    0.003 + 0.0061 * j as f64,
+                    0.003 + 0.006 * k as f64,
+                );
+                atoms.push_str(&format!("{id} 1 0.006 2600 {x} {y} {z} 0 0 0\n"));
+                velocities.push_str(&format!("{id} 0 0 0 0 0 0\n"));
+            }
+        }
+    }
+    let text = format!(
+        "LAMMPS data file via write_data\n\n{id} atoms\n1 atom types\n\n\
+         0 0.05 xlo xhi\n0 0.05 ylo yhi\n0 0.2 zlo zhi\n\n\
+         Atoms # sphere\n\n{atoms}\nVelocities\n\n{velocities}"
+    );
+    std::fs::write(path, text).expect("data file");
+}
+
+#[test]
+fn a_bed_from_a_data_file_is_used_as_it_is_and_checked_against_the_config() {
+    let dir = out_dir("intrude-data-file");
+    let data = dir.join("stack.data");
+    stacked_bed(&data, 7);
+    let file = format!("bed.data_file=\"{}\"", data.display());
+    let cache = dir.join("beds");
+    let run = intrude(
+        &dir.join("run"),
+        &cache,
+        &["--set", &file, "--set", "bed.spheres=448"],
+    );
+    let said = text(&run);
+    assert!(run.status.success(), "{said}");
+    assert!(said.contains("loaded the settled bed"), "{said}");
+    assert!(!said.contains("settled 448 spheres"), "{said}");
+    assert!(!cache.exists(), "nothing is settled, so nothing is cached");
+    let summary = json(&dir.join("run/summary.json"));
+    assert_eq!(summary["bed_snapshot"], data.display().to_string());
+    assert!(summary["bed_settled_steps"].is_null());
+    assert_eq!(summary["spheres"], 448);
+    // The stack's top is 4.2 cm up, the plate 2 mm above it.
+    let lowest = summary["plate_start_lowest_z_m"].as_f64().expect("lowest");
+    assert!((lowest - 0.044).abs() < 1e-3, "{lowest}");
+
+    refused(
+        "intrude-data-file-count",
+        &["--set", &file, "--set", "bed.spheres=500"],
+        &["bed.spheres = 500", "holds 448 spheres"],
+    );
+    refused(
+        "intrude-data-file-seeds",
+        &["--set", &file, "--set", "bed.spheres=448", "--seeds", "2"],
+        &["--seeds = 2", "bed.data_file", "holds one bed"],
+    );
+}

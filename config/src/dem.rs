@@ -6,10 +6,11 @@
 
 use granhop_dem::Lattice;
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 /// A granular bed: equal spheres in an open box (floor and four side walls,
 /// planes of unbounded extent), filled layer by layer on a jittered lattice and
-/// settled under gravity.
+/// settled under gravity, or read already settled from a LAMMPS data file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BedSection {
@@ -44,6 +45,23 @@ pub struct BedSection {
     pub settled_kinetic_energy_j: f64,
     /// Longest settling, in simulated s; a bed still moving then is an error.
     pub max_settle_time_s: f64,
+    /// A settled bed to start from instead of filling and settling one: a
+    /// LAMMPS data file (`write_data`, `atom_style sphere`, SI; plain or
+    /// `.gz`, e.g. the peer benchmark kit's `beds/bed_small.data.gz`), so
+    /// granhop and the peer codes start from the very same spheres. Relative
+    /// to the config file. Its box must have its corner at the origin and
+    /// match `box_size_m`, and its spheres `spheres`, `sphere_radius_m` and
+    /// `sphere_density_kg_per_m3`; the lattice fields and `seed` are unused.
+    pub data_file: Option<PathBuf>,
+}
+
+impl BedSection {
+    /// Makes a relative `data_file` relative to `base` (the config's folder).
+    pub fn resolve_paths(&mut self, base: &Path) {
+        if let Some(path) = self.data_file.as_mut().filter(|p| p.is_relative()) {
+            *path = base.join(&*path);
+        }
+    }
 }
 
 impl Default for BedSection {
@@ -62,6 +80,7 @@ impl Default for BedSection {
             seed: 1,
             settled_kinetic_energy_j: 1e-9,
             max_settle_time_s: 5.0,
+            data_file: None,
         }
     }
 }

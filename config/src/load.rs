@@ -68,6 +68,7 @@ pub trait ConfigFile: serde::de::DeserializeOwned {
 
 impl ConfigFile for RunConfig {
     fn resolve_paths(&mut self, base: &Path) {
+        self.bed.resolve_paths(base);
         let ground = &mut self.ground;
         for path in [&mut ground.rft_coefficients, &mut ground.calibration_file]
             .into_iter()

@@ -87,6 +87,23 @@ impl BedSection {
         )?;
         duration("bed.max_settle_time_s", self.max_settle_time_s)
     }
+
+    /// Refuses `count` bed realisations (the values of `field`, e.g. a
+    /// sweep's `seeds`) of a bed read from `data_file`: the file holds one
+    /// bed, and its seeds would all be the same spheres.
+    pub fn check_realisations(&self, field: &'static str, count: usize) -> Result<(), ConfigError> {
+        match &self.data_file {
+            Some(path) if count > 1 => Err(invalid(
+                field,
+                count,
+                format!(
+                    "bed.data_file ({}) holds one bed: its seeds would all be the same spheres",
+                    path.display()
+                ),
+            )),
+            _ => Ok(()),
+        }
+    }
 }
 
 /// Checks the contact law's parameters (the `[contact]` section).

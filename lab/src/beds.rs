@@ -60,6 +60,12 @@ pub(crate) fn setup_error(e: SceneSetupError) -> anyhow::Error {
             reason: source.to_string(),
         }
         .into(),
+        SceneSetupError::BedFile(e) => ConfigError::Invalid {
+            field: e.field,
+            value: e.value,
+            reason: e.reason,
+        }
+        .into(),
         other => other.into(),
     }
 }

@@ -232,7 +232,8 @@ impl ConfigFile for ExperimentConfig {
         // Every trial's run config must load, now rather than in a child.
         for trial in self.trials() {
             let overrides = self.trial_overrides(&trial)?;
-            granhop_config::load_file::<RunConfig>(&self.run_config, &overrides)?;
+            let run = granhop_config::load_file::<RunConfig>(&self.run_config, &overrides)?;
+            run.bed.check_realisations("seeds", self.seeds.len())?;
         }
         Ok(())
     }

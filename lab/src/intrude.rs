@@ -37,6 +37,7 @@ pub fn intrude(request: &LabRequest) -> anyhow::Result<()> {
         &cfg.plate,
         &cfg.intrusion,
     );
+    let (start_center, start_lowest_z) = (plate.center, plate.lowest_z());
     let mut world = prepared.world.with_intruders(vec![plate]);
     world.check_intruders().context("placing the plate")?;
     let drive_started = Instant::now();
@@ -72,8 +73,11 @@ pub fn intrude(request: &LabRequest) -> anyhow::Result<()> {
         "fit_depth_m": cfg.intrusion.fit_depth_m,
         "samples_in_fit": fits.map(|f| f.1.samples),
         "surface_z_m": intrusion.surface_z_m,
+        "plate_start_center_m": [start_center.x, start_center.y, start_center.z],
+        "plate_start_lowest_z_m": start_lowest_z,
         "stray_contacts": intrusion.stray_contacts,
         "plate_area_m2": area,
+        "plate_size_m": cfg.plate.size_m,
         "spheres": world.particles.len(),
         "dt_s": cfg.step.dt_s,
         "intrusion_steps": intrusion.steps,

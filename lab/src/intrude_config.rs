@@ -162,6 +162,10 @@ impl IntrudeConfig {
 }
 
 impl ConfigFile for IntrudeConfig {
+    fn resolve_paths(&mut self, base: &std::path::Path) {
+        self.bed.resolve_paths(base);
+    }
+
     fn check(&self) -> Result<(), ConfigError> {
         self.validate()
     }
@@ -198,6 +202,7 @@ mod tests {
         for name in [
             "intrude_small.toml",
             "intrude_chapter2.toml",
+            "intrude_kit_small.toml",
             "intrude_chapter3.toml",
             "intrude_chapter3_grid.toml",
         ] {

@@ -49,6 +49,7 @@ fn finished(trial: &SeedTrial) -> Option<SeedAlpha> {
 /// outputs stay).
 pub fn intrude_seeds(request: &LabRequest, seeds: u32) -> anyhow::Result<bool> {
     let cfg = load_intrude(&request.config, &request.overrides)?;
+    cfg.bed.check_realisations("--seeds", seeds as usize)?;
     check_path(cfg.bed.box_size_m, &cfg.plate, &cfg.intrusion)?;
     let trials: Vec<SeedTrial> = (0..u64::from(seeds))
         .map(|k| cfg.bed.seed + k)

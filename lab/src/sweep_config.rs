@@ -111,7 +111,9 @@ impl ConfigFile for SweepConfig {
         }
         check_pool_size(self.workers, self.threads_per_trial)?;
         // The scene must load too, now rather than in every trial.
-        crate::intrude_config::load_intrude(&self.intrude_config, &self.scene_overrides).map(|_| ())
+        let scene =
+            crate::intrude_config::load_intrude(&self.intrude_config, &self.scene_overrides)?;
+        scene.bed.check_realisations("seeds", self.seeds.len())
     }
 }
 

@@ -1,8 +1,10 @@
 //! DEM scenes from configuration: the contact law and the bed of the config
 //! sections, the time-step check at the scene's highest speed, and settled beds
 //! cached as snapshots keyed by everything that defines them, so a second run
-//! with the same bed loads it instead of settling again.
+//! with the same bed loads it instead of settling again (or, with
+//! `bed.data_file`, the settled bed that file holds).
 
+use crate::bed_file::{bed_from_file, BedFileError};
 use granhop_config::{BedSection, ContactLaw, StepSection};
 use granhop_dem::{
     check_time_step, key_of, settle, BedError, BedSpec, DemWorld, SceneError, SnapshotError,
@@ -26,6 +28,9 @@ pub enum SceneSetupError {
     /// The bed could not be filled or settled.
     #[error("bed")]
     Bed(#[from] BedError),
+    /// `bed.data_file` does not hold the config's bed.
+    #[error(transparent)]
+    BedFile(#[from] BedFileError),
     /// The scene must not run.
     #[error("scene")]
     Scene(#[from] SceneError),
@@ -78,9 +83,10 @@ pub struct PreparedBed {
     pub world: DemWorld,
     /// The key of its snapshot.
     pub key: u64,
-    /// The snapshot file.
+    /// The snapshot file (or `bed.data_file`).
     pub snapshot: PathBuf,
-    /// Steps settled in this call (`None`: loaded from the snapshot).
+    /// Steps settled in this call (`None`: loaded from the snapshot or the
+    /// data file).
     pub settled_steps: Option<usize>,
 }
 
@@ -130,8 +136,9 @@ pub fn check_step(
 
 /// The settled bed of these sections: loaded from `cache_dir` if a snapshot of
 /// the same bed, law and step is there, else filled, checked, settled and
-/// saved. `extra_speed_mps` is the fastest the scene's bodies will hit the
-/// grains later (the time step is checked against it too).
+/// saved; with `bed.data_file`, that file's bed as it is. `extra_speed_mps`
+/// is the fastest the scene's bodies will hit the grains later (the time step
+/// is checked against it too).
 pub fn prepare_bed(
     bed: &BedSection,
     contact: &ContactLaw,
@@ -140,6 +147,9 @@ pub fn prepare_bed(
     cache_dir: &Path,
     progress: &mut dyn FnMut(SettleProgress),
 ) -> Result<PreparedBed, SceneSetupError> {
+    if let Some(path) = &bed.data_file {
+        return file_bed(bed, contact, step, extra_speed_mps, path);
+    }
     let spec = bed_spec(bed);
     let law = *contact;
     let gravity = Vector3::new(0.0, 0.0, step.gravity_z_mps2);
@@ -221,5 +231,54 @@ pub fn prepare_bed(
         key,
         snapshot,
         settled_steps: Some(steps),
+    })
+}
+
+/// The bed `path` (the section's `data_file`) holds, as it is: already
+/// settled, so nothing is settled or cached, and the time step is checked only
+/// against `extra_speed_mps` and the file's fastest sphere (twice its speed:
+/// two such spheres meeting head on). Its key is that of its spheres.
+fn file_bed(
+    bed: &BedSection,
+    contact: &ContactLaw,
+    step: &StepSection,
+    extra_speed_mps: f64,
+    path: &Path,
+) -> Result<PreparedBed, SceneSetupError> {
+    let particles = bed_from_file(bed, path)?;
+    let key = key_of(&[
+        &particles.position,
+        &particles.velocity,
+        &particles.angular_velocity,
+        &particles.radius,
+        &particles.mass,
+    ]);
+    let world = DemWorld::new(
+        particles,
+        bed_spec(bed).walls(),
+        *contact,
+        Vector3::new(0.0, 0.0, step.gravity_z_mps2),
+        step.dt_s,
+        step.skin_factor * 2.0 * bed.sphere_radius_m,
+    );
+    // Non-finite or overlapping spheres are refused before their speeds count.
+    world.check_scene()?;
+    let fastest = world
+        .particles
+        .velocity
+        .iter()
+        .map(|v| v.norm())
+        .fold(0.0, f64::max);
+    check_step(
+        bed,
+        contact,
+        ("step.dt_s", step.dt_s),
+        extra_speed_mps.max(2.0 * fastest),
+    )?;
+    Ok(PreparedBed {
+        world,
+        key,
+        snapshot: path.to_owned(),
+        settled_steps: None,
     })
 }

@@ -3,6 +3,7 @@
 //! process that runs it against the controller over the bus, in lockstep or in
 //! real time, through one tick loop.
 
+pub mod bed_file;
 pub mod bed_scene;
 mod clock;
 mod command_wait;
