@@ -68,6 +68,16 @@ impl ContactLaw {
             Self::Chrono { friction, .. } | Self::Material { friction, .. } => friction,
         }
     }
+
+    /// This law with Coulomb friction coefficient `friction` instead.
+    pub fn with_friction(mut self, friction: f64) -> Self {
+        match &mut self {
+            Self::Chrono { friction: mu, .. } | Self::Material { friction: mu, .. } => {
+                *mu = friction
+            }
+        }
+        self
+    }
 }
 
 impl Default for ContactLaw {

@@ -86,8 +86,12 @@ pub struct DemWorld {
     pub walls: Vec<Wall>,
     /// The intruders (plates, feet).
     pub intruders: Vec<Intruder>,
-    /// The contact law (sphere–sphere and sphere–wall).
+    /// The contact law (sphere–sphere and sphere–wall, and sphere–intruder
+    /// unless `intruder_law` is set).
     pub law: ContactLaw,
+    /// The law of the sphere–intruder contacts where it differs from `law`
+    /// (e.g. a plate of another friction).
+    pub intruder_law: Option<ContactLaw>,
     /// Gravity, m/s².
     pub gravity: Vector3<f64>,
     /// Time step, s.
@@ -127,6 +131,7 @@ impl DemWorld {
             walls,
             intruders: Vec::new(),
             law,
+            intruder_law: None,
             gravity,
             dt,
             skin,
@@ -188,6 +193,7 @@ impl DemWorld {
             walls: &self.walls,
             intruders: &self.intruders,
             law,
+            intruder_law: self.intruder_law.map_or(law, PreparedLaw::new),
             gravity: self.gravity,
             dt: self.dt,
         };

@@ -133,6 +133,7 @@ fn measure(
         size_m: [r.foot_width_m, r.foot_length_m, r.foot_thickness_m],
         center_xy_m: Some(center),
         start_gap_m: START_GAP_M,
+        friction: None,
     };
     let bed_section = granhop_config::BedSection {
         seed,

@@ -39,6 +39,7 @@ pub fn intrude(request: &LabRequest) -> anyhow::Result<()> {
     );
     let (start_center, start_lowest_z) = (plate.center, plate.lowest_z());
     let mut world = prepared.world.with_intruders(vec![plate]);
+    world.intruder_law = cfg.plate.friction.map(|mu| cfg.contact.with_friction(mu));
     world.check_intruders().context("placing the plate")?;
     let drive_started = Instant::now();
     let mut drive_bar = Progress::new("intruding");
@@ -78,6 +79,7 @@ pub fn intrude(request: &LabRequest) -> anyhow::Result<()> {
         "stray_contacts": intrusion.stray_contacts,
         "plate_area_m2": area,
         "plate_size_m": cfg.plate.size_m,
+        "plate_friction": cfg.plate.friction,
         "spheres": world.particles.len(),
         "dt_s": cfg.step.dt_s,
         "intrusion_steps": intrusion.steps,

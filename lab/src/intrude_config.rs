@@ -36,6 +36,10 @@ pub struct PlateSection {
     /// Gap between the plate's lowest point and the top of the bed (the highest
     /// sphere at rest) at the start, m.
     pub start_gap_m: f64,
+    /// Coulomb friction of the sphere–plate contacts, when it differs from
+    /// the contact law's (0: a frictionless plate, e.g. to gauge Chrono's 2020
+    /// mesh-torque bug, `docs/VALIDATION.md`).
+    pub friction: Option<f64>,
 }
 
 impl Default for PlateSection {
@@ -44,6 +48,7 @@ impl Default for PlateSection {
             size_m: [0.05, 0.05, 0.005],
             center_xy_m: None,
             start_gap_m: 0.003,
+            friction: None,
         }
     }
 }
@@ -112,6 +117,9 @@ impl IntrudeConfig {
         if let Some([x, y]) = self.plate.center_xy_m {
             within("plate.center_xy_m[0]", x, 0.0, self.bed.box_size_m[0])?;
             within("plate.center_xy_m[1]", y, 0.0, self.bed.box_size_m[1])?;
+        }
+        if let Some(mu) = self.plate.friction {
+            within("plate.friction", mu, 0.0, 10.0)?;
         }
         within("plate.start_gap_m", self.plate.start_gap_m, 0.0, 1.0)
     }
@@ -203,6 +211,7 @@ mod tests {
             "intrude_small.toml",
             "intrude_chapter2.toml",
             "intrude_kit_small.toml",
+            "intrude_chapter2_calibrated.toml",
             "intrude_chapter3.toml",
             "intrude_chapter3_grid.toml",
         ] {

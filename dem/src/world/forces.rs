@@ -29,6 +29,8 @@ pub(super) struct Scene<'a> {
     pub intruders: &'a [Intruder],
     /// The contact law.
     pub law: PreparedLaw,
+    /// The law of the sphere–intruder contacts.
+    pub intruder_law: PreparedLaw,
     /// Gravity, m/s².
     pub gravity: Vector3<f64>,
     /// Time step, s.
@@ -282,7 +284,7 @@ fn bodies_on(
             let relative = v - w.cross(&(c.normal * r)) - intruder.velocity();
             let mut spring = springs.take(a, body);
             let f = contact(
-                law,
+                scene.intruder_law,
                 ContactPair::wall(r, m),
                 c.overlap,
                 c.normal,

@@ -1,4 +1,5 @@
 use super::*;
+use crate::intruder::Motion;
 
 const RADIUS: f64 = 3e-3;
 const DENSITY: f64 = 2600.0;
@@ -221,6 +222,55 @@ fn a_sphere_rolls_without_slipping_below_the_friction_angle_and_slides_above() {
     assert!(
         (sliding - expected).abs() < 0.01 * expected,
         "sliding: {sliding} vs {expected}"
+    );
+}
+
+/// A sphere released at rest on a resting plate (an intruder) inclined by
+/// `degrees`, the plate's contacts of `plate_friction` if set: its
+/// acceleration along the slope over 50 ms.
+fn plate_slope_acceleration(degrees: f64, plate_friction: Option<f64>) -> f64 {
+    let theta = degrees.to_radians();
+    let rotation = nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), -theta).into_inner();
+    let normal = rotation * Vector3::z();
+    let down_slope = Vector3::new(theta.cos(), 0.0, theta.sin()) * -1.0;
+    let mut p = Particles::default();
+    p.push(normal * RADIUS, RADIUS, DENSITY);
+    let half = Vector3::new(0.1, 0.1, 0.01);
+    let plate = Intruder {
+        center: -normal * half.z,
+        rotation,
+        half_extents: half,
+        motion: Motion::Kinematic {
+            velocity: Vector3::zeros(),
+        },
+        force: Vector3::zeros(),
+        torque: Vector3::zeros(),
+    };
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let (dt, steps) = (2e-6, 25_000);
+    let law = law(0.5, 0.385);
+    let mut w = DemWorld::new(p, Vec::new(), law, g, dt, 6e-4).with_intruders(vec![plate]);
+    w.intruder_law = plate_friction.map(|mu| law.with_friction(mu));
+    for _ in 0..steps {
+        w.step();
+    }
+    w.particles.velocity[0].dot(&down_slope) / (dt * steps as f64)
+}
+
+#[test]
+fn a_plate_of_its_own_friction_lets_a_sphere_slide_where_the_law_would_roll_it() {
+    let sin = 20f64.to_radians().sin();
+    let rolling = plate_slope_acceleration(20.0, None);
+    let expected = 5.0 / 7.0 * 9.81 * sin;
+    assert!(
+        (rolling - expected).abs() < 0.01 * expected,
+        "the law's friction: rolls at {rolling}, not {expected}"
+    );
+    let sliding = plate_slope_acceleration(20.0, Some(0.0));
+    let expected = 9.81 * sin;
+    assert!(
+        (sliding - expected).abs() < 0.01 * expected,
+        "a frictionless plate: slides at {sliding}, not {expected}"
     );
 }
 
