@@ -279,3 +279,12 @@ fn a_bed_from_a_data_file_is_used_as_it_is_and_checked_against_the_config() {
         &["--seeds = 2", "bed.data_file", "holds one bed"],
     );
 }
+
+#[test]
+fn seeds_of_a_bed_the_seed_cannot_change_are_refused() {
+    refused(
+        "intrude-seeds-same-bed",
+        &["--set", "bed.lattice_jitter_fraction=0", "--seeds", "3"],
+        &["--seeds = 3", "bed.seed changes nothing", "same spheres"],
+    );
+}

@@ -88,18 +88,34 @@ impl BedSection {
         duration("bed.max_settle_time_s", self.max_settle_time_s)
     }
 
-    /// Refuses `count` bed realisations (the values of `field`, e.g. a
-    /// sweep's `seeds`) of a bed read from `data_file`: the file holds one
-    /// bed, and its seeds would all be the same spheres.
+    /// Refuses `count` > 1 bed realisations (the values of `field`, e.g. a
+    /// sweep's `seeds`) where the seed cannot change the bed: one read from
+    /// `data_file` (the file holds one bed), or a lattice without jitter
+    /// dropped at rest (the seed draws only those). Its seeds would all be the
+    /// same spheres, and their spread a silent zero.
     pub fn check_realisations(&self, field: &'static str, count: usize) -> Result<(), ConfigError> {
-        match &self.data_file {
-            Some(path) if count > 1 => Err(invalid(
+        if count < 2 {
+            return Ok(());
+        }
+        let same = match &self.data_file {
+            Some(path) => Some(format!("bed.data_file ({}) holds one bed", path.display())),
+            None if self.lattice_jitter_fraction == 0.0
+                && self.initial_speed_range_mps == [0.0, 0.0] =>
+            {
+                Some(
+                    "bed.seed changes nothing in a lattice without jitter dropped at rest \
+                     (bed.lattice_jitter_fraction = 0, bed.initial_speed_range_mps = [0, 0]); \
+                     set either"
+                        .to_owned(),
+                )
+            }
+            None => None,
+        };
+        match same {
+            Some(why) => Err(invalid(
                 field,
                 count,
-                format!(
-                    "bed.data_file ({}) holds one bed: its seeds would all be the same spheres",
-                    path.display()
-                ),
+                format!("{why}: its seeds would all be the same spheres"),
             )),
             _ => Ok(()),
         }
