@@ -49,7 +49,14 @@ impl<T: Clone> Pool<'_, T> {
                     .stdout(log.try_clone()?)
                     .stderr(log)
                     .spawn()
-                    .context("starting a trial")?;
+                    .with_context(|| {
+                        format!(
+                            "starting a trial with {} (a binary rebuilt or removed while the \
+                             pool runs is gone from under it: finished trials are kept, run \
+                             the command again to resume)",
+                            exe.display()
+                        )
+                    })?;
                 running.push((trial, child));
             }
             if running.is_empty() {
