@@ -146,6 +146,7 @@ pub fn validate_contact(law: &ContactLaw) -> Result<(), ConfigError> {
             poisson_ratio,
             restitution,
             friction,
+            ..
         } => {
             positive("contact.youngs_modulus_pa", youngs_modulus_pa)?;
             if !(poisson_ratio.is_finite() && poisson_ratio > -1.0 && poisson_ratio < 0.5) {

@@ -49,7 +49,24 @@ pub enum ContactLaw {
         restitution: f64,
         /// Coulomb friction coefficient.
         friction: f64,
+        /// What the Coulomb limit caps (default: the whole tangential force).
+        #[cfg_attr(feature = "serde", serde(default))]
+        coulomb_cap: CoulombCap,
     },
+}
+
+/// What the Coulomb limit `μ |F_n|` of the material law caps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum CoulombCap {
+    /// The whole tangential force, spring and damping together.
+    #[default]
+    Total,
+    /// The spring alone, as LIGGGHTS's `tangential history` and LAMMPS's
+    /// `gran/hertz/history`: a sticking contact adds its damping on top (its
+    /// total may exceed the limit), a sliding one has no damping.
+    Spring,
 }
 
 impl ContactLaw {
@@ -60,6 +77,7 @@ impl ContactLaw {
         poisson_ratio: 0.25,
         restitution: 0.7,
         friction: 0.385,
+        coulomb_cap: CoulombCap::Total,
     };
 
     /// Coulomb friction coefficient.
@@ -205,8 +223,15 @@ impl PreparedLaw {
         *history += slip_mps * dt;
         let (kn, gn, kt, gt) = self.coefficients(pair, overlap_m);
         let normal = (kn * overlap_m + gn * approach_mps).max(0.0);
-        let mut tangential = -kt * *history - gt * slip_mps;
         let limit = self.law.friction() * normal;
+        if let ContactLaw::Material {
+            coulomb_cap: CoulombCap::Spring,
+            ..
+        } = self.law
+        {
+            return spring_capped(kt, gt, normal, limit, slip_mps, history);
+        }
+        let mut tangential = -kt * *history - gt * slip_mps;
         // Compared squared: the square root only for a sliding contact.
         let size_squared = tangential.norm_squared();
         let sliding = size_squared > limit * limit;
@@ -256,6 +281,40 @@ impl PreparedLaw {
                     gn * self.damping_ratio,
                 )
             }
+        }
+    }
+}
+
+/// The contact force with the Coulomb limit on the spring alone (see
+/// [`CoulombCap::Spring`]): a spring past `limit` is cut back to it and the
+/// contact slides without damping; otherwise the damping is added to it.
+fn spring_capped(
+    kt: f64,
+    gt: f64,
+    normal_n: f64,
+    limit: f64,
+    slip_mps: Vector3<f64>,
+    history: &mut Vector3<f64>,
+) -> ContactResult {
+    let spring = -kt * *history;
+    let size_squared = spring.norm_squared();
+    if size_squared > limit * limit {
+        let capped = spring * (limit / size_squared.sqrt());
+        *history = if kt > 0.0 {
+            capped * (-1.0 / kt)
+        } else {
+            Vector3::zeros()
+        };
+        ContactResult {
+            normal_n,
+            tangential_n: capped,
+            sliding: true,
+        }
+    } else {
+        ContactResult {
+            normal_n,
+            tangential_n: spring - gt * slip_mps,
+            sliding: false,
         }
     }
 }

@@ -23,7 +23,7 @@ pub use bed::{settle, BedError, BedSpec, Lattice, SplitMix64};
 pub use checks::{SceneError, StepFault};
 pub use intruder::{Intruder, Motion};
 pub use lammps::{read_data, DataBed, DataError};
-pub use law::{ContactLaw, ContactPair, ContactResult, PreparedLaw};
+pub use law::{ContactLaw, ContactPair, ContactResult, CoulombCap, PreparedLaw};
 pub use neighbours::NeighbourList;
 pub use snapshot::{key_of, SnapshotError};
 pub use timestep::{check as check_time_step, contact_times, TimeStepError};

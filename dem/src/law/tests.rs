@@ -18,6 +18,7 @@ fn material(restitution: f64) -> ContactLaw {
         poisson_ratio: 0.25,
         restitution,
         friction: 0.385,
+        coulomb_cap: CoulombCap::Total,
     }
 }
 
@@ -121,6 +122,53 @@ fn tangential_spring_sticks_then_slides_at_the_coulomb_limit() {
     assert!(last.sliding);
     let cap = law.friction() * last.normal_n;
     assert!((last.tangential_n.norm() - cap).abs() < 1e-12 * cap);
+}
+
+#[test]
+fn capping_the_spring_alone_lets_damping_exceed_the_limit_and_slides_undamped() {
+    let (p, overlap, dt) = (pair(), 2e-5, 1e-6);
+    let spring_law = match material(0.7) {
+        ContactLaw::Material {
+            youngs_modulus_pa,
+            poisson_ratio,
+            restitution,
+            friction,
+            ..
+        } => ContactLaw::Material {
+            youngs_modulus_pa,
+            poisson_ratio,
+            restitution,
+            friction,
+            coulomb_cap: CoulombCap::Spring,
+        },
+        chrono => chrono,
+    };
+    let limit = |law: ContactLaw, history: &mut Vector3<f64>, slip: Vector3<f64>| {
+        let f = PreparedLaw::new(law).force(p, overlap, 0.0, slip, history, dt);
+        (f, law.friction() * f.normal_n)
+    };
+    // A fast slip on a fresh spring: its damping alone is past μ F_n.
+    let fast = Vector3::new(5.0, 0.0, 0.0);
+    let (total, cap) = limit(material(0.7), &mut Vector3::zeros(), fast);
+    assert!(total.sliding, "the whole force is capped");
+    assert!((total.tangential_n.norm() - cap).abs() < 1e-12 * cap);
+    let (spring, cap) = limit(spring_law, &mut Vector3::zeros(), fast);
+    assert!(!spring.sliding, "the spring is still short of the limit");
+    assert!(
+        spring.tangential_n.norm() > 2.0 * cap,
+        "{spring:?} vs {cap}"
+    );
+    // A spring stretched past the limit: cut back to it, no damping added.
+    let mut history = Vector3::new(-1e-3, 0.0, 0.0);
+    let (slid, cap) = limit(spring_law, &mut history, Vector3::new(1e-3, 0.0, 0.0));
+    assert!(slid.sliding);
+    assert!((slid.tangential_n.norm() - cap).abs() < 1e-12 * cap);
+    assert!(slid.tangential_n.x > 0.0, "against the spring's stretch");
+    let (again, _) = limit(spring_law, &mut history, Vector3::zeros());
+    assert!(
+        (again.tangential_n - slid.tangential_n).norm() < 1e-9 * cap,
+        "the cut spring is the history: still at the limit"
+    );
 }
 
 #[test]
