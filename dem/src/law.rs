@@ -49,7 +49,7 @@ pub enum ContactLaw {
         restitution: f64,
         /// Coulomb friction coefficient.
         friction: f64,
-        /// What the Coulomb limit caps (default: the whole tangential force).
+        /// What the Coulomb limit caps (default: the spring, as LIGGGHTS).
         #[cfg_attr(feature = "serde", serde(default))]
         coulomb_cap: CoulombCap,
     },
@@ -60,12 +60,17 @@ pub enum ContactLaw {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum CoulombCap {
-    /// The whole tangential force, spring and damping together.
-    #[default]
+    /// The whole tangential force, spring and damping together, the spring
+    /// then set to match (Chrono's form, which the `chrono` law always
+    /// uses). Where the damping alone exceeds the limit (fast slip, a coarse
+    /// step) that spring points along the slip: on the peer kit's bed at
+    /// 5e-5 s it gave a bed 38 % weaker than LIGGGHTS's, and α_z doubled at
+    /// 2.5e-5 s (`docs/VALIDATION.md`).
     Total,
     /// The spring alone, as LIGGGHTS's `tangential history` and LAMMPS's
     /// `gran/hertz/history`: a sticking contact adds its damping on top (its
     /// total may exceed the limit), a sliding one has no damping.
+    #[default]
     Spring,
 }
 
@@ -77,7 +82,7 @@ impl ContactLaw {
         poisson_ratio: 0.25,
         restitution: 0.7,
         friction: 0.385,
-        coulomb_cap: CoulombCap::Total,
+        coulomb_cap: CoulombCap::Spring,
     };
 
     /// Coulomb friction coefficient.

@@ -18,7 +18,27 @@ fn material(restitution: f64) -> ContactLaw {
         poisson_ratio: 0.25,
         restitution,
         friction: 0.385,
-        coulomb_cap: CoulombCap::Total,
+        coulomb_cap: CoulombCap::Spring,
+    }
+}
+
+/// `law` (a material one) with its Coulomb limit on `cap`.
+fn capped_on(law: ContactLaw, cap: CoulombCap) -> ContactLaw {
+    match law {
+        ContactLaw::Material {
+            youngs_modulus_pa,
+            poisson_ratio,
+            restitution,
+            friction,
+            ..
+        } => ContactLaw::Material {
+            youngs_modulus_pa,
+            poisson_ratio,
+            restitution,
+            friction,
+            coulomb_cap: cap,
+        },
+        chrono => chrono,
     }
 }
 
@@ -127,29 +147,15 @@ fn tangential_spring_sticks_then_slides_at_the_coulomb_limit() {
 #[test]
 fn capping_the_spring_alone_lets_damping_exceed_the_limit_and_slides_undamped() {
     let (p, overlap, dt) = (pair(), 2e-5, 1e-6);
-    let spring_law = match material(0.7) {
-        ContactLaw::Material {
-            youngs_modulus_pa,
-            poisson_ratio,
-            restitution,
-            friction,
-            ..
-        } => ContactLaw::Material {
-            youngs_modulus_pa,
-            poisson_ratio,
-            restitution,
-            friction,
-            coulomb_cap: CoulombCap::Spring,
-        },
-        chrono => chrono,
-    };
+    let spring_law = capped_on(material(0.7), CoulombCap::Spring);
+    let total_law = capped_on(material(0.7), CoulombCap::Total);
     let limit = |law: ContactLaw, history: &mut Vector3<f64>, slip: Vector3<f64>| {
         let f = PreparedLaw::new(law).force(p, overlap, 0.0, slip, history, dt);
         (f, law.friction() * f.normal_n)
     };
     // A fast slip on a fresh spring: its damping alone is past μ F_n.
     let fast = Vector3::new(5.0, 0.0, 0.0);
-    let (total, cap) = limit(material(0.7), &mut Vector3::zeros(), fast);
+    let (total, cap) = limit(total_law, &mut Vector3::zeros(), fast);
     assert!(total.sliding, "the whole force is capped");
     assert!((total.tangential_n.norm() - cap).abs() < 1e-12 * cap);
     let (spring, cap) = limit(spring_law, &mut Vector3::zeros(), fast);

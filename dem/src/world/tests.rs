@@ -10,7 +10,7 @@ fn law(restitution: f64, friction: f64) -> ContactLaw {
         poisson_ratio: 0.25,
         restitution,
         friction,
-        coulomb_cap: crate::law::CoulombCap::Total,
+        coulomb_cap: crate::law::CoulombCap::Spring,
     }
 }
 
