@@ -63,9 +63,9 @@ pub enum CoulombCap {
     /// The whole tangential force, spring and damping together, the spring
     /// then set to match (Chrono's form, which the `chrono` law always
     /// uses). Where the damping alone exceeds the limit (fast slip, a coarse
-    /// step) that spring points along the slip: on the peer kit's bed at
-    /// 5e-5 s it gave a bed 38 % weaker than LIGGGHTS's, and α_z doubled at
-    /// 2.5e-5 s (`docs/VALIDATION.md`).
+    /// step) that spring points along the slip: on the peer kit's bed at its
+    /// 5e-5 s (0.6 Rayleigh times) it gave a bed 38 % weaker than LIGGGHTS's;
+    /// at 2.5e-5 s the two agree (`docs/VALIDATION.md`).
     Total,
     /// The spring alone, as LIGGGHTS's `tangential history` and LAMMPS's
     /// `gran/hertz/history`: a sticking contact adds its damping on top (its
