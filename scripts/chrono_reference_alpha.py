@@ -12,6 +12,7 @@ first 7.54 cm deep. The plate's vertical speed is read from its positions (z is 
     python3 scripts/chrono_reference_alpha.py Foot-ROBOT/data_set/intrude/beta_0
 """
 import csv
+import math
 import sys
 
 BLOCK = 3002
@@ -37,6 +38,8 @@ def fit(xs, ys):
     sxx = sum((x - mx) ** 2 for x in xs)
     sxy = sum((x - mx) * (y - my) for x, y in zip(xs, ys))
     syy = sum((y - my) ** 2 for y in ys)
+    if sxx == 0 or syy == 0:
+        return math.nan, math.nan
     return sxy / sxx, sxy * sxy / (sxx * syy)
 
 
@@ -49,8 +52,15 @@ def main():
         positions = rows(f"{folder}/output_plate_positions.csv")
     except (OSError, ValueError) as e:
         sys.exit(f"chrono_reference_alpha: {e}")
+    # As plate_plot.m: whole blocks only (the files end in a partial one).
+    blocks = min(len(forces), len(positions)) // BLOCK
+    if blocks == 0:
+        sys.exit(f"chrono_reference_alpha: {folder}: fewer than {BLOCK} rows: no whole trial")
+    forces, positions = forces[: blocks * BLOCK], positions[: blocks * BLOCK]
+    if any(len(r) < 4 for r in forces + positions if len(r) != 2):
+        sys.exit(f"chrono_reference_alpha: {folder}: a row with fewer than 4 columns")
     print("gamma_deg,beta_deg,vertical_speed_cm_per_s,surface_z_cm,alpha_z_n_per_cm3,r2_z,alpha_x_n_per_cm3,samples")
-    for b in range(len(forces) // BLOCK):
+    for b in range(blocks):
         head = forces[b * BLOCK]
         f = forces[b * BLOCK + 1 : (b + 1) * BLOCK]
         p = positions[b * BLOCK + 1 : (b + 1) * BLOCK]

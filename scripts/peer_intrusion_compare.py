@@ -35,6 +35,8 @@ def fit(points):
     sxx = sum((x - mx) ** 2 for x, _ in points)
     sxy = sum((x - mx) * (y - my) for x, y in points)
     syy = sum((y - my) ** 2 for _, y in points)
+    if sxx == 0:
+        return None
     slope = sxy / sxx
     r2 = sxy * sxy / (sxx * syy) if syy > 0 else 1.0
     return slope, my - slope * mx, r2
@@ -138,9 +140,9 @@ def main():
         peer = liggghts_samples(
             f"{out}/liggghts/plate_force.txt", summary["speed_mps"], surface_descent, area
         )
-    except (OSError, KeyError, ValueError) as e:
-        sys.exit(f"peer_intrusion_compare: {e}")
-    window = [d * 100 for d in summary["fit_depth_m"]]
+        window = [d * 100 for d in summary["fit_depth_m"]]
+    except (OSError, KeyError, TypeError, ValueError) as e:
+        sys.exit(f"peer_intrusion_compare: {out}: {e}")
     curves = {"granhop": ours, "LIGGGHTS": peer}
     threshold = 0.01 / area * N_PER_CM2
     rows, lines = [], {}
@@ -155,7 +157,9 @@ def main():
             "r_squared_z": f"{line[2]:.4f}",
             "mean_sigma_z_n_per_cm2": f"{mean:.4f}",
             "samples_in_fit": n,
-            "first_contact_depth_cm": f"{first_contact(samples, threshold):.3f}",
+            "first_contact_depth_cm": (
+                "n/a" if (c := first_contact(samples, threshold)) is None else f"{c:.3f}"
+            ),
         })
     with open(f"{out}/comparison.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -175,6 +179,8 @@ def main():
     rel = [ours_bins[k][1] / peer_bins[k][1] - 1 for k in in_window if peer_bins[k][1] > 0]
     for r in rows:
         print(", ".join(f"{k} {v}" for k, v in r.items()))
+    if p <= 0 or pm <= 0 or not rel:
+        sys.exit("peer_intrusion_compare: LIGGGHTS's plate carries no load in the fit window")
     print(f"granhop / LIGGGHTS: alpha_z {g / p:.3f}, mean sigma_z over {window[0]:g}-{window[1]:g} cm "
           f"{gm / pm:.3f}; per 2.5 mm bin in the window: median {sorted(rel)[len(rel) // 2]:+.1%}, "
           f"range {min(rel):+.1%} … {max(rel):+.1%} ({len(rel)} bins)")

@@ -216,8 +216,9 @@ fn intrusions_into_several_beds_report_alpha_as_mean_and_spread() {
 
 /// A LAMMPS data file of `layers` square layers of 8 × 8 touching spheres of
 /// the small scene (r = 3 mm, 2600 kg/m³) stacked on the floor of a
-/// 5 × 5 × 20 cm box, at rest: a bed that needs no settling.
-fn stacked_bed(path: &Path, layers: usize) {
+/// 5 × 5 × 20 cm box, moving up at `speed_mps` (0: at rest, a bed that needs
+/// no settling).
+fn stacked_bed(path: &Path, layers: usize, speed_mps: f64) {
     let mut atoms = String::new();
     let mut velocities = String::new();
     let mut id = 0;
@@ -231,7 +232,7 @@ fn stacked_bed(path: &Path, layers: usize) {
                     0.003 + 0.006 * k as f64,
                 );
                 atoms.push_str(&format!("{id} 1 0.006 2600 {x} {y} {z} 0 0 0\n"));
-                velocities.push_str(&format!("{id} 0 0 0 0 0 0\n"));
+                velocities.push_str(&format!("{id} 0 0 {speed_mps} 0 0 0\n"));
             }
         }
     }
@@ -247,7 +248,7 @@ fn stacked_bed(path: &Path, layers: usize) {
 fn a_bed_from_a_data_file_is_used_as_it_is_and_checked_against_the_config() {
     let dir = out_dir("intrude-data-file");
     let data = dir.join("stack.data");
-    stacked_bed(&data, 7);
+    stacked_bed(&data, 7, 0.0);
     let file = format!("bed.data_file=\"{}\"", data.display());
     let cache = dir.join("beds");
     let run = intrude(
@@ -272,6 +273,18 @@ fn a_bed_from_a_data_file_is_used_as_it_is_and_checked_against_the_config() {
         "intrude-data-file-count",
         &["--set", &file, "--set", "bed.spheres=500"],
         &["bed.spheres = 500", "holds 448 spheres"],
+    );
+    let moving = dir.join("moving.data");
+    stacked_bed(&moving, 7, 0.1);
+    refused(
+        "intrude-data-file-moving",
+        &[
+            "--set",
+            &format!("bed.data_file=\"{}\"", moving.display()),
+            "--set",
+            "bed.spheres=448",
+        ],
+        &["bed.data_file", "still moving", "not a settled bed"],
     );
     refused(
         "intrude-data-file-seeds",

@@ -62,14 +62,14 @@ pub enum ContactLaw {
 pub enum CoulombCap {
     /// The whole tangential force, spring and damping together, the spring
     /// then set to match (Chrono's form, which the `chrono` law always
-    /// uses). Where the damping alone exceeds the limit (fast slip, a coarse
+    /// uses, and LAMMPS `gran/*/history`'s). Where the damping alone exceeds the limit (fast slip, a coarse
     /// step) that spring points along the slip: on the peer kit's bed at its
     /// 5e-5 s (0.6 Rayleigh times) it gave a bed 38 % weaker than LIGGGHTS's;
     /// at 2.5e-5 s the two agree (`docs/VALIDATION.md`).
     Total,
-    /// The spring alone, as LIGGGHTS's `tangential history` and LAMMPS's
-    /// `gran/hertz/history`: a sticking contact adds its damping on top (its
-    /// total may exceed the limit), a sliding one has no damping.
+    /// The spring alone, as LIGGGHTS's `tangential history`: a sticking
+    /// contact adds its damping on top (its total may exceed the limit), a
+    /// sliding one has no damping.
     #[default]
     Spring,
 }
@@ -304,15 +304,12 @@ fn spring_capped(
     let spring = -kt * *history;
     let size_squared = spring.norm_squared();
     if size_squared > limit * limit {
-        let capped = spring * (limit / size_squared.sqrt());
-        *history = if kt > 0.0 {
-            capped * (-1.0 / kt)
-        } else {
-            Vector3::zeros()
-        };
+        // Past the limit the spring is not zero, so neither is k_t.
+        let scale = limit / size_squared.sqrt();
+        *history *= scale;
         ContactResult {
             normal_n,
-            tangential_n: capped,
+            tangential_n: spring * scale,
             sliding: true,
         }
     } else {

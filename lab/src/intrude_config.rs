@@ -220,6 +220,22 @@ mod tests {
     }
 
     #[test]
+    fn the_kit_scene_finds_its_bed_beside_the_config_and_caps_the_spring() {
+        let cfg = load_intrude(&configs().join("intrude_kit_small.toml"), &[]).expect("loads");
+        assert_eq!(
+            cfg.bed.data_file,
+            Some(configs().join("../../shared/bench/dem-peers/beds/bed_small.data.gz")),
+            "a relative data_file is taken from the config's folder"
+        );
+        match cfg.contact {
+            ContactLaw::Material { coulomb_cap, .. } => {
+                assert_eq!(coulomb_cap, granhop_dem::CoulombCap::Spring, "the default")
+            }
+            other => panic!("the kit's law is the material one: {other:?}"),
+        }
+    }
+
+    #[test]
     fn bad_values_are_refused_naming_the_field() {
         for (set, field) in [
             (
@@ -227,6 +243,7 @@ mod tests {
                 "bed.lattice_jitter_fraction = 0.2",
             ),
             (&["bed.spheres=0"], "bed.spheres = 0"),
+            (&["plate.friction=-1"], "plate.friction = -1"),
             (
                 &["bed.box_size_m=[0.06, -0.06, 0.2]"],
                 "bed.box_size_m[1] = -0.06",

@@ -23,8 +23,10 @@ pub struct BedFileError {
 /// data file prints 16 significant digits.
 const TOLERANCE: f64 = 1e-9;
 
+/// Whether `a` and `b` differ beyond [`TOLERANCE`] (a NaN always differs).
 fn differs(a: f64, b: f64) -> bool {
-    (a - b).abs() > TOLERANCE * a.abs().max(b.abs())
+    let d = (a - b).abs();
+    d.is_nan() || d > TOLERANCE * a.abs().max(b.abs())
 }
 
 /// The spheres of `path`, after checking that the file's box and spheres are

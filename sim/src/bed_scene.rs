@@ -234,8 +234,9 @@ pub fn prepare_bed(
     })
 }
 
-/// The bed `path` (the section's `data_file`) holds, as it is: already
-/// settled, so nothing is settled or cached, and the time step is checked only
+/// The bed `path` (the section's `data_file`) holds, as it is: settled (its
+/// kinetic energy per sphere at most `settled_kinetic_energy_j`, or it is
+/// refused), so nothing is settled or cached, and the time step is checked only
 /// against `extra_speed_mps` and the file's fastest sphere (twice its speed:
 /// two such spheres meeting head on). Its key is that of its spheres.
 fn file_bed(
@@ -263,6 +264,19 @@ fn file_bed(
     );
     // Non-finite or overlapping spheres are refused before their speeds count.
     world.check_scene()?;
+    let energy_j = world.particles.kinetic_energy() / world.particles.len().max(1) as f64;
+    if energy_j > bed.settled_kinetic_energy_j {
+        return Err(BedFileError {
+            field: "bed.data_file",
+            value: path.display().to_string(),
+            reason: format!(
+                "its spheres are still moving ({energy_j:.2e} J of kinetic energy per sphere, \
+                 above bed.settled_kinetic_energy_j = {:e}): not a settled bed",
+                bed.settled_kinetic_energy_j
+            ),
+        }
+        .into());
+    }
     let fastest = world
         .particles
         .velocity
