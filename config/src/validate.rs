@@ -357,6 +357,16 @@ impl RunConfig {
 
     fn validate_calibration(&self) -> Result<(), ConfigError> {
         let c = &self.calibration;
+        if let (Some(seed), Some(why)) = (
+            c.bed_seed.filter(|&s| s != self.bed.seed),
+            self.bed.seed_changes_nothing(),
+        ) {
+            return Err(invalid(
+                "calibration.bed_seed",
+                seed,
+                format!("{why}: a calibration on seed {seed} would be on the run's own bed"),
+            ));
+        }
         if c.speeds_mps.is_empty() || c.speeds_mps.len() > 10 {
             return Err(invalid(
                 "calibration.speeds_mps",

@@ -88,16 +88,11 @@ impl BedSection {
         duration("bed.max_settle_time_s", self.max_settle_time_s)
     }
 
-    /// Refuses `count` > 1 bed realisations (the values of `field`, e.g. a
-    /// sweep's `seeds`) where the seed cannot change the bed: one read from
-    /// `data_file` (the file holds one bed), or a lattice without jitter
-    /// dropped at rest (the seed draws only those). Its seeds would all be the
-    /// same spheres, and their spread a silent zero.
-    pub fn check_realisations(&self, field: &'static str, count: usize) -> Result<(), ConfigError> {
-        if count < 2 {
-            return Ok(());
-        }
-        let same = match &self.data_file {
+    /// Why `seed` cannot change this bed, if it cannot: it is read from
+    /// `data_file` (the file holds one bed), or it is a lattice without
+    /// jitter dropped at rest (the seed draws only those).
+    pub fn seed_changes_nothing(&self) -> Option<String> {
+        match &self.data_file {
             Some(path) => Some(format!("bed.data_file ({}) holds one bed", path.display())),
             None if self.lattice_jitter_fraction == 0.0
                 && self.initial_speed_range_mps == [0.0, 0.0] =>
@@ -110,9 +105,16 @@ impl BedSection {
                 )
             }
             None => None,
-        };
-        match same {
-            Some(why) => Err(invalid(
+        }
+    }
+
+    /// Refuses `count` > 1 bed realisations (the values of `field`, e.g. a
+    /// sweep's `seeds`) where the seed cannot change the bed
+    /// ([`BedSection::seed_changes_nothing`]): its seeds would all be the
+    /// same spheres, and their spread a silent zero.
+    pub fn check_realisations(&self, field: &'static str, count: usize) -> Result<(), ConfigError> {
+        match self.seed_changes_nothing() {
+            Some(why) if count > 1 => Err(invalid(
                 field,
                 count,
                 format!("{why}: its seeds would all be the same spheres"),

@@ -236,3 +236,18 @@ fn a_device_as_config_path_is_refused_without_reading_it() {
         "{text}"
     );
 }
+
+#[test]
+fn another_calibration_seed_of_a_bed_the_seed_cannot_change_is_refused() {
+    let e = error_of(
+        "calibration-seed-same-bed",
+        "[bed]\nlattice_jitter_fraction = 0.0\n\n[calibration]\nbed_seed = 2\n",
+    );
+    assert!(e.contains("calibration.bed_seed = 2"), "{e}");
+    assert!(e.contains("bed.seed changes nothing"), "{e}");
+    let fine = write(
+        "calibration-seed-jittered.toml",
+        "[bed]\nlattice_jitter_fraction = 0.01\n\n[calibration]\nbed_seed = 2\n",
+    );
+    load(&fine, &[]).expect("a jittered bed's seed 2 is another bed");
+}
