@@ -32,7 +32,8 @@ fn differs(a: f64, b: f64) -> bool {
 /// The spheres of `path`, after checking that the file's box and spheres are
 /// the section's: the box's corner at the origin, its edges `box_size_m`, and
 /// `spheres` spheres, each of `sphere_radius_m` and
-/// `sphere_density_kg_per_m3`.
+/// `sphere_density_kg_per_m3`, settled (kinetic energy per sphere at most
+/// `settled_kinetic_energy_j`).
 pub fn bed_from_file(bed: &BedSection, path: &Path) -> Result<Particles, BedFileError> {
     let data = read_data(path).map_err(|e| BedFileError {
         field: "bed.data_file",
@@ -99,6 +100,18 @@ fn check_against(bed: &BedSection, data: &DataBed, path: &Path) -> Result<(), Be
             reason: format!(
                 "sphere {} (in increasing atom id) of {file} has density {density} kg/m³",
                 i + 1
+            ),
+        });
+    }
+    let energy_j = p.kinetic_energy() / p.len().max(1) as f64;
+    if energy_j > bed.settled_kinetic_energy_j {
+        return Err(BedFileError {
+            field: "bed.data_file",
+            value: file.to_string(),
+            reason: format!(
+                "its spheres are still moving ({energy_j:.2e} J of kinetic energy per sphere, \
+                 above bed.settled_kinetic_energy_j = {:e}): not a settled bed",
+                bed.settled_kinetic_energy_j
             ),
         });
     }

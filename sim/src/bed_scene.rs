@@ -154,14 +154,7 @@ pub fn prepare_bed(
     let law = *contact;
     let gravity = Vector3::new(0.0, 0.0, step.gravity_z_mps2);
     let settle_dt = step.settle_dt_s.unwrap_or(step.dt_s);
-    let mut world = DemWorld::new(
-        spec.fill()?,
-        spec.walls(),
-        law,
-        gravity,
-        settle_dt,
-        step.skin_factor * 2.0 * bed.sphere_radius_m,
-    );
+    let mut world = scene_world(spec.fill()?, bed, contact, step, settle_dt);
     let settling = settling_speed_mps(&world, bed, step.gravity_z_mps2);
     match step.settle_dt_s {
         // One step for both phases: the fastest of either.
@@ -234,9 +227,27 @@ pub fn prepare_bed(
     })
 }
 
-/// The bed `path` (the section's `data_file`) holds, as it is: settled (its
-/// kinetic energy per sphere at most `settled_kinetic_energy_j`, or it is
-/// refused), so nothing is settled or cached, and the time step is checked only
+/// The world of `particles` in the section's box under its law, gravity and
+/// skin, stepping at `dt_s`.
+fn scene_world(
+    particles: granhop_dem::Particles,
+    bed: &BedSection,
+    contact: &ContactLaw,
+    step: &StepSection,
+    dt_s: f64,
+) -> DemWorld {
+    DemWorld::new(
+        particles,
+        bed_spec(bed).walls(),
+        *contact,
+        Vector3::new(0.0, 0.0, step.gravity_z_mps2),
+        dt_s,
+        step.skin_factor * 2.0 * bed.sphere_radius_m,
+    )
+}
+
+/// The bed `path` (the section's `data_file`) holds, as it is: settled (see
+/// [`bed_from_file`]), so nothing is settled or cached, and the time step is checked only
 /// against `extra_speed_mps` and the file's fastest sphere (twice its speed:
 /// two such spheres meeting head on). Its key is that of its spheres.
 fn file_bed(
@@ -254,29 +265,9 @@ fn file_bed(
         &particles.radius,
         &particles.mass,
     ]);
-    let world = DemWorld::new(
-        particles,
-        bed_spec(bed).walls(),
-        *contact,
-        Vector3::new(0.0, 0.0, step.gravity_z_mps2),
-        step.dt_s,
-        step.skin_factor * 2.0 * bed.sphere_radius_m,
-    );
+    let world = scene_world(particles, bed, contact, step, step.dt_s);
     // Non-finite or overlapping spheres are refused before their speeds count.
     world.check_scene()?;
-    let energy_j = world.particles.kinetic_energy() / world.particles.len().max(1) as f64;
-    if energy_j > bed.settled_kinetic_energy_j {
-        return Err(BedFileError {
-            field: "bed.data_file",
-            value: path.display().to_string(),
-            reason: format!(
-                "its spheres are still moving ({energy_j:.2e} J of kinetic energy per sphere, \
-                 above bed.settled_kinetic_energy_j = {:e}): not a settled bed",
-                bed.settled_kinetic_energy_j
-            ),
-        }
-        .into());
-    }
     let fastest = world
         .particles
         .velocity
