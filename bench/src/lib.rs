@@ -326,6 +326,35 @@ fn across(remote: &RemoteEcho, ticks: usize) -> anyhow::Result<Percentiles> {
     timed
 }
 
+/// Each stage's share of the timed steps and its time per sphere-step, the
+/// whole step the baseline.
+fn print_stages(times: &granhop_dem::StageTimes, spheres: usize) {
+    let total = times.total().as_secs_f64();
+    let per = (times.steps as f64 * spheres as f64).max(1.0);
+    let stages = [
+        ("neighbours", times.neighbours),
+        ("pairs", times.pairs),
+        ("spheres", times.spheres),
+        ("intruders", times.intruders),
+    ];
+    let line: Vec<String> = stages
+        .iter()
+        .map(|(name, d)| {
+            let s = d.as_secs_f64();
+            format!(
+                "{name} {:.1} ns ({:.1} %)",
+                s * 1e9 / per,
+                100.0 * s / total.max(f64::MIN_POSITIVE)
+            )
+        })
+        .collect();
+    println!(
+        "    per sphere-step: {} ({} rebuilds)",
+        line.join(", "),
+        times.rebuilds
+    );
+}
+
 /// DEM throughput on a bench-kit bed (the kit's `beds/*.data.gz`)
 /// with the kit's material parameters (`params.lmp`): particle-steps per second
 /// on one thread and on all threads, the one-thread figure the baseline; with
@@ -336,7 +365,7 @@ pub fn dem(
     steps: usize,
     peers: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
-    use granhop_dem::{read_data, ContactLaw, DemWorld, Wall};
+    use granhop_dem::{read_data, ContactLaw, DemWorld, PairCensus, StageTimes, Wall};
     use nalgebra::Vector3;
     let data = read_data(bed)?;
     let law = ContactLaw::BENCH_KIT;
@@ -376,6 +405,7 @@ pub fn dem(
             .unwrap_or(3e-3);
     let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
     let mut rates = Vec::new();
+    let mut census = PairCensus::default();
     let runs = [1, threads];
     for (k, t) in runs.into_iter().enumerate() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
@@ -392,25 +422,30 @@ pub fn dem(
             5e-5,
             skin,
         );
+        let mut times = StageTimes::default();
         let started = Instant::now();
         pool.install(|| {
             for _ in 0..steps {
-                world.step();
+                world.step_timed(&mut times);
             }
         });
         let seconds = started.elapsed().as_secs_f64();
-        rates.push((t, n as f64 * steps as f64 / seconds));
+        rates.push((t, n as f64 * steps as f64 / seconds, times));
+        census = world.pair_census();
     }
     println!(
-        "DEM, {} ({n} spheres), {steps} steps of 5e-5 s:",
-        bed.display()
+        "DEM, {} ({n} spheres), {steps} steps of 5e-5 s; {} listed pairs, {} touching at the end:",
+        bed.display(),
+        census.listed,
+        census.touching
     );
-    for (t, rate) in &rates {
+    for (t, rate, times) in &rates {
         println!(
             "  {t} thread(s): {:.3e} particle-steps/s ({:.2}× one thread)",
             rate,
             rate / rates[0].1
         );
+        print_stages(times, n);
     }
     if let Some(kit) = peers {
         let scene = crate::peers::scene_of(bed)?;

@@ -15,6 +15,7 @@
 //! accumulates the tangential relative displacement and is rescaled when the
 //! force reaches `μ |F_n|` (sliding).
 
+use crate::lanes::{Real, V3};
 use nalgebra::Vector3;
 
 /// Which contact law, and its parameters.
@@ -112,32 +113,24 @@ impl Default for ContactLaw {
 
 /// What a contact's force depends on besides the law: the pair's effective
 /// radius and mass (`R/2`, `m/2` for two equal spheres; `R`, `m` for a sphere
-/// on a wall), and the radius Chrono's law scales with.
+/// on a wall), and the radius Chrono's law scales with; `T` is `f64`, or
+/// several contacts side by side in the step's inner loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactPair {
+pub struct ContactPair<T = f64> {
     /// Effective radius `R*`, m.
-    pub radius_m: f64,
+    pub radius_m: T,
     /// Effective mass `m*`, kg.
-    pub mass_kg: f64,
+    pub mass_kg: T,
     /// The sphere radius `R` of Chrono's `√(δ/R)`, m: the sphere's for a wall
     /// contact, `2 r_i r_j / (r_i + r_j)` (the common radius of equal spheres,
     /// symmetric in the pair) for two spheres.
-    pub sphere_radius_m: f64,
+    pub sphere_radius_m: T,
 }
 
 impl ContactPair {
     /// Two spheres (for two equal ones, simply half the radius and mass).
     pub fn spheres(r_i: f64, m_i: f64, r_j: f64, m_j: f64) -> Self {
-        let (radius_m, mass_kg) = if r_i == r_j && m_i == m_j {
-            (0.5 * r_i, 0.5 * m_i)
-        } else {
-            (r_i * r_j / (r_i + r_j), m_i * m_j / (m_i + m_j))
-        };
-        Self {
-            radius_m,
-            mass_kg,
-            sphere_radius_m: 2.0 * radius_m,
-        }
+        spheres_pair(r_i, m_i, r_j, m_j)
     }
 
     /// A sphere on a wall.
@@ -150,6 +143,19 @@ impl ContactPair {
     }
 }
 
+/// [`ContactPair::spheres`] over `T`.
+#[inline(always)]
+pub(crate) fn spheres_pair<T: Real>(r_i: T, m_i: T, r_j: T, m_j: T) -> ContactPair<T> {
+    let equal = T::and(r_i.eq(r_j), m_i.eq(m_j));
+    let half = T::splat(0.5);
+    let radius_m = T::select(equal, half * r_i, (r_i * r_j).div(r_i + r_j));
+    ContactPair {
+        radius_m,
+        mass_kg: T::select(equal, half * m_i, (m_i * m_j).div(m_i + m_j)),
+        sphere_radius_m: T::splat(2.0) * radius_m,
+    }
+}
+
 /// The force of one contact on the first body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactResult {
@@ -159,6 +165,17 @@ pub struct ContactResult {
     pub tangential_n: Vector3<f64>,
     /// Whether the Coulomb limit capped the tangential force.
     pub sliding: bool,
+}
+
+/// [`ContactResult`] over `T`, as the law works it out.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LawForce<T: Real> {
+    /// Normal force magnitude, N.
+    pub normal_n: T,
+    /// Tangential force, N.
+    pub tangential_n: V3<T>,
+    /// Whether the Coulomb limit capped it.
+    pub sliding: T::Mask,
 }
 
 /// A contact law with the constants that do not depend on the contact worked
@@ -225,10 +242,40 @@ impl PreparedLaw {
         history: &mut Vector3<f64>,
         dt: f64,
     ) -> ContactResult {
-        *history += slip_mps * dt;
+        let mut spring = V3::from(*history);
+        let f = self.force_of(
+            pair,
+            overlap_m,
+            approach_mps,
+            slip_mps.into(),
+            &mut spring,
+            dt,
+        );
+        *history = spring.into();
+        ContactResult {
+            normal_n: f.normal_n,
+            tangential_n: f.tangential_n.into(),
+            sliding: f.sliding,
+        }
+    }
+
+    /// [`PreparedLaw::force`] over `T`: both sides of the Coulomb test are
+    /// worked out and one is kept, lane by lane.
+    #[inline(always)]
+    pub(crate) fn force_of<T: Real>(
+        &self,
+        pair: ContactPair<T>,
+        overlap_m: T,
+        approach_mps: T,
+        slip_mps: V3<T>,
+        history: &mut V3<T>,
+        dt: f64,
+    ) -> LawForce<T> {
+        *history = *history + slip_mps.scale(T::splat(dt));
         let (kn, gn, kt, gt) = self.coefficients(pair, overlap_m);
-        let normal = (kn * overlap_m + gn * approach_mps).max(0.0);
-        let limit = self.law.friction() * normal;
+        let zero = T::splat(0.0);
+        let normal = (kn * overlap_m + gn * approach_mps).max(zero);
+        let limit = T::splat(self.law.friction()) * normal;
         if let ContactLaw::Material {
             coulomb_cap: CoulombCap::Spring,
             ..
@@ -236,30 +283,30 @@ impl PreparedLaw {
         {
             return spring_capped(kt, gt, normal, limit, slip_mps, history);
         }
-        let mut tangential = -kt * *history - gt * slip_mps;
-        // Compared squared: the square root only for a sliding contact.
+        let tangential = history.scale(-kt) - slip_mps.scale(gt);
+        // Compared squared; the square root is kept for a sliding contact only.
         let size_squared = tangential.norm_squared();
-        let sliding = size_squared > limit * limit;
-        if sliding {
-            // Slide: cap the force (`size_squared > 0` here) and keep the
-            // spring consistent with it.
-            tangential *= limit / size_squared.sqrt();
-            *history = if kt > 0.0 {
-                (tangential + gt * slip_mps) * (-1.0 / kt)
-            } else {
-                Vector3::zeros()
-            };
-        }
-        ContactResult {
+        let sliding = size_squared.gt(limit * limit);
+        // Slide: cap the force (`size_squared > 0` there) and keep the spring
+        // consistent with it.
+        let capped = tangential.scale(limit.div(size_squared.sqrt()));
+        let capped_history = V3::select(
+            kt.gt(zero),
+            (capped + slip_mps.scale(gt)).scale(T::splat(-1.0).div(kt)),
+            V3::zeros(),
+        );
+        *history = V3::select(sliding, capped_history, *history);
+        LawForce {
             normal_n: normal,
-            tangential_n: tangential,
+            tangential_n: V3::select(sliding, capped, tangential),
             sliding,
         }
     }
 
     /// `(k_n, γ_n, k_t, γ_t)` at this overlap: `F_n = k_n δ + γ_n v_approach`,
     /// `F_t = −k_t δ_t − γ_t v_t`.
-    fn coefficients(&self, pair: ContactPair, overlap_m: f64) -> (f64, f64, f64, f64) {
+    #[inline(always)]
+    fn coefficients<T: Real>(&self, pair: ContactPair<T>, overlap_m: T) -> (T, T, T, T) {
         match self.law {
             ContactLaw::Chrono {
                 normal_stiffness_n_per_m,
@@ -268,22 +315,23 @@ impl PreparedLaw {
                 tangential_damping_per_s,
                 ..
             } => {
-                let scale = (overlap_m / pair.sphere_radius_m).sqrt();
+                let scale = overlap_m.div(pair.sphere_radius_m).sqrt();
                 (
-                    scale * normal_stiffness_n_per_m,
-                    scale * normal_damping_per_s * pair.mass_kg,
-                    scale * tangential_stiffness_n_per_m,
-                    scale * tangential_damping_per_s * pair.mass_kg,
+                    scale * T::splat(normal_stiffness_n_per_m),
+                    scale * T::splat(normal_damping_per_s) * pair.mass_kg,
+                    scale * T::splat(tangential_stiffness_n_per_m),
+                    scale * T::splat(tangential_damping_per_s) * pair.mass_kg,
                 )
             }
             ContactLaw::Material { .. } => {
                 let root = (pair.radius_m * overlap_m).sqrt();
-                let gn = self.damping_factor * (self.normal_s * root * pair.mass_kg).sqrt();
+                let gn = T::splat(self.damping_factor)
+                    * (T::splat(self.normal_s) * root * pair.mass_kg).sqrt();
                 (
-                    self.normal_stiffness * root,
+                    T::splat(self.normal_stiffness) * root,
                     gn,
-                    self.tangential_stiffness * root,
-                    gn * self.damping_ratio,
+                    T::splat(self.tangential_stiffness) * root,
+                    gn * T::splat(self.damping_ratio),
                 )
             }
         }
@@ -293,31 +341,25 @@ impl PreparedLaw {
 /// The contact force with the Coulomb limit on the spring alone (see
 /// [`CoulombCap::Spring`]): a spring past `limit` is cut back to it and the
 /// contact slides without damping; otherwise the damping is added to it.
-fn spring_capped(
-    kt: f64,
-    gt: f64,
-    normal_n: f64,
-    limit: f64,
-    slip_mps: Vector3<f64>,
-    history: &mut Vector3<f64>,
-) -> ContactResult {
-    let spring = -kt * *history;
+#[inline(always)]
+fn spring_capped<T: Real>(
+    kt: T,
+    gt: T,
+    normal_n: T,
+    limit: T,
+    slip_mps: V3<T>,
+    history: &mut V3<T>,
+) -> LawForce<T> {
+    let spring = history.scale(-kt);
     let size_squared = spring.norm_squared();
-    if size_squared > limit * limit {
-        // Past the limit the spring is not zero, so neither is k_t.
-        let scale = limit / size_squared.sqrt();
-        *history *= scale;
-        ContactResult {
-            normal_n,
-            tangential_n: spring * scale,
-            sliding: true,
-        }
-    } else {
-        ContactResult {
-            normal_n,
-            tangential_n: spring - gt * slip_mps,
-            sliding: false,
-        }
+    let sliding = size_squared.gt(limit * limit);
+    // Past the limit the spring is not zero, so neither is k_t.
+    let scale = limit.div(size_squared.sqrt());
+    *history = V3::select(sliding, history.scale(scale), *history);
+    LawForce {
+        normal_n,
+        tangential_n: V3::select(sliding, spring.scale(scale), spring - slip_mps.scale(gt)),
+        sliding,
     }
 }
 

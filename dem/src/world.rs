@@ -10,6 +10,8 @@ use super::neighbours::NeighbourList;
 pub(crate) use body_springs::{BodySpring, BodySprings};
 use forces::PairForce;
 use nalgebra::Vector3;
+use stages::Laps;
+pub use stages::{PairCensus, StageTimes};
 
 /// Spheres per task of the parallel force pass (and per block of the body
 /// springs, which the pass rewrites block by block).
@@ -175,13 +177,46 @@ impl DemWorld {
     /// for the spheres, the grains' force on each intruder (summed in sphere
     /// order, so independent of the thread count) and its motion.
     pub fn step(&mut self) {
+        self.step_with(Laps::start(None));
+    }
+
+    /// [`DemWorld::step`], its stages' wall times added to `times`.
+    pub fn step_timed(&mut self, times: &mut StageTimes) {
+        self.step_with(Laps::start(Some(times)));
+    }
+
+    /// The listed pairs and how many of them touch now.
+    pub fn pair_census(&self) -> PairCensus {
+        let p = &self.particles;
+        let touching = (0..p.len())
+            .map(|a| {
+                let row = self.neighbours.row(a);
+                row.iter()
+                    .filter(|&&b| {
+                        let b = b as usize;
+                        let reach = p.radius[a] + p.radius[b];
+                        (p.position[a] - p.position[b]).norm_squared() < reach * reach
+                    })
+                    .count()
+            })
+            .sum();
+        PairCensus {
+            spheres: p.len(),
+            listed: self.neighbours.indices.len(),
+            touching,
+        }
+    }
+
+    fn step_with(&mut self, mut laps: Laps<'_>) {
         if self.neighbours.is_stale(&self.particles.position) {
             self.rebuild_neighbours();
+            laps.rebuilt();
         }
+        laps.lap(|t| &mut t.neighbours);
         let law = PreparedLaw::new(self.law);
         self.pair_forces
             .resize(self.neighbours.indices.len(), PairForce::default());
-        forces::pairs(
+        pair_pass::pairs(
             &self.particles,
             &self.neighbours,
             law,
@@ -189,6 +224,7 @@ impl DemWorld {
             &mut self.pair_history,
             &mut self.pair_forces,
         );
+        laps.lap(|t| &mut t.pairs);
         let scene = forces::Scene {
             walls: &self.walls,
             intruders: &self.intruders,
@@ -205,6 +241,7 @@ impl DemWorld {
             &mut self.body_springs,
         );
         self.steps += 1;
+        laps.lap(|t| &mut t.spheres);
         for body in &mut self.intruders {
             body.force = Vector3::zeros();
             body.torque = Vector3::zeros();
@@ -217,6 +254,8 @@ impl DemWorld {
         for body in &mut self.intruders {
             body.advance(self.gravity, self.dt);
         }
+        laps.lap(|t| &mut t.intruders);
+        laps.finish();
     }
 
     /// The neighbour list, the pair springs, the wall/intruder springs and the
@@ -302,6 +341,8 @@ pub(crate) struct SavedState {
 
 mod body_springs;
 mod forces;
+mod pair_pass;
 mod reorder;
+mod stages;
 #[cfg(test)]
 mod tests;

@@ -7,6 +7,7 @@
 use super::body_springs::{BlockSprings, BodySprings, Rewrite};
 use super::{Particles, Wall, BLOCK};
 use crate::intruder::Intruder;
+use crate::lanes::{Real, V3};
 use crate::law::{ContactPair, PreparedLaw};
 use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
@@ -17,8 +18,8 @@ use std::ops::Range;
 /// torque on a sphere of radius r is `−r n × F_t`, for both spheres of a pair).
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct PairForce {
-    force: Vector3<f64>,
-    couple: Vector3<f64>,
+    pub force: Vector3<f64>,
+    pub couple: Vector3<f64>,
 }
 
 /// What every sphere's wall, intruder and integration work reads.
@@ -60,84 +61,53 @@ pub(super) fn pieces<T>(mut items: &mut [T], ends: impl Iterator<Item = usize>) 
     .collect()
 }
 
-/// Every listed pair's force into `out`, advancing its spring.
-pub(super) fn pairs(
-    p: &Particles,
-    list: &NeighbourList,
-    law: PreparedLaw,
-    dt: f64,
-    springs: &mut [Vector3<f64>],
-    out: &mut [PairForce],
-) {
-    let blocks = blocks(p.len());
-    let row_end = |b: &Range<usize>| list.offsets[b.end] as usize;
-    let springs = pieces(springs, blocks.iter().map(row_end));
-    let out = pieces(out, blocks.iter().map(row_end));
-    blocks
-        .into_par_iter()
-        .zip(springs)
-        .zip(out)
-        .for_each(|((rows, springs), out)| {
-            let base = list.offsets[rows.start] as usize;
-            for a in rows {
-                for s in list.slots(a) {
-                    let b = list.indices[s] as usize;
-                    out[s - base] = sphere_pair(p, a, b, law, &mut springs[s - base], dt);
-                }
-            }
-        });
-}
-
-/// The force of sphere `b` on sphere `a`.
-fn sphere_pair(
-    p: &Particles,
-    a: usize,
-    b: usize,
-    law: PreparedLaw,
-    spring: &mut Vector3<f64>,
-    dt: f64,
-) -> PairForce {
-    let d = p.position[a] - p.position[b];
-    let (r, rb) = (p.radius[a], p.radius[b]);
-    let touching = r + rb;
-    let squared = d.norm_squared();
-    if squared > touching * touching {
-        *spring = Vector3::zeros();
-        return PairForce::default();
-    }
-    let distance = squared.sqrt();
-    let overlap = touching - distance;
-    if overlap <= 0.0 || distance == 0.0 {
-        *spring = Vector3::zeros();
-        return PairForce::default();
-    }
-    let n = d * (1.0 / distance);
-    // Written so that the pair's two sides would compute exactly negated values.
-    let spin = p.angular_velocity[a].cross(&(n * r)) + p.angular_velocity[b].cross(&(n * rb));
-    let relative = (p.velocity[a] - p.velocity[b]) - spin;
-    let pair = ContactPair::spheres(r, p.mass[a], rb, p.mass[b]);
-    contact(law, pair, overlap, n, relative, spring, dt)
-}
-
 /// One contact's force; `n` points from the other body to this sphere,
 /// `relative` is this sphere's contact-point velocity relative to the other's.
-fn contact(
+#[inline(always)]
+pub(super) fn contact<T: Real>(
     law: PreparedLaw,
-    pair: ContactPair,
+    pair: ContactPair<T>,
+    overlap: T,
+    n: V3<T>,
+    relative: V3<T>,
+    spring: &mut V3<T>,
+    dt: f64,
+) -> (V3<T>, V3<T>) {
+    let approach = -relative.dot(n);
+    let slip = relative + n.scale(approach);
+    // Keep the spring in the current tangent plane.
+    *spring = *spring - n.scale(spring.dot(n));
+    let f = law.force_of(pair, overlap, approach, slip, spring, dt);
+    (
+        n.scale(f.normal_n) + f.tangential_n,
+        n.cross(f.tangential_n),
+    )
+}
+
+/// [`contact`] for one sphere on a wall or intruder.
+fn body_contact(
+    law: PreparedLaw,
+    sphere: &Sphere,
     overlap: f64,
     n: Vector3<f64>,
     relative: Vector3<f64>,
     spring: &mut Vector3<f64>,
     dt: f64,
 ) -> PairForce {
-    let approach = -relative.dot(&n);
-    let slip = relative + n * approach;
-    // Keep the spring in the current tangent plane.
-    *spring -= n * spring.dot(&n);
-    let f = law.force(pair, overlap, approach, slip, spring, dt);
+    let mut history = V3::from(*spring);
+    let (force, couple) = contact(
+        law,
+        ContactPair::wall(sphere.r, sphere.m),
+        overlap,
+        n.into(),
+        relative.into(),
+        &mut history,
+        dt,
+    );
+    *spring = history.into();
     PairForce {
-        force: n * f.normal_n + f.tangential_n,
-        couple: n.cross(&f.tangential_n),
+        force: force.into(),
+        couple: couple.into(),
     }
 }
 
@@ -246,12 +216,7 @@ fn bodies_on(
     mut touch: impl FnMut(usize, Vector3<f64>, Vector3<f64>),
 ) -> PairForce {
     let Sphere {
-        index,
-        x,
-        v,
-        w,
-        r,
-        m,
+        index, x, v, w, r, ..
     } = *sphere;
     let (law, dt) = (scene.law, scene.dt);
     let a = u32::try_from(index).expect("fewer than 2^32 spheres");
@@ -266,9 +231,9 @@ fn bodies_on(
             let n = wall.normal;
             let relative = v - w.cross(&(n * r));
             let mut spring = springs.take(a, body);
-            add(contact(
+            add(body_contact(
                 law,
-                ContactPair::wall(r, m),
+                sphere,
                 overlap,
                 n,
                 relative,
@@ -283,9 +248,9 @@ fn bodies_on(
         if let Some(c) = intruder.contact(&x, r) {
             let relative = v - w.cross(&(c.normal * r)) - intruder.velocity();
             let mut spring = springs.take(a, body);
-            let f = contact(
+            let f = body_contact(
                 scene.intruder_law,
-                ContactPair::wall(r, m),
+                sphere,
                 c.overlap,
                 c.normal,
                 relative,

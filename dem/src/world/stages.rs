@@ -1,0 +1,80 @@
+//! Where a step's time goes: the wall time of each of its stages, summed over
+//! the steps timed, and a census of the listed pairs, for the per-stage
+//! benchmark (`granhop bench dem`). Timing reads the clock four times a step
+//! and changes nothing the step computes.
+
+use std::time::{Duration, Instant};
+
+/// The wall time of each stage of [`super::DemWorld::step_timed`], summed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimes {
+    /// Steps timed.
+    pub steps: u64,
+    /// The staleness check and the neighbour rebuilds (re-sort, list, springs carried).
+    pub neighbours: Duration,
+    /// Neighbour rebuilds among the steps.
+    pub rebuilds: u64,
+    /// The pair pass: every listed pair's contact force.
+    pub pairs: Duration,
+    /// The sphere pass: the sums of the pair forces, the walls and intruders,
+    /// the integration.
+    pub spheres: Duration,
+    /// The intruders' forces summed and their motion.
+    pub intruders: Duration,
+}
+
+impl StageTimes {
+    /// All stages together.
+    pub fn total(&self) -> Duration {
+        self.neighbours + self.pairs + self.spheres + self.intruders
+    }
+}
+
+/// A stopwatch for one step: each `lap` adds the time since the last to a
+/// stage; without a [`StageTimes`] it reads no clock.
+pub(super) struct Laps<'a> {
+    times: Option<&'a mut StageTimes>,
+    last: Option<Instant>,
+}
+
+impl<'a> Laps<'a> {
+    /// Starts the step's stopwatch (a no-op one without `times`).
+    pub fn start(times: Option<&'a mut StageTimes>) -> Self {
+        let last = times.as_ref().map(|_| Instant::now());
+        Self { times, last }
+    }
+
+    /// Adds the time since the last lap to the stage `stage` picks.
+    pub fn lap(&mut self, stage: impl FnOnce(&mut StageTimes) -> &mut Duration) {
+        if let (Some(times), Some(last)) = (self.times.as_deref_mut(), self.last.as_mut()) {
+            let now = Instant::now();
+            *stage(times) += now - *last;
+            *last = now;
+        }
+    }
+
+    /// Counts a neighbour rebuild.
+    pub fn rebuilt(&mut self) {
+        if let Some(times) = self.times.as_deref_mut() {
+            times.rebuilds += 1;
+        }
+    }
+
+    /// Ends the step.
+    pub fn finish(self) {
+        if let Some(times) = self.times {
+            times.steps += 1;
+        }
+    }
+}
+
+/// The listed pairs of a world, and how many of them touch.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PairCensus {
+    /// Spheres.
+    pub spheres: usize,
+    /// Pairs in the neighbour list.
+    pub listed: usize,
+    /// Listed pairs whose spheres overlap now.
+    pub touching: usize,
+}
