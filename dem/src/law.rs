@@ -15,7 +15,6 @@
 //! accumulates the tangential relative displacement and is rescaled when the
 //! force reaches `μ |F_n|` (sliding).
 
-use crate::lanes::{Real, V3};
 use nalgebra::Vector3;
 
 /// Which contact law, and its parameters.
@@ -113,24 +112,32 @@ impl Default for ContactLaw {
 
 /// What a contact's force depends on besides the law: the pair's effective
 /// radius and mass (`R/2`, `m/2` for two equal spheres; `R`, `m` for a sphere
-/// on a wall), and the radius Chrono's law scales with; `T` is `f64`, or
-/// several contacts side by side in the step's inner loop.
+/// on a wall), and the radius Chrono's law scales with.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactPair<T = f64> {
+pub struct ContactPair {
     /// Effective radius `R*`, m.
-    pub radius_m: T,
+    pub radius_m: f64,
     /// Effective mass `m*`, kg.
-    pub mass_kg: T,
+    pub mass_kg: f64,
     /// The sphere radius `R` of Chrono's `√(δ/R)`, m: the sphere's for a wall
     /// contact, `2 r_i r_j / (r_i + r_j)` (the common radius of equal spheres,
     /// symmetric in the pair) for two spheres.
-    pub sphere_radius_m: T,
+    pub sphere_radius_m: f64,
 }
 
 impl ContactPair {
     /// Two spheres (for two equal ones, simply half the radius and mass).
     pub fn spheres(r_i: f64, m_i: f64, r_j: f64, m_j: f64) -> Self {
-        spheres_pair(r_i, m_i, r_j, m_j)
+        let (radius_m, mass_kg) = if r_i == r_j && m_i == m_j {
+            (0.5 * r_i, 0.5 * m_i)
+        } else {
+            (r_i * r_j / (r_i + r_j), m_i * m_j / (m_i + m_j))
+        };
+        Self {
+            radius_m,
+            mass_kg,
+            sphere_radius_m: 2.0 * radius_m,
+        }
     }
 
     /// A sphere on a wall.
@@ -143,19 +150,6 @@ impl ContactPair {
     }
 }
 
-/// [`ContactPair::spheres`] over `T`.
-#[inline(always)]
-pub(crate) fn spheres_pair<T: Real>(r_i: T, m_i: T, r_j: T, m_j: T) -> ContactPair<T> {
-    let equal = T::and(r_i.eq(r_j), m_i.eq(m_j));
-    let half = T::splat(0.5);
-    let radius_m = T::select(equal, half * r_i, (r_i * r_j).div(r_i + r_j));
-    ContactPair {
-        radius_m,
-        mass_kg: T::select(equal, half * m_i, (m_i * m_j).div(m_i + m_j)),
-        sphere_radius_m: T::splat(2.0) * radius_m,
-    }
-}
-
 /// The force of one contact on the first body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactResult {
@@ -165,17 +159,6 @@ pub struct ContactResult {
     pub tangential_n: Vector3<f64>,
     /// Whether the Coulomb limit capped the tangential force.
     pub sliding: bool,
-}
-
-/// [`ContactResult`] over `T`, as the law works it out.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct LawForce<T: Real> {
-    /// Normal force magnitude, N.
-    pub normal_n: T,
-    /// Tangential force, N.
-    pub tangential_n: V3<T>,
-    /// Whether the Coulomb limit capped it.
-    pub sliding: T::Mask,
 }
 
 /// A contact law with the constants that do not depend on the contact worked
@@ -242,40 +225,10 @@ impl PreparedLaw {
         history: &mut Vector3<f64>,
         dt: f64,
     ) -> ContactResult {
-        let mut spring = V3::from(*history);
-        let f = self.force_of(
-            pair,
-            overlap_m,
-            approach_mps,
-            slip_mps.into(),
-            &mut spring,
-            dt,
-        );
-        *history = spring.into();
-        ContactResult {
-            normal_n: f.normal_n,
-            tangential_n: f.tangential_n.into(),
-            sliding: f.sliding,
-        }
-    }
-
-    /// [`PreparedLaw::force`] over `T`: both sides of the Coulomb test are
-    /// worked out and one is kept, lane by lane.
-    #[inline(always)]
-    pub(crate) fn force_of<T: Real>(
-        &self,
-        pair: ContactPair<T>,
-        overlap_m: T,
-        approach_mps: T,
-        slip_mps: V3<T>,
-        history: &mut V3<T>,
-        dt: f64,
-    ) -> LawForce<T> {
-        *history = *history + slip_mps.scale(T::splat(dt));
+        *history += slip_mps * dt;
         let (kn, gn, kt, gt) = self.coefficients(pair, overlap_m);
-        let zero = T::splat(0.0);
-        let normal = (kn * overlap_m + gn * approach_mps).max(zero);
-        let limit = T::splat(self.law.friction()) * normal;
+        let normal = (kn * overlap_m + gn * approach_mps).max(0.0);
+        let limit = self.law.friction() * normal;
         if let ContactLaw::Material {
             coulomb_cap: CoulombCap::Spring,
             ..
@@ -283,30 +236,30 @@ impl PreparedLaw {
         {
             return spring_capped(kt, gt, normal, limit, slip_mps, history);
         }
-        let tangential = history.scale(-kt) - slip_mps.scale(gt);
-        // Compared squared; the square root is kept for a sliding contact only.
+        let mut tangential = -kt * *history - gt * slip_mps;
+        // Compared squared: the square root only for a sliding contact.
         let size_squared = tangential.norm_squared();
-        let sliding = size_squared.gt(limit * limit);
-        // Slide: cap the force (`size_squared > 0` there) and keep the spring
-        // consistent with it.
-        let capped = tangential.scale(limit.div(size_squared.sqrt()));
-        let capped_history = V3::select(
-            kt.gt(zero),
-            (capped + slip_mps.scale(gt)).scale(T::splat(-1.0).div(kt)),
-            V3::zeros(),
-        );
-        *history = V3::select(sliding, capped_history, *history);
-        LawForce {
+        let sliding = size_squared > limit * limit;
+        if sliding {
+            // Slide: cap the force (`size_squared > 0` here) and keep the
+            // spring consistent with it.
+            tangential *= limit / size_squared.sqrt();
+            *history = if kt > 0.0 {
+                (tangential + gt * slip_mps) * (-1.0 / kt)
+            } else {
+                Vector3::zeros()
+            };
+        }
+        ContactResult {
             normal_n: normal,
-            tangential_n: V3::select(sliding, capped, tangential),
+            tangential_n: tangential,
             sliding,
         }
     }
 
     /// `(k_n, γ_n, k_t, γ_t)` at this overlap: `F_n = k_n δ + γ_n v_approach`,
     /// `F_t = −k_t δ_t − γ_t v_t`.
-    #[inline(always)]
-    fn coefficients<T: Real>(&self, pair: ContactPair<T>, overlap_m: T) -> (T, T, T, T) {
+    fn coefficients(&self, pair: ContactPair, overlap_m: f64) -> (f64, f64, f64, f64) {
         match self.law {
             ContactLaw::Chrono {
                 normal_stiffness_n_per_m,
@@ -315,23 +268,22 @@ impl PreparedLaw {
                 tangential_damping_per_s,
                 ..
             } => {
-                let scale = overlap_m.div(pair.sphere_radius_m).sqrt();
+                let scale = (overlap_m / pair.sphere_radius_m).sqrt();
                 (
-                    scale * T::splat(normal_stiffness_n_per_m),
-                    scale * T::splat(normal_damping_per_s) * pair.mass_kg,
-                    scale * T::splat(tangential_stiffness_n_per_m),
-                    scale * T::splat(tangential_damping_per_s) * pair.mass_kg,
+                    scale * normal_stiffness_n_per_m,
+                    scale * normal_damping_per_s * pair.mass_kg,
+                    scale * tangential_stiffness_n_per_m,
+                    scale * tangential_damping_per_s * pair.mass_kg,
                 )
             }
             ContactLaw::Material { .. } => {
                 let root = (pair.radius_m * overlap_m).sqrt();
-                let gn = T::splat(self.damping_factor)
-                    * (T::splat(self.normal_s) * root * pair.mass_kg).sqrt();
+                let gn = self.damping_factor * (self.normal_s * root * pair.mass_kg).sqrt();
                 (
-                    T::splat(self.normal_stiffness) * root,
+                    self.normal_stiffness * root,
                     gn,
-                    T::splat(self.tangential_stiffness) * root,
-                    gn * T::splat(self.damping_ratio),
+                    self.tangential_stiffness * root,
+                    gn * self.damping_ratio,
                 )
             }
         }
@@ -341,25 +293,31 @@ impl PreparedLaw {
 /// The contact force with the Coulomb limit on the spring alone (see
 /// [`CoulombCap::Spring`]): a spring past `limit` is cut back to it and the
 /// contact slides without damping; otherwise the damping is added to it.
-#[inline(always)]
-fn spring_capped<T: Real>(
-    kt: T,
-    gt: T,
-    normal_n: T,
-    limit: T,
-    slip_mps: V3<T>,
-    history: &mut V3<T>,
-) -> LawForce<T> {
-    let spring = history.scale(-kt);
+fn spring_capped(
+    kt: f64,
+    gt: f64,
+    normal_n: f64,
+    limit: f64,
+    slip_mps: Vector3<f64>,
+    history: &mut Vector3<f64>,
+) -> ContactResult {
+    let spring = -kt * *history;
     let size_squared = spring.norm_squared();
-    let sliding = size_squared.gt(limit * limit);
-    // Past the limit the spring is not zero, so neither is k_t.
-    let scale = limit.div(size_squared.sqrt());
-    *history = V3::select(sliding, history.scale(scale), *history);
-    LawForce {
-        normal_n,
-        tangential_n: V3::select(sliding, spring.scale(scale), spring - slip_mps.scale(gt)),
-        sliding,
+    if size_squared > limit * limit {
+        // Past the limit the spring is not zero, so neither is k_t.
+        let scale = limit / size_squared.sqrt();
+        *history *= scale;
+        ContactResult {
+            normal_n,
+            tangential_n: spring * scale,
+            sliding: true,
+        }
+    } else {
+        ContactResult {
+            normal_n,
+            tangential_n: spring - gt * slip_mps,
+            sliding: false,
+        }
     }
 }
 

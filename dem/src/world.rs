@@ -216,7 +216,7 @@ impl DemWorld {
         let law = PreparedLaw::new(self.law);
         self.pair_forces
             .resize(self.neighbours.indices.len(), PairForce::default());
-        pair_pass::pairs(
+        forces::pairs(
             &self.particles,
             &self.neighbours,
             law,
@@ -341,7 +341,6 @@ pub(crate) struct SavedState {
 
 mod body_springs;
 mod forces;
-mod pair_pass;
 mod reorder;
 mod stages;
 #[cfg(test)]

@@ -7,7 +7,6 @@
 use super::body_springs::{BlockSprings, BodySprings, Rewrite};
 use super::{Particles, Wall, BLOCK};
 use crate::intruder::Intruder;
-use crate::lanes::{Real, V3};
 use crate::law::{ContactPair, PreparedLaw};
 use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
@@ -18,8 +17,8 @@ use std::ops::Range;
 /// torque on a sphere of radius r is `−r n × F_t`, for both spheres of a pair).
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct PairForce {
-    pub force: Vector3<f64>,
-    pub couple: Vector3<f64>,
+    force: Vector3<f64>,
+    couple: Vector3<f64>,
 }
 
 /// What every sphere's wall, intruder and integration work reads.
@@ -61,53 +60,84 @@ pub(super) fn pieces<T>(mut items: &mut [T], ends: impl Iterator<Item = usize>) 
     .collect()
 }
 
-/// One contact's force; `n` points from the other body to this sphere,
-/// `relative` is this sphere's contact-point velocity relative to the other's.
-#[inline(always)]
-pub(super) fn contact<T: Real>(
+/// Every listed pair's force into `out`, advancing its spring.
+pub(super) fn pairs(
+    p: &Particles,
+    list: &NeighbourList,
     law: PreparedLaw,
-    pair: ContactPair<T>,
-    overlap: T,
-    n: V3<T>,
-    relative: V3<T>,
-    spring: &mut V3<T>,
     dt: f64,
-) -> (V3<T>, V3<T>) {
-    let approach = -relative.dot(n);
-    let slip = relative + n.scale(approach);
-    // Keep the spring in the current tangent plane.
-    *spring = *spring - n.scale(spring.dot(n));
-    let f = law.force_of(pair, overlap, approach, slip, spring, dt);
-    (
-        n.scale(f.normal_n) + f.tangential_n,
-        n.cross(f.tangential_n),
-    )
+    springs: &mut [Vector3<f64>],
+    out: &mut [PairForce],
+) {
+    let blocks = blocks(p.len());
+    let row_end = |b: &Range<usize>| list.offsets[b.end] as usize;
+    let springs = pieces(springs, blocks.iter().map(row_end));
+    let out = pieces(out, blocks.iter().map(row_end));
+    blocks
+        .into_par_iter()
+        .zip(springs)
+        .zip(out)
+        .for_each(|((rows, springs), out)| {
+            let base = list.offsets[rows.start] as usize;
+            for a in rows {
+                for s in list.slots(a) {
+                    let b = list.indices[s] as usize;
+                    out[s - base] = sphere_pair(p, a, b, law, &mut springs[s - base], dt);
+                }
+            }
+        });
 }
 
-/// [`contact`] for one sphere on a wall or intruder.
-fn body_contact(
+/// The force of sphere `b` on sphere `a`.
+fn sphere_pair(
+    p: &Particles,
+    a: usize,
+    b: usize,
     law: PreparedLaw,
-    sphere: &Sphere,
+    spring: &mut Vector3<f64>,
+    dt: f64,
+) -> PairForce {
+    let d = p.position[a] - p.position[b];
+    let (r, rb) = (p.radius[a], p.radius[b]);
+    let touching = r + rb;
+    let squared = d.norm_squared();
+    if squared > touching * touching {
+        *spring = Vector3::zeros();
+        return PairForce::default();
+    }
+    let distance = squared.sqrt();
+    let overlap = touching - distance;
+    if overlap <= 0.0 || distance == 0.0 {
+        *spring = Vector3::zeros();
+        return PairForce::default();
+    }
+    let n = d * (1.0 / distance);
+    // Written so that the pair's two sides would compute exactly negated values.
+    let spin = p.angular_velocity[a].cross(&(n * r)) + p.angular_velocity[b].cross(&(n * rb));
+    let relative = (p.velocity[a] - p.velocity[b]) - spin;
+    let pair = ContactPair::spheres(r, p.mass[a], rb, p.mass[b]);
+    contact(law, pair, overlap, n, relative, spring, dt)
+}
+
+/// One contact's force; `n` points from the other body to this sphere,
+/// `relative` is this sphere's contact-point velocity relative to the other's.
+fn contact(
+    law: PreparedLaw,
+    pair: ContactPair,
     overlap: f64,
     n: Vector3<f64>,
     relative: Vector3<f64>,
     spring: &mut Vector3<f64>,
     dt: f64,
 ) -> PairForce {
-    let mut history = V3::from(*spring);
-    let (force, couple) = contact(
-        law,
-        ContactPair::wall(sphere.r, sphere.m),
-        overlap,
-        n.into(),
-        relative.into(),
-        &mut history,
-        dt,
-    );
-    *spring = history.into();
+    let approach = -relative.dot(&n);
+    let slip = relative + n * approach;
+    // Keep the spring in the current tangent plane.
+    *spring -= n * spring.dot(&n);
+    let f = law.force(pair, overlap, approach, slip, spring, dt);
     PairForce {
-        force: force.into(),
-        couple: couple.into(),
+        force: n * f.normal_n + f.tangential_n,
+        couple: n.cross(&f.tangential_n),
     }
 }
 
@@ -216,7 +246,12 @@ fn bodies_on(
     mut touch: impl FnMut(usize, Vector3<f64>, Vector3<f64>),
 ) -> PairForce {
     let Sphere {
-        index, x, v, w, r, ..
+        index,
+        x,
+        v,
+        w,
+        r,
+        m,
     } = *sphere;
     let (law, dt) = (scene.law, scene.dt);
     let a = u32::try_from(index).expect("fewer than 2^32 spheres");
@@ -231,9 +266,9 @@ fn bodies_on(
             let n = wall.normal;
             let relative = v - w.cross(&(n * r));
             let mut spring = springs.take(a, body);
-            add(body_contact(
+            add(contact(
                 law,
-                sphere,
+                ContactPair::wall(r, m),
                 overlap,
                 n,
                 relative,
@@ -248,9 +283,9 @@ fn bodies_on(
         if let Some(c) = intruder.contact(&x, r) {
             let relative = v - w.cross(&(c.normal * r)) - intruder.velocity();
             let mut spring = springs.take(a, body);
-            let f = body_contact(
+            let f = contact(
                 scene.intruder_law,
-                sphere,
+                ContactPair::wall(r, m),
                 c.overlap,
                 c.normal,
                 relative,

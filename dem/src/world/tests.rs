@@ -282,3 +282,29 @@ fn a_world_of_many_blocks_is_bitwise_the_same_on_one_and_two_threads() {
         &gas_on_threads(2, 1500, 0.1, 600),
     );
 }
+
+#[test]
+fn a_timed_step_computes_what_a_plain_one_does_and_counts_its_stages() {
+    let plain = gas_on_threads(1, 64, 0.03, 300);
+    let mut timed = DemWorld::new(
+        gas(64, 0.3),
+        box_walls(0.03),
+        law(0.7, 0.385),
+        Vector3::new(0.0, 0.0, -9.81),
+        5e-6,
+        6e-4,
+    );
+    let mut times = StageTimes::default();
+    for _ in 0..300 {
+        timed.step_timed(&mut times);
+    }
+    assert_bitwise_equal(&plain, &timed);
+    assert_eq!(times.steps, 300);
+    assert!(times.rebuilds > 0, "the gas moves past the skin");
+    assert!(times.pairs > std::time::Duration::ZERO);
+    assert!(times.spheres > std::time::Duration::ZERO);
+    let census = timed.pair_census();
+    assert_eq!(census.spheres, 64);
+    assert_eq!(census.listed, timed.neighbours.indices.len());
+    assert!(census.touching <= census.listed);
+}
