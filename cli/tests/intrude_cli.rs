@@ -212,6 +212,44 @@ fn intrusions_into_several_beds_report_alpha_as_mean_and_spread() {
         summary["r_squared_z_min"].as_f64().expect("r2"),
         r2_min
     ));
+    mean_curve_is_the_beds_averaged(&out, &summary, mean);
+}
+
+/// `mean_curve.csv` (read by column name) holds the two beds' average on one
+/// depth grid, with their spread; its fit, in `summary.json`, is close to the
+/// mean of the beds' own α (the same slope on interpolated samples), and
+/// straighter than the less straight bed's fit; the plot is written.
+fn mean_curve_is_the_beds_averaged(out: &Path, summary: &serde_json::Value, mean_alpha: f64) {
+    let mut reader = csv::Reader::from_path(out.join("mean_curve.csv")).expect("mean_curve.csv");
+    let headers = reader.headers().expect("header").clone();
+    let column = |name: &str| headers.iter().position(|h| h == name).expect(name);
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.expect("row")).collect();
+    let value =
+        |row: &csv::StringRecord, name: &str| -> f64 { row[column(name)].parse().expect(name) };
+    assert!(rows.len() > 50, "{} depths", rows.len());
+    let depths: Vec<f64> = rows.iter().map(|r| value(r, "depth_m")).collect();
+    assert!(depths.windows(2).all(|w| w[1] > w[0]), "depths ascend");
+    assert!(rows.iter().all(|r| value(r, "beds") == 2.0));
+    assert!(rows.iter().all(|r| value(r, "sigma_z_sd_n_per_cm2") >= 0.0));
+    let deepest = rows.last().expect("rows");
+    assert!(
+        value(deepest, "sigma_z_mean_n_per_cm2") > 0.0,
+        "the plate is pushed up"
+    );
+    let fit = &summary["mean_curve"];
+    assert_eq!(fit["beds"], 2, "{fit}");
+    let alpha = fit["alpha_z_n_per_cm3"].as_f64().expect("alpha_z");
+    assert!(
+        (alpha - mean_alpha).abs() < 0.05 * mean_alpha.abs(),
+        "mean curve {alpha} vs mean of the beds {mean_alpha}"
+    );
+    let r2 = fit["r_squared_z"].as_f64().expect("r2");
+    let r2_min = summary["r_squared_z_min"].as_f64().expect("r2 min");
+    assert!(r2 > r2_min && r2 <= 1.0, "{r2} vs the beds' {r2_min}");
+    for plot in ["stress_mean.png", "stress_mean.svg"] {
+        let bytes = std::fs::metadata(out.join(plot)).expect(plot).len();
+        assert!(bytes > 1000, "{plot}: {bytes} bytes");
+    }
 }
 
 /// A LAMMPS data file of `layers` square layers of 8 × 8 touching spheres of

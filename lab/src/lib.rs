@@ -32,6 +32,7 @@ pub mod fit_rft;
 pub mod hop_trial;
 pub mod intrude;
 pub mod intrude_config;
+pub mod intrude_mean;
 pub mod intrude_seeds;
 mod intrude_trials;
 pub mod intrusion;
