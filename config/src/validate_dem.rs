@@ -133,6 +133,7 @@ pub fn validate_contact(law: &ContactLaw) -> Result<(), ConfigError> {
             tangential_stiffness_n_per_m,
             tangential_damping_per_s,
             friction,
+            ..
         } => {
             positive("contact.normal_stiffness_n_per_m", normal_stiffness_n_per_m)?;
             non_negative("contact.normal_damping_per_s", normal_damping_per_s)?;

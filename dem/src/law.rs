@@ -36,6 +36,12 @@ pub enum ContactLaw {
         tangential_damping_per_s: f64,
         /// Coulomb friction coefficient (`static_friction_coeffS2S`).
         friction: f64,
+        /// Whether the normal force may pull: Chrono::Gpu (2020) does not cut
+        /// it at zero, so a separating contact whose damping exceeds its
+        /// spring attracts, and the Coulomb limit is `μ |F_n|`; `false` (the
+        /// default) cuts it at zero.
+        #[cfg_attr(feature = "serde", serde(default))]
+        normal_force_may_pull: bool,
     },
     /// Hertz–Mindlin from material constants with Tsuji damping (LIGGGHTS
     /// `hertz tangential history`, LAMMPS `pair granular hertz/material`).
@@ -90,6 +96,17 @@ impl ContactLaw {
         match *self {
             Self::Chrono { friction, .. } | Self::Material { friction, .. } => friction,
         }
+    }
+
+    /// Whether its normal force may pull (Chrono's unclamped form).
+    pub fn normal_force_may_pull(&self) -> bool {
+        matches!(
+            *self,
+            Self::Chrono {
+                normal_force_may_pull: true,
+                ..
+            }
+        )
     }
 
     /// This law with Coulomb friction coefficient `friction` instead.
@@ -153,7 +170,8 @@ impl ContactPair {
 /// The force of one contact on the first body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactResult {
-    /// Normal force magnitude, N (positive: repulsive; never attractive).
+    /// Normal force, N (positive: repulsive; negative, attractive, only
+    /// where the law's normal force may pull).
     pub normal_n: f64,
     /// Tangential force, N (in the tangent plane).
     pub tangential_n: Vector3<f64>,
@@ -227,8 +245,14 @@ impl PreparedLaw {
     ) -> ContactResult {
         *history += slip_mps * dt;
         let (kn, gn, kt, gt) = self.coefficients(pair, overlap_m);
-        let normal = (kn * overlap_m + gn * approach_mps).max(0.0);
-        let limit = self.law.friction() * normal;
+        let spring_and_damping = kn * overlap_m + gn * approach_mps;
+        let (normal, limit) = if self.law.normal_force_may_pull() {
+            let pull = spring_and_damping;
+            (pull, self.law.friction() * pull.abs())
+        } else {
+            let push = spring_and_damping.max(0.0);
+            (push, self.law.friction() * push)
+        };
         if let ContactLaw::Material {
             coulomb_cap: CoulombCap::Spring,
             ..

@@ -236,6 +236,23 @@ mod tests {
     }
 
     #[test]
+    fn the_chrono_law_cuts_its_normal_force_unless_told_it_may_pull() {
+        let small = configs().join("intrude_small.toml");
+        let pulls = |set: &[&str]| {
+            let overrides: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+            load_intrude(&small, &overrides)
+                .expect("loads")
+                .contact
+                .normal_force_may_pull()
+        };
+        assert!(!pulls(&[]), "the default cuts it at zero");
+        assert!(pulls(&["contact.normal_force_may_pull=true"]));
+        // The tagged law loses the field's name in serde's message; the section and the type stay.
+        let e = refused(&["contact.normal_force_may_pull=1"]);
+        assert!(e.contains("contact") && e.contains("boolean"), "{e}");
+    }
+
+    #[test]
     fn bad_values_are_refused_naming_the_field() {
         for (set, field) in [
             (

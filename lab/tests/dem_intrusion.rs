@@ -27,6 +27,7 @@ fn a_bed_is_settled_once_then_loaded_a_too_deep_run_is_stopped_and_a_plate_extra
         tangential_stiffness_n_per_m: 1e3,
         tangential_damping_per_s: 0.0,
         friction: 0.63,
+        normal_force_may_pull: false,
     };
     let step = StepSection::default();
     let settled = prepare_bed(&bed(), &contact, &step, 0.05, &cache, &mut |_| ()).expect("settles");

@@ -102,6 +102,7 @@ fn chrono_law_is_hertzian_and_mass_scaled() {
         tangential_stiffness_n_per_m: 0.0,
         tangential_damping_per_s: 0.0,
         friction: 0.5,
+        normal_force_may_pull: false,
     };
     let p = pair();
     let mut history = Vector3::zeros();
@@ -117,6 +118,7 @@ fn chrono_law_is_hertzian_and_mass_scaled() {
         tangential_stiffness_n_per_m: 0.0,
         tangential_damping_per_s: 0.0,
         friction: 0.5,
+        normal_force_may_pull: false,
     };
     let g = PreparedLaw::new(damped).force(p, overlap, 0.01, Vector3::zeros(), &mut history, 1e-5);
     let extra = 1e4 * p.mass_kg * 0.01 * (overlap / RADIUS).sqrt();
@@ -190,4 +192,45 @@ fn normal_force_is_never_attractive() {
         1e-6,
     );
     assert_eq!(f.normal_n, 0.0);
+}
+
+#[test]
+fn chrono_unclamped_normal_force_pulls_when_damping_exceeds_the_spring() {
+    let law = |may_pull| ContactLaw::Chrono {
+        normal_stiffness_n_per_m: 1e3,
+        normal_damping_per_s: 6e3,
+        tangential_stiffness_n_per_m: 1e3,
+        tangential_damping_per_s: 0.0,
+        friction: 0.5,
+        normal_force_may_pull: may_pull,
+    };
+    // Separating at 0.5 m/s at a 1 µm overlap, with 1 mm of tangential spring.
+    let (overlap, approach) = (1e-6, -0.5);
+    let scale = (overlap / RADIUS).sqrt();
+    let expected = scale * (1e3 * overlap - 6e3 * pair().mass_kg * 0.5);
+    assert!(expected < 0.0, "damping wins: {expected}");
+    let spring = Vector3::new(1e-3, 0.0, 0.0);
+    let force = |may_pull| {
+        let mut history = spring;
+        let f = PreparedLaw::new(law(may_pull)).force(
+            pair(),
+            overlap,
+            approach,
+            Vector3::zeros(),
+            &mut history,
+            1e-6,
+        );
+        (f, history)
+    };
+    let (pulled, _) = force(true);
+    assert!((pulled.normal_n - expected).abs() < 1e-12 * expected.abs());
+    // The Coulomb limit is μ |F_n|: the spring (1e3 · scale · 1 mm) is capped there.
+    assert!(pulled.sliding);
+    let limit = 0.5 * expected.abs();
+    assert!((pulled.tangential_n.norm() - limit).abs() < 1e-9 * limit);
+    let (cut, history) = force(false);
+    assert_eq!(cut.normal_n, 0.0);
+    assert!(cut.sliding && cut.tangential_n.norm() == 0.0);
+    assert_eq!(history, Vector3::zeros(), "a zero limit leaves no spring");
+    assert!(law(true).normal_force_may_pull() && !law(false).normal_force_may_pull());
 }
