@@ -45,6 +45,11 @@ pub struct BedSection {
     pub settled_kinetic_energy_j: f64,
     /// Longest settling, in simulated s; a bed still moving then is an error.
     pub max_settle_time_s: f64,
+    /// Settle for exactly this long, in simulated s, however much the bed
+    /// still moves then (the thesis's Chrono driver starts the plate at
+    /// 0.5 s), instead of until its kinetic energy per sphere is below
+    /// `settled_kinetic_energy_j`; at most `max_settle_time_s`.
+    pub settle_time_s: Option<f64>,
     /// A settled bed to start from instead of filling and settling one: a
     /// LAMMPS data file (`write_data`, `atom_style sphere`, SI; plain or
     /// `.gz`, e.g. the peer benchmark kit's `beds/bed_small.data.gz`), so
@@ -80,6 +85,7 @@ impl Default for BedSection {
             seed: 1,
             settled_kinetic_energy_j: 1e-9,
             max_settle_time_s: 5.0,
+            settle_time_s: None,
             data_file: None,
         }
     }

@@ -85,7 +85,19 @@ impl BedSection {
             "bed.settled_kinetic_energy_j",
             self.settled_kinetic_energy_j,
         )?;
-        duration("bed.max_settle_time_s", self.max_settle_time_s)
+        duration("bed.max_settle_time_s", self.max_settle_time_s)?;
+        if let Some(t) = self.settle_time_s {
+            positive("bed.settle_time_s", t)?;
+            within("bed.settle_time_s", t, 0.0, self.max_settle_time_s)?;
+            if self.data_file.is_some() {
+                return Err(invalid(
+                    "bed.settle_time_s",
+                    t,
+                    "a bed read from bed.data_file is not settled here".to_owned(),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Why `seed` cannot change this bed, if it cannot: it is read from

@@ -249,6 +249,29 @@ pub fn settle(
     }
 }
 
+/// Steps `world` exactly `steps` times, whatever its motion then (telling
+/// `progress` the steps so far and the kinetic energy per sphere every
+/// [`SETTLE_CHECK_STEPS`]); returns `steps`. A sphere that goes non-finite or
+/// escapes stops it.
+pub fn settle_for(
+    world: &mut DemWorld,
+    steps: usize,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<usize, BedError> {
+    let n = world.particles.len().max(1) as f64;
+    let mut done = 0;
+    while done < steps {
+        progress(done, world.particles.kinetic_energy() / n);
+        let chunk = SETTLE_CHECK_STEPS.min(steps - done);
+        for _ in 0..chunk {
+            world.try_step().map_err(BedError::Fault)?;
+        }
+        done += chunk;
+    }
+    progress(done, world.particles.kinetic_energy() / n);
+    Ok(done)
+}
+
 /// Steps between two kinetic-energy checks while settling.
 pub const SETTLE_CHECK_STEPS: usize = 100;
 

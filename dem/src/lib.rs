@@ -19,7 +19,7 @@ pub mod snapshot;
 pub mod timestep;
 pub mod world;
 
-pub use bed::{settle, BedError, BedSpec, Lattice, SplitMix64};
+pub use bed::{settle, settle_for, BedError, BedSpec, Lattice, SplitMix64};
 pub use checks::{SceneError, StepFault};
 pub use intruder::{Intruder, Motion};
 pub use lammps::{read_data, DataBed, DataError};

@@ -233,6 +233,14 @@ mod tests {
             }
             other => panic!("the kit's law is the material one: {other:?}"),
         }
+        let kit = configs().join("intrude_kit_small.toml");
+        let e = load_intrude(&kit, &["bed.settle_time_s=0.5".to_owned()])
+            .expect_err("a data file is not settled here")
+            .to_string();
+        assert!(
+            e.contains("bed.settle_time_s = 0.5") && e.contains("data_file"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -261,6 +269,8 @@ mod tests {
             ),
             (&["bed.spheres=0"], "bed.spheres = 0"),
             (&["plate.friction=-1"], "plate.friction = -1"),
+            (&["bed.settle_time_s=9.0"], "bed.settle_time_s = 9"),
+            (&["bed.settle_time_s=0.0"], "bed.settle_time_s = 0"),
             (
                 &["bed.box_size_m=[0.06, -0.06, 0.2]"],
                 "bed.box_size_m[1] = -0.06",

@@ -7,8 +7,8 @@
 use crate::bed_file::{bed_from_file, BedFileError};
 use granhop_config::{BedSection, ContactLaw, StepSection};
 use granhop_dem::{
-    check_time_step, key_of, settle, BedError, BedSpec, DemWorld, SceneError, SnapshotError,
-    TimeStepError,
+    check_time_step, key_of, settle, settle_for, BedError, BedSpec, DemWorld, SceneError,
+    SnapshotError, TimeStepError,
 };
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
@@ -171,7 +171,10 @@ pub fn prepare_bed(
     }
     world.check_scene()?;
     let max_steps = (bed.max_settle_time_s / settle_dt).ceil() as usize;
-    let key = key_of(&[
+    let fixed_steps = bed
+        .settle_time_s
+        .map(|t| ((t / settle_dt).round() as usize).max(1));
+    let mut parts: Vec<&dyn std::fmt::Debug> = vec![
         &spec,
         &law,
         &settle_dt,
@@ -179,7 +182,12 @@ pub fn prepare_bed(
         &gravity,
         &bed.settled_kinetic_energy_j,
         &max_steps,
-    ]);
+    ];
+    // Only a fixed settle adds a part: the keys of the beds settled by energy stay.
+    if let Some(steps) = &fixed_steps {
+        parts.push(steps);
+    }
+    let key = key_of(&parts);
     std::fs::create_dir_all(cache_dir).map_err(|source| SceneSetupError::CacheDir {
         path: cache_dir.to_owned(),
         source,
@@ -200,14 +208,18 @@ pub fn prepare_bed(
         }
     }
     let threshold_j = bed.settled_kinetic_energy_j;
-    let steps = settle(&mut world, threshold_j, max_steps, &mut |steps, energy| {
+    let mut report = |steps, energy| {
         progress(SettleProgress {
             steps,
-            max_steps,
+            max_steps: fixed_steps.unwrap_or(max_steps),
             energy_per_sphere_j: energy,
             threshold_j,
         })
-    })?;
+    };
+    let steps = match fixed_steps {
+        Some(steps) => settle_for(&mut world, steps, &mut report)?,
+        None => settle(&mut world, threshold_j, max_steps, &mut report)?,
+    };
     // Written beside, then renamed: a crash never leaves a half-written bed,
     // and processes settling the same bed at once never share a partial file.
     static PARTIALS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);

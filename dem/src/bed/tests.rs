@@ -203,3 +203,22 @@ fn bed_and_intrusion_are_bitwise_the_same_on_one_and_two_threads() {
         assert_eq!((za.to_bits(), fa.to_bits()), (zb.to_bits(), fb.to_bits()));
     }
 }
+
+#[test]
+fn a_fixed_settle_takes_exactly_its_steps_and_leaves_the_bed_moving() {
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let spec = glass_beads(245);
+    let mut world = spec.world(law(), g, 5e-5).expect("bed");
+    let mut reports = Vec::new();
+    let steps = settle_for(&mut world, 250, &mut |s, e| reports.push((s, e))).expect("steps");
+    assert_eq!((steps, world.steps_taken()), (250, 250));
+    let at: Vec<usize> = reports.iter().map(|r| r.0).collect();
+    assert_eq!(
+        at,
+        [0, 100, 200, 250],
+        "every SETTLE_CHECK_STEPS, then the end"
+    );
+    // 12.5 ms after the drop the spheres still fall: a fixed settle does not wait for rest.
+    let energy = reports.last().expect("reports").1;
+    assert!(energy > 1e-9, "{energy}");
+}
