@@ -39,6 +39,10 @@ pub struct Intruder {
     pub force: Vector3<f64>,
     /// Torque of the grains on it about its centre over the last step, N·m.
     pub torque: Vector3<f64>,
+    /// The mass its contacts pair a sphere with in the law's effective mass,
+    /// `m M / (m + M)` (Chrono::Gpu pairs a sphere with a mesh's mass), kg;
+    /// `None`: the sphere's own `m`, as on a wall.
+    pub contact_mass_kg: Option<f64>,
 }
 
 /// Where a sphere touches a box.
@@ -62,6 +66,7 @@ impl Intruder {
             motion,
             force: Vector3::zeros(),
             torque: Vector3::zeros(),
+            contact_mass_kg: None,
         }
     }
 

@@ -157,6 +157,16 @@ impl ContactPair {
         }
     }
 
+    /// A sphere of mass `m` on a body of mass `mass_kg` (`None`: a wall, whose
+    /// mass does not count: `m* = m`).
+    pub fn body(r: f64, m: f64, mass_kg: Option<f64>) -> Self {
+        let mut pair = Self::wall(r, m);
+        if let Some(big) = mass_kg {
+            pair.mass_kg = m * big / (m + big);
+        }
+        pair
+    }
+
     /// A sphere on a wall.
     pub fn wall(r: f64, m: f64) -> Self {
         Self {

@@ -134,6 +134,7 @@ fn measure(
         center_xy_m: Some(center),
         start_gap_m: START_GAP_M,
         friction: None,
+        mass_kg: None,
     };
     let bed_section = granhop_config::BedSection {
         seed,

@@ -40,6 +40,11 @@ pub struct PlateSection {
     /// the contact law's (0: a frictionless plate, e.g. to gauge Chrono's 2020
     /// mesh-torque bug, `docs/VALIDATION.md`).
     pub friction: Option<f64>,
+    /// The plate's mass in its contacts' effective mass, `m M / (m + M)`, kg
+    /// (Chrono::Gpu pairs each sphere with the plate mesh's mass: the thesis's
+    /// Chapter 2 plate is 16.7 g); without it a sphere's own mass, as on a
+    /// wall. The plate's motion is set, so only the contact law sees it.
+    pub mass_kg: Option<f64>,
 }
 
 impl Default for PlateSection {
@@ -49,6 +54,7 @@ impl Default for PlateSection {
             center_xy_m: None,
             start_gap_m: 0.003,
             friction: None,
+            mass_kg: None,
         }
     }
 }
@@ -117,6 +123,9 @@ impl IntrudeConfig {
         if let Some([x, y]) = self.plate.center_xy_m {
             within("plate.center_xy_m[0]", x, 0.0, self.bed.box_size_m[0])?;
             within("plate.center_xy_m[1]", y, 0.0, self.bed.box_size_m[1])?;
+        }
+        if let Some(mass) = self.plate.mass_kg {
+            positive("plate.mass_kg", mass)?;
         }
         if let Some(mu) = self.plate.friction {
             within("plate.friction", mu, 0.0, 10.0)?;
@@ -269,6 +278,7 @@ mod tests {
             ),
             (&["bed.spheres=0"], "bed.spheres = 0"),
             (&["plate.friction=-1"], "plate.friction = -1"),
+            (&["plate.mass_kg=0.0"], "plate.mass_kg = 0"),
             (&["bed.settle_time_s=9.0"], "bed.settle_time_s = 9"),
             (&["bed.settle_time_s=0.0"], "bed.settle_time_s = 0"),
             (

@@ -216,6 +216,7 @@ pub fn place_plate(
         },
         force: Vector3::zeros(),
         torque: Vector3::zeros(),
+        contact_mass_kg: plate.mass_kg,
     };
     placed.center.z = top + plate.start_gap_m - placed.lowest_z();
     placed

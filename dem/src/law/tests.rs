@@ -234,3 +234,17 @@ fn chrono_unclamped_normal_force_pulls_when_damping_exceeds_the_spring() {
     assert_eq!(history, Vector3::zeros(), "a zero limit leaves no spring");
     assert!(law(true).normal_force_may_pull() && !law(false).normal_force_may_pull());
 }
+
+#[test]
+fn a_body_of_its_own_mass_lowers_the_effective_mass_a_wall_does_not() {
+    let (r, m) = (RADIUS, mass());
+    assert_eq!(ContactPair::body(r, m, None), ContactPair::wall(r, m));
+    let plate = ContactPair::body(r, m, Some(0.0167));
+    assert!((plate.mass_kg - m * 0.0167 / (m + 0.0167)).abs() < 1e-18);
+    assert!(
+        plate.mass_kg < m && plate.mass_kg > 0.97 * m,
+        "{}",
+        plate.mass_kg
+    );
+    assert_eq!((plate.radius_m, plate.sphere_radius_m), (r, r));
+}

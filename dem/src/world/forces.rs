@@ -285,7 +285,7 @@ fn bodies_on(
             let mut spring = springs.take(a, body);
             let f = contact(
                 scene.intruder_law,
-                ContactPair::wall(r, m),
+                ContactPair::body(r, m, intruder.contact_mass_kg),
                 c.overlap,
                 c.normal,
                 relative,

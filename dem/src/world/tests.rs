@@ -246,6 +246,7 @@ fn plate_slope_acceleration(degrees: f64, plate_friction: Option<f64>) -> f64 {
         },
         force: Vector3::zeros(),
         torque: Vector3::zeros(),
+        contact_mass_kg: None,
     };
     let g = Vector3::new(0.0, 0.0, -9.81);
     let (dt, steps) = (2e-6, 25_000);
