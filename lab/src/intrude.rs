@@ -115,6 +115,7 @@ pub fn intrude(request: &LabRequest) -> anyhow::Result<()> {
                 )
             })
             .collect(),
+        spread: Vec::new(),
         fits: fits.map(|(x, z)| (stress_line(&x), stress_line(&z))),
         fit_range_cm: cfg.intrusion.fit_depth_m.map(|d| d * 100.0),
     };

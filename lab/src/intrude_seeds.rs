@@ -136,7 +136,8 @@ fn mean_curve_summary(curve: &MeanCurve) -> serde_json::Value {
     })
 }
 
-/// The mean curve as `stress_mean.png`/`.svg`: the mean stresses and their fits.
+/// The mean curve as `stress_mean.png`/`.svg`: the mean stresses, their
+/// spread over the beds and their fits.
 fn plot_mean_curve(
     path: &Path,
     curve: &MeanCurve,
@@ -160,6 +161,11 @@ fn plot_mean_curve(
             .points
             .iter()
             .map(|(d, [x, _, z, _])| (d * 100.0, *x, *z))
+            .collect(),
+        spread: curve
+            .points
+            .iter()
+            .map(|(_, [_, sx, _, sz])| (*sx, *sz))
             .collect(),
         fits: Some((line(&curve.fit_x), line(&curve.fit_z))),
         fit_range_cm: intrusion.fit_depth_m.map(|d| d * 100.0),

@@ -29,6 +29,9 @@ pub struct StressPlot {
     pub title: String,
     /// `(depth cm, σ_x N/cm², σ_z N/cm²)` per sample.
     pub samples: Vec<(f64, f64, f64)>,
+    /// `(sd of σ_x, sd of σ_z)` N/cm² per sample, drawn as a band of ± sd
+    /// around it (a mean over beds); empty: no band.
+    pub spread: Vec<(f64, f64)>,
     /// The fits of σ_x and σ_z.
     pub fits: Option<(StressLine, StressLine)>,
     /// The fit range, cm.
@@ -66,6 +69,21 @@ fn draw<DB: DrawingBackend>(
     ];
     for (name, color, k) in components {
         let value = move |s: &(f64, f64, f64)| if k == 1 { s.1 } else { s.2 };
+        if plot.spread.len() == plot.samples.len() && !plot.spread.is_empty() {
+            let sd = |e: &(f64, f64)| if k == 1 { e.0 } else { e.1 };
+            let pairs = || plot.samples.iter().zip(&plot.spread);
+            let upper = pairs().map(|(s, e)| (s.0, value(s) + sd(e)));
+            let lower = pairs().rev().map(|(s, e)| (s.0, value(s) - sd(e)));
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    upper.chain(lower).collect::<Vec<_>>(),
+                    color.mix(0.18).filled(),
+                )))?
+                .label(format!("{name} ± sd over the beds"))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 24, y + 5)], color.mix(0.18).filled())
+                });
+        }
         chart
             .draw_series(
                 plot.samples
