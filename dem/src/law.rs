@@ -204,6 +204,8 @@ pub struct PreparedLaw {
     damping_factor: f64,
     /// Material: `γ_t / γ_n = √(S_t / S_n) = √(4 G* / E*)`.
     damping_ratio: f64,
+    /// Whether the normal force may pull ([`ContactLaw::normal_force_may_pull`]).
+    may_pull: bool,
 }
 
 impl PreparedLaw {
@@ -237,6 +239,7 @@ impl PreparedLaw {
             } else {
                 0.0
             },
+            may_pull: law.normal_force_may_pull(),
         }
     }
 
@@ -256,7 +259,7 @@ impl PreparedLaw {
         *history += slip_mps * dt;
         let (kn, gn, kt, gt) = self.coefficients(pair, overlap_m);
         let spring_and_damping = kn * overlap_m + gn * approach_mps;
-        let (normal, limit) = if self.law.normal_force_may_pull() {
+        let (normal, limit) = if self.may_pull {
             let pull = spring_and_damping;
             (pull, self.law.friction() * pull.abs())
         } else {

@@ -6,6 +6,7 @@
 //! curve's α is the mean of the beds' α on that grid; its R² says how
 //! straight the response is once the force chains of single beds average out.
 
+use crate::csv_columns::read_columns;
 use crate::intrusion::{fit_line, LinearFit};
 use crate::stats::mean_sd;
 use anyhow::{bail, Context};
@@ -40,31 +41,10 @@ sigma_z_mean_n_per_cm2,sigma_z_sd_n_per_cm2,beds";
 /// Reads a trial's `forces.csv` (columns `depth_m`, `sigma_x_n_per_cm2`,
 /// `sigma_z_n_per_cm2`).
 pub fn read_bed_curve(path: &Path) -> anyhow::Result<BedCurve> {
-    let mut reader =
-        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
-    let headers = reader.headers()?.clone();
-    let column = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .with_context(|| format!("{}: no column {name}", path.display()))
-    };
-    let columns = [
-        column("depth_m")?,
-        column("sigma_x_n_per_cm2")?,
-        column("sigma_z_n_per_cm2")?,
-    ];
-    let mut samples = Vec::new();
-    for (i, record) in reader.records().enumerate() {
-        let record = record?;
-        let [d, x, z] = columns.map(|c| {
-            record[c]
-                .parse::<f64>()
-                .with_context(|| format!("{}:{}: column {}", path.display(), i + 2, c + 1))
-        });
-        samples.push((d?, x?, z?));
-    }
-    Ok(BedCurve { samples })
+    let rows = read_columns(path, ["depth_m", "sigma_x_n_per_cm2", "sigma_z_n_per_cm2"])?;
+    Ok(BedCurve {
+        samples: rows.into_iter().map(|[d, x, z]| (d, x, z)).collect(),
+    })
 }
 
 /// `curve`'s stresses at `depth` (within its range), linearly between the

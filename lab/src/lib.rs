@@ -25,6 +25,7 @@ pub mod alpha_table;
 pub mod bed_prep;
 pub mod beds;
 pub mod calibrate;
+mod csv_columns;
 pub mod experiment;
 pub mod experiment_config;
 pub mod experiment_report;

@@ -3,6 +3,7 @@
 //! Writes `rft_compare.csv`, `rft_compare.json` (the relative difference over
 //! the run's fit depth range) and `rft_compare.png`.
 
+use crate::csv_columns::read_columns;
 use crate::plate_velocity;
 use crate::rft_plate::RftPlate;
 use anyhow::{bail, Context};
@@ -66,31 +67,14 @@ pub fn rft_compare(run_dir: &Path, coefficients: &Path) -> anyhow::Result<()> {
     };
     let v = plate_velocity(&cfg.intrusion);
     let forces_path = run_dir.join("forces.csv");
-    let mut reader = csv::Reader::from_path(&forces_path)
-        .with_context(|| format!("reading {}", forces_path.display()))?;
-    let headers = reader.headers()?.clone();
-    let column = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .with_context(|| format!("{}: no column {name}", forces_path.display()))
-    };
-    let (depth_c, fx_c, fz_c) = (column("depth_m")?, column("fx_n")?, column("fz_n")?);
-    let mut samples = Vec::new();
-    for (i, record) in reader.records().enumerate() {
-        let record = record?;
-        let value = |c: usize| -> anyhow::Result<f64> {
-            record[c]
-                .parse()
-                .with_context(|| format!("{}:{}: column {}", forces_path.display(), i + 2, c + 1))
-        };
-        let depth = value(depth_c)?;
-        samples.push(ForcePair {
+    let samples: Vec<ForcePair> = read_columns(&forces_path, ["depth_m", "fx_n", "fz_n"])?
+        .into_iter()
+        .map(|[depth, fx, fz]| ForcePair {
             depth_cm: depth * 100.0,
-            dem_n: [value(fx_c)?, value(fz_c)?],
+            dem_n: [fx, fz],
             rft_n: plate.force_n(&model, depth, [v.x, v.z]),
-        });
-    }
+        })
+        .collect();
     let [from, to] = cfg.intrusion.fit_depth_m;
     let in_range: Vec<ForcePair> = samples
         .iter()
