@@ -7,7 +7,7 @@ mod common;
 
 use common::{config, granhop, out_dir, run_config, text};
 use granhop_bus::{Plan, Topic};
-use granhop_recorder::{read_run, RunInfo, RunWriter};
+use granhop_recorder::{read_run, RunInfo, RunRecord, RunWriter};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -43,6 +43,31 @@ fn forged(plan: &Plan) -> Plan {
     forged
 }
 
+/// Writes `record`'s messages into a finished MCAP file at `copy`, with
+/// `plans` in place of its plans.
+fn copy_with_plans(record: &RunRecord, plans: &[Plan], copy: &Path) {
+    let info = RunInfo {
+        run_id: &record.metadata["run_id"],
+        seed: record.metadata["seed"].parse().expect("seed"),
+        config_toml: &record.metadata["config"],
+    };
+    let mut writer = RunWriter::create(copy, &info, Duration::from_secs(1)).expect("writer");
+    for request in &record.plan_requests {
+        writer.write(Topic::PlanRequest, request).expect("write");
+    }
+    for plan in plans {
+        writer.write(Topic::Plan, plan).expect("write");
+    }
+    for (state, command) in record.states.iter().zip(&record.commands) {
+        writer.write(Topic::State, state).expect("write");
+        writer.write(Topic::Command, command).expect("write");
+    }
+    for state in record.states.iter().skip(record.commands.len()) {
+        writer.write(Topic::State, state).expect("write");
+    }
+    writer.finish().expect("finish");
+}
+
 #[test]
 fn a_forged_plan_in_a_recording_is_refused_and_the_report_is_unchanged() {
     let dir = out_dir("forged-plan");
@@ -55,30 +80,9 @@ fn a_forged_plan_in_a_recording_is_refused_and_the_report_is_unchanged() {
     let copy_dir = dir.join("forged");
     std::fs::create_dir_all(&copy_dir).expect("folder");
     let copy = copy_dir.join("run.mcap");
-    let info = RunInfo {
-        run_id: &record.metadata["run_id"],
-        seed: record.metadata["seed"].parse().expect("seed"),
-        config_toml: &record.metadata["config"],
-    };
-    let mut writer = RunWriter::create(&copy, &info, Duration::from_secs(1)).expect("writer");
-    for request in &record.plan_requests {
-        writer.write(Topic::PlanRequest, request).expect("write");
-    }
-    for plan in &record.plans {
-        writer.write(Topic::Plan, plan).expect("write");
-    }
-    let last_plan = record.plans.last().expect("a plan");
-    writer
-        .write(Topic::Plan, &forged(last_plan))
-        .expect("write");
-    for (state, command) in record.states.iter().zip(&record.commands) {
-        writer.write(Topic::State, state).expect("write");
-        writer.write(Topic::Command, command).expect("write");
-    }
-    for state in record.states.iter().skip(record.commands.len()) {
-        writer.write(Topic::State, state).expect("write");
-    }
-    writer.finish().expect("finish");
+    let mut plans = record.plans.clone();
+    plans.push(forged(record.plans.last().expect("a plan")));
+    copy_with_plans(&record, &plans, &copy);
 
     let (forged_table, said) = report(&copy);
     assert_eq!(forged_table, table, "{said}");
@@ -127,6 +131,40 @@ fn a_truncated_recording_is_reexecuted_as_far_as_it_goes_and_said_to_be() {
         said.contains("bitwise equal up to the truncation"),
         "{said}"
     );
+}
+
+#[test]
+fn a_truncated_recording_whose_replan_answer_is_past_the_cut_is_compared_up_to_the_request() {
+    let dir = out_dir("answer-past-cut");
+    let record = read_run(&recorded_run(&dir.join("run"))).expect("recording");
+    assert!(record.plans.len() > 1, "re-plans in a five-hop run");
+    // Only the first plan before the cut: the recorder drains each topic as it
+    // comes, so a re-plan's answer can land in a chunk after the states that
+    // follow its request. One byte less than the finished file: every chunk
+    // is there, the footer is not.
+    let finished = dir.join("first_plan_only.mcap");
+    copy_with_plans(&record, &record.plans[..1], &finished);
+    let bytes = std::fs::read(&finished).expect("read");
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() - 1]).expect("write");
+    let request = record.plans[1].request_seq;
+
+    let out = granhop(&["replay", "--reexecute", cut.to_str().expect("utf-8")]);
+    let said = text(&out);
+    assert!(out.status.success(), "{said}");
+    assert!(
+        said.contains("bitwise equal up to the truncation"),
+        "{said}"
+    );
+    assert!(
+        said.contains(&format!("(request {request}) was answered past the cut")),
+        "{said}"
+    );
+    // The complete file without those answers is what a controller without
+    // its re-plans did: re-executed to the end, it parts from the recording.
+    let out = granhop(&["replay", "--reexecute", finished.to_str().expect("utf-8")]);
+    let said = text(&out);
+    assert!(said.contains("diverges at tick"), "{said}");
 }
 
 #[test]

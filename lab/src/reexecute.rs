@@ -35,6 +35,20 @@ pub struct Reexecution {
     pub compared: usize,
     /// `None`: every compared command is bitwise equal.
     pub divergence: Option<Divergence>,
+    /// Where a truncated recording stops giving the controller its inputs:
+    /// the re-plan asked for at this state has no answer before the cut, so
+    /// the states after it are not fed.
+    pub inputs_end: Option<InputsEnd>,
+}
+
+/// The state of a truncated recording whose re-plan request has no recorded
+/// answer: the answer was written after the cut.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InputsEnd {
+    /// The tick (`seq` of the state) that asked for the plan.
+    pub tick: u64,
+    /// The `seq` of the request left unanswered.
+    pub request_seq: u64,
 }
 
 /// Why a recording cannot be re-executed.
@@ -52,7 +66,10 @@ pub enum ReexecuteError {
 /// recording's plan, and compares its commands with the recorded ones.
 ///
 /// Plans are checked as the controller checks them ([`Plan::check`]): a
-/// recorded plan that fails is not used.
+/// recorded plan that fails is not used. In a complete recording a re-plan
+/// without an answer is one the controller never got; in a truncated one the
+/// answer may lie past the cut (the recorder writes each topic as it drains
+/// it), so the comparison ends with the command of the state that asked.
 pub fn reexecute(record: &RunRecord, cfg: &RunConfig) -> Result<Reexecution, ReexecuteError> {
     let mut record = record.clone();
     record.drop_unusable_plans(&PlanExpectation::of(
@@ -85,34 +102,46 @@ pub fn reexecute(record: &RunRecord, cfg: &RunConfig) -> Result<Reexecution, Ree
             .push_back(c);
     }
     let mut compared = 0;
+    let mut inputs_end = None;
     for state in &record.states {
         let command = law.on_state(state);
         // A re-plan asked for here gets the recorded answer (in lockstep it
         // came before its due tick).
         if let Some(request) = law.take_request() {
-            if let Some(answer) = record.plans.iter().find(|p| p.request_seq == request.seq) {
-                law.offer_plan(answer);
+            match record.plans.iter().find(|p| p.request_seq == request.seq) {
+                Some(answer) => law.offer_plan(answer),
+                None if !record.complete => {
+                    inputs_end = Some(InputsEnd {
+                        tick: state.seq,
+                        request_seq: request.seq,
+                    });
+                }
+                None => {}
             }
         }
-        let Some(recorded) = answers
+        if let Some(recorded) = answers
             .get_mut(&(state.seq, state.sim_time_ns))
             .and_then(VecDeque::pop_front)
-        else {
-            continue;
-        };
-        compared += 1;
-        if encode(recorded) != encode(&command) {
-            return Ok(Reexecution {
-                states: record.states.len(),
-                compared,
-                divergence: Some(first_difference(recorded, &command)),
-            });
+        {
+            compared += 1;
+            if encode(recorded) != encode(&command) {
+                return Ok(Reexecution {
+                    states: record.states.len(),
+                    compared,
+                    divergence: Some(first_difference(recorded, &command)),
+                    inputs_end,
+                });
+            }
+        }
+        if inputs_end.is_some() {
+            break;
         }
     }
     Ok(Reexecution {
         states: record.states.len(),
         compared,
         divergence: None,
+        inputs_end,
     })
 }
 

@@ -238,8 +238,15 @@ pub fn run_reexecute(
     };
     match &result.divergence {
         None => {
+            let until = match result.inputs_end {
+                Some(end) => format!(
+                    "; fed up to tick {}, whose re-plan (request {}) was answered past the cut",
+                    end.tick, end.request_seq
+                ),
+                None => String::new(),
+            };
             println!(
-                "bitwise equal{scope}: {} commands compared over {} states",
+                "bitwise equal{scope}: {} commands compared over {} states{until}",
                 result.compared, result.states
             );
             Ok(true)
