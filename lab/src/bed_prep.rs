@@ -26,9 +26,12 @@ pub fn prepare_dem_run(cfg: &RunConfig, bed_cache: &Path) -> anyhow::Result<Vec<
             m.extraction_stiffness_n_per_m,
             calibration.file.display()
         );
+        // Absolute: a relative path in an override is read against the run
+        // config's folder, not the folder of a relative bed cache.
+        let file = std::path::absolute(&calibration.file)?;
         overrides.push(format!(
             "ground.calibration_file={}",
-            toml_string(&calibration.file.display().to_string())
+            toml_string(&file.display().to_string())
         ));
     }
     if cfg.planner.bed_depth_m.is_none() {

@@ -1,15 +1,18 @@
 //! `granhop experiment`: the hop grid of thesis Chapter 4 — single hops over
 //! impact velocities × foot sizes × bed seeds × controllers and multi-hop runs
-//! on the disturbed bed — one `granhop run` per trial, `workers` at a time,
-//! each seed's bed settled once first. A trial is done when its
+//! on the disturbed bed — one `granhop run` per trial, `workers` at a time
+//! here or as a Slurm job array ([`crate::grid_run`]), each seed's bed
+//! settled once first (here, or as the array's preparation job). A trial is done when its
 //! `summary.json` exists (finished or failed), so a restarted experiment
 //! skips it. Writes the tables and figures of `experiment_report`.
 
 use crate::beds::settled_bed;
 use crate::experiment_config::{load_experiment, ExperimentConfig, TrialSpec};
 use crate::experiment_report::write_results;
+use crate::grid_run::{prepare_args, say_submitted, unfinished, GridMode, GridRun, Ran};
 use crate::hop_trial::Trial;
-use crate::trial_pool::Pool;
+use crate::slurm_grid::trial_memory_mb;
+use crate::trial_pool::{Pool, TrialExit};
 use crate::LabRequest;
 use granhop_config::{BedSection, ContactLaw, GroundModel, GroundWorld, RunConfig, StepSection};
 use std::path::{Path, PathBuf};
@@ -40,8 +43,9 @@ pub fn grid(cfg: &ExperimentConfig, out_dir: &Path) -> anyhow::Result<Vec<Trial>
         .collect()
 }
 
-/// Runs the experiment; `Ok(false)` if some trials did not run to a summary.
-pub fn experiment(request: &LabRequest) -> anyhow::Result<bool> {
+/// Runs the experiment (or the part of it `run` asks for); `Ok(false)` if
+/// some trials did not run to a summary.
+pub fn experiment(request: &LabRequest, run: &GridRun) -> anyhow::Result<bool> {
     let cfg = load_experiment(&request.config, &request.overrides)?;
     let all = grid(&cfg, &request.out_dir)?;
     let pending: Vec<&Trial> = all.iter().filter(|t| t.summary().is_none()).collect();
@@ -51,7 +55,53 @@ pub fn experiment(request: &LabRequest) -> anyhow::Result<bool> {
         all.len() - pending.len()
     );
     let started = Instant::now();
-    settle_beds(&cfg, &pending, &request.bed_cache)?;
+    let prepare = || settle_beds(&cfg, &pending, &request.bed_cache);
+    let failures = match run.mode {
+        GridMode::PrepareOnly => return prepare().map(|()| true),
+        GridMode::Collect => unfinished(&pending, &|t: &Trial| t.dir.as_path(), &request.out_dir),
+        GridMode::Run => match run_trials(&cfg, request, run, &pending, &prepare)? {
+            Ran::Finished(failures) => failures,
+            Ran::Submitted(batch) => {
+                say_submitted("experiment", request, &batch);
+                return Ok(true);
+            }
+        },
+    };
+    let wall_s = started.elapsed().as_secs_f64();
+    write_results(&cfg, &all, &request.out_dir, wall_s)?;
+    for (t, why) in &failures {
+        eprintln!(
+            "error: trial {} {why} (log: {})",
+            t.dir.display(),
+            t.dir.join("log.txt").display()
+        );
+    }
+    let run_now = if run.mode == GridMode::Run {
+        pending.len()
+    } else {
+        0
+    };
+    let what = match run.mode {
+        GridMode::Collect => format!("collected {} finished trials", all.len() - pending.len()),
+        _ => format!("{run_now} trials run in {wall_s:.1} s"),
+    };
+    println!(
+        "experiment: {what}, {} without a summary; wrote {}/{{trials.csv, foot_errors.csv, v0_errors.csv, multi_hop_errors.csv, *.png, trials/}}",
+        failures.len(),
+        request.out_dir.display()
+    );
+    Ok(failures.is_empty())
+}
+
+/// Runs `pending` as `granhop run` processes, `cfg.workers` at a time here
+/// or as a Slurm array, after `prepare` (here) or a preparation job (there).
+fn run_trials(
+    cfg: &ExperimentConfig,
+    request: &LabRequest,
+    run: &GridRun,
+    pending: &[&Trial],
+    prepare: &dyn Fn() -> anyhow::Result<()>,
+) -> anyhow::Result<Ran<Trial>> {
     let args = |trial: &Trial| {
         let mut args = vec![
             "run".to_owned(),
@@ -62,37 +112,36 @@ pub fn experiment(request: &LabRequest) -> anyhow::Result<bool> {
         args.extend(trial.overrides.iter().map(|o| format!("--set={o}")));
         args
     };
-    let failed = |trial: &Trial, status: std::process::ExitStatus| {
+    let failed = |trial: &Trial, exit: &TrialExit| {
         trial
             .summary()
             .is_none()
-            .then(|| format!("exited with {status} before writing a summary"))
+            .then(|| format!("{exit} before writing a summary"))
     };
-    let failures = Pool {
+    let pool = Pool {
         name: "experiment",
         workers: cfg.workers,
         threads_per_trial: cfg.threads_per_trial,
         dir: &|t: &Trial| t.dir.as_path(),
         args: &args,
         failed: &failed,
+    };
+    let memory_mb = pending_memory_mb(cfg, pending)?;
+    let preparation = (prepare_args("experiment", request)?, memory_mb);
+    run.run(&pool, pending, prepare, preparation, &request.out_dir)
+}
+
+/// The memory a Slurm job of the pending trials asks for: that of the
+/// largest DEM bed among them, MB.
+fn pending_memory_mb(cfg: &ExperimentConfig, pending: &[&Trial]) -> anyhow::Result<u64> {
+    let mut spheres = 0;
+    for trial in pending {
+        let run: RunConfig = granhop_config::load(&cfg.run_config, &trial.overrides)?;
+        if run.ground.world == GroundWorld::Dem {
+            spheres = spheres.max(run.bed.spheres);
+        }
     }
-    .run(&pending)?;
-    let wall_s = started.elapsed().as_secs_f64();
-    write_results(&cfg, &all, &request.out_dir, wall_s)?;
-    for (t, why) in &failures {
-        eprintln!(
-            "error: trial {} {why} (log: {})",
-            t.dir.display(),
-            t.dir.join("log.txt").display()
-        );
-    }
-    println!(
-        "experiment: {} trials run in {wall_s:.1} s, {} without a summary; wrote {}/{{trials.csv, foot_errors.csv, v0_errors.csv, multi_hop_errors.csv, *.png, trials/}}",
-        pending.len(),
-        failures.len(),
-        request.out_dir.display()
-    );
-    Ok(failures.is_empty())
+    Ok(trial_memory_mb(spheres))
 }
 
 /// Settles, once each, the DEM beds the pending trials use, checked against

@@ -13,7 +13,7 @@ use crate::intrude_mean::{mean_curve, read_bed_curve, write_mean_curve_csv, Mean
 use crate::intrude_trials::{failure, intrude_args, settle_beds, trial_summary};
 use crate::intrusion::LinearFit;
 use crate::stats::mean_sd;
-use crate::trial_pool::Pool;
+use crate::trial_pool::{Pool, TrialExit};
 use crate::LabRequest;
 use granhop_report::render::write_whole;
 use granhop_report::{plot_stress, StressLine, StressPlot};
@@ -75,9 +75,7 @@ pub fn intrude_seeds(request: &LabRequest, seeds: u32) -> anyhow::Result<bool> {
         let (seed, dir, cache) = (trial.seed, &trial.dir, &request.bed_cache);
         intrude_args(config, &request.overrides, seed, dir, cache)
     };
-    let failed = |trial: &SeedTrial, status: std::process::ExitStatus| {
-        failure(finished(trial).is_some(), status)
-    };
+    let failed = |trial: &SeedTrial, exit: &TrialExit| failure(finished(trial).is_some(), exit);
     let failures = Pool {
         name: "seeds",
         workers,

@@ -5,9 +5,9 @@
 
 use crate::beds::settled_bed;
 use crate::intrude_config::IntrudeConfig;
+use crate::trial_pool::TrialExit;
 use granhop_config::BedSection;
 use std::path::Path;
-use std::process::ExitStatus;
 
 /// Settles the bed of `scene` for each of `seeds` into `cache`, one at a time,
 /// before any trial starts, naming each snapshot.
@@ -55,13 +55,13 @@ pub(crate) fn trial_summary(dir: &Path) -> Option<serde_json::Value> {
     serde_json::from_str(&text).ok()
 }
 
-/// Why a trial that exited with `status` failed; `None` once it has fitted α.
-pub(crate) fn failure(fitted: bool, status: ExitStatus) -> Option<String> {
+/// Why a trial that ended so failed; `None` once it has fitted α.
+pub(crate) fn failure(fitted: bool, exit: &TrialExit) -> Option<String> {
     (!fitted).then(|| {
-        if status.success() {
+        if exit.success() {
             "no α was fitted (no samples in the fit range)".to_owned()
         } else {
-            format!("exited with {status}")
+            exit.to_string()
         }
     })
 }

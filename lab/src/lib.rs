@@ -18,6 +18,9 @@
 //! - [`experiment`]: hop trials ([`hop_trial`]) over impact velocities and foot
 //!   sizes (thesis Chapter 4) as `granhop run` processes, and
 //!   [`experiment_report`] their tables and figures (`granhop experiment`).
+//! - [`grid_run`]: where a sweep's or experiment's trials run: the local pool
+//!   ([`trial_pool`]) or a Slurm job array ([`slurm_grid`], through Slurm's
+//!   commands in [`slurm`]).
 //! - [`reexecute`]: a recorded run's states fed to the controller law again,
 //!   its commands compared bit for bit (`granhop replay --reexecute`).
 
@@ -30,6 +33,7 @@ pub mod experiment;
 pub mod experiment_config;
 pub mod experiment_report;
 pub mod fit_rft;
+pub mod grid_run;
 pub mod hop_trial;
 pub mod intrude;
 pub mod intrude_config;
@@ -41,6 +45,8 @@ pub mod reexecute;
 pub mod rft_compare;
 pub mod rft_fit;
 pub mod rft_plate;
+pub mod slurm;
+pub mod slurm_grid;
 pub mod stance_compare;
 pub mod stats;
 pub mod sweep;

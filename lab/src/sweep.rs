@@ -1,6 +1,8 @@
 //! `granhop sweep`: the (β, γ) × seed grid of thesis Chapter 3, one
-//! `granhop intrude` process per trial, `workers` at a time. Each seed's bed is
-//! settled once, here, before the trials load it from the bed cache. A trial
+//! `granhop intrude` process per trial, `workers` at a time here or as a Slurm
+//! job array ([`crate::grid_run`]). Each seed's bed is settled once, first
+//! (here, or as the array's preparation job), before the trials load it from
+//! the bed cache. A trial
 //! is finished when its `summary.json` exists, so a restarted sweep skips it.
 //! Writes one α table per seed (`alpha_seed<S>.csv`, the layout of
 //! `data/foot_robot/data1.csv`), their mean (`alpha_mean.csv`), with two or
@@ -8,10 +10,12 @@
 //! and `sweep.json`.
 
 use crate::alpha_table::AlphaTable;
+use crate::grid_run::{prepare_args, say_submitted, unfinished, GridMode, GridRun, Ran};
 use crate::intrude_config::load_intrude;
 use crate::intrude_trials::{failure, intrude_args, settle_beds, trial_summary};
+use crate::slurm_grid::trial_memory_mb;
 use crate::sweep_config::{load_sweep, SweepConfig};
-use crate::trial_pool::Pool;
+use crate::trial_pool::{Pool, TrialExit};
 use crate::LabRequest;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -69,9 +73,10 @@ fn trials(cfg: &SweepConfig, out_dir: &Path) -> Vec<Trial> {
         .collect()
 }
 
-/// Runs the sweep; `Ok(false)` if some trials failed (the tables of the
+/// Runs the sweep (or the part of it `grid` asks for); `Ok(false)` if some
+/// trials failed or, collecting, have not finished (the tables of the
 /// complete seeds are still written).
-pub fn sweep(request: &LabRequest) -> anyhow::Result<bool> {
+pub fn sweep(request: &LabRequest, grid: &GridRun) -> anyhow::Result<bool> {
     let cfg = load_sweep(&request.config, &request.overrides)?;
     let scene = load_intrude(&cfg.intrude_config, &cfg.scene_overrides)?;
     let all = trials(&cfg, &request.out_dir);
@@ -87,21 +92,42 @@ pub fn sweep(request: &LabRequest) -> anyhow::Result<bool> {
     let started = Instant::now();
     let unsettled = cfg.seeds.iter().copied();
     let unsettled = unsettled.filter(|seed| pending.iter().any(|t| t.seed == *seed));
-    settle_beds(&scene, unsettled, &request.bed_cache)?;
-    let failures = run_trials(&cfg, request, &pending)?;
+    let prepare = || settle_beds(&scene, unsettled.clone(), &request.bed_cache);
+    let failures = match grid.mode {
+        GridMode::PrepareOnly => return prepare().map(|()| true),
+        GridMode::Collect => unfinished(&pending, &|t: &Trial| t.dir.as_path(), &request.out_dir),
+        GridMode::Run => {
+            let memory = trial_memory_mb(scene.bed.spheres);
+            let ran = run_trials(&cfg, request, grid, &pending, (&prepare, memory))?;
+            match ran {
+                Ran::Finished(failures) => failures,
+                Ran::Submitted(batch) => {
+                    say_submitted("sweep", request, &batch);
+                    return Ok(true);
+                }
+            }
+        }
+    };
     let wall_s = started.elapsed().as_secs_f64();
     write_tables(&cfg, &all, &request.out_dir)?;
     let trial_times: Vec<f64> = all
         .iter()
         .filter_map(|t| trial_summary(&t.dir)?["intrusion_wall_time_s"].as_f64())
         .collect();
+    let run_now = if grid.mode == GridMode::Run {
+        pending.len()
+    } else {
+        0
+    };
     let summary = serde_json::json!({
         "config": request.config.display().to_string(),
         "intrude_config": cfg.intrude_config.display().to_string(),
         "trials": all.len(),
-        "run_now": pending.len(),
+        "run_now": run_now,
+        "scheduler": grid.scheduler_name(),
         "failed": failures.iter().map(|(t, why)| serde_json::json!({
             "seed": t.seed, "beta_deg": t.beta_deg, "gamma_deg": t.gamma_deg, "reason": why,
+            "log": t.dir.join("log.txt"),
         })).collect::<Vec<_>>(),
         "workers": cfg.workers,
         "threads_per_trial": cfg.threads_per_trial,
@@ -115,29 +141,35 @@ pub fn sweep(request: &LabRequest) -> anyhow::Result<bool> {
     )?;
     for (t, why) in &failures {
         eprintln!(
-            "error: trial seed {} β {}° γ {}° failed: {why} (log: {})",
+            "error: trial seed {} β {}° γ {}°: {why} (log: {})",
             t.seed,
             t.beta_deg,
             t.gamma_deg,
             t.dir.join("log.txt").display()
         );
     }
+    let what = match grid.mode {
+        GridMode::Collect => format!("collected {} finished trials", all.len() - pending.len()),
+        _ => format!("{run_now} trials run in {wall_s:.1} s"),
+    };
     println!(
-        "sweep: {} trials run in {wall_s:.1} s, {} failed; wrote {}/{{alpha_seed*.csv, alpha_mean.csv, sweep.json, trials/}}",
-        pending.len(),
+        "sweep: {what}, {} failed or unfinished; wrote {}/{{alpha_seed*.csv, alpha_mean.csv, sweep.json, trials/}}",
         failures.len(),
         request.out_dir.display()
     );
     Ok(failures.is_empty())
 }
 
-/// Runs `pending` as `granhop intrude` processes, `cfg.workers` at a time;
-/// returns the failed trials and why.
+/// Runs `pending` as `granhop intrude` processes, `cfg.workers` at a time
+/// here or as a Slurm array, after `prepare` (here) or a preparation job
+/// (there) asking for `memory_mb`.
 fn run_trials(
     cfg: &SweepConfig,
     request: &LabRequest,
+    grid: &GridRun,
     pending: &[&Trial],
-) -> anyhow::Result<Vec<(Trial, String)>> {
+    (prepare, memory_mb): (&dyn Fn() -> anyhow::Result<()>, u64),
+) -> anyhow::Result<Ran<Trial>> {
     let args = |trial: &Trial| {
         let flags = vec![
             format!("--beta={}", trial.beta_deg),
@@ -147,18 +179,17 @@ fn run_trials(
         let config = (cfg.intrude_config.as_path(), flags);
         intrude_args(config, &cfg.scene_overrides, seed, dir, &request.bed_cache)
     };
-    let failed = |trial: &Trial, status: std::process::ExitStatus| {
-        failure(finished_alpha(trial).is_some(), status)
-    };
-    Pool {
+    let failed = |trial: &Trial, exit: &TrialExit| failure(finished_alpha(trial).is_some(), exit);
+    let pool = Pool {
         name: "sweep",
         workers: cfg.workers,
         threads_per_trial: cfg.threads_per_trial,
         dir: &|t: &Trial| t.dir.as_path(),
         args: &args,
         failed: &failed,
-    }
-    .run(pending)
+    };
+    let preparation = (prepare_args("sweep", request)?, memory_mb);
+    grid.run(&pool, pending, prepare, preparation, &request.out_dir)
 }
 
 /// Writes `alpha_seed<S>.csv` for every seed whose trials all finished, and

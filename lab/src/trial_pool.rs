@@ -1,7 +1,9 @@
 //! Trials as child processes of the `granhop` binary, `workers` at a time,
 //! each logging into its own folder, with a progress bar and an ETA: what
-//! `sweep` and `experiment` run their grids with.
+//! `sweep` and `experiment` run their grids with here (and what a Slurm array
+//! task runs on a node, [`crate::slurm_grid`]).
 
+use crate::slurm::TaskEnd;
 use anyhow::Context;
 use granhop_config::validate::invalid;
 use granhop_config::ConfigError;
@@ -22,8 +24,63 @@ pub struct Pool<'a, T> {
     pub dir: &'a dyn Fn(&T) -> &Path,
     /// The `granhop` arguments of a trial.
     pub args: &'a dyn Fn(&T) -> Vec<String>,
-    /// Why a trial that exited with this status failed (`None`: it did not).
-    pub failed: &'a dyn Fn(&T, ExitStatus) -> Option<String>,
+    /// Why a trial that ended so failed (`None`: it did not).
+    pub failed: &'a dyn Fn(&T, &TrialExit) -> Option<String>,
+}
+
+/// How a trial's process ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TrialExit {
+    /// It ran here (or in a Slurm task) and exited so.
+    Exited(ExitStatus),
+    /// It ran as a Slurm array task that ended so.
+    Slurm(TaskEnd),
+}
+
+impl TrialExit {
+    /// Whether the process exited with 0.
+    pub fn success(&self) -> bool {
+        match self {
+            Self::Exited(status) => status.success(),
+            Self::Slurm(end) => end.completed(),
+        }
+    }
+}
+
+impl std::fmt::Display for TrialExit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Exited(status) => write!(f, "exited with {status}"),
+            Self::Slurm(end) => write!(f, "ended with {end}"),
+        }
+    }
+}
+
+/// Starts `exe args` as a trial logging into `dir/log.txt` (made first),
+/// with `threads` rayon threads.
+pub fn spawn_trial(
+    exe: &Path,
+    args: &[String],
+    dir: &Path,
+    threads: usize,
+) -> anyhow::Result<Child> {
+    std::fs::create_dir_all(dir)?;
+    let log = std::fs::File::create(dir.join("log.txt"))?;
+    Command::new(exe)
+        .args(args)
+        .env("RAYON_NUM_THREADS", threads.to_string())
+        .stdin(Stdio::null())
+        .stdout(log.try_clone()?)
+        .stderr(log)
+        .spawn()
+        .with_context(|| {
+            format!(
+                "starting a trial with {} (a binary rebuilt or removed while the \
+                 pool runs is gone from under it: finished trials are kept, run \
+                 the command again to resume)",
+                exe.display()
+            )
+        })
 }
 
 impl<T: Clone> Pool<'_, T> {
@@ -39,24 +96,8 @@ impl<T: Clone> Pool<'_, T> {
         loop {
             while running.len() < self.workers {
                 let Some(trial) = queue.next() else { break };
-                let dir = (self.dir)(trial);
-                std::fs::create_dir_all(dir)?;
-                let log = std::fs::File::create(dir.join("log.txt"))?;
-                let child = Command::new(&exe)
-                    .args((self.args)(trial))
-                    .env("RAYON_NUM_THREADS", self.threads_per_trial.to_string())
-                    .stdin(Stdio::null())
-                    .stdout(log.try_clone()?)
-                    .stderr(log)
-                    .spawn()
-                    .with_context(|| {
-                        format!(
-                            "starting a trial with {} (a binary rebuilt or removed while the \
-                             pool runs is gone from under it: finished trials are kept, run \
-                             the command again to resume)",
-                            exe.display()
-                        )
-                    })?;
+                let args = (self.args)(trial);
+                let child = spawn_trial(&exe, &args, (self.dir)(trial), self.threads_per_trial)?;
                 running.push((trial, child));
             }
             if running.is_empty() {
@@ -69,7 +110,7 @@ impl<T: Clone> Pool<'_, T> {
                     None => still.push((trial, child)),
                     Some(status) => {
                         done += 1;
-                        if let Some(why) = (self.failed)(trial, status) {
+                        if let Some(why) = (self.failed)(trial, &TrialExit::Exited(status)) {
                             failures.push((trial.clone(), why));
                         }
                         let per_trial = started.elapsed().as_secs_f64() / done as f64;

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod bridge;
 pub mod calibrate;
 pub mod fit_rft;
+pub mod grid;
 pub mod intrude;
 pub mod place;
 pub mod plan;
@@ -31,14 +32,20 @@ pub enum Cmd {
     Calibrate(calibrate::CalibrateArgs),
     /// Drive a plate into a settled DEM bed (thesis Chapter 2) and fit α_x, α_z.
     Intrude(intrude::IntrudeArgs),
-    /// Run the (β, γ) × seed grid of intrusions (thesis Chapter 3) and write α
-    /// tables; a rerun into the same --out skips the finished trials.
-    Sweep(place::GridArgs),
+    /// Run the (β, γ) × seed grid of intrusions (thesis Chapter 3), here or as
+    /// a Slurm job array (--scheduler slurm), and write α tables; a rerun
+    /// into the same --out skips the finished trials.
+    Sweep(grid::GridArgs),
     /// Run the hop grid of thesis Chapter 4 (single hops over V0 × foot size ×
     /// seed × controller, multi-hop runs over V0 × seed × controller) as
-    /// parallel `granhop run` processes; a rerun into the same --out skips the
-    /// finished trials.
-    Experiment(place::GridArgs),
+    /// parallel `granhop run` processes, here or as a Slurm job array
+    /// (--scheduler slurm); a rerun into the same --out skips the finished
+    /// trials.
+    Experiment(grid::GridArgs),
+    /// One job of a grid submitted to Slurm: the preparation or one array task
+    /// (what `sweep` and `experiment` submit; not for use by hand).
+    #[command(hide = true)]
+    GridTask(grid::GridTaskArgs),
     /// Fit the RFT Fourier series (thesis Eq. 3.1–3.2) to α tables of DEM sweeps.
     FitRft(fit_rft::FitRftArgs),
     /// Predict a finished intrusion's force with an RFT model and compare it with the DEM's.
@@ -76,10 +83,9 @@ impl Cmd {
             Self::Plan(args) => args.run(),
             Self::Calibrate(args) => args.run(),
             Self::Intrude(args) => args.run(),
-            Self::Sweep(args) => granhop_lab::sweep::sweep(&args.request("sweep")).map(exit_code),
-            Self::Experiment(args) => {
-                granhop_lab::experiment::experiment(&args.request("experiment")).map(exit_code)
-            }
+            Self::Sweep(args) => args.sweep(),
+            Self::Experiment(args) => args.experiment(),
+            Self::GridTask(args) => args.run(),
             Self::FitRft(args) => args.run(),
             Self::RftCompare(args) => args.run(),
             Self::StanceCompare(args) => args.run(),

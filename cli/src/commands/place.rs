@@ -1,30 +1,7 @@
-//! Where a command writes and where it keeps settled DEM beds, and the
-//! arguments of a lab command run from a config file.
+//! Where a command writes and where it keeps settled DEM beds.
 
 use granhop_lab::LabRequest;
 use std::path::{Path, PathBuf};
-
-/// The arguments of `granhop sweep` and `granhop experiment`: a grid of
-/// trials from its config file.
-#[derive(clap::Args, Debug)]
-pub struct GridArgs {
-    /// The grid's configuration (TOML): a sweep (e.g. configs/sweep_chapter3.toml)
-    /// or an experiment (e.g. configs/experiment_chapter4.toml).
-    config: PathBuf,
-    #[command(flatten)]
-    place: DemPlace,
-    /// Override a value of the grid's config, e.g. `--set workers=2` or `--set seeds=[1]`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    overrides: Vec<String>,
-}
-
-impl GridArgs {
-    /// The request, defaults filled in (`runs/<config name>`, else
-    /// `runs/<fallback>`).
-    pub fn request(self, fallback: &str) -> LabRequest {
-        self.place.request(self.config, self.overrides, fallback)
-    }
-}
 
 /// `--out` and `--bed-cache`.
 #[derive(clap::Args, Debug)]
