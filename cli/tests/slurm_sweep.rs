@@ -2,9 +2,10 @@
 //! (scripts/slurm.sh, started by scripts/test as root): the α tables and every
 //! trial's forces equal the local pool's byte for byte; a killed array task
 //! leaves its trial unfinished, `--collect` names it with its Slurm state, and
-//! a resubmission runs that trial alone; a second submission while the first
-//! is queued, an unknown partition, and the flags that only Slurm takes are
-//! refused before anything is submitted.
+//! a resubmission runs that trial alone; a preparation that fails on the node
+//! cancels the array and names every trial; a second submission while the
+//! first is queued, an unknown partition, and the flags that only Slurm takes
+//! are refused before anything is submitted.
 
 mod common;
 
@@ -236,6 +237,29 @@ fn an_unknown_partition_is_refused_before_anything_is_submitted() {
         "{said}"
     );
     assert!(!out.join("slurm").exists(), "nothing submitted: {said}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+#[ignore = "needs a running Slurm: scripts/test starts one as root (scripts/slurm.sh) and runs it"]
+fn a_preparation_that_fails_on_the_node_cancels_the_array_and_names_every_trial() {
+    slurm_is_up();
+    let dir = out_dir("slurm-prepare-fails");
+    let out = dir.join("out");
+    // A bed cache no node can write: the preparation job cannot settle into it.
+    let run = sweep_small(
+        &out,
+        Path::new("/proc/granhop-beds"),
+        &["--scheduler", "slurm", "--poll-s", "0.5"],
+    );
+    let said = text(&run);
+    assert!(!run.status.success(), "{said}");
+    let not_run = said.matches("not run: the preparation job").count();
+    assert_eq!(not_run, 6, "every trial named: {said}");
+    assert!(said.contains("prepare.out"), "{said}");
+    let log = std::fs::read_to_string(out.join("slurm/batch0/prepare.out")).expect("log");
+    assert!(log.contains("/proc/granhop-beds"), "{log}");
+    assert!(!out.join("alpha_seed1.csv").exists(), "{said}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -228,13 +228,16 @@ pub fn submit<T: Clone>(
     )?;
     eprintln!(
         "{}: submitted {} trials to Slurm: preparation job {prepare_job}, array job {array_job} \
-         (logs in {})",
+         (logs in {}; the jobs go on if this command is stopped)",
         pool.name,
         pending.len(),
         batch.dir.display()
     );
     Ok(batch)
 }
+
+/// Looks at the queue that may go unanswered in a row before a wait gives up.
+const UNANSWERED_LOOKS: u32 = 5;
 
 /// Waits for `batch` to leave the queue with a progress bar over its finished
 /// tasks; returns the trials that failed and why (their Slurm state and logs).
@@ -246,9 +249,31 @@ pub fn wait<T: Clone>(
 ) -> anyhow::Result<Vec<(T, String)>> {
     let started = Instant::now();
     let mut bar = Progress::new(pool.name);
+    let mut unanswered = 0;
     loop {
-        let preparing = slurm::queued(batch.prepare_job)?;
-        let queued = slurm::queued(batch.array_job)?;
+        let looked =
+            slurm::queued(batch.prepare_job).and_then(|p| Ok((p, slurm::queued(batch.array_job)?)));
+        let (preparing, queued) = match looked {
+            Ok(both) => {
+                unanswered = 0;
+                both
+            }
+            // A busy controller times out now and then: only a run of
+            // unanswered looks ends the wait (the jobs go on without it).
+            Err(e) if unanswered < UNANSWERED_LOOKS => {
+                unanswered += 1;
+                eprintln!("warning: Slurm did not answer ({e}); looking again");
+                std::thread::sleep(poll);
+                continue;
+            }
+            Err(e) => {
+                return Err(anyhow::Error::new(e).context(format!(
+                    "Slurm did not answer {UNANSWERED_LOOKS} looks in a row; the jobs {} and {} \
+                     go on: --collect builds the results of what has finished",
+                    batch.prepare_job, batch.array_job
+                )))
+            }
+        };
         if preparing.is_empty() && queued.is_empty() {
             break;
         }
