@@ -93,8 +93,9 @@ EOF
     fi
     sleep 0.2
   done
-  echo "$0: Slurm did not come up in 20 s; logs in $DIR (slurmctld.log, slurmd.log)" >&2
+  echo "$0: Slurm did not come up in 20 s; the end of its logs:" >&2
   tail -5 "$DIR/slurmctld.log" "$DIR/slurmd.log" >&2 2>/dev/null || true
+  "$0" down
   exit 1
   ;;
 down)

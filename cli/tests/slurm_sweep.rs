@@ -323,7 +323,7 @@ fn slurm_only_flags_without_slurm_and_bad_values_are_refused_naming_the_flag() {
 }
 
 #[test]
-fn a_task_list_the_node_cannot_read_is_said_to_be_on_an_unshared_folder() {
+fn a_task_list_or_folder_the_node_cannot_reach_is_said_to_be_unshared() {
     let dir = out_dir("slurm-unshared");
     let missing = dir.join("slurm/batch0/tasks.json");
     let run = granhop(&["grid-task", "--tasks", path(&missing), "--prepare"]);
@@ -331,5 +331,21 @@ fn a_task_list_the_node_cannot_read_is_said_to_be_on_an_unshared_folder() {
     assert!(!run.status.success(), "{said}");
     assert!(said.contains("cannot read the task list"), "{said}");
     assert!(said.contains("on a file system the nodes share"), "{said}");
+
+    // A node without the submitting folder: Slurm starts the job elsewhere.
+    let list = dir.join("tasks.json");
+    let elsewhere = serde_json::json!({
+        "exe": env!("CARGO_BIN_EXE_granhop"), "threads_per_trial": 1,
+        "workdir": "/nonexistent/submitted-here", "prepare": ["--version"],
+        "prepare_threads": 1, "tasks": [],
+    });
+    std::fs::write(&list, elsewhere.to_string()).expect("write");
+    let run = granhop(&["grid-task", "--tasks", path(&list), "--prepare"]);
+    let said = text(&run);
+    assert!(!run.status.success(), "{said}");
+    assert!(
+        said.contains("not in /nonexistent/submitted-here where it was submitted"),
+        "{said}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -83,11 +83,13 @@ impl GridRun {
         }
     }
 
-    /// The scheduler's name, as `sweep.json` and `experiment.json` give it.
-    pub fn scheduler_name(&self) -> &'static str {
-        match self.scheduler {
-            Scheduler::Local => "local",
-            Scheduler::Slurm(_) => "slurm",
+    /// The scheduler's name, as `sweep.json` gives it: collecting, `slurm`
+    /// where batches were submitted into `out_dir`.
+    pub fn scheduler_name(&self, out_dir: &Path) -> &'static str {
+        match (&self.scheduler, self.mode) {
+            (Scheduler::Slurm(_), _) => "slurm",
+            (Scheduler::Local, GridMode::Collect) if out_dir.join("slurm").exists() => "slurm",
+            (Scheduler::Local, _) => "local",
         }
     }
 }
@@ -110,14 +112,21 @@ pub fn prepare_args(command: &str, request: &LabRequest) -> anyhow::Result<Vec<S
 
 /// Says what a detached submission left running and how to get its results.
 pub fn say_submitted(command: &str, request: &LabRequest, batch: &Batch) {
+    let mut collect = vec![
+        format!("granhop {command}"),
+        request.config.display().to_string(),
+        format!("--out={}", request.out_dir.display()),
+        format!("--bed-cache={}", request.bed_cache.display()),
+    ];
+    collect.extend(request.overrides.iter().map(|o| format!("'--set={o}'")));
+    collect.push("--collect".to_owned());
     println!(
         "{command}: submitted; follow it with `squeue --jobs={},{}`, then build the results \
-         of what has finished with `granhop {command} {} --out {} --collect` \
-         (the same command again resubmits only the trials left unfinished)",
+         of what has finished with `{}` (the same command as this one again resubmits only \
+         the trials left unfinished)",
         batch.prepare_job,
         batch.array_job,
-        request.config.display(),
-        request.out_dir.display()
+        collect.join(" ")
     );
 }
 
@@ -141,9 +150,10 @@ pub fn unfinished<T: Clone>(
     pending
         .iter()
         .map(|trial| {
+            let trial_dir = std::path::absolute(dir(trial)).unwrap_or_else(|_| dir(trial).into());
             let state = states
                 .iter()
-                .find(|(d, _)| d == dir(trial))
+                .find(|(d, _)| *d == trial_dir)
                 .map_or("not finished (not run, or its run failed)", |(_, s)| {
                     s.as_str()
                 });

@@ -143,33 +143,35 @@ pub fn check_commands() -> Result<(), SlurmError> {
     Ok(())
 }
 
-/// Checks that `name` is one of the cluster's partitions.
-pub fn check_partition(name: &str) -> Result<(), SlurmError> {
-    let listed = slurm(
-        "sinfo",
-        &["--noheader".to_owned(), "--format=%R".to_owned()],
-    )?;
+/// Checks that each of `names` (one partition, or a comma-separated list as
+/// sbatch takes it) is one of the cluster's partitions, hidden ones included.
+pub fn check_partition(names: &str) -> Result<(), SlurmError> {
+    let args = ["--all", "--noheader", "--format=%R"].map(str::to_owned);
+    let listed = slurm("sinfo", &args)?;
     let known: Vec<&str> = listed.split_whitespace().collect();
-    if known.contains(&name) {
-        Ok(())
-    } else {
-        Err(SlurmError::UnknownPartition {
+    match names.split(',').find(|name| !known.contains(name)) {
+        None => Ok(()),
+        Some(name) => Err(SlurmError::UnknownPartition {
             name: name.to_owned(),
             known: known.join(", "),
-        })
+        }),
     }
 }
 
 /// Submits `job`; its id.
 pub fn submit(job: &Submission) -> Result<JobId, SlurmError> {
     let printed = slurm("sbatch", &job.sbatch_args())?;
-    // `--parsable` prints `id` or `id;cluster`.
-    let id = printed.trim().split(';').next().unwrap_or_default();
-    id.parse().map_err(|_| SlurmError::Unexpected {
-        command: "sbatch",
-        printed: printed.trim().to_owned(),
-        expected: "a job id",
-    })
+    // `--parsable` prints `id` or `id;cluster`, last (a site's wrapper may
+    // print more before it).
+    let last = printed.lines().rev().find(|l| !l.trim().is_empty());
+    let id = last.unwrap_or_default().trim().split(';').next();
+    id.unwrap_or_default()
+        .parse()
+        .map_err(|_| SlurmError::Unexpected {
+            command: "sbatch",
+            printed: printed.trim().to_owned(),
+            expected: "a job id",
+        })
 }
 
 /// Cancels the jobs `ids` (what a submission that failed halfway leaves).
@@ -236,24 +238,11 @@ impl std::fmt::Display for TaskEnd {
     }
 }
 
-/// The states of job `id`'s tasks as the controller knows them, else as the
-/// accounting does; tasks neither knows are absent.
+/// The states of job `id`'s tasks as the controller knows them (it keeps a
+/// task for `MinJobAge` after it ends), the others as the accounting does
+/// where the cluster keeps it; tasks neither knows are absent.
 pub fn ends(id: JobId) -> Result<HashMap<TaskIndex, TaskEnd>, SlurmError> {
-    let controller = slurm(
-        "scontrol",
-        &["show".into(), "job".into(), "-o".into(), id.to_string()],
-    );
-    match controller {
-        Ok(text) => {
-            let known = parse_scontrol(&text, id);
-            if !known.is_empty() {
-                return Ok(known);
-            }
-        }
-        Err(SlurmError::Failed { said, .. }) if said.contains("Invalid job id") => {}
-        Err(e) => return Err(e),
-    }
-    match slurm(
+    let accounting = slurm(
         "sacct",
         &[
             "--parsable2".to_owned(),
@@ -261,64 +250,116 @@ pub fn ends(id: JobId) -> Result<HashMap<TaskIndex, TaskEnd>, SlurmError> {
             format!("--jobs={id}"),
             "--format=JobID,State,ExitCode".to_owned(),
         ],
-    ) {
-        Ok(text) => Ok(parse_states(&text, id)),
-        // No accounting (and the controller forgot the job): nothing known.
-        Err(SlurmError::Failed { .. }) => Ok(HashMap::new()),
-        Err(e) => Err(e),
+    );
+    let mut known = match accounting {
+        Ok(text) => parse_states(&text, id),
+        // No accounting here (sacct says so and fails), or no sacct at all.
+        Err(SlurmError::Failed { .. } | SlurmError::Missing { .. }) => HashMap::new(),
+        Err(e) => return Err(e),
+    };
+    let controller = slurm(
+        "scontrol",
+        &["show".into(), "job".into(), "-o".into(), id.to_string()],
+    );
+    match controller {
+        // The controller's word is the newer one.
+        Ok(text) => known.extend(parse_scontrol(&text, id)),
+        Err(SlurmError::Failed { said, .. }) if said.contains("Invalid job id") => {}
+        Err(e) => return Err(e),
     }
+    Ok(known)
 }
 
-/// The task a job id as Slurm prints it names, if it is of job `id`: `id`
-/// itself, or `id_index`.
-fn task_of(printed: &str, id: JobId) -> Option<TaskIndex> {
-    let (job, task) = match printed.split_once('_') {
-        Some((job, task)) => (job, Some(task.parse().ok()?)),
-        None => (printed, None),
+/// The tasks a job id as Slurm prints it names, if it is of job `id`: `id`
+/// itself, `id_index`, or a range of tasks ended alike (`id_[3-5,7]`).
+fn tasks_of(printed: &str, id: JobId) -> Option<Vec<TaskIndex>> {
+    let (job, tasks) = match printed.split_once('_') {
+        Some((job, tasks)) => {
+            let tasks = tasks.trim_start_matches('[').trim_end_matches(']');
+            (job, task_range(tasks)?.into_iter().map(Some).collect())
+        }
+        None => (printed, vec![None]),
     };
-    (job.parse::<JobId>().ok()? == id).then_some(task)
+    (job.parse::<JobId>().ok()? == id).then_some(tasks)
+}
+
+/// The indices of an array range as Slurm prints it: `3`, `3-5`, `1,3-5`,
+/// with an optional throttle (`3-5%2`).
+fn task_range(text: &str) -> Option<Vec<usize>> {
+    let text = text.split('%').next()?;
+    let mut indices = Vec::new();
+    for part in text.split(',') {
+        match part.split_once('-') {
+            Some((first, last)) => {
+                let (first, last): (usize, usize) = (first.parse().ok()?, last.parse().ok()?);
+                // Slurm's own limit (MaxArraySize) is far below this.
+                if last.saturating_sub(first) > 10_000_000 {
+                    return None;
+                }
+                indices.extend(first..=last);
+            }
+            None => indices.push(part.parse().ok()?),
+        }
+    }
+    Some(indices)
 }
 
 /// Lines `jobid|state[|exit]` (squeue `%i|%T`, sacct `JobID,State,ExitCode`);
 /// job steps (`id_3.batch`) and other jobs are skipped. sacct's
 /// `CANCELLED by 0` keeps its first word.
 fn parse_states(text: &str, id: JobId) -> HashMap<TaskIndex, TaskEnd> {
-    text.lines()
-        .filter_map(|line| {
-            let mut fields = line.trim().split('|');
-            let task = task_of(fields.next()?, id)?;
-            let state = fields.next()?.split_whitespace().next()?.to_owned();
-            let exit_code = fields.next().unwrap_or_default().to_owned();
-            Some((task, TaskEnd { state, exit_code }))
-        })
-        .collect()
+    let mut states = HashMap::new();
+    for line in text.lines() {
+        let mut fields = line.trim().split('|');
+        let Some(tasks) = fields.next().and_then(|job| tasks_of(job, id)) else {
+            continue;
+        };
+        let Some(state) = fields.next().and_then(|s| s.split_whitespace().next()) else {
+            continue;
+        };
+        let exit_code = fields.next().unwrap_or_default();
+        for task in tasks {
+            let end = TaskEnd {
+                state: state.to_owned(),
+                exit_code: exit_code.to_owned(),
+            };
+            states.insert(task, end);
+        }
+    }
+    states
 }
 
 /// `scontrol show job -o` lines (one a job or array task, `Key=Value`
-/// separated by spaces) of job `id`.
+/// separated by spaces) of job `id`. A range (`ArrayTaskId=3-5%2`) is the
+/// tasks the controller holds as one record: still pending, or ended alike
+/// (a pending range cancelled).
 fn parse_scontrol(text: &str, id: JobId) -> HashMap<TaskIndex, TaskEnd> {
-    text.lines()
-        .filter_map(|line| {
-            let field = |key: &str| {
-                line.split_whitespace()
-                    .find_map(|w| w.strip_prefix(key)?.strip_prefix('='))
-            };
-            let job: JobId = field("JobId")?.parse().ok()?;
-            let task = match field("ArrayJobId") {
-                Some(array) => {
-                    let array: JobId = array.parse().ok()?;
-                    // A pending range (`3-5%2`) is still queued, not ended.
-                    (array == id).then_some(Some(field("ArrayTaskId")?.parse().ok()?))?
-                }
-                None => (job == id).then_some(None)?,
-            };
+    let mut ends = HashMap::new();
+    for line in text.lines() {
+        let field = |key: &str| {
+            line.split_whitespace()
+                .find_map(|w| w.strip_prefix(key)?.strip_prefix('='))
+        };
+        let tasks: Option<Vec<TaskIndex>> = match field("ArrayJobId") {
+            Some(array) => (array.parse::<JobId>().ok() == Some(id))
+                .then(|| field("ArrayTaskId").and_then(task_range))
+                .flatten()
+                .map(|range| range.into_iter().map(Some).collect()),
+            None => (field("JobId").and_then(|j| j.parse::<JobId>().ok()) == Some(id))
+                .then(|| vec![None]),
+        };
+        let (Some(tasks), Some(state)) = (tasks, field("JobState")) else {
+            continue;
+        };
+        for task in tasks {
             let end = TaskEnd {
-                state: field("JobState")?.to_owned(),
+                state: state.to_owned(),
                 exit_code: field("ExitCode").unwrap_or_default().to_owned(),
             };
-            Some((task, end))
-        })
-        .collect()
+            ends.insert(task, end);
+        }
+    }
+    ends
 }
 
 #[cfg(test)]
@@ -354,10 +395,22 @@ mod tests {
                     JobId=41 ArrayJobId=41 ArrayTaskId=4-5%2 JobState=PENDING ExitCode=0:0\n\
                     JobId=50 JobName=x JobState=COMPLETED ExitCode=0:0\n";
         let ends = parse_scontrol(text, 41);
-        assert_eq!(ends.len(), 1, "{ends:?}");
+        assert_eq!(ends.len(), 3, "{ends:?}");
         assert_eq!(ends[&Some(3)].state, "FAILED");
         assert_eq!(ends[&Some(3)].exit_code, "1:0");
+        assert_eq!(ends[&Some(5)].state, "PENDING");
         assert_eq!(parse_scontrol(text, 50)[&None].state, "COMPLETED");
+    }
+
+    #[test]
+    fn a_range_of_tasks_ended_alike_gives_each_its_end() {
+        let sacct = "41_[3-5]|CANCELLED by 0|0:0\n41_[7,9-10%2]|CANCELLED by 0|0:0\n";
+        let ends = parse_states(sacct, 41);
+        let mut tasks: Vec<usize> = ends.keys().map(|t| t.expect("an array task")).collect();
+        tasks.sort_unstable();
+        assert_eq!(tasks, [3, 4, 5, 7, 9, 10]);
+        assert_eq!(task_range("2-1"), Some(Vec::new()));
+        assert_eq!(task_range("x"), None);
     }
 
     #[test]

@@ -31,6 +31,9 @@ pub struct SlurmOptions {
     pub time_limit: Option<String>,
     /// `--mem` of each job, MB; `None`: from the bed size.
     pub mem_mb: Option<u64>,
+    /// CPUs (and rayon threads) of the preparation job; `None`:
+    /// `threads_per_trial`.
+    pub prepare_cpus: Option<usize>,
     /// Further `sbatch` options, passed as they are.
     pub sbatch_args: Vec<String>,
     /// Return once submitted instead of waiting for the array.
@@ -80,8 +83,13 @@ pub struct TaskList {
     pub exe: PathBuf,
     /// `RAYON_NUM_THREADS` of each trial.
     pub threads_per_trial: usize,
+    /// The folder the jobs run in (`--chdir`: the trials' relative paths are
+    /// relative to it).
+    pub workdir: PathBuf,
     /// The preparation job's `granhop` arguments.
     pub prepare: Vec<String>,
+    /// The preparation job's `RAYON_NUM_THREADS`.
+    pub prepare_threads: usize,
     /// The array's tasks, by index.
     pub tasks: Vec<Task>,
 }
@@ -95,7 +103,7 @@ pub struct Batch {
     pub prepare_job: JobId,
     /// The array job.
     pub array_job: JobId,
-    /// The trials' folders, by task index.
+    /// The trials' folders (absolute), by task index.
     pub trials: Vec<PathBuf>,
 }
 
@@ -111,14 +119,15 @@ impl Batch {
     }
 }
 
-/// The batches submitted into `out_dir`, oldest first.
+/// The batches submitted into `out_dir`, oldest first (a batch folder whose
+/// submission did not get as far as its `jobs.json` is skipped).
 pub fn batches(out_dir: &Path) -> anyhow::Result<Vec<Batch>> {
     let root = out_dir.join("slurm");
     let mut found = Vec::new();
-    for k in 0.. {
+    for k in 0..batch_folders(out_dir) {
         let file = root.join(format!("batch{k}")).join("jobs.json");
         if !file.exists() {
-            break;
+            continue;
         }
         let text = std::fs::read_to_string(&file)?;
         found.push(
@@ -126,6 +135,15 @@ pub fn batches(out_dir: &Path) -> anyhow::Result<Vec<Batch>> {
         );
     }
     Ok(found)
+}
+
+/// How many batch folders `out_dir` has (`batch0` … `batch<n−1>`): the next
+/// submission's is `batch<n>`, never one an earlier submission's jobs read.
+fn batch_folders(out_dir: &Path) -> usize {
+    let root = out_dir.join("slurm");
+    (0..)
+        .find(|k| !root.join(format!("batch{k}")).exists())
+        .unwrap_or_default()
 }
 
 /// Refuses to submit while an earlier batch into the same folder is still
@@ -146,8 +164,9 @@ fn check_no_batch_active(out_dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Submits `pending` (none empty) as batch `<out_dir>/slurm/batch<k>`: the
-/// preparation job running `granhop <prepare>`, then the array after it.
+/// Submits `pending` (not empty) as batch `<out_dir>/slurm/batch<k>`: the
+/// preparation job running `granhop <prepare>`, then the array after it,
+/// each job asking for `mem_mb` (unless `--mem-mb` says otherwise).
 pub fn submit<T: Clone>(
     pool: &Pool<'_, T>,
     pending: &[&T],
@@ -161,14 +180,19 @@ pub fn submit<T: Clone>(
         slurm::check_partition(partition)?;
     }
     check_no_batch_active(out_dir)?;
-    let k = batches(out_dir)?.len();
+    let k = batch_folders(out_dir);
     let dir = std::path::absolute(out_dir.join("slurm").join(format!("batch{k}")))?;
     std::fs::create_dir_all(&dir)?;
     let exe = std::env::current_exe().context("locating the granhop binary")?;
+    let chdir = std::env::current_dir()?;
+    let prepare_cpus = options.prepare_cpus.unwrap_or(pool.threads_per_trial);
+    let mem_mb = options.mem_mb.unwrap_or(mem_mb);
     let list = TaskList {
         exe: exe.clone(),
         threads_per_trial: pool.threads_per_trial,
+        workdir: chdir.clone(),
         prepare,
+        prepare_threads: prepare_cpus,
         tasks: pending
             .iter()
             .map(|t| Task {
@@ -179,7 +203,6 @@ pub fn submit<T: Clone>(
     };
     let tasks_file = dir.join("tasks.json");
     std::fs::write(&tasks_file, serde_json::to_string_pretty(&list)?)?;
-    let chdir = std::env::current_dir()?;
     let runner = |prepare: bool| {
         let mut command = vec![
             exe.display().to_string(),
@@ -202,7 +225,10 @@ pub fn submit<T: Clone>(
         extra: options.extra(),
         command,
     };
-    let prepare_job = slurm::submit(&job("prepare", dir.join("prepare.out"), runner(true)))?;
+    let prepare_job = slurm::submit(&Submission {
+        cpus_per_task: prepare_cpus,
+        ..job("prepare", dir.join("prepare.out"), runner(true))
+    })?;
     let array = Submission {
         array: Some((pending.len(), options.max_running.unwrap_or(pool.workers))),
         after_ok: Some(prepare_job),
@@ -220,7 +246,7 @@ pub fn submit<T: Clone>(
         dir,
         prepare_job,
         array_job,
-        trials: list.tasks.iter().map(|t| t.dir.clone()).collect(),
+        trials: list.tasks.iter().map(|t| chdir.join(&t.dir)).collect(),
     };
     std::fs::write(
         batch.dir.join("jobs.json"),
@@ -239,6 +265,34 @@ pub fn submit<T: Clone>(
 /// Looks at the queue that may go unanswered in a row before a wait gives up.
 const UNANSWERED_LOOKS: u32 = 5;
 
+/// `look()`, looked again after `poll` while Slurm does not answer (a busy
+/// controller times out now and then), at most [`UNANSWERED_LOOKS`] times in
+/// all; then the error, saying that `batch`'s jobs go on.
+fn answered<R>(
+    batch: &Batch,
+    poll: Duration,
+    mut look: impl FnMut() -> Result<R, slurm::SlurmError>,
+) -> anyhow::Result<R> {
+    let mut unanswered = 0;
+    loop {
+        match look() {
+            Ok(answer) => return Ok(answer),
+            Err(e) if unanswered + 1 < UNANSWERED_LOOKS => {
+                unanswered += 1;
+                eprintln!("warning: Slurm did not answer ({e}); looking again");
+                std::thread::sleep(poll);
+            }
+            Err(e) => {
+                return Err(anyhow::Error::new(e).context(format!(
+                    "Slurm did not answer {UNANSWERED_LOOKS} looks in a row; the jobs {} and {} \
+                     go on: --collect builds the results of what has finished",
+                    batch.prepare_job, batch.array_job
+                )))
+            }
+        }
+    }
+}
+
 /// Waits for `batch` to leave the queue with a progress bar over its finished
 /// tasks; returns the trials that failed and why (their Slurm state and logs).
 pub fn wait<T: Clone>(
@@ -249,31 +303,13 @@ pub fn wait<T: Clone>(
 ) -> anyhow::Result<Vec<(T, String)>> {
     let started = Instant::now();
     let mut bar = Progress::new(pool.name);
-    let mut unanswered = 0;
     loop {
-        let looked =
-            slurm::queued(batch.prepare_job).and_then(|p| Ok((p, slurm::queued(batch.array_job)?)));
-        let (preparing, queued) = match looked {
-            Ok(both) => {
-                unanswered = 0;
-                both
-            }
-            // A busy controller times out now and then: only a run of
-            // unanswered looks ends the wait (the jobs go on without it).
-            Err(e) if unanswered < UNANSWERED_LOOKS => {
-                unanswered += 1;
-                eprintln!("warning: Slurm did not answer ({e}); looking again");
-                std::thread::sleep(poll);
-                continue;
-            }
-            Err(e) => {
-                return Err(anyhow::Error::new(e).context(format!(
-                    "Slurm did not answer {UNANSWERED_LOOKS} looks in a row; the jobs {} and {} \
-                     go on: --collect builds the results of what has finished",
-                    batch.prepare_job, batch.array_job
-                )))
-            }
-        };
+        let (preparing, queued) = answered(batch, poll, || {
+            Ok((
+                slurm::queued(batch.prepare_job)?,
+                slurm::queued(batch.array_job)?,
+            ))
+        })?;
         if preparing.is_empty() && queued.is_empty() {
             break;
         }
@@ -295,8 +331,8 @@ pub fn wait<T: Clone>(
         std::thread::sleep(poll);
     }
     bar.finish();
-    let prepare_end = slurm::ends(batch.prepare_job)?.remove(&None);
-    let ends = slurm::ends(batch.array_job)?;
+    let prepare_end = answered(batch, poll, || slurm::ends(batch.prepare_job))?.remove(&None);
+    let ends = answered(batch, poll, || slurm::ends(batch.array_job))?;
     let mut failures = Vec::new();
     for (index, trial) in pending.iter().enumerate() {
         let end = ends.get(&Some(index)).cloned().unwrap_or_else(|| TaskEnd {
@@ -361,11 +397,21 @@ pub fn run_task(tasks_file: &Path, prepare: bool) -> anyhow::Result<ExitCode> {
     })?;
     let list: TaskList = serde_json::from_str(&text)
         .with_context(|| format!("reading the task list {}", tasks_file.display()))?;
+    // Slurm starts a job in /tmp when the node has no `--chdir` folder.
+    let here = std::env::current_dir()?;
+    if here != list.workdir {
+        anyhow::bail!(
+            "node {host} started this job in {}, not in {} where it was submitted: submit from \
+             a folder the nodes share",
+            here.display(),
+            list.workdir.display()
+        );
+    }
     let status = if prepare {
         println!("node {host}: granhop {}", list.prepare.join(" "));
         std::process::Command::new(&list.exe)
             .args(&list.prepare)
-            .env("RAYON_NUM_THREADS", list.threads_per_trial.to_string())
+            .env("RAYON_NUM_THREADS", list.prepare_threads.to_string())
             .status()
             .with_context(|| format!("starting {}", list.exe.display()))?
     } else {

@@ -124,7 +124,7 @@ pub fn sweep(request: &LabRequest, grid: &GridRun) -> anyhow::Result<bool> {
         "intrude_config": cfg.intrude_config.display().to_string(),
         "trials": all.len(),
         "run_now": run_now,
-        "scheduler": grid.scheduler_name(),
+        "scheduler": grid.scheduler_name(&request.out_dir),
         "failed": failures.iter().map(|(t, why)| serde_json::json!({
             "seed": t.seed, "beta_deg": t.beta_deg, "gamma_deg": t.gamma_deg, "reason": why,
             "log": t.dir.join("log.txt"),

@@ -61,6 +61,10 @@ struct ScheduleArgs {
     /// With Slurm: each job's memory, MB (default: from the bed's spheres).
     #[arg(long, value_name = "MB")]
     mem_mb: Option<u64>,
+    /// With Slurm: CPUs (and threads) of the preparation job that settles the
+    /// beds (default: `threads_per_trial`).
+    #[arg(long, value_name = "N")]
+    prepare_cpus: Option<usize>,
     /// With Slurm: a further sbatch option, passed as it is (repeatable),
     /// e.g. `--sbatch-arg=--qos=short`.
     #[arg(long, value_name = "OPTION", allow_hyphen_values = true)]
@@ -95,6 +99,7 @@ impl ScheduleArgs {
                     ("--account", self.account),
                     ("--time-limit", self.time_limit),
                     ("--mem-mb", self.mem_mb.map(|m| m.to_string())),
+                    ("--prepare-cpus", self.prepare_cpus.map(|n| n.to_string())),
                     ("--sbatch-arg", self.sbatch_arg.first().cloned()),
                 ];
                 if let Some((flag, Some(value))) = slurm_only.into_iter().find(|(_, v)| v.is_some())
@@ -104,8 +109,20 @@ impl ScheduleArgs {
                 Scheduler::Local
             }
             SchedulerArg::Slurm => {
-                if self.max_running == Some(0) {
-                    return Err(invalid("--max-running", 0, "must be at least 1"));
+                if self.prepare_only {
+                    return Err(invalid(
+                        "--prepare-only",
+                        "true",
+                        "runs here: leave out --scheduler slurm (a submission prepares in its own job)",
+                    ));
+                }
+                for (flag, value) in [
+                    ("--max-running", self.max_running),
+                    ("--prepare-cpus", self.prepare_cpus),
+                ] {
+                    if value == Some(0) {
+                        return Err(invalid(flag, 0, "must be at least 1"));
+                    }
                 }
                 if self.mem_mb == Some(0) {
                     return Err(invalid("--mem-mb", 0, "must be at least 1"));
@@ -119,6 +136,7 @@ impl ScheduleArgs {
                     account: self.account,
                     time_limit: self.time_limit,
                     mem_mb: self.mem_mb,
+                    prepare_cpus: self.prepare_cpus,
                     sbatch_args: self.sbatch_arg,
                     detach: self.detach,
                     poll: Duration::from_secs_f64(self.poll_s),
