@@ -76,15 +76,7 @@ pub fn experiment(request: &LabRequest, run: &GridRun) -> anyhow::Result<bool> {
             t.dir.join("log.txt").display()
         );
     }
-    let run_now = if run.mode == GridMode::Run {
-        pending.len()
-    } else {
-        0
-    };
-    let what = match run.mode {
-        GridMode::Collect => format!("collected {} finished trials", all.len() - pending.len()),
-        _ => format!("{run_now} trials run in {wall_s:.1} s"),
-    };
+    let what = run.what_ran(all.len() - pending.len(), pending.len(), wall_s);
     println!(
         "experiment: {what}, {} without a summary; wrote {}/{{trials.csv, foot_errors.csv, v0_errors.csv, multi_hop_errors.csv, *.png, trials/}}",
         failures.len(),

@@ -83,6 +83,25 @@ impl GridRun {
         }
     }
 
+    /// The trials of `pending` (not finished before) this command ran: all
+    /// of them, unless it only prepared or collected.
+    pub fn run_now(&self, pending: usize) -> usize {
+        if self.mode == GridMode::Run {
+            pending
+        } else {
+            0
+        }
+    }
+
+    /// What the command did, for its last line: `finished` trials collected,
+    /// or the `pending` ones run in `wall_s`.
+    pub fn what_ran(&self, finished: usize, pending: usize, wall_s: f64) -> String {
+        match self.mode {
+            GridMode::Collect => format!("collected {finished} finished trials"),
+            _ => format!("{} trials run in {wall_s:.1} s", self.run_now(pending)),
+        }
+    }
+
     /// The scheduler's name, as `sweep.json` gives it: collecting, `slurm`
     /// where batches were submitted into `out_dir`.
     pub fn scheduler_name(&self, out_dir: &Path) -> &'static str {

@@ -114,11 +114,7 @@ pub fn sweep(request: &LabRequest, grid: &GridRun) -> anyhow::Result<bool> {
         .iter()
         .filter_map(|t| trial_summary(&t.dir)?["intrusion_wall_time_s"].as_f64())
         .collect();
-    let run_now = if grid.mode == GridMode::Run {
-        pending.len()
-    } else {
-        0
-    };
+    let run_now = grid.run_now(pending.len());
     let summary = serde_json::json!({
         "config": request.config.display().to_string(),
         "intrude_config": cfg.intrude_config.display().to_string(),
@@ -148,10 +144,7 @@ pub fn sweep(request: &LabRequest, grid: &GridRun) -> anyhow::Result<bool> {
             t.dir.join("log.txt").display()
         );
     }
-    let what = match grid.mode {
-        GridMode::Collect => format!("collected {} finished trials", all.len() - pending.len()),
-        _ => format!("{run_now} trials run in {wall_s:.1} s"),
-    };
+    let what = grid.what_ran(all.len() - pending.len(), pending.len(), wall_s);
     println!(
         "sweep: {what}, {} failed or unfinished; wrote {}/{{alpha_seed*.csv, alpha_mean.csv, sweep.json, trials/}}",
         failures.len(),
