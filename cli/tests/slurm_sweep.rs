@@ -1,6 +1,7 @@
 //! `granhop sweep --scheduler slurm` through a real single-node Slurm
 //! (scripts/slurm.sh, started by scripts/test as root): the α tables and every
-//! trial's forces equal the local pool's byte for byte; a killed array task
+//! trial's forces equal the local pool's byte for byte (and an experiment's
+//! trial table and hops on the RFT ground equal its local run's); a killed array task
 //! leaves its trial unfinished, `--collect` names it with its Slurm state, and
 //! a resubmission runs that trial alone; a preparation that fails on the node
 //! cancels the array and names every trial; a second submission while the
@@ -133,6 +134,79 @@ fn a_sweep_on_slurm_writes_the_local_pools_tables_byte_for_byte() {
     let task_log = std::fs::read_to_string(on_slurm.join("slurm/batch0/task-0.out")).expect("log");
     assert!(task_log.contains("granhop intrude"), "{task_log}");
     assert!(task_log.contains("exit status: 0"), "{task_log}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The rows of `trials.csv` in `out`, each column by name but the two that
+/// differ between any two runs (`wall_time_s`, `dir`).
+fn trial_rows(out: &Path) -> Vec<Vec<(String, String)>> {
+    let mut reader = csv::Reader::from_path(out.join("trials.csv")).expect("trials.csv");
+    let header = reader.headers().expect("header").clone();
+    reader
+        .records()
+        .map(|row| {
+            let row = row.expect("row");
+            header
+                .iter()
+                .zip(row.iter())
+                .filter(|(name, _)| !["wall_time_s", "dir"].contains(name))
+                .map(|(name, value)| (name.to_owned(), value.to_owned()))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+#[ignore = "needs a running Slurm: scripts/test starts one as root (scripts/slurm.sh) and runs it"]
+fn an_experiment_on_slurm_hops_as_the_local_pool_does() {
+    slurm_is_up();
+    let dir = out_dir("slurm-experiment");
+    let grid = dir.join("experiment.toml");
+    std::fs::write(
+        &grid,
+        format!(
+            "run_config = {:?}\nimpact_velocities_mps = [-0.2, -0.5]\nfoot_sides_m = [0.05]\n\
+             reference_foot_side_m = 0.05\nseeds = [1]\ncontrollers = [\"ff\", \"ff+fb\"]\n\
+             single_hops = true\nmulti_hops = 2\nworkers = 2\nthreads_per_trial = 1\n",
+            path(&config("hop_rft.toml"))
+        ),
+    )
+    .expect("write");
+    let run = |out: &Path, more: &[&str]| {
+        let mut args = vec!["experiment", path(&grid), "--out", path(out)];
+        args.extend(more);
+        granhop(&args)
+    };
+    let local = dir.join("local");
+    let here = run(&local, &[]);
+    assert!(here.status.success(), "{}", text(&here));
+    let on_slurm = dir.join("slurm");
+    let there = run(&on_slurm, &["--scheduler", "slurm", "--poll-s", "0.5"]);
+    assert!(there.status.success(), "{}", text(&there));
+    assert!(
+        text(&there).contains("submitted 8 trials to Slurm"),
+        "{}",
+        text(&there)
+    );
+    let rows = trial_rows(&on_slurm);
+    assert_eq!(rows.len(), 8);
+    assert_eq!(rows, trial_rows(&local));
+    for trial in [
+        "hops1/foot5cm/v0_-0.5/seed1_fffb",
+        "hops2/foot5cm/v0_-0.2/seed1_ff",
+    ] {
+        let hops = |out: &Path| std::fs::read(out.join("trials").join(trial).join("hops.csv"));
+        assert_eq!(
+            hops(&on_slurm).expect("hops.csv"),
+            hops(&local).expect("hops.csv"),
+            "{trial}"
+        );
+    }
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(on_slurm.join("experiment.json")).expect("experiment.json"),
+    )
+    .expect("json");
+    assert_eq!(summary["scheduler"], "slurm", "{summary}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

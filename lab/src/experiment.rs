@@ -68,7 +68,8 @@ pub fn experiment(request: &LabRequest, run: &GridRun) -> anyhow::Result<bool> {
         },
     };
     let wall_s = started.elapsed().as_secs_f64();
-    write_results(&cfg, &all, &request.out_dir, wall_s)?;
+    let scheduler = run.scheduler_name(&request.out_dir);
+    write_results(&cfg, &all, &request.out_dir, (wall_s, scheduler))?;
     for (t, why) in &failures {
         eprintln!(
             "error: trial {} {why} (log: {})",

@@ -77,7 +77,7 @@ pub fn write_results(
     cfg: &ExperimentConfig,
     all: &[Trial],
     out_dir: &Path,
-    wall_s: f64,
+    (wall_s, scheduler): (f64, &str),
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(out_dir)?;
     let outcomes: Vec<Outcome<'_>> = all.iter().filter_map(outcome).collect();
@@ -138,6 +138,7 @@ pub fn write_results(
             "hops_done": o.hops_done,
         })).collect::<Vec<_>>(),
         "wall_time_s": wall_s,
+        "scheduler": scheduler,
         "workers": cfg.workers,
         "threads_per_trial": cfg.threads_per_trial,
     });

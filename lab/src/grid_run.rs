@@ -102,7 +102,8 @@ impl GridRun {
         }
     }
 
-    /// The scheduler's name, as `sweep.json` gives it: collecting, `slurm`
+    /// The scheduler's name, as `sweep.json` and `experiment.json` give it:
+    /// collecting, `slurm`
     /// where batches were submitted into `out_dir`.
     pub fn scheduler_name(&self, out_dir: &Path) -> &'static str {
         match (&self.scheduler, self.mode) {
