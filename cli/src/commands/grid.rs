@@ -30,8 +30,8 @@ pub struct GridArgs {
 #[derive(clap::Args, Debug)]
 struct ScheduleArgs {
     /// Where the trials run: `local` (child processes here, `workers` at a
-    /// time) or `slurm` (a job array after a preparation job; --out and the
-    /// bed cache on a file system the nodes share).
+    /// time) or `slurm` (a job array after a preparation job; this folder,
+    /// --out and the bed cache on a file system the nodes share).
     #[arg(long, value_enum, default_value_t = SchedulerArg::Local)]
     scheduler: SchedulerArg,
     /// Only write the tables and figures of the trials that have finished,
