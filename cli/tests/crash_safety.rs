@@ -5,16 +5,30 @@ mod common;
 
 use common::{config, out_dir, python_read};
 use std::process::{Command, Stdio};
+use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-/// Starts a 1000-hop run and waits until it is hopping (processes started, the
-/// recording past its first flush); returns the launcher, the output folder and
-/// the process ids.
+/// The tests of this file take turns: the real-time run keeps the wall clock,
+/// and other runs beside it on two cores make its sim's stalls likelier
+/// (see the real-time test). Each test holds this for its whole run.
+static ONE_RUN_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Waits for the other tests' runs to end (a test that panicked still passes
+/// the turn on).
+fn one_run_at_a_time() -> MutexGuard<'static, ()> {
+    ONE_RUN_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Starts a 1000-hop run of `config_name` with `overrides` (`--set`) and waits
+/// until it is hopping (processes started, the recording past its first
+/// flush); returns the launcher, the output folder and the process ids.
 // The caller waits on the returned child; a panic here fails the test anyway.
 #[allow(clippy::zombie_processes)]
 fn start_long_run(
     name: &str,
-    config_name: &str,
+    (config_name, overrides): (&str, &[&str]),
     stderr: Stdio,
 ) -> (std::process::Child, std::path::PathBuf, serde_json::Value) {
     let out = out_dir(name);
@@ -27,6 +41,7 @@ fn start_long_run(
             out.to_str().expect("utf-8"),
         ])
         .args(["--set", "run.hops=1000"])
+        .args(overrides.iter().flat_map(|o| ["--set", o]))
         .stdout(Stdio::null())
         .stderr(stderr)
         .spawn()
@@ -52,7 +67,7 @@ fn start_long_run(
 /// Python reader's view of the recording.
 fn kill_mid_run(
     victim: &str,
-    config_name: &str,
+    (config_name, overrides): (&str, &[&str]),
 ) -> (
     std::process::ExitStatus,
     String,
@@ -60,7 +75,8 @@ fn kill_mid_run(
     serde_json::Value,
 ) {
     let name = format!("kill-{victim}-{}", config_name.trim_end_matches(".toml"));
-    let (mut launcher, out, pids) = start_long_run(&name, config_name, Stdio::piped());
+    let run = (config_name, overrides);
+    let (mut launcher, out, pids) = start_long_run(&name, run, Stdio::piped());
     let pid = pids[victim].as_i64().expect("pid") as libc::pid_t;
     // SAFETY: kill(2) on the pid of a child of the launcher that is still running.
     #[allow(unsafe_code)]
@@ -88,7 +104,8 @@ fn kill_mid_run(
 
 #[test]
 fn killed_controller_gets_the_fallback_and_the_run_reports_it() {
-    let (status, stderr, took, py) = kill_mid_run("controller", "five_hops_rft.toml");
+    let _turn = one_run_at_a_time();
+    let (status, stderr, took, py) = kill_mid_run("controller", ("five_hops_rft.toml", &[]));
     eprintln!("launcher exited {took:?} after the controller was killed");
     assert!(!status.success());
     assert!(
@@ -103,7 +120,15 @@ fn killed_controller_gets_the_fallback_and_the_run_reports_it() {
 
 #[test]
 fn in_real_time_a_killed_controller_gets_the_fallback_within_the_missed_tick_limit() {
-    let (status, stderr, _, py) = kill_mid_run("controller", "realtime_rft.toml");
+    let _turn = one_run_at_a_time();
+    // 100 missed ticks (0.1 s) rather than the config's 20: the sim, which
+    // keeps the wall clock on this unprivileged host, was measured stalling
+    // 20–26 ms now and then (a debug-profile run fell behind at 0.6–0.8 s in
+    // two of two 3 s runs with 20, in none of four 4 s runs with 100), and a
+    // stall inside the window ends the run as SIM_BEHIND (failure 7) before
+    // the controller's silence is judged.
+    let limit = ["timing.max_missed_ticks=100"];
+    let (status, stderr, _, py) = kill_mid_run("controller", ("realtime_rft.toml", &limit));
     assert!(!status.success());
     assert!(
         stderr.contains("controller was killed by signal 9"),
@@ -125,7 +150,8 @@ fn in_real_time_a_killed_controller_gets_the_fallback_within_the_missed_tick_lim
 
 #[test]
 fn killed_sim_stops_the_run_and_leaves_a_readable_recording() {
-    let (status, stderr, took, py) = kill_mid_run("sim", "five_hops_rft.toml");
+    let _turn = one_run_at_a_time();
+    let (status, stderr, took, py) = kill_mid_run("sim", ("five_hops_rft.toml", &[]));
     eprintln!("launcher exited {took:?} after the sim was killed");
     assert!(!status.success());
     assert!(
@@ -138,7 +164,9 @@ fn killed_sim_stops_the_run_and_leaves_a_readable_recording() {
 
 #[test]
 fn ctrl_c_stops_every_process_and_closes_the_recording() {
-    let (mut launcher, out, pids) = start_long_run("ctrl-c", "five_hops_rft.toml", Stdio::null());
+    let _turn = one_run_at_a_time();
+    let (mut launcher, out, pids) =
+        start_long_run("ctrl-c", ("five_hops_rft.toml", &[]), Stdio::null());
     let launcher_pid = libc::pid_t::try_from(launcher.id()).expect("pid");
     // SAFETY: kill(2) on our own running child.
     #[allow(unsafe_code)]
