@@ -167,11 +167,16 @@ fn an_experiment_on_slurm_hops_as_the_local_pool_does() {
         format!(
             "run_config = {:?}\nimpact_velocities_mps = [-0.2, -0.5]\nfoot_sides_m = [0.05]\n\
              reference_foot_side_m = 0.05\nseeds = [1]\ncontrollers = [\"ff\", \"ff+fb\"]\n\
-             single_hops = true\nmulti_hops = 2\nworkers = 2\nthreads_per_trial = 1\n",
+             single_hops = true\nmulti_hops = 2\nworkers = 2\nthreads_per_trial = 1\n\
+             overrides = [\"timing.tick_deadline_s=10\"]\n",
             path(&config("hop_rft.toml"))
         ),
     )
     .expect("write");
+    // A lockstep tick whose command is later than `tick_deadline_s` (0.25 s by
+    // default) counts a missed command and parts the runs: in CI, with the
+    // other Slurm tests' trials on the same two cores, one two-hop run missed
+    // one. Ten seconds keep the test about equality, not about load.
     let run = |out: &Path, more: &[&str]| {
         let mut args = vec!["experiment", path(&grid), "--out", path(out)];
         args.extend(more);
