@@ -244,14 +244,18 @@ fn a_killed_array_task_is_named_and_its_trial_alone_is_resubmitted() {
         "nothing more was submitted"
     );
 
-    // Kill the first task seen running.
+    // Kill a task still waiting its turn (one runs at a time): a running one
+    // may finish its trial before the signal lands.
     let mut killed = String::new();
-    wait_until("an array task running", || {
-        if let Some(line) = queued(array).iter().find(|l| l.ends_with("|RUNNING")) {
-            killed = line.split('|').next().expect("id").to_owned();
-            true
-        } else {
-            false
+    wait_until("a task running and the others waiting", || {
+        let tasks = queued(array);
+        let running = tasks.iter().any(|l| l.ends_with("|RUNNING"));
+        match tasks.iter().rev().find(|l| l.ends_with("|PENDING")) {
+            Some(line) if running => {
+                killed = line.split('|').next().expect("id").to_owned();
+                true
+            }
+            _ => false,
         }
     });
     let scancel = Command::new("scancel")
@@ -275,7 +279,9 @@ fn a_killed_array_task_is_named_and_its_trial_alone_is_resubmitted() {
         !collected.status.success(),
         "one trial is unfinished: {said}"
     );
-    assert!(said.contains("CANCELLED"), "{said}");
+    // A pending task cancelled leaves no record on a Slurm without accounting
+    // (the controller drops it from the array's), so its state is not named.
+    assert!(said.contains("unfinished"), "{said}");
     assert!(said.contains(&format!("task-{index}.out")), "{said}");
     assert!(said.contains("collected 5 finished trials"), "{said}");
 
