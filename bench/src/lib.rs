@@ -434,10 +434,11 @@ pub fn dem(
         census = world.pair_census();
     }
     println!(
-        "DEM, {} ({n} spheres), {steps} steps of 5e-5 s; {} listed pairs, {} touching at the end:",
+        "DEM, {} ({n} spheres), {steps} steps of 5e-5 s; {} listed pairs, {} touching at the end, {} slabs:",
         bed.display(),
         census.listed,
-        census.touching
+        census.touching,
+        census.slabs
     );
     for (t, rate, times) in &rates {
         println!(

@@ -247,6 +247,9 @@ impl PreparedLaw {
     /// `approach_mps` (> 0 when closing), tangential relative velocity
     /// `slip_mps` (of the first body's contact point relative to the second's,
     /// in the tangent plane); advances the tangential spring `history` by `dt`.
+    /// Inlined into the engine's pair loop (a call passed the pair and the
+    /// result through memory).
+    #[inline(always)]
     pub fn force(
         &self,
         pair: ContactPair,
@@ -296,6 +299,7 @@ impl PreparedLaw {
 
     /// `(k_n, γ_n, k_t, γ_t)` at this overlap: `F_n = k_n δ + γ_n v_approach`,
     /// `F_t = −k_t δ_t − γ_t v_t`.
+    #[inline(always)]
     fn coefficients(&self, pair: ContactPair, overlap_m: f64) -> (f64, f64, f64, f64) {
         match self.law {
             ContactLaw::Chrono {
@@ -330,6 +334,7 @@ impl PreparedLaw {
 /// The contact force with the Coulomb limit on the spring alone (see
 /// [`CoulombCap::Spring`]): a spring past `limit` is cut back to it and the
 /// contact slides without damping; otherwise the damping is added to it.
+#[inline(always)]
 fn spring_capped(
     kt: f64,
     gt: f64,

@@ -1,8 +1,10 @@
 //! Neighbour search: a Verlet list with a skin over a flat cell grid, rebuilt
 //! when any particle has moved more than half the skin. The list is a "half"
 //! list: each pair appears once, in the row of its lower-indexed particle, rows
-//! ascending; each particle also knows the slots of its pairs in lower rows
-//! (ascending by neighbour), so it can sum its pair forces in a fixed order.
+//! ascending. The rows are cut into slabs, runs of consecutive particles whose
+//! pairs reach no further than the next slab, so that the force pass can work
+//! every other slab at once and add each pair's force to both particles
+//! without two tasks touching one particle.
 
 use super::grid::Grid;
 use nalgebra::Vector3;
@@ -10,6 +12,9 @@ use rayon::prelude::*;
 
 /// Particles per task when rows are built in parallel.
 const BLOCK: usize = 1024;
+
+/// The fewest particles in a slab (but the last).
+const SLAB: usize = 64;
 
 /// The pairs of every particle, in compressed rows.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -19,11 +24,10 @@ pub struct NeighbourList {
     pub offsets: Vec<u32>,
     /// Neighbour indices, ascending within each row, each larger than its row's.
     pub indices: Vec<u32>,
-    /// Starts of the rows of `lower_slots`.
-    lower_offsets: Vec<u32>,
-    /// Particle i's pairs with smaller-indexed neighbours, as slots in their
-    /// rows, ascending by neighbour: `lower_slots[lower_offsets[i]..lower_offsets[i + 1]]`.
-    lower_slots: Vec<u32>,
+    /// Slab starts, then the particle count: slab s is the particles
+    /// `slabs[s]..slabs[s + 1]`, and each of their neighbours lies in slab s or
+    /// s + 1.
+    slabs: Vec<usize>,
     /// Positions when the list was built.
     built_at: Vec<Vector3<f64>>,
     /// Skin distance, m.
@@ -64,6 +68,30 @@ impl Search<'_> {
             }
         }
     }
+}
+
+/// The slab starts of rows `offsets`/`indices` (then the row count): each
+/// slab at least [`SLAB`] rows (the last may be shorter) and long enough that
+/// the slab before it reaches no further.
+fn slabs(offsets: &[u32], indices: &[u32]) -> Vec<usize> {
+    let n = offsets.len().saturating_sub(1);
+    let reach = |rows: std::ops::Range<usize>| {
+        let slots = offsets[rows.start] as usize..offsets[rows.end] as usize;
+        indices[slots]
+            .iter()
+            .map(|&j| j as usize + 1)
+            .max()
+            .unwrap_or(0)
+    };
+    let mut cuts = vec![0, SLAB.min(n)];
+    while cuts[cuts.len() - 1] < n {
+        let (before, last) = (cuts[cuts.len() - 2], cuts[cuts.len() - 1]);
+        cuts.push((last + SLAB).max(reach(before..last)).min(n));
+    }
+    if n == 0 {
+        cuts.pop();
+    }
+    cuts
 }
 
 impl NeighbourList {
@@ -122,40 +150,18 @@ impl NeighbourList {
                 .any(|(x, x0)| (x - x0).norm_squared() > limit)
     }
 
-    /// A list from its rows (built or saved), with the lower rows worked out.
+    /// A list from its rows (built or saved), with its slabs worked out.
     pub(crate) fn from_parts(
         offsets: Vec<u32>,
         indices: Vec<u32>,
         built_at: Vec<Vector3<f64>>,
         skin: f64,
     ) -> Self {
-        let n = offsets.len().saturating_sub(1);
-        let mut lower_offsets = vec![0u32; n + 1];
-        for &j in &indices {
-            lower_offsets[j as usize + 1] += 1;
-        }
-        for k in 1..lower_offsets.len() {
-            lower_offsets[k] += lower_offsets[k - 1];
-        }
-        // `lower_offsets[j]` runs ahead as lower row j fills (up to the next
-        // row's start), then is set back from the row before.
-        let mut lower_slots = vec![0u32; indices.len()];
-        for i in 0..n {
-            for s in offsets[i]..offsets[i + 1] {
-                let at = &mut lower_offsets[indices[s as usize] as usize];
-                lower_slots[*at as usize] = s;
-                *at += 1;
-            }
-        }
-        for j in (1..=n).rev() {
-            lower_offsets[j] = lower_offsets[j - 1];
-        }
-        lower_offsets[0] = 0;
+        let slabs = slabs(&offsets, &indices);
         Self {
             offsets,
             indices,
-            lower_offsets,
-            lower_slots,
+            slabs,
             built_at,
             skin,
         }
@@ -191,10 +197,10 @@ impl NeighbourList {
         &self.indices[self.slots(i)]
     }
 
-    /// The slots of particle i's pairs with smaller-indexed neighbours.
-    pub fn lower(&self, i: usize) -> &[u32] {
-        let (from, to) = (self.lower_offsets[i], self.lower_offsets[i + 1]);
-        &self.lower_slots[from as usize..to as usize]
+    /// Slab starts, then the particle count: every neighbour of a particle in
+    /// slab s (`slabs()[s]..slabs()[s + 1]`) lies in slab s or s + 1.
+    pub fn slabs(&self) -> &[usize] {
+        &self.slabs
     }
 
     /// Where the pair `(i, j)`, `i < j`, sits in the flat arrays, if listed.
@@ -230,17 +236,81 @@ mod tests {
                 .map(small)
                 .collect();
             assert_eq!(list.row(i), above.as_slice(), "particle {i}");
-            let below: Vec<usize> = (0..i).filter(|&j| near(j)).collect();
-            let slots: Vec<usize> = below
-                .iter()
-                .map(|&j| list.slot(j, i).expect("listed"))
-                .collect();
-            let lower: Vec<usize> = list.lower(i).iter().map(|&s| s as usize).collect();
-            assert_eq!(lower, slots, "particle {i}");
+            for (k, &j) in above.iter().enumerate() {
+                let slot = list.offsets[i] as usize + k;
+                assert_eq!(list.slot(i, j as usize), Some(slot), "particle {i}");
+            }
         }
         assert!(!list.is_stale(&sorted));
         let mut moved = sorted.clone();
         moved[7].x += 3e-4;
         assert!(list.is_stale(&moved));
+    }
+
+    /// Every pair of a particle in slab s ends in slab s or s + 1.
+    fn assert_slabs_hold(list: &NeighbourList) {
+        let slabs = list.slabs();
+        assert_eq!(slabs.first(), Some(&0));
+        assert_eq!(slabs.last(), Some(&list.len()));
+        for (s, w) in slabs.windows(2).enumerate() {
+            assert!(w[0] < w[1], "slab {s} empty: {slabs:?}");
+            if s + 2 < slabs.len() {
+                assert!(w[1] - w[0] >= SLAB, "slab {s} short: {slabs:?}");
+            }
+            let end = slabs[(s + 2).min(slabs.len() - 1)];
+            for a in w[0]..w[1] {
+                assert!(
+                    list.row(a).iter().all(|&b| (b as usize) < end),
+                    "particle {a}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn slabs_of_a_bed_hold_every_pair_within_the_next_slab() {
+        let positions: Vec<Vector3<f64>> = (0..3000)
+            .map(|k| {
+                let (a, b, c) = (k % 10, (k / 10) % 10, k / 100);
+                let jitter = 2e-4 * (k as f64 * 1.7).sin();
+                Vector3::new(c as f64 * 2e-3 + jitter, a as f64 * 2e-3, b as f64 * 2e-3)
+            })
+            .collect();
+        let radii = vec![1e-3; positions.len()];
+        let grid = Grid::new(&positions, 2.5e-3);
+        let sorted: Vec<Vector3<f64>> = grid.order.iter().map(|&i| positions[i]).collect();
+        let list = NeighbourList::build(&grid, &sorted, &radii, 5e-4);
+        assert!(list.slabs().len() > 10, "{:?}", list.slabs());
+        assert_slabs_hold(&list);
+    }
+
+    #[test]
+    fn a_pair_reaching_far_widens_the_next_slab_and_no_list_is_left_unslabbed() {
+        let n = 500;
+        // Particle 3 reaches particle 400; the others their next neighbour.
+        let mut offsets = vec![0u32];
+        let mut indices = Vec::new();
+        for a in 0..n {
+            if a + 1 < n {
+                indices.push(small(a + 1));
+            }
+            if a == 3 {
+                indices.push(400);
+            }
+            offsets.push(small(indices.len()));
+        }
+        let list = NeighbourList::from_parts(offsets, indices, vec![Vector3::zeros(); n], 1e-4);
+        assert_eq!(&list.slabs()[..3], &[0, SLAB, 401]);
+        assert_slabs_hold(&list);
+        for n in 0..3 {
+            let list = NeighbourList::from_parts(
+                vec![0; n + 1],
+                Vec::new(),
+                vec![Vector3::zeros(); n],
+                1e-4,
+            );
+            let expected = if n == 0 { vec![0] } else { vec![0, n] };
+            assert_eq!(list.slabs(), expected.as_slice());
+        }
     }
 }

@@ -1,6 +1,6 @@
 //! A DEM world of spheres and plane walls: each pair's contact force worked
-//! out once, in parallel (rayon), then summed by each sphere in a fixed order,
-//! so the result is bitwise the same for any thread count; semi-implicit Euler
+//! out once, in parallel (rayon), and added to both its spheres in a fixed
+//! order, so the result is bitwise the same for any thread count; semi-implicit Euler
 //! for translation and rotation. The spheres are kept in cell order (re-sorted
 //! at each neighbour rebuild) for locality; `original_ids` maps them back.
 
@@ -8,7 +8,7 @@ use super::intruder::Intruder;
 use super::law::{ContactLaw, PreparedLaw};
 use super::neighbours::NeighbourList;
 pub(crate) use body_springs::{BodySpring, BodySprings};
-use forces::PairForce;
+use forces::ForceCouple;
 use nalgebra::Vector3;
 use stages::Laps;
 pub use stages::{PairCensus, StageTimes};
@@ -111,8 +111,8 @@ pub struct DemWorld {
     body_springs: BodySprings,
     /// Each sphere's index in the particles the world was made with.
     original_ids: Vec<usize>,
-    /// Scratch: this step's force of each listed pair.
-    pair_forces: Vec<PairForce>,
+    /// Scratch: this step's sum of each sphere's pair forces (zero between steps).
+    pair_sums: Vec<ForceCouple>,
 }
 
 impl DemWorld {
@@ -141,7 +141,7 @@ impl DemWorld {
             steps: 0,
             pair_history: Vec::new(),
             original_ids: (0..n).collect(),
-            pair_forces: Vec::new(),
+            pair_sums: Vec::new(),
         };
         world.rebuild_neighbours();
         world
@@ -203,6 +203,7 @@ impl DemWorld {
         PairCensus {
             spheres: p.len(),
             listed: self.neighbours.indices.len(),
+            slabs: self.neighbours.slabs().len().saturating_sub(1),
             touching,
         }
     }
@@ -214,15 +215,15 @@ impl DemWorld {
         }
         laps.lap(|t| &mut t.neighbours);
         let law = PreparedLaw::new(self.law);
-        self.pair_forces
-            .resize(self.neighbours.indices.len(), PairForce::default());
+        self.pair_sums
+            .resize(self.particles.len(), ForceCouple::default());
         forces::pairs(
             &self.particles,
             &self.neighbours,
             law,
             self.dt,
             &mut self.pair_history,
-            &mut self.pair_forces,
+            &mut self.pair_sums,
         );
         laps.lap(|t| &mut t.pairs);
         let scene = forces::Scene {
@@ -235,8 +236,7 @@ impl DemWorld {
         };
         let on_intruders = forces::advance(
             &mut self.particles,
-            &self.neighbours,
-            &self.pair_forces,
+            &mut self.pair_sums,
             &scene,
             &mut self.body_springs,
         );

@@ -1,8 +1,11 @@
-//! The step's two parallel passes: each listed pair's contact force, once
-//! (rows split into fixed blocks), then each sphere's sum of its pair forces in
-//! neighbour order, its wall and intruder contacts and its semi-implicit Euler
-//! update. Blocks are fixed, not per thread, so the result does not depend on
-//! the thread count.
+//! The step's two parallel passes: each listed pair's contact force, once,
+//! added to both its spheres' sums, then each sphere's wall and intruder
+//! contacts and its semi-implicit Euler update. The pair pass works the
+//! neighbour list's slabs, every other one at once (a slab's pairs reach only
+//! itself and the next), each slab's rows in order; the sphere pass works
+//! fixed blocks. Slabs and blocks depend on the spheres, not on the threads,
+//! so each sphere's forces are added in the same order, and the result is
+//! the same, for any thread count.
 
 use super::body_springs::{BlockSprings, BodySprings, Rewrite};
 use super::{Particles, Wall, BLOCK};
@@ -13,10 +16,11 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// One contact's force on its first body and the couple `n × F_t` (the
-/// torque on a sphere of radius r is `−r n × F_t`, for both spheres of a pair).
+/// A force on a sphere and the couple `n × F_t` of its contacts (the torque
+/// on a sphere of radius r is `−r n × F_t`, for both spheres of a pair), of
+/// one contact or summed.
 #[derive(Clone, Copy, Debug, Default)]
-pub(super) struct PairForce {
+pub(super) struct ForceCouple {
     force: Vector3<f64>,
     couple: Vector3<f64>,
 }
@@ -60,35 +64,113 @@ pub(super) fn pieces<T>(mut items: &mut [T], ends: impl Iterator<Item = usize>) 
     .collect()
 }
 
-/// Every listed pair's force into `out`, advancing its spring.
+/// Every listed pair's force, advancing its spring, added to its spheres'
+/// entries of `sums` (zero on entry): the even slabs at once, then the odd.
 pub(super) fn pairs(
     p: &Particles,
     list: &NeighbourList,
     law: PreparedLaw,
     dt: f64,
     springs: &mut [Vector3<f64>],
-    out: &mut [PairForce],
+    sums: &mut [ForceCouple],
 ) {
-    let blocks = blocks(p.len());
-    let row_end = |b: &Range<usize>| list.offsets[b.end] as usize;
-    let springs = pieces(springs, blocks.iter().map(row_end));
-    let out = pieces(out, blocks.iter().map(row_end));
-    blocks
-        .into_par_iter()
-        .zip(springs)
-        .zip(out)
-        .for_each(|((rows, springs), out)| {
-            let base = list.offsets[rows.start] as usize;
-            for a in rows {
-                for s in list.slots(a) {
-                    let b = list.indices[s] as usize;
-                    out[s - base] = sphere_pair(p, a, b, law, &mut springs[s - base], dt);
-                }
-            }
+    let slabs = list.slabs();
+    let count = slabs.len().saturating_sub(1);
+    let row_start = |s: usize| list.offsets[slabs[s]] as usize;
+    let mut springs: Vec<Option<&mut [Vector3<f64>]>> = pieces(springs, (1..=count).map(row_start))
+        .into_iter()
+        .map(Some)
+        .collect();
+    for parity in 0..2 {
+        // Slab s, with the spheres its pairs reach: `slabs[s]..slabs[s + 2]`.
+        let own = (parity..count).step_by(2);
+        let reach_end = |s: usize| slabs[(s + 2).min(count)] - slabs[parity];
+        let Some(from) = slabs.get(parity).copied() else {
+            return;
+        };
+        let reached = pieces(&mut sums[from..], own.clone().map(reach_end));
+        let work: Vec<_> = own
+            .map(|s| (s, springs[s].take().expect("each slab once")))
+            .zip(reached)
+            .collect();
+        work.into_par_iter().for_each(|((s, springs), reached)| {
+            let rows = slabs[s]..slabs[s + 1];
+            let slab = Slab {
+                springs,
+                spring_base: row_start(s),
+                reached,
+                first: rows.start,
+            };
+            slab.pairs(p, list, rows, law, dt);
         });
+    }
 }
 
-/// The force of sphere `b` on sphere `a`.
+/// One slab's share of the pair pass: its rows' springs (the first at
+/// `spring_base` in the list) and the sums of the spheres its pairs reach
+/// (the first `first`).
+struct Slab<'a> {
+    springs: &'a mut [Vector3<f64>],
+    spring_base: usize,
+    reached: &'a mut [ForceCouple],
+    first: usize,
+}
+
+impl Slab<'_> {
+    /// The pairs of `rows`, in order. Each row's touching pairs are picked
+    /// out first, without branches (half the listed pairs touch, a branch on
+    /// it is a coin toss), the springs of the others cleared; then the
+    /// touching ones' forces are worked out and added in order.
+    fn pairs(
+        self,
+        p: &Particles,
+        list: &NeighbourList,
+        rows: Range<usize>,
+        law: PreparedLaw,
+        dt: f64,
+    ) {
+        let Slab {
+            springs,
+            spring_base,
+            reached,
+            first,
+        } = self;
+        let mut touching: Vec<usize> = Vec::new();
+        for a in rows {
+            let row = list.row(a);
+            let row_springs = &mut springs[list.offsets[a] as usize - spring_base..][..row.len()];
+            touching.clear();
+            touching.resize(row.len(), 0);
+            let mut count = 0;
+            let (xa, ra) = (p.position[a], p.radius[a]);
+            for (k, (&b, spring)) in row.iter().zip(row_springs.iter_mut()).enumerate() {
+                let b = b as usize;
+                let reach = ra + p.radius[b];
+                let near = (xa - p.position[b]).norm_squared() <= reach * reach;
+                // Cleared by a product, not a branch: a zero's sign changes
+                // nothing it is later added to or multiplied into.
+                *spring *= f64::from(u8::from(near));
+                touching[count] = k;
+                count += usize::from(near);
+            }
+            let mut total = reached[a - first];
+            for &k in &touching[..count] {
+                let b = row[k] as usize;
+                if let Some(f) = sphere_pair(p, a, b, law, &mut row_springs[k], dt) {
+                    total.force += f.force;
+                    total.couple += f.couple;
+                    let other = &mut reached[b - first];
+                    other.force -= f.force;
+                    other.couple += f.couple;
+                }
+            }
+            reached[a - first] = total;
+        }
+    }
+}
+
+/// The force of sphere `b` on sphere `a`, if they touch (else their spring is
+/// cleared).
 fn sphere_pair(
     p: &Particles,
     a: usize,
@@ -96,31 +178,33 @@ fn sphere_pair(
     law: PreparedLaw,
     spring: &mut Vector3<f64>,
     dt: f64,
-) -> PairForce {
+) -> Option<ForceCouple> {
     let d = p.position[a] - p.position[b];
     let (r, rb) = (p.radius[a], p.radius[b]);
     let touching = r + rb;
     let squared = d.norm_squared();
     if squared > touching * touching {
         *spring = Vector3::zeros();
-        return PairForce::default();
+        return None;
     }
     let distance = squared.sqrt();
     let overlap = touching - distance;
     if overlap <= 0.0 || distance == 0.0 {
         *spring = Vector3::zeros();
-        return PairForce::default();
+        return None;
     }
     let n = d * (1.0 / distance);
     // Written so that the pair's two sides would compute exactly negated values.
     let spin = p.angular_velocity[a].cross(&(n * r)) + p.angular_velocity[b].cross(&(n * rb));
     let relative = (p.velocity[a] - p.velocity[b]) - spin;
     let pair = ContactPair::spheres(r, p.mass[a], rb, p.mass[b]);
-    contact(law, pair, overlap, n, relative, spring, dt)
+    Some(contact(law, pair, overlap, n, relative, spring, dt))
 }
 
 /// One contact's force; `n` points from the other body to this sphere,
 /// `relative` is this sphere's contact-point velocity relative to the other's.
+/// Inlined into the pair loop (a call returned the force through memory).
+#[inline(always)]
 fn contact(
     law: PreparedLaw,
     pair: ContactPair,
@@ -129,13 +213,13 @@ fn contact(
     relative: Vector3<f64>,
     spring: &mut Vector3<f64>,
     dt: f64,
-) -> PairForce {
+) -> ForceCouple {
     let approach = -relative.dot(&n);
     let slip = relative + n * approach;
     // Keep the spring in the current tangent plane.
     *spring -= n * spring.dot(&n);
     let f = law.force(pair, overlap, approach, slip, spring, dt);
-    PairForce {
+    ForceCouple {
         force: n * f.normal_n + f.tangential_n,
         couple: n.cross(&f.tangential_n),
     }
@@ -147,16 +231,16 @@ struct Block<'a> {
     position: &'a mut [Vector3<f64>],
     velocity: &'a mut [Vector3<f64>],
     angular_velocity: &'a mut [Vector3<f64>],
+    sums: &'a mut [ForceCouple],
     body_springs: &'a mut BlockSprings,
 }
 
-/// Sums each sphere's pair forces (`pair_forces`, from [`pairs`]), adds its
-/// wall and intruder contacts and moves it; returns the intruder contacts in
-/// sphere order.
+/// Adds to each sphere's sum of its pair forces (`sums`, from [`pairs`],
+/// left zero) its wall and intruder contacts and moves it; returns the
+/// intruder contacts in sphere order.
 pub(super) fn advance(
     p: &mut Particles,
-    list: &NeighbourList,
-    pair_forces: &[PairForce],
+    sums: &mut [ForceCouple],
     scene: &Scene<'_>,
     body_springs: &mut BodySprings,
 ) -> Vec<IntruderContact> {
@@ -166,14 +250,16 @@ pub(super) fn advance(
         .into_iter()
         .zip(pieces(&mut p.velocity, ends()))
         .zip(pieces(&mut p.angular_velocity, ends()))
+        .zip(pieces(sums, ends()))
         .zip(body_springs.blocks_mut())
         .zip(&blocks)
         .map(
-            |((((position, velocity), angular_velocity), body_springs), rows)| Block {
+            |(((((position, velocity), angular_velocity), sums), body_springs), rows)| Block {
                 rows: rows.clone(),
                 position,
                 velocity,
                 angular_velocity,
+                sums,
                 body_springs,
             },
         )
@@ -187,16 +273,7 @@ pub(super) fn advance(
             block.body_springs.rewrite(|springs| {
                 for a in block.rows {
                     let k = a - start;
-                    let mut total = PairForce::default();
-                    for &s in list.lower(a) {
-                        let f = &pair_forces[s as usize];
-                        total.force -= f.force;
-                        total.couple += f.couple;
-                    }
-                    for f in &pair_forces[list.slots(a)] {
-                        total.force += f.force;
-                        total.couple += f.couple;
-                    }
+                    let total = std::mem::take(&mut block.sums[k]);
                     let sphere = Sphere {
                         index: a,
                         x: block.position[k],
@@ -205,7 +282,7 @@ pub(super) fn advance(
                         r: radius[a],
                         m: mass[a],
                     };
-                    let PairForce { force, couple } =
+                    let ForceCouple { force, couple } =
                         bodies_on(&sphere, scene, springs, total, |body, f, point| {
                             touched.push((body, f, point))
                         });
@@ -242,9 +319,9 @@ fn bodies_on(
     sphere: &Sphere,
     scene: &Scene<'_>,
     springs: &mut Rewrite<'_>,
-    mut total: PairForce,
+    mut total: ForceCouple,
     mut touch: impl FnMut(usize, Vector3<f64>, Vector3<f64>),
-) -> PairForce {
+) -> ForceCouple {
     let Sphere {
         index,
         x,
@@ -255,7 +332,7 @@ fn bodies_on(
     } = *sphere;
     let (law, dt) = (scene.law, scene.dt);
     let a = u32::try_from(index).expect("fewer than 2^32 spheres");
-    let mut add = |f: PairForce| {
+    let mut add = |f: ForceCouple| {
         total.force += f.force;
         total.couple += f.couple;
     };

@@ -18,8 +18,6 @@ impl DemWorld {
     /// Re-sorts the spheres by cell and rebuilds the list, carrying each
     /// surviving contact's spring over.
     pub(super) fn rebuild_neighbours(&mut self) {
-        // The scratch is sized again at the next step; free it while both lists live.
-        self.pair_forces = Vec::new();
         let p = &mut self.particles;
         let r_max = p.radius.iter().copied().fold(0.0, f64::max);
         let grid = Grid::new(&p.position, 2.0 * r_max + self.skin);

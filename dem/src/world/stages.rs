@@ -77,4 +77,6 @@ pub struct PairCensus {
     pub listed: usize,
     /// Listed pairs whose spheres overlap now.
     pub touching: usize,
+    /// Slabs of the list (the pair pass works half of them at once).
+    pub slabs: usize,
 }
