@@ -355,6 +355,9 @@ fn print_stages(times: &granhop_dem::StageTimes, spheres: usize) {
     );
 }
 
+/// Steps each world of [`dem`] takes before the timed ones.
+const WARM_UP_STEPS: usize = 10;
+
 /// DEM throughput on a bench-kit bed (the kit's `beds/*.data.gz`)
 /// with the kit's material parameters (`params.lmp`): particle-steps per second
 /// on one thread and on all threads, the one-thread figure the baseline; with
@@ -423,6 +426,9 @@ pub fn dem(
             skin,
         );
         let mut times = StageTimes::default();
+        // Untimed, as LAMMPS's setup before its "Loop time": the first
+        // steps size the scratch and fault in the pages.
+        pool.install(|| (0..WARM_UP_STEPS).for_each(|_| world.step()));
         let started = Instant::now();
         pool.install(|| {
             for _ in 0..steps {
@@ -434,7 +440,7 @@ pub fn dem(
         census = world.pair_census();
     }
     println!(
-        "DEM, {} ({n} spheres), {steps} steps of 5e-5 s; {} listed pairs, {} touching at the end, {} slabs:",
+        "DEM, {} ({n} spheres), {steps} steps of 5e-5 s after {WARM_UP_STEPS} untimed; {} listed pairs, {} touching at the end, {} slabs:",
         bed.display(),
         census.listed,
         census.touching,

@@ -35,6 +35,9 @@ pub fn peer_rates(
     steps: usize,
 ) -> anyhow::Result<Vec<(&'static str, f64)>> {
     let work = tempfile::tempdir().context("scratch folder for the peer runs")?;
+    // The runs start in the scratch folder, so a relative kit path would not hold there.
+    let kit = std::fs::canonicalize(kit)
+        .with_context(|| format!("the peer kit folder {}", kit.display()))?;
     let run_sh = kit.join("run.sh");
     let run = |args: &[&str]| -> anyhow::Result<()> {
         let status = Command::new(&run_sh)
@@ -85,5 +88,29 @@ mod tests {
             Some("large")
         );
         assert!(scene_of(Path::new("x/mine.data")).is_err());
+    }
+
+    #[test]
+    #[ignore = "needs LAMMPS and LIGGGHTS (apt: lammps liggghts openmpi-bin) and the peer kit in ../shared: scripts/test runs it where they are"]
+    fn the_peers_run_from_a_kit_given_by_a_relative_path() {
+        // Tests run in the crate's folder; the runs themselves in a scratch one.
+        let kit = Path::new("../../shared/bench/dem-peers");
+        let rates = peer_rates(kit, "small", 20_412, 20).expect("the peers run");
+        let codes: Vec<&str> = rates.iter().map(|(code, _)| *code).collect();
+        assert_eq!(
+            codes,
+            PEERS.iter().map(|(_, label)| *label).collect::<Vec<_>>()
+        );
+        assert!(
+            rates
+                .iter()
+                .all(|(_, rate)| rate.is_finite() && *rate > 0.0),
+            "{rates:?}"
+        );
+        let missing = peer_rates(Path::new("no/such/kit"), "small", 1, 1).expect_err("no kit");
+        assert!(
+            format!("{missing:#}").contains("no/such/kit"),
+            "{missing:#}"
+        );
     }
 }

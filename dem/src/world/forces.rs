@@ -377,3 +377,6 @@ fn bodies_on(
     }
     total
 }
+
+#[cfg(test)]
+mod tests;
