@@ -77,22 +77,22 @@ pub(super) fn pairs(
     let slabs = list.slabs();
     let count = slabs.len().saturating_sub(1);
     let row_start = |s: usize| list.offsets[slabs[s]] as usize;
-    let mut springs: Vec<Option<&mut [Vector3<f64>]>> = pieces(springs, (1..=count).map(row_start))
+    // Each slab's springs, with its index, the even slabs' apart from the odd.
+    let (even, odd): (Vec<_>, Vec<_>) = pieces(springs, (1..=count).map(row_start))
         .into_iter()
-        .map(Some)
-        .collect();
-    for parity in 0..2 {
+        .enumerate()
+        .partition(|(s, _)| s % 2 == 0);
+    for (parity, springs) in [even, odd].into_iter().enumerate() {
         // Slab s, with the spheres its pairs reach: `slabs[s]..slabs[s + 2]`.
-        let own = (parity..count).step_by(2);
         let reach_end = |s: usize| slabs[(s + 2).min(count)] - slabs[parity];
         let Some(from) = slabs.get(parity).copied() else {
             return;
         };
-        let reached = pieces(&mut sums[from..], own.clone().map(reach_end));
-        let work: Vec<_> = own
-            .map(|s| (s, springs[s].take().expect("each slab once")))
-            .zip(reached)
-            .collect();
+        let reached = pieces(
+            &mut sums[from..],
+            springs.iter().map(|&(s, _)| reach_end(s)),
+        );
+        let work: Vec<_> = springs.into_iter().zip(reached).collect();
         work.into_par_iter().for_each(|((s, springs), reached)| {
             let rows = slabs[s]..slabs[s + 1];
             let slab = Slab {
@@ -139,8 +139,8 @@ impl Slab<'_> {
         for a in rows {
             let row = list.row(a);
             let row_springs = &mut springs[list.offsets[a] as usize - spring_base..][..row.len()];
-            touching.clear();
-            touching.resize(row.len(), 0);
+            // Grown to the longest row, never cleared: the first `count` are written first.
+            touching.resize(touching.len().max(row.len()), 0);
             let mut count = 0;
             let (xa, ra) = (p.position[a], p.radius[a]);
             for (k, (&b, spring)) in row.iter().zip(row_springs.iter_mut()).enumerate() {
