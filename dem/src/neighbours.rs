@@ -24,6 +24,8 @@ pub struct NeighbourList {
     pub offsets: Vec<u32>,
     /// Neighbour indices, ascending within each row, each larger than its row's.
     pub indices: Vec<u32>,
+    /// Each slot's row: the lower particle of its pair.
+    owners: Vec<u32>,
     /// Slab starts, then the particle count: slab s is the particles
     /// `slabs[s]..slabs[s + 1]`, and each of their neighbours lies in slab s or
     /// s + 1.
@@ -158,9 +160,14 @@ impl NeighbourList {
         skin: f64,
     ) -> Self {
         let slabs = slabs(&offsets, &indices);
+        let mut owners = Vec::with_capacity(indices.len());
+        for (a, row) in offsets.windows(2).enumerate() {
+            owners.resize(row[1] as usize, small(a));
+        }
         Self {
             offsets,
             indices,
+            owners,
             slabs,
             built_at,
             skin,
@@ -195,6 +202,12 @@ impl NeighbourList {
     /// Particle i's neighbours with a larger index.
     pub fn row(&self, i: usize) -> &[u32] {
         &self.indices[self.slots(i)]
+    }
+
+    /// Each slot's row (the lower particle of its pair), as
+    /// [`NeighbourList::indices`] holds the other.
+    pub fn owners(&self) -> &[u32] {
+        &self.owners
     }
 
     /// Slab starts, then the particle count: every neighbour of a particle in
@@ -239,8 +252,10 @@ mod tests {
             for (k, &j) in above.iter().enumerate() {
                 let slot = list.offsets[i] as usize + k;
                 assert_eq!(list.slot(i, j as usize), Some(slot), "particle {i}");
+                assert_eq!(list.owners()[slot], small(i), "particle {i}");
             }
         }
+        assert_eq!(list.owners().len(), list.indices.len());
         assert!(!list.is_stale(&sorted));
         let mut moved = sorted.clone();
         moved[7].x += 3e-4;

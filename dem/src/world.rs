@@ -341,6 +341,7 @@ pub(crate) struct SavedState {
 
 mod body_springs;
 mod forces;
+mod pair_batch;
 mod reorder;
 mod stages;
 #[cfg(test)]

@@ -8,6 +8,7 @@
 //! the same, for any thread count.
 
 use super::body_springs::{BlockSprings, BodySprings, Rewrite};
+use super::pair_batch::{Lanes, PairBatch, SlabRows, LANES};
 use super::{Particles, Wall, BLOCK};
 use crate::intruder::Intruder;
 use crate::law::{ContactPair, PreparedLaw};
@@ -21,8 +22,10 @@ use std::ops::Range;
 /// one contact or summed.
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct ForceCouple {
-    force: Vector3<f64>,
-    couple: Vector3<f64>,
+    /// The force, N.
+    pub force: Vector3<f64>,
+    /// The couple `n × F_t`, N.
+    pub couple: Vector3<f64>,
 }
 
 /// What every sphere's wall, intruder and integration work reads.
@@ -78,6 +81,7 @@ pub(super) fn pairs(
     let count = slabs.len().saturating_sub(1);
     let row_start = |s: usize| list.offsets[slabs[s]] as usize;
     // Each slab's springs, with its index, the even slabs' apart from the odd.
+    let lanes = Lanes::detect();
     let (even, odd): (Vec<_>, Vec<_>) = pieces(springs, (1..=count).map(row_start))
         .into_iter()
         .enumerate()
@@ -94,14 +98,13 @@ pub(super) fn pairs(
         );
         let work: Vec<_> = springs.into_iter().zip(reached).collect();
         work.into_par_iter().for_each(|((s, springs), reached)| {
-            let rows = slabs[s]..slabs[s + 1];
             let slab = Slab {
                 springs,
                 spring_base: row_start(s),
                 reached,
-                first: rows.start,
+                first: slabs[s],
             };
-            slab.pairs(p, list, rows, law, dt);
+            slab.pairs(p, list, (lanes, law), dt);
         });
     }
 }
@@ -117,16 +120,16 @@ struct Slab<'a> {
 }
 
 impl Slab<'_> {
-    /// The pairs of `rows`, in order. Each row's touching pairs are picked
-    /// out first, without branches (half the listed pairs touch, a branch on
-    /// it is a coin toss), the springs of the others cleared; then the
-    /// touching ones' forces are worked out and added in order.
+    /// The slab's pairs, in order. The touching ones are picked out
+    /// without branches (half the listed pairs touch, a branch on it is a
+    /// coin toss), the springs of the others cleared; their law then runs
+    /// [`LANES`] at a time in SIMD lanes (`lanes`), and their forces are
+    /// added in order.
     fn pairs(
         self,
         p: &Particles,
         list: &NeighbourList,
-        rows: Range<usize>,
-        law: PreparedLaw,
+        (lanes, law): (Lanes, PreparedLaw),
         dt: f64,
     ) {
         let Slab {
@@ -135,70 +138,80 @@ impl Slab<'_> {
             reached,
             first,
         } = self;
-        let mut touching: Vec<usize> = Vec::new();
-        for a in rows {
-            let row = list.row(a);
-            let row_springs = &mut springs[list.offsets[a] as usize - spring_base..][..row.len()];
-            // Grown to the longest row, never cleared: the first `count` are written first.
-            touching.resize(touching.len().max(row.len()), 0);
-            let mut count = 0;
-            let (xa, ra) = (p.position[a], p.radius[a]);
-            for (k, (&b, spring)) in row.iter().zip(row_springs.iter_mut()).enumerate() {
-                let b = b as usize;
-                let reach = ra + p.radius[b];
-                let near = (xa - p.position[b]).norm_squared() <= reach * reach;
-                // Cleared by a product, not a branch: a zero's sign changes
-                // nothing it is later added to or multiplied into.
-                *spring *= f64::from(u8::from(near));
-                touching[count] = k;
-                count += usize::from(near);
-            }
-            let mut total = reached[a - first];
-            for &k in &touching[..count] {
-                let b = row[k] as usize;
-                if let Some(f) = sphere_pair(p, a, b, law, &mut row_springs[k], dt) {
-                    total.force += f.force;
-                    total.couple += f.couple;
-                    let other = &mut reached[b - first];
-                    other.force -= f.force;
-                    other.couple += f.couple;
-                }
-            }
-            reached[a - first] = total;
+        let slots = spring_base..spring_base + springs.len();
+        let rows = SlabRows {
+            owners: &list.owners()[slots.clone()],
+            indices: &list.indices[slots],
+            first: u32::try_from(first).expect("fewer than 2^32 spheres"),
+        };
+        debug_assert!(rows.owners.first().is_none_or(|&a| a as usize >= first));
+        let mut touching = vec![0u32; springs.len()];
+        let mut count = 0;
+        for (k, spring) in springs.iter_mut().enumerate() {
+            let (a, b) = (rows.owners[k] as usize, rows.indices[k] as usize);
+            let reach = p.radius[a] + p.radius[b];
+            let near = (p.position[a] - p.position[b]).norm_squared() <= reach * reach;
+            // Cleared by a product, not a branch: a zero's sign changes
+            // nothing it is later added to or multiplied into.
+            *spring *= f64::from(u8::from(near));
+            touching[count] = k as u32;
+            count += usize::from(near);
+        }
+        let mut batch = PairBatch::new();
+        for chunk in touching[..count].chunks(LANES) {
+            batch.gather(p, rows, chunk, springs);
+            batch.work(lanes, law, dt);
+            batch.scatter(springs, reached);
         }
     }
 }
 
-/// The force of sphere `b` on sphere `a`, if they touch (else their spring is
-/// cleared).
-fn sphere_pair(
-    p: &Particles,
-    a: usize,
-    b: usize,
+/// What the force between two spheres `a` and `b` depends on: `a`'s state
+/// relative to `b`'s, and both spheres' sizes.
+pub(super) struct PairState {
+    /// `x_a − x_b`, m.
+    pub d: Vector3<f64>,
+    /// `v_a − v_b`, m/s.
+    pub v: Vector3<f64>,
+    /// `ω_a`, rad/s.
+    pub wa: Vector3<f64>,
+    /// `ω_b`, rad/s.
+    pub wb: Vector3<f64>,
+    /// `r_a`, m.
+    pub ra: f64,
+    /// `r_b`, m.
+    pub rb: f64,
+    /// `m_a`, kg.
+    pub ma: f64,
+    /// `m_b`, kg.
+    pub mb: f64,
+}
+
+/// The force of sphere `b` on sphere `a`, advancing their spring, and whether
+/// it counts: they overlap at a nonzero distance (else the spring is cleared
+/// and the force is to be ignored). Without branches, for SIMD lanes.
+#[inline(always)]
+pub(super) fn pair_force(
+    s: &PairState,
     law: PreparedLaw,
     spring: &mut Vector3<f64>,
     dt: f64,
-) -> Option<ForceCouple> {
-    let d = p.position[a] - p.position[b];
-    let (r, rb) = (p.radius[a], p.radius[b]);
-    let touching = r + rb;
-    let squared = d.norm_squared();
-    if squared > touching * touching {
-        *spring = Vector3::zeros();
-        return None;
-    }
+) -> (ForceCouple, bool) {
+    let touching = s.ra + s.rb;
+    let squared = s.d.norm_squared();
     let distance = squared.sqrt();
     let overlap = touching - distance;
-    if overlap <= 0.0 || distance == 0.0 {
-        *spring = Vector3::zeros();
-        return None;
-    }
-    let n = d * (1.0 / distance);
+    let counts = (squared <= touching * touching) & (overlap > 0.0) & (distance != 0.0);
+    let n = s.d * (1.0 / distance);
     // Written so that the pair's two sides would compute exactly negated values.
-    let spin = p.angular_velocity[a].cross(&(n * r)) + p.angular_velocity[b].cross(&(n * rb));
-    let relative = (p.velocity[a] - p.velocity[b]) - spin;
-    let pair = ContactPair::spheres(r, p.mass[a], rb, p.mass[b]);
-    Some(contact(law, pair, overlap, n, relative, spring, dt))
+    let spin = s.wa.cross(&(n * s.ra)) + s.wb.cross(&(n * s.rb));
+    let relative = s.v - spin;
+    let pair = ContactPair::spheres(s.ra, s.ma, s.rb, s.mb);
+    let f = contact(law, pair, overlap, n, relative, spring, dt);
+    if !counts {
+        *spring = Vector3::zeros();
+    }
+    (f, counts)
 }
 
 /// One contact's force; `n` points from the other body to this sphere,

@@ -34,6 +34,83 @@ fn squeezed_lattice() -> DemWorld {
     world
 }
 
+/// What the force of sphere `b` on sphere `a` of `p` depends on.
+fn state(p: &Particles, a: usize, b: usize) -> PairState {
+    PairState {
+        d: p.position[a] - p.position[b],
+        v: p.velocity[a] - p.velocity[b],
+        wa: p.angular_velocity[a],
+        wb: p.angular_velocity[b],
+        ra: p.radius[a],
+        rb: p.radius[b],
+        ma: p.mass[a],
+        mb: p.mass[b],
+    }
+}
+
+/// Every component's bits.
+fn bits(vectors: impl IntoIterator<Item = Vector3<f64>>) -> Vec<u64> {
+    vectors
+        .into_iter()
+        .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+        .collect()
+}
+
+#[test]
+fn every_simd_width_gives_bitwise_what_each_pair_alone_gives() {
+    let world = squeezed_lattice();
+    let (p, list) = (&world.particles, &world.neighbours);
+    let law = PreparedLaw::new(world.law);
+    let dt = world.dt;
+    // Every listed pair, touching or not, one at a time, added in slot order.
+    let mut plain_springs = world.pair_history.clone();
+    let mut plain = vec![ForceCouple::default(); p.len()];
+    let mut apart = 0;
+    for (slot, (&a, &b)) in list.owners().iter().zip(&list.indices).enumerate() {
+        let (a, b) = (a as usize, b as usize);
+        let (f, counts) = pair_force(&state(p, a, b), law, &mut plain_springs[slot], dt);
+        if counts {
+            plain[a].force += f.force;
+            plain[a].couple += f.couple;
+            plain[b].force -= f.force;
+            plain[b].couple += f.couple;
+        } else {
+            apart += 1;
+        }
+    }
+    assert!(
+        apart > 0 && apart < list.indices.len(),
+        "{apart} pairs apart"
+    );
+    let rows = SlabRows {
+        owners: list.owners(),
+        indices: &list.indices,
+        first: 0,
+    };
+    let slots: Vec<u32> = (0..list.indices.len() as u32).collect();
+    let widths = Lanes::available();
+    assert!(widths.contains(&Lanes::detect()));
+    for lanes in widths {
+        let mut springs = world.pair_history.clone();
+        let mut sums = vec![ForceCouple::default(); p.len()];
+        let mut batch = PairBatch::new();
+        for chunk in slots.chunks(LANES) {
+            batch.gather(p, rows, chunk, &springs);
+            batch.work(lanes, law, dt);
+            batch.scatter(&mut springs, &mut sums);
+        }
+        assert!(
+            bits(springs) == bits(plain_springs.clone()),
+            "{lanes:?}: springs differ"
+        );
+        let sum_bits = |sums: &[ForceCouple]| bits(sums.iter().flat_map(|s| [s.force, s.couple]));
+        assert!(
+            sum_bits(&sums) == sum_bits(&plain),
+            "{lanes:?}: sums differ"
+        );
+    }
+}
+
 #[test]
 fn the_slab_pass_adds_every_listed_pair_once_to_both_spheres() {
     let world = squeezed_lattice();
@@ -51,7 +128,8 @@ fn the_slab_pass_adds_every_listed_pair_once_to_both_spheres() {
     for a in 0..p.len() {
         for slot in list.slots(a) {
             let b = list.indices[slot] as usize;
-            if let Some(f) = sphere_pair(p, a, b, law, &mut plain_springs[slot], dt) {
+            let (f, counts) = pair_force(&state(p, a, b), law, &mut plain_springs[slot], dt);
+            if counts {
                 plain[a].force += f.force;
                 plain[a].couple += f.couple;
                 plain[b].force -= f.force;

@@ -1,0 +1,258 @@
+//! The touching pairs of a run of a slab's rows, gathered one array per
+//! quantity, so that their contact law runs in SIMD lanes: a contact per lane,
+//! the law compiled for AVX-512 and for AVX2, picked at run time where the CPU
+//! has them, and for the build's baseline otherwise. A lane does what the
+//! scalar law does, operation by operation (no fused multiply–add, nothing
+//! reordered; square root and division are exactly rounded in every width),
+//! so every path gives bitwise the same forces and springs. The forces are then
+//! added to the spheres' sums in the pairs' order, as one pair at a time would.
+// The one unsafe code of the engine: calling the law compiled for a CPU
+// feature, after checking at run time that the CPU has it.
+#![allow(unsafe_code)]
+
+use super::forces::{pair_force, ForceCouple, PairState};
+use super::Particles;
+use crate::law::PreparedLaw;
+use nalgebra::Vector3;
+
+/// Contacts per batch: its arrays (about 13 KB) stay in the L1 cache.
+pub(super) const LANES: usize = 64;
+
+/// One quantity of every contact of a batch.
+type Column = [f64; LANES];
+
+/// Three columns: a vector quantity.
+type Columns = [Column; 3];
+
+/// A slab's pairs: each slot's two spheres, and the slab's first sphere.
+#[derive(Clone, Copy)]
+pub(super) struct SlabRows<'a> {
+    /// Each slot's first sphere.
+    pub owners: &'a [u32],
+    /// Each slot's second sphere.
+    pub indices: &'a [u32],
+    /// The first sphere of the sums the slab adds to.
+    pub first: u32,
+}
+
+/// Up to [`LANES`] touching pairs: what their law reads, then what it gives.
+pub(super) struct PairBatch {
+    /// Contacts held.
+    len: usize,
+    /// Each contact's first sphere (its row's), as an index into the sums.
+    a: [u32; LANES],
+    /// Each contact's second sphere, as an index into the sums.
+    b: [u32; LANES],
+    /// Each contact's spring, as an index into the springs.
+    slot: [u32; LANES],
+    /// `x_a − x_b`, m.
+    d: Columns,
+    /// `v_a − v_b`, m/s.
+    v: Columns,
+    /// `ω_a`, rad/s.
+    wa: Columns,
+    /// `ω_b`, rad/s.
+    wb: Columns,
+    /// `r_a`, `r_b`, m.
+    ra: Column,
+    rb: Column,
+    /// `m_a`, `m_b`, kg.
+    ma: Column,
+    mb: Column,
+    /// The tangential spring: read in, advanced by the law, m.
+    spring: Columns,
+    /// The force of `b` on `a`, N.
+    force: Columns,
+    /// Its couple `n × F_t`, N.
+    couple: Columns,
+    /// Whether the force counts (the spheres overlap at a nonzero distance).
+    counts: [bool; LANES],
+}
+
+/// Which compiled law a batch runs: made only here, after checking that the
+/// CPU has its features.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct Lanes(Width);
+
+/// The widths the law is compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Width {
+    /// The build's baseline (SSE2 on x86-64).
+    Baseline,
+    /// AVX2 (four lanes of f64).
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    /// AVX-512 (eight lanes of f64).
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl Lanes {
+    /// The widest this CPU runs.
+    pub(super) fn detect() -> Self {
+        Self(*Self::widths().last().unwrap_or(&Width::Baseline))
+    }
+
+    /// Every width this CPU runs.
+    #[cfg(test)]
+    pub(super) fn available() -> Vec<Self> {
+        Self::widths().into_iter().map(Self).collect()
+    }
+
+    /// Every width this CPU runs, narrowest first.
+    fn widths() -> Vec<Width> {
+        let mut all = vec![Width::Baseline];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                all.push(Width::Avx2);
+            }
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+            {
+                all.push(Width::Avx512);
+            }
+        }
+        all
+    }
+}
+
+impl PairBatch {
+    /// An empty batch, on the heap.
+    pub(super) fn new() -> Box<Self> {
+        let zero = [[0.0; LANES]; 3];
+        Box::new(Self {
+            len: 0,
+            a: [0; LANES],
+            b: [0; LANES],
+            slot: [0; LANES],
+            d: zero,
+            v: zero,
+            wa: zero,
+            wb: zero,
+            ra: [0.0; LANES],
+            rb: [0.0; LANES],
+            ma: [0.0; LANES],
+            mb: [0.0; LANES],
+            spring: zero,
+            force: zero,
+            couple: zero,
+            counts: [false; LANES],
+        })
+    }
+
+    /// Holds the pairs at `slots` (at most [`LANES`]) of a slab whose pairs
+    /// are `rows` (each slot's spheres, as [`NeighbourList::owners`] and
+    /// [`NeighbourList::indices`]) and springs `springs`; `first` is the
+    /// first sphere of the slab's sums.
+    ///
+    /// [`NeighbourList::owners`]: crate::neighbours::NeighbourList::owners
+    /// [`NeighbourList::indices`]: crate::neighbours::NeighbourList::indices
+    pub(super) fn gather(
+        &mut self,
+        p: &Particles,
+        rows: SlabRows<'_>,
+        slots: &[u32],
+        springs: &[Vector3<f64>],
+    ) {
+        self.len = slots.len().min(LANES);
+        for (k, &slot) in slots[..self.len].iter().enumerate() {
+            let slot = slot as usize;
+            let (a, b) = (rows.owners[slot] as usize, rows.indices[slot] as usize);
+            self.a[k] = rows.owners[slot] - rows.first;
+            self.b[k] = rows.indices[slot] - rows.first;
+            self.slot[k] = slot as u32;
+            let put = |columns: &mut Columns, value: Vector3<f64>| {
+                for (column, x) in columns.iter_mut().zip(value.iter()) {
+                    column[k] = *x;
+                }
+            };
+            put(&mut self.d, p.position[a] - p.position[b]);
+            put(&mut self.v, p.velocity[a] - p.velocity[b]);
+            put(&mut self.wa, p.angular_velocity[a]);
+            put(&mut self.wb, p.angular_velocity[b]);
+            put(&mut self.spring, springs[slot]);
+            self.ra[k] = p.radius[a];
+            self.rb[k] = p.radius[b];
+            self.ma[k] = p.mass[a];
+            self.mb[k] = p.mass[b];
+        }
+    }
+
+    /// Writes the springs back to `springs` and adds each force that counts
+    /// to both spheres' entries of `sums`, in order.
+    pub(super) fn scatter(&self, springs: &mut [Vector3<f64>], sums: &mut [ForceCouple]) {
+        for k in 0..self.len {
+            let column =
+                |columns: &Columns| Vector3::new(columns[0][k], columns[1][k], columns[2][k]);
+            springs[self.slot[k] as usize] = column(&self.spring);
+            if self.counts[k] {
+                let (force, couple) = (column(&self.force), column(&self.couple));
+                let on_a = &mut sums[self.a[k] as usize];
+                on_a.force += force;
+                on_a.couple += couple;
+                let on_b = &mut sums[self.b[k] as usize];
+                on_b.force -= force;
+                on_b.couple += couple;
+            }
+        }
+    }
+
+    /// The law over the batch, compiled as `lanes` says.
+    pub(super) fn work(&mut self, lanes: Lanes, law: PreparedLaw, dt: f64) {
+        match lanes.0 {
+            Width::Baseline => self.work_lanes(law, dt),
+            // SAFETY: a `Lanes` of AVX2 is made only where `Lanes::widths`
+            // found it on this CPU.
+            #[cfg(target_arch = "x86_64")]
+            Width::Avx2 => unsafe { self.work_avx2(law, dt) },
+            // SAFETY: as above, AVX-512F, DQ and VL.
+            #[cfg(target_arch = "x86_64")]
+            Width::Avx512 => unsafe { self.work_avx512(law, dt) },
+        }
+    }
+
+    /// The law, compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn work_avx2(&mut self, law: PreparedLaw, dt: f64) {
+        self.work_lanes(law, dt)
+    }
+
+    /// The law, compiled for AVX-512.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+    fn work_avx512(&mut self, law: PreparedLaw, dt: f64) {
+        self.work_lanes(law, dt)
+    }
+
+    /// The law of every contact held: one loop over the columns, which the
+    /// compiler runs in as many lanes as the caller's features give.
+    #[inline(always)]
+    fn work_lanes(&mut self, law: PreparedLaw, dt: f64) {
+        let n = self.len.min(LANES);
+        for k in 0..n {
+            let column =
+                |columns: &Columns| Vector3::new(columns[0][k], columns[1][k], columns[2][k]);
+            let state = PairState {
+                d: column(&self.d),
+                v: column(&self.v),
+                wa: column(&self.wa),
+                wb: column(&self.wb),
+                ra: self.ra[k],
+                rb: self.rb[k],
+                ma: self.ma[k],
+                mb: self.mb[k],
+            };
+            let mut spring = column(&self.spring);
+            let (f, counts) = pair_force(&state, law, &mut spring, dt);
+            for axis in 0..3 {
+                self.spring[axis][k] = spring[axis];
+                self.force[axis][k] = f.force[axis];
+                self.couple[axis][k] = f.couple[axis];
+            }
+            self.counts[k] = counts;
+        }
+    }
+}
