@@ -217,15 +217,6 @@ impl DemWorld {
         let law = PreparedLaw::new(self.law);
         self.pair_sums
             .resize(self.particles.len(), ForceCouple::default());
-        forces::pairs(
-            &self.particles,
-            &self.neighbours,
-            law,
-            self.dt,
-            &mut self.pair_history,
-            &mut self.pair_sums,
-        );
-        laps.lap(|t| &mut t.pairs);
         let scene = forces::Scene {
             walls: &self.walls,
             intruders: &self.intruders,
@@ -234,19 +225,21 @@ impl DemWorld {
             gravity: self.gravity,
             dt: self.dt,
         };
-        let on_intruders = forces::advance(
+        let stepped = forces::step(
             &mut self.particles,
-            &mut self.pair_sums,
+            &self.neighbours,
             &scene,
+            (&mut self.pair_history, &mut self.pair_sums),
             &mut self.body_springs,
+            laps.is_timing(),
         );
         self.steps += 1;
-        laps.lap(|t| &mut t.spheres);
+        laps.split_lap(stepped.busy, |t| (&mut t.pairs, &mut t.spheres));
         for body in &mut self.intruders {
             body.force = Vector3::zeros();
             body.torque = Vector3::zeros();
         }
-        for (k, f, point) in on_intruders {
+        for (k, f, point) in stepped.on_intruders {
             let body = &mut self.intruders[k];
             body.force -= f;
             body.torque += (point - body.center).cross(&-f);
@@ -343,6 +336,7 @@ mod body_springs;
 mod forces;
 mod pair_batch;
 mod reorder;
+mod spheres;
 mod stages;
 #[cfg(test)]
 mod tests;

@@ -1,11 +1,11 @@
 //! The tangential springs of the sphere–wall and sphere–intruder contacts,
 //! kept only while the contact touches (a spring restarts at zero when its
-//! contact opens, so nothing else needs keeping): per block of spheres, one
-//! list sorted by sphere then body, rewritten by its block at every step (two
-//! buffers, swapped, so a warm world allocates nothing) and re-sorted when the
+//! contact opens, so nothing else needs keeping): per group of consecutive
+//! spheres (the step's spans), one list sorted by sphere then body, rewritten
+//! by its group at every step (two buffers, swapped, so a warm world
+//! allocates nothing), regrouped when the spans change and re-sorted when the
 //! spheres are.
 
-use super::BLOCK;
 use nalgebra::Vector3;
 
 /// One touching contact's spring. Bodies are numbered walls first, then
@@ -26,13 +26,15 @@ impl BodySpring {
     }
 }
 
-/// Every touching sphere–body contact's spring, by block of spheres.
+/// Every touching sphere–body contact's spring, by group of spheres.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct BodySprings {
-    blocks: Vec<BlockSprings>,
+    groups: Vec<BlockSprings>,
+    /// Group starts, then the sphere count.
+    starts: Vec<usize>,
 }
 
-/// One block's springs: as of the last step, and the buffer the next step
+/// One group's springs: as of the last step, and the buffer the next step
 /// writes into.
 #[derive(Clone, Debug, Default)]
 pub(super) struct BlockSprings {
@@ -44,7 +46,8 @@ impl BodySprings {
     /// No springs, for `n` spheres.
     pub fn new(n: usize) -> Self {
         Self {
-            blocks: vec![BlockSprings::default(); n.div_ceil(BLOCK)],
+            groups: vec![BlockSprings::default()],
+            starts: vec![0, n],
         }
     }
 
@@ -64,23 +67,31 @@ impl BodySprings {
 
     /// All springs, by sphere then body.
     pub fn entries(&self) -> impl Iterator<Item = &BodySpring> {
-        self.blocks.iter().flat_map(|b| &b.current)
+        self.groups.iter().flat_map(|b| &b.current)
     }
 
     /// How many springs are kept.
     pub fn len(&self) -> usize {
-        self.blocks.iter().map(|b| b.current.len()).sum()
+        self.groups.iter().map(|b| b.current.len()).sum()
     }
 
-    /// The blocks, for the step.
-    pub(super) fn blocks_mut(&mut self) -> &mut [BlockSprings] {
-        &mut self.blocks
+    /// The groups of spheres `starts[g]..starts[g + 1]` (`starts` ascending
+    /// from 0 to the sphere count), for the step; regrouped if they were
+    /// others.
+    pub(super) fn groups_mut(&mut self, starts: &[usize]) -> &mut [BlockSprings] {
+        if self.starts != starts {
+            let entries: Vec<BodySpring> = self.entries().copied().collect();
+            self.starts = starts.to_vec();
+            self.groups = vec![BlockSprings::default(); starts.len().saturating_sub(1)];
+            self.distribute(entries);
+        }
+        &mut self.groups
     }
 
     /// Keeps only the springs of bodies below `bodies`.
     pub fn keep_bodies_below(&mut self, bodies: u32) {
-        for block in &mut self.blocks {
-            block.current.retain(|e| e.body < bodies);
+        for group in &mut self.groups {
+            group.current.retain(|e| e.body < bodies);
         }
     }
 
@@ -102,19 +113,21 @@ impl BodySprings {
         self.distribute(entries);
     }
 
-    /// Puts sorted `entries` into their spheres' blocks.
+    /// Puts sorted `entries` into their spheres' groups.
     fn distribute(&mut self, entries: Vec<BodySpring>) {
-        for block in &mut self.blocks {
-            block.current.clear();
+        for group in &mut self.groups {
+            group.current.clear();
         }
         for e in entries {
-            self.blocks[e.sphere as usize / BLOCK].current.push(e);
+            let after = self.starts.partition_point(|&s| s <= e.sphere as usize);
+            let group = after.saturating_sub(1).min(self.groups.len() - 1);
+            self.groups[group].current.push(e);
         }
     }
 }
 
 impl BlockSprings {
-    /// Runs the block's step with a [`Rewrite`] of its springs, then keeps
+    /// Runs the group's step with a [`Rewrite`] of its springs, then keeps
     /// what it wrote.
     pub fn rewrite<R>(&mut self, step: impl FnOnce(&mut Rewrite<'_>) -> R) -> R {
         self.next.clear();
@@ -128,7 +141,7 @@ impl BlockSprings {
     }
 }
 
-/// A block's springs being carried through a step: each touching contact
+/// A group's springs being carried through a step: each touching contact
 /// takes its old spring (zero if it was not touching) and keeps the new one;
 /// contacts must be visited by sphere, then body.
 pub(super) struct Rewrite<'a> {
@@ -156,5 +169,37 @@ impl Rewrite<'_> {
             body,
             spring,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regrouping_keeps_every_spring_in_its_group_and_in_order() {
+        let entries: Vec<BodySpring> = (0..50u32)
+            .map(|k| BodySpring {
+                sphere: 2 * k,
+                body: k % 3,
+                spring: Vector3::new(f64::from(k), 0.0, 0.0),
+            })
+            .collect();
+        let mut springs = BodySprings::from_entries(100, 3, entries.clone()).expect("sorted");
+        for starts in [vec![0, 7, 40, 41, 100], vec![0, 100], vec![0, 0, 99, 100]] {
+            let groups = springs.groups_mut(&starts);
+            assert_eq!(groups.len(), starts.len() - 1);
+            for (g, group) in groups.iter().enumerate() {
+                let range = starts[g]..starts[g + 1];
+                assert!(
+                    group
+                        .current
+                        .iter()
+                        .all(|e| range.contains(&(e.sphere as usize))),
+                    "group {g} of {starts:?}"
+                );
+            }
+            assert!(springs.entries().copied().eq(entries.iter().copied()));
+        }
     }
 }

@@ -1,14 +1,17 @@
-//! The step's two parallel passes: each listed pair's contact force, once,
-//! added to both its spheres' sums, then each sphere's wall and intruder
-//! contacts and its semi-implicit Euler update. The pair pass works the
-//! neighbour list's slabs, every other one at once (a slab's pairs reach only
-//! itself and the next), each slab's rows in order; the sphere pass works
-//! fixed blocks. Slabs and blocks depend on the spheres, not on the threads,
-//! so each sphere's forces are added in the same order, and the result is
-//! the same, for any thread count.
+//! The step's forces and motion, in two parallel phases over the neighbour
+//! list's slabs (a slab's pairs reach only itself and the next). First the
+//! even slabs at once, each working its pairs in order and adding every
+//! pair's force to both its spheres' sums; then the odd slabs at once, each
+//! working its pairs and then moving the spheres it completed (its own and
+//! the next slab's: their pairs are all done then) while they are still in
+//! the cache, with their wall and intruder contacts and a semi-implicit Euler
+//! update; the first slab moves alongside. Slabs depend on the spheres, not
+//! on the threads, so each sphere's forces are added in the same order, and
+//! the result is the same, for any thread count.
 
-use super::body_springs::{BlockSprings, BodySprings, Rewrite};
-use super::pair_batch::{Lanes, PairBatch, SlabRows, LANES};
+use super::body_springs::BodySprings;
+use super::pair_batch::{Lanes, PairBatch, SlabRows, SphereStates, LANES};
+use super::spheres;
 use super::{Particles, Wall, BLOCK};
 use crate::intruder::Intruder;
 use crate::law::{ContactPair, PreparedLaw};
@@ -16,6 +19,7 @@ use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::ops::Range;
+use std::time::{Duration, Instant};
 
 /// A force on a sphere and the couple `n × F_t` of its contacts (the torque
 /// on a sphere of radius r is `−r n × F_t`, for both spheres of a pair), of
@@ -45,7 +49,7 @@ pub(super) struct Scene<'a> {
 }
 
 /// A grain's contact with an intruder: `(intruder, force on the grain, contact point)`.
-type IntruderContact = (usize, Vector3<f64>, Vector3<f64>);
+pub(super) type IntruderContact = (usize, Vector3<f64>, Vector3<f64>);
 
 /// The blocks of `n` spheres.
 pub(super) fn blocks(n: usize) -> Vec<Range<usize>> {
@@ -67,90 +71,195 @@ pub(super) fn pieces<T>(mut items: &mut [T], ends: impl Iterator<Item = usize>) 
     .collect()
 }
 
-/// Every listed pair's force, advancing its spring, added to its spheres'
-/// entries of `sums` (zero on entry): the even slabs at once, then the odd.
-pub(super) fn pairs(
-    p: &Particles,
+/// The spheres `first..first + len` of a phase's task: their state to move,
+/// their sizes and their sums of pair forces.
+pub(super) struct Span<'a> {
+    /// The first sphere.
+    pub first: usize,
+    /// Their centres, m.
+    pub position: &'a mut [Vector3<f64>],
+    /// Their velocities, m/s.
+    pub velocity: &'a mut [Vector3<f64>],
+    /// Their angular velocities, rad/s.
+    pub angular_velocity: &'a mut [Vector3<f64>],
+    /// Their radii, m.
+    pub radius: &'a [f64],
+    /// Their masses, kg.
+    pub mass: &'a [f64],
+    /// Their sums of pair forces.
+    pub sums: &'a mut [ForceCouple],
+}
+
+/// `p` and `sums` cut into spans ending at `ends` (ascending, the last `p.len()`).
+fn spans<'a>(p: &'a mut Particles, sums: &'a mut [ForceCouple], ends: &[usize]) -> Vec<Span<'a>> {
+    let cut = || ends.iter().copied();
+    let mut starts = std::iter::once(0).chain(cut());
+    pieces(&mut p.position, cut())
+        .into_iter()
+        .zip(pieces(&mut p.velocity, cut()))
+        .zip(pieces(&mut p.angular_velocity, cut()))
+        .zip(pieces(sums, cut()))
+        .map(|(((position, velocity), angular_velocity), sums)| {
+            let first = starts.next().unwrap_or(0);
+            let len = position.len();
+            Span {
+                first,
+                position,
+                velocity,
+                angular_velocity,
+                radius: &p.radius[first..first + len],
+                mass: &p.mass[first..first + len],
+                sums,
+            }
+        })
+        .collect()
+}
+
+/// What [`step`] gives back.
+pub(super) struct Stepped {
+    /// The intruder contacts, in sphere order.
+    pub on_intruders: Vec<IntruderContact>,
+    /// With `timed`, the time the tasks spent on pairs and on moving the
+    /// spheres, summed over the tasks (zero without).
+    pub busy: (Duration, Duration),
+}
+
+/// Runs `work`, and adds its time to `busy` if `timed`.
+fn busy<R>(timed: bool, busy: &mut Duration, work: impl FnOnce() -> R) -> R {
+    let start = timed.then(Instant::now);
+    let result = work();
+    if let Some(start) = start {
+        *busy += start.elapsed();
+    }
+    result
+}
+
+/// One step of every sphere: every listed pair's force, advancing its spring
+/// (`springs`), added to both its spheres' `sums` (zero on entry, left zero),
+/// then each sphere's wall and intruder contacts (their springs in
+/// `body_springs`) and its motion.
+pub(super) fn step(
+    p: &mut Particles,
     list: &NeighbourList,
-    law: PreparedLaw,
-    dt: f64,
-    springs: &mut [Vector3<f64>],
-    sums: &mut [ForceCouple],
-) {
+    scene: &Scene<'_>,
+    (springs, sums): (&mut [Vector3<f64>], &mut [ForceCouple]),
+    body_springs: &mut BodySprings,
+    timed: bool,
+) -> Stepped {
     let slabs = list.slabs();
     let count = slabs.len().saturating_sub(1);
+    if count == 0 {
+        return Stepped {
+            on_intruders: Vec::new(),
+            busy: Default::default(),
+        };
+    }
+    let lanes = (Lanes::detect(), scene.law);
     let row_start = |s: usize| list.offsets[slabs[s]] as usize;
     // Each slab's springs, with its index, the even slabs' apart from the odd.
-    let lanes = Lanes::detect();
     let (even, odd): (Vec<_>, Vec<_>) = pieces(springs, (1..=count).map(row_start))
         .into_iter()
         .enumerate()
         .partition(|(s, _)| s % 2 == 0);
-    for (parity, springs) in [even, odd].into_iter().enumerate() {
-        // Slab s, with the spheres its pairs reach: `slabs[s]..slabs[s + 2]`.
-        let reach_end = |s: usize| slabs[(s + 2).min(count)] - slabs[parity];
-        let Some(from) = slabs.get(parity).copied() else {
-            return;
-        };
-        let reached = pieces(
-            &mut sums[from..],
-            springs.iter().map(|&(s, _)| reach_end(s)),
-        );
-        let work: Vec<_> = springs.into_iter().zip(reached).collect();
-        work.into_par_iter().for_each(|((s, springs), reached)| {
-            let slab = Slab {
-                springs,
-                spring_base: row_start(s),
-                reached,
-                first: slabs[s],
-            };
-            slab.pairs(p, list, (lanes, law), dt);
-        });
+    // Slab s reaches the spheres `slabs[s]..span_end(s)`.
+    let span_end = |s: usize| slabs[(s + 2).min(count)];
+    let ends: Vec<usize> = even.iter().map(|&(s, _)| span_end(s)).collect();
+    let work: Vec<_> = even.into_iter().zip(spans(p, sums, &ends)).collect();
+    let even_busy: Duration = work
+        .into_par_iter()
+        .map(|(springs, mut span)| {
+            let mut pairs = Duration::ZERO;
+            busy(timed, &mut pairs, || {
+                Slab::new(list, springs).pairs(&mut span, lanes, scene.dt)
+            });
+            pairs
+        })
+        .sum();
+    // The first slab, then each odd one with the next.
+    let ends: Vec<usize> = std::iter::once(slabs[1])
+        .chain(odd.iter().map(|&(s, _)| span_end(s)))
+        .collect();
+    let starts: Vec<usize> = std::iter::once(0).chain(ends.iter().copied()).collect();
+    let odd = std::iter::once(None).chain(odd.into_iter().map(Some));
+    let work: Vec<_> = odd
+        .zip(spans(p, sums, &ends))
+        .zip(body_springs.groups_mut(&starts))
+        .collect();
+    let per_span: Vec<_> = work
+        .into_par_iter()
+        .map(|((springs, mut span), body_springs)| {
+            let (mut pairs, mut spheres) = (Duration::ZERO, Duration::ZERO);
+            if let Some(springs) = springs {
+                busy(timed, &mut pairs, || {
+                    Slab::new(list, springs).pairs(&mut span, lanes, scene.dt)
+                });
+            }
+            let touched = busy(timed, &mut spheres, || {
+                spheres::advance(span, scene, body_springs)
+            });
+            (touched, pairs, spheres)
+        })
+        .collect();
+    let mut stepped = Stepped {
+        on_intruders: Vec::new(),
+        busy: (even_busy, Duration::ZERO),
+    };
+    for (touched, pairs, spheres) in per_span {
+        stepped.on_intruders.extend(touched);
+        stepped.busy.0 += pairs;
+        stepped.busy.1 += spheres;
     }
+    stepped
 }
 
-/// One slab's share of the pair pass: its rows' springs (the first at
-/// `spring_base` in the list) and the sums of the spheres its pairs reach
-/// (the first `first`).
+/// One slab's pairs (the list's, from slot `spring_base`) and their springs.
 struct Slab<'a> {
     springs: &'a mut [Vector3<f64>],
     spring_base: usize,
-    reached: &'a mut [ForceCouple],
-    first: usize,
+    rows: &'a NeighbourList,
 }
 
-impl Slab<'_> {
-    /// The slab's pairs, in order. The touching ones are picked out
+impl<'a> Slab<'a> {
+    /// Slab `s` of `list`, with its springs `springs`.
+    fn new(list: &'a NeighbourList, (s, springs): (usize, &'a mut [Vector3<f64>])) -> Self {
+        Self {
+            springs,
+            spring_base: list.offsets[list.slabs()[s]] as usize,
+            rows: list,
+        }
+    }
+
+    /// The slab's pairs, in order, their forces added to `span`'s sums (the
+    /// span holds every sphere they reach). The touching ones are picked out
     /// without branches (half the listed pairs touch, a branch on it is a
     /// coin toss), the springs of the others cleared; their law then runs
     /// [`LANES`] at a time in SIMD lanes (`lanes`), and their forces are
     /// added in order.
-    fn pairs(
-        self,
-        p: &Particles,
-        list: &NeighbourList,
-        (lanes, law): (Lanes, PreparedLaw),
-        dt: f64,
-    ) {
+    fn pairs(self, span: &mut Span<'_>, (lanes, law): (Lanes, PreparedLaw), dt: f64) {
         let Slab {
             springs,
             spring_base,
-            reached,
-            first,
+            rows: list,
         } = self;
         let slots = spring_base..spring_base + springs.len();
         let rows = SlabRows {
             owners: &list.owners()[slots.clone()],
             indices: &list.indices[slots],
-            first: u32::try_from(first).expect("fewer than 2^32 spheres"),
+            first: u32::try_from(span.first).expect("fewer than 2^32 spheres"),
         };
-        debug_assert!(rows.owners.first().is_none_or(|&a| a as usize >= first));
+        let states = SphereStates {
+            position: span.position,
+            velocity: span.velocity,
+            angular_velocity: span.angular_velocity,
+            radius: span.radius,
+            mass: span.mass,
+        };
         let mut touching = vec![0u32; springs.len()];
         let mut count = 0;
         for (k, spring) in springs.iter_mut().enumerate() {
-            let (a, b) = (rows.owners[k] as usize, rows.indices[k] as usize);
-            let reach = p.radius[a] + p.radius[b];
-            let near = (p.position[a] - p.position[b]).norm_squared() <= reach * reach;
+            let (a, b) = rows.spheres(k);
+            let reach = states.radius[a] + states.radius[b];
+            let near = (states.position[a] - states.position[b]).norm_squared() <= reach * reach;
             // Cleared by a product, not a branch: a zero's sign changes
             // nothing it is later added to or multiplied into.
             *spring *= f64::from(u8::from(near));
@@ -159,9 +268,9 @@ impl Slab<'_> {
         }
         let mut batch = PairBatch::new();
         for chunk in touching[..count].chunks(LANES) {
-            batch.gather(p, rows, chunk, springs);
+            batch.gather(&states, rows, chunk, springs);
             batch.work(lanes, law, dt);
-            batch.scatter(springs, reached);
+            batch.scatter(springs, span.sums);
         }
     }
 }
@@ -218,7 +327,7 @@ pub(super) fn pair_force(
 /// `relative` is this sphere's contact-point velocity relative to the other's.
 /// Inlined into the pair loop (a call returned the force through memory).
 #[inline(always)]
-fn contact(
+pub(super) fn contact(
     law: PreparedLaw,
     pair: ContactPair,
     overlap: f64,
@@ -236,159 +345,6 @@ fn contact(
         force: n * f.normal_n + f.tangential_n,
         couple: n.cross(&f.tangential_n),
     }
-}
-
-/// One block's share of the spheres' mutable state.
-struct Block<'a> {
-    rows: Range<usize>,
-    position: &'a mut [Vector3<f64>],
-    velocity: &'a mut [Vector3<f64>],
-    angular_velocity: &'a mut [Vector3<f64>],
-    sums: &'a mut [ForceCouple],
-    body_springs: &'a mut BlockSprings,
-}
-
-/// Adds to each sphere's sum of its pair forces (`sums`, from [`pairs`],
-/// left zero) its wall and intruder contacts and moves it; returns the
-/// intruder contacts in sphere order.
-pub(super) fn advance(
-    p: &mut Particles,
-    sums: &mut [ForceCouple],
-    scene: &Scene<'_>,
-    body_springs: &mut BodySprings,
-) -> Vec<IntruderContact> {
-    let blocks = blocks(p.len());
-    let ends = || blocks.iter().map(|b| b.end);
-    let work: Vec<Block<'_>> = pieces(&mut p.position, ends())
-        .into_iter()
-        .zip(pieces(&mut p.velocity, ends()))
-        .zip(pieces(&mut p.angular_velocity, ends()))
-        .zip(pieces(sums, ends()))
-        .zip(body_springs.blocks_mut())
-        .zip(&blocks)
-        .map(
-            |(((((position, velocity), angular_velocity), sums), body_springs), rows)| Block {
-                rows: rows.clone(),
-                position,
-                velocity,
-                angular_velocity,
-                sums,
-                body_springs,
-            },
-        )
-        .collect();
-    let (radius, mass) = (&p.radius, &p.mass);
-    let per_block: Vec<Vec<IntruderContact>> = work
-        .into_par_iter()
-        .map(|block| {
-            let mut touched = Vec::new();
-            let start = block.rows.start;
-            block.body_springs.rewrite(|springs| {
-                for a in block.rows {
-                    let k = a - start;
-                    let total = std::mem::take(&mut block.sums[k]);
-                    let sphere = Sphere {
-                        index: a,
-                        x: block.position[k],
-                        v: block.velocity[k],
-                        w: block.angular_velocity[k],
-                        r: radius[a],
-                        m: mass[a],
-                    };
-                    let ForceCouple { force, couple } =
-                        bodies_on(&sphere, scene, springs, total, |body, f, point| {
-                            touched.push((body, f, point))
-                        });
-                    let inertia = 0.4 * sphere.m * sphere.r.powi(2);
-                    let torque = couple * -sphere.r;
-                    block.velocity[k] += (force * (1.0 / sphere.m) + scene.gravity) * scene.dt;
-                    block.angular_velocity[k] += torque * (1.0 / inertia) * scene.dt;
-                    let v = block.velocity[k];
-                    block.position[k] += v * scene.dt;
-                }
-            });
-            touched
-        })
-        .collect();
-    per_block.into_iter().flatten().collect()
-}
-
-/// A sphere's state at the start of the step.
-struct Sphere {
-    index: usize,
-    x: Vector3<f64>,
-    v: Vector3<f64>,
-    w: Vector3<f64>,
-    r: f64,
-    m: f64,
-}
-
-/// `total` plus the forces of the walls, then of the intruders, on `sphere`,
-/// carrying their springs through `springs`; `touch` hears of each intruder
-/// contact. Inlined into the per-sphere loop (a call per sphere spilled and
-/// reloaded the sphere's state).
-#[inline(always)]
-fn bodies_on(
-    sphere: &Sphere,
-    scene: &Scene<'_>,
-    springs: &mut Rewrite<'_>,
-    mut total: ForceCouple,
-    mut touch: impl FnMut(usize, Vector3<f64>, Vector3<f64>),
-) -> ForceCouple {
-    let Sphere {
-        index,
-        x,
-        v,
-        w,
-        r,
-        m,
-    } = *sphere;
-    let (law, dt) = (scene.law, scene.dt);
-    let a = u32::try_from(index).expect("fewer than 2^32 spheres");
-    let mut add = |f: ForceCouple| {
-        total.force += f.force;
-        total.couple += f.couple;
-    };
-    let mut body = 0u32;
-    for wall in scene.walls {
-        let overlap = r - (x - wall.point).dot(&wall.normal);
-        if overlap > 0.0 {
-            let n = wall.normal;
-            let relative = v - w.cross(&(n * r));
-            let mut spring = springs.take(a, body);
-            add(contact(
-                law,
-                ContactPair::wall(r, m),
-                overlap,
-                n,
-                relative,
-                &mut spring,
-                dt,
-            ));
-            springs.keep(a, body, spring);
-        }
-        body += 1;
-    }
-    for (k, intruder) in scene.intruders.iter().enumerate() {
-        if let Some(c) = intruder.contact(&x, r) {
-            let relative = v - w.cross(&(c.normal * r)) - intruder.velocity();
-            let mut spring = springs.take(a, body);
-            let f = contact(
-                scene.intruder_law,
-                ContactPair::body(r, m, intruder.contact_mass_kg),
-                c.overlap,
-                c.normal,
-                relative,
-                &mut spring,
-                dt,
-            );
-            springs.keep(a, body, spring);
-            touch(k, f.force, c.point);
-            add(f);
-        }
-        body += 1;
-    }
-    total
 }
 
 #[cfg(test)]

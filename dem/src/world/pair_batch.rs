@@ -11,7 +11,6 @@
 #![allow(unsafe_code)]
 
 use super::forces::{pair_force, ForceCouple, PairState};
-use super::Particles;
 use crate::law::PreparedLaw;
 use nalgebra::Vector3;
 
@@ -24,24 +23,47 @@ type Column = [f64; LANES];
 /// Three columns: a vector quantity.
 type Columns = [Column; 3];
 
-/// A slab's pairs: each slot's two spheres, and the slab's first sphere.
+/// A slab's pairs: each slot's two spheres, and the first sphere of the span
+/// the slab works in.
 #[derive(Clone, Copy)]
 pub(super) struct SlabRows<'a> {
     /// Each slot's first sphere.
     pub owners: &'a [u32],
     /// Each slot's second sphere.
     pub indices: &'a [u32],
-    /// The first sphere of the sums the slab adds to.
+    /// The span's first sphere.
     pub first: u32,
+}
+
+impl SlabRows<'_> {
+    /// Slot `k`'s two spheres, counted from the span's first.
+    pub(super) fn spheres(&self, k: usize) -> (usize, usize) {
+        let local = |i: u32| (i - self.first) as usize;
+        (local(self.owners[k]), local(self.indices[k]))
+    }
+}
+
+/// The state of a span's spheres that their pairs' law reads.
+pub(super) struct SphereStates<'a> {
+    /// Centres, m.
+    pub position: &'a [Vector3<f64>],
+    /// Velocities, m/s.
+    pub velocity: &'a [Vector3<f64>],
+    /// Angular velocities, rad/s.
+    pub angular_velocity: &'a [Vector3<f64>],
+    /// Radii, m.
+    pub radius: &'a [f64],
+    /// Masses, kg.
+    pub mass: &'a [f64],
 }
 
 /// Up to [`LANES`] touching pairs: what their law reads, then what it gives.
 pub(super) struct PairBatch {
     /// Contacts held.
     len: usize,
-    /// Each contact's first sphere (its row's), as an index into the sums.
+    /// Each contact's first sphere (its row's), counted from the span's first.
     a: [u32; LANES],
-    /// Each contact's second sphere, as an index into the sums.
+    /// Each contact's second sphere, likewise.
     b: [u32; LANES],
     /// Each contact's spring, as an index into the springs.
     slot: [u32; LANES],
@@ -142,16 +164,11 @@ impl PairBatch {
         })
     }
 
-    /// Holds the pairs at `slots` (at most [`LANES`]) of a slab whose pairs
-    /// are `rows` (each slot's spheres, as [`NeighbourList::owners`] and
-    /// [`NeighbourList::indices`]) and springs `springs`; `first` is the
-    /// first sphere of the slab's sums.
-    ///
-    /// [`NeighbourList::owners`]: crate::neighbours::NeighbourList::owners
-    /// [`NeighbourList::indices`]: crate::neighbours::NeighbourList::indices
+    /// Holds the pairs at `slots` (at most [`LANES`]) of a slab's `rows`,
+    /// the spheres' state `p` and the springs `springs` of the slab.
     pub(super) fn gather(
         &mut self,
-        p: &Particles,
+        p: &SphereStates<'_>,
         rows: SlabRows<'_>,
         slots: &[u32],
         springs: &[Vector3<f64>],
@@ -159,9 +176,9 @@ impl PairBatch {
         self.len = slots.len().min(LANES);
         for (k, &slot) in slots[..self.len].iter().enumerate() {
             let slot = slot as usize;
-            let (a, b) = (rows.owners[slot] as usize, rows.indices[slot] as usize);
-            self.a[k] = rows.owners[slot] - rows.first;
-            self.b[k] = rows.indices[slot] - rows.first;
+            let (a, b) = rows.spheres(slot);
+            self.a[k] = a as u32;
+            self.b[k] = b as u32;
             self.slot[k] = slot as u32;
             let put = |columns: &mut Columns, value: Vector3<f64>| {
                 for (column, x) in columns.iter_mut().zip(value.iter()) {

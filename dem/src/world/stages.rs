@@ -1,7 +1,8 @@
 //! Where a step's time goes: the wall time of each of its stages, summed over
 //! the steps timed, and a census of the listed pairs, for the per-stage
 //! benchmark (`granhop bench dem`). Timing reads the clock four times a step
-//! and changes nothing the step computes.
+//! and twice per task of the step's phases, and changes nothing the step
+//! computes.
 
 use std::time::{Duration, Instant};
 
@@ -14,10 +15,11 @@ pub struct StageTimes {
     pub neighbours: Duration,
     /// Neighbour rebuilds among the steps.
     pub rebuilds: u64,
-    /// The pair pass: every listed pair's contact force.
+    /// The pairs: every listed pair's contact force. The step works pairs
+    /// and spheres in the same parallel phases; their wall time is split
+    /// between the two as the tasks' time on each.
     pub pairs: Duration,
-    /// The sphere pass: the sums of the pair forces, the walls and intruders,
-    /// the integration.
+    /// The spheres: the walls and intruders, the integration.
     pub spheres: Duration,
     /// The intruders' forces summed and their motion.
     pub intruders: Duration,
@@ -49,6 +51,35 @@ impl<'a> Laps<'a> {
         if let (Some(times), Some(last)) = (self.times.as_deref_mut(), self.last.as_mut()) {
             let now = Instant::now();
             *stage(times) += now - *last;
+            *last = now;
+        }
+    }
+
+    /// Whether it reads the clock.
+    pub fn is_timing(&self) -> bool {
+        self.times.is_some()
+    }
+
+    /// Adds the time since the last lap to the two stages `stages` picks,
+    /// split as the tasks' times `busy` on each.
+    pub fn split_lap(
+        &mut self,
+        busy: (Duration, Duration),
+        stages: impl FnOnce(&mut StageTimes) -> (&mut Duration, &mut Duration),
+    ) {
+        if let (Some(times), Some(last)) = (self.times.as_deref_mut(), self.last.as_mut()) {
+            let now = Instant::now();
+            let wall = now - *last;
+            let both = (busy.0 + busy.1).as_secs_f64();
+            let share = if both > 0.0 {
+                busy.0.as_secs_f64() / both
+            } else {
+                0.5
+            };
+            let first = wall.mul_f64(share);
+            let (a, b) = stages(times);
+            *a += first;
+            *b += wall - first;
             *last = now;
         }
     }

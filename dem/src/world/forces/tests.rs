@@ -88,6 +88,13 @@ fn every_simd_width_gives_bitwise_what_each_pair_alone_gives() {
         first: 0,
     };
     let slots: Vec<u32> = (0..list.indices.len() as u32).collect();
+    let states = SphereStates {
+        position: &p.position,
+        velocity: &p.velocity,
+        angular_velocity: &p.angular_velocity,
+        radius: &p.radius,
+        mass: &p.mass,
+    };
     let widths = Lanes::available();
     assert!(widths.contains(&Lanes::detect()));
     for lanes in widths {
@@ -95,7 +102,7 @@ fn every_simd_width_gives_bitwise_what_each_pair_alone_gives() {
         let mut sums = vec![ForceCouple::default(); p.len()];
         let mut batch = PairBatch::new();
         for chunk in slots.chunks(LANES) {
-            batch.gather(p, rows, chunk, &springs);
+            batch.gather(&states, rows, chunk, &springs);
             batch.work(lanes, law, dt);
             batch.scatter(&mut springs, &mut sums);
         }
@@ -112,19 +119,40 @@ fn every_simd_width_gives_bitwise_what_each_pair_alone_gives() {
 }
 
 #[test]
-fn the_slab_pass_adds_every_listed_pair_once_to_both_spheres() {
+fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
     let world = squeezed_lattice();
     let (p, list) = (&world.particles, &world.neighbours);
     assert!(list.slabs().len() > 4, "slabs {:?}", list.slabs());
     let law = PreparedLaw::new(world.law);
     let dt = world.dt;
+    let mut moved = p.clone();
     let mut springs = world.pair_history.clone();
     let mut sums = vec![ForceCouple::default(); p.len()];
-    pairs(p, list, law, dt, &mut springs, &mut sums);
+    let scene = Scene {
+        walls: &[],
+        intruders: &[],
+        law,
+        intruder_law: law,
+        gravity: Vector3::zeros(),
+        dt,
+    };
+    let mut body_springs = BodySprings::new(p.len());
+    let stepped = step(
+        &mut moved,
+        list,
+        &scene,
+        (&mut springs, &mut sums),
+        &mut body_springs,
+        false,
+    );
+    assert!(stepped.on_intruders.is_empty());
+    assert!(sums
+        .iter()
+        .all(|s| s.force == Vector3::zeros() && s.couple == Vector3::zeros()));
     // The same pairs one by one, each added where it belongs.
     let mut plain_springs = world.pair_history.clone();
     let mut plain = vec![ForceCouple::default(); p.len()];
-    let (mut contacts, mut scale) = (0, 0.0f64);
+    let mut contacts = 0;
     for a in 0..p.len() {
         for slot in list.slots(a) {
             let b = list.indices[slot] as usize;
@@ -135,16 +163,34 @@ fn the_slab_pass_adds_every_listed_pair_once_to_both_spheres() {
                 plain[b].force -= f.force;
                 plain[b].couple += f.couple;
                 contacts += 1;
-                scale = scale.max(f.force.norm()).max(f.couple.norm());
             }
         }
     }
     assert!(contacts > 2 * p.len(), "{contacts} contacts");
     // Springs bitwise (a cleared one may be −0.0 where the plain loop has 0.0).
     assert!(springs == plain_springs, "springs differ");
-    for (i, (slab, plain)) in sums.iter().zip(&plain).enumerate() {
-        let off = (slab.force - plain.force).norm() + (slab.couple - plain.couple).norm();
+    // Each sphere moved once, by semi-implicit Euler under its sum.
+    let (mut dv, mut dw) = (0.0f64, 0.0f64);
+    for (i, sum) in plain.iter().enumerate() {
+        let inertia = 0.4 * p.mass[i] * p.radius[i].powi(2);
+        dv = dv.max((sum.force * (dt / p.mass[i])).norm());
+        dw = dw.max((sum.couple * (p.radius[i] * dt / inertia)).norm());
+    }
+    assert!(dv > 0.0 && dw > 0.0);
+    for (i, sum) in plain.iter().enumerate() {
+        let inertia = 0.4 * p.mass[i] * p.radius[i].powi(2);
+        let v = p.velocity[i] + sum.force * (dt / p.mass[i]);
+        let w = p.angular_velocity[i] - sum.couple * (p.radius[i] * dt / inertia);
         // Only the order of a few additions differs.
-        assert!(off <= 1e-13 * scale, "sphere {i}: {slab:?} vs {plain:?}");
+        assert!((moved.velocity[i] - v).norm() <= 1e-12 * dv, "sphere {i} v");
+        assert!(
+            (moved.angular_velocity[i] - w).norm() <= 1e-12 * dw,
+            "sphere {i} ω"
+        );
+        let x = p.position[i] + moved.velocity[i] * dt;
+        assert!(
+            (moved.position[i] - x).norm() <= 1e-15 * x.norm(),
+            "sphere {i} x"
+        );
     }
 }

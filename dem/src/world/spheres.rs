@@ -1,0 +1,121 @@
+//! A span's spheres moved by one step: each sphere's sum of pair forces, its
+//! wall and intruder contacts (their springs carried in sphere order), and a
+//! semi-implicit Euler update of its translation and rotation.
+
+use super::body_springs::{BlockSprings, Rewrite};
+use super::forces::{contact, ForceCouple, IntruderContact, Scene, Span};
+use crate::law::ContactPair;
+use nalgebra::Vector3;
+
+/// Adds to each of `span`'s sums of pair forces (left zero) the sphere's wall
+/// and intruder contacts, carrying their springs through `body_springs` (the
+/// span's), and moves it; returns the intruder contacts in sphere order.
+pub(super) fn advance(
+    span: Span<'_>,
+    scene: &Scene<'_>,
+    body_springs: &mut BlockSprings,
+) -> Vec<IntruderContact> {
+    let mut touched = Vec::new();
+    body_springs.rewrite(|springs| {
+        for k in 0..span.position.len() {
+            let total = std::mem::take(&mut span.sums[k]);
+            let sphere = Sphere {
+                index: span.first + k,
+                x: span.position[k],
+                v: span.velocity[k],
+                w: span.angular_velocity[k],
+                r: span.radius[k],
+                m: span.mass[k],
+            };
+            let ForceCouple { force, couple } =
+                bodies_on(&sphere, scene, springs, total, |body, f, point| {
+                    touched.push((body, f, point))
+                });
+            let inertia = 0.4 * sphere.m * sphere.r.powi(2);
+            let torque = couple * -sphere.r;
+            span.velocity[k] += (force * (1.0 / sphere.m) + scene.gravity) * scene.dt;
+            span.angular_velocity[k] += torque * (1.0 / inertia) * scene.dt;
+            let v = span.velocity[k];
+            span.position[k] += v * scene.dt;
+        }
+    });
+    touched
+}
+
+/// A sphere's state at the start of the step.
+struct Sphere {
+    index: usize,
+    x: Vector3<f64>,
+    v: Vector3<f64>,
+    w: Vector3<f64>,
+    r: f64,
+    m: f64,
+}
+
+/// `total` plus the forces of the walls, then of the intruders, on `sphere`,
+/// carrying their springs through `springs`; `touch` hears of each intruder
+/// contact. Inlined into the per-sphere loop (a call per sphere spilled and
+/// reloaded the sphere's state).
+#[inline(always)]
+fn bodies_on(
+    sphere: &Sphere,
+    scene: &Scene<'_>,
+    springs: &mut Rewrite<'_>,
+    mut total: ForceCouple,
+    mut touch: impl FnMut(usize, Vector3<f64>, Vector3<f64>),
+) -> ForceCouple {
+    let Sphere {
+        index,
+        x,
+        v,
+        w,
+        r,
+        m,
+    } = *sphere;
+    let (law, dt) = (scene.law, scene.dt);
+    let a = u32::try_from(index).expect("fewer than 2^32 spheres");
+    let mut add = |f: ForceCouple| {
+        total.force += f.force;
+        total.couple += f.couple;
+    };
+    let mut body = 0u32;
+    for wall in scene.walls {
+        let overlap = r - (x - wall.point).dot(&wall.normal);
+        if overlap > 0.0 {
+            let n = wall.normal;
+            let relative = v - w.cross(&(n * r));
+            let mut spring = springs.take(a, body);
+            add(contact(
+                law,
+                ContactPair::wall(r, m),
+                overlap,
+                n,
+                relative,
+                &mut spring,
+                dt,
+            ));
+            springs.keep(a, body, spring);
+        }
+        body += 1;
+    }
+    for (k, intruder) in scene.intruders.iter().enumerate() {
+        if let Some(c) = intruder.contact(&x, r) {
+            let relative = v - w.cross(&(c.normal * r)) - intruder.velocity();
+            let mut spring = springs.take(a, body);
+            let f = contact(
+                scene.intruder_law,
+                ContactPair::body(r, m, intruder.contact_mass_kg),
+                c.overlap,
+                c.normal,
+                relative,
+                &mut spring,
+                dt,
+            );
+            springs.keep(a, body, spring);
+            touch(k, f.force, c.point);
+            add(f);
+        }
+        body += 1;
+    }
+    total
+}
