@@ -189,67 +189,106 @@ pub struct ContactResult {
     pub sliding: bool,
 }
 
+/// The forms of [`PreparedLaw`], each compiled apart into the engine's pair
+/// loop (so that a loop of SIMD lanes works out one form only, not all of
+/// them side by side).
+pub(crate) mod form {
+    /// Chrono's law, the normal force cut at zero.
+    pub const CHRONO: u8 = 0;
+    /// Chrono's law, the normal force free to pull.
+    pub const CHRONO_PULLING: u8 = 1;
+    /// The material law, the Coulomb limit on the spring ([`super::CoulombCap::Spring`]).
+    pub const MATERIAL_SPRING_CAP: u8 = 2;
+    /// The material law, the Coulomb limit on the whole force ([`super::CoulombCap::Total`]).
+    pub const MATERIAL_TOTAL_CAP: u8 = 3;
+    /// Whichever form the law has, picked at run time.
+    pub const ANY: u8 = u8::MAX;
+}
+
 /// A contact law with the constants that do not depend on the contact worked
 /// out once (from E*, G* and the damping factor of e), for the step's inner loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreparedLaw {
-    law: ContactLaw,
-    /// Material: `k_n = normal_stiffness √(R* δ)`, with `4/3 E*`.
+    /// Its form, one of [`form`]'s.
+    form: u8,
+    /// Material: `k_n = normal_stiffness √(R* δ)`, with `4/3 E*`; Chrono: `K_n`.
     normal_stiffness: f64,
-    /// Material: `S_n = normal_s √(R* δ)`, with `2 E*`.
+    /// Material: `S_n = normal_s √(R* δ)`, with `2 E*`; Chrono: `Γ_n`.
     normal_s: f64,
-    /// Material: `k_t = S_t = tangential_stiffness √(R* δ)`, with `8 G*`.
+    /// Material: `k_t = S_t = tangential_stiffness √(R* δ)`, with `8 G*`; Chrono: `K_t`.
     tangential_stiffness: f64,
-    /// Material: `−2 √(5/6) β`.
+    /// Material: `−2 √(5/6) β`; Chrono: `Γ_t`.
     damping_factor: f64,
     /// Material: `γ_t / γ_n = √(S_t / S_n) = √(4 G* / E*)`.
     damping_ratio: f64,
-    /// Whether the normal force may pull ([`ContactLaw::normal_force_may_pull`]).
-    may_pull: bool,
+    /// Coulomb friction coefficient.
+    friction: f64,
 }
 
 impl PreparedLaw {
     /// Prepares `law`.
     pub fn new(law: ContactLaw) -> Self {
-        let (e_star, g_star, damping_factor) = match law {
+        match law {
             ContactLaw::Material {
                 youngs_modulus_pa,
                 poisson_ratio: nu,
                 restitution,
-                ..
+                friction,
+                coulomb_cap,
             } => {
                 let ln_e = restitution.ln();
                 let beta = ln_e / (ln_e * ln_e + std::f64::consts::PI.powi(2)).sqrt();
-                (
-                    youngs_modulus_pa / (2.0 * (1.0 - nu * nu)),
-                    youngs_modulus_pa / (4.0 * (2.0 - nu) * (1.0 + nu)),
-                    -2.0 * (5.0f64 / 6.0).sqrt() * beta,
-                )
+                let e_star = youngs_modulus_pa / (2.0 * (1.0 - nu * nu));
+                let g_star = youngs_modulus_pa / (4.0 * (2.0 - nu) * (1.0 + nu));
+                Self {
+                    form: match coulomb_cap {
+                        CoulombCap::Spring => form::MATERIAL_SPRING_CAP,
+                        CoulombCap::Total => form::MATERIAL_TOTAL_CAP,
+                    },
+                    normal_stiffness: 4.0 / 3.0 * e_star,
+                    normal_s: 2.0 * e_star,
+                    tangential_stiffness: 8.0 * g_star,
+                    damping_factor: -2.0 * (5.0f64 / 6.0).sqrt() * beta,
+                    damping_ratio: if e_star > 0.0 {
+                        (4.0 * g_star / e_star).sqrt()
+                    } else {
+                        0.0
+                    },
+                    friction,
+                }
             }
-            ContactLaw::Chrono { .. } => (0.0, 0.0, 0.0),
-        };
-        Self {
-            law,
-            normal_stiffness: 4.0 / 3.0 * e_star,
-            normal_s: 2.0 * e_star,
-            tangential_stiffness: 8.0 * g_star,
-            damping_factor,
-            damping_ratio: if e_star > 0.0 {
-                (4.0 * g_star / e_star).sqrt()
-            } else {
-                0.0
+            ContactLaw::Chrono {
+                normal_stiffness_n_per_m,
+                normal_damping_per_s,
+                tangential_stiffness_n_per_m,
+                tangential_damping_per_s,
+                friction,
+                normal_force_may_pull,
+            } => Self {
+                form: if normal_force_may_pull {
+                    form::CHRONO_PULLING
+                } else {
+                    form::CHRONO
+                },
+                normal_stiffness: normal_stiffness_n_per_m,
+                normal_s: normal_damping_per_s,
+                tangential_stiffness: tangential_stiffness_n_per_m,
+                damping_factor: tangential_damping_per_s,
+                damping_ratio: 0.0,
+                friction,
             },
-            may_pull: law.normal_force_may_pull(),
         }
+    }
+
+    /// Its form, one of [`form`]'s.
+    pub(crate) fn form(&self) -> u8 {
+        self.form
     }
 
     /// The contact force for overlap `overlap_m` (> 0), normal approach speed
     /// `approach_mps` (> 0 when closing), tangential relative velocity
     /// `slip_mps` (of the first body's contact point relative to the second's,
     /// in the tangent plane); advances the tangential spring `history` by `dt`.
-    /// Inlined into the engine's pair loop (a call passed the pair and the
-    /// result through memory).
-    #[inline(always)]
     pub fn force(
         &self,
         pair: ContactPair,
@@ -259,21 +298,45 @@ impl PreparedLaw {
         history: &mut Vector3<f64>,
         dt: f64,
     ) -> ContactResult {
+        let contact = (pair, overlap_m, approach_mps, slip_mps);
+        match self.form {
+            form::CHRONO => self.force_as::<{ form::CHRONO }>(contact, history, dt),
+            form::CHRONO_PULLING => self.force_as::<{ form::CHRONO_PULLING }>(contact, history, dt),
+            form::MATERIAL_SPRING_CAP => {
+                self.force_as::<{ form::MATERIAL_SPRING_CAP }>(contact, history, dt)
+            }
+            _ => self.force_as::<{ form::MATERIAL_TOTAL_CAP }>(contact, history, dt),
+        }
+    }
+
+    /// [`PreparedLaw::force`] of a law of form `FORM` (its own or
+    /// [`form::ANY`]; another's gives a meaningless result), of `(pair,
+    /// overlap, approach, slip)`.
+    /// Inlined into the engine's pair loop (a call passed the pair and the
+    /// result through memory).
+    #[inline(always)]
+    pub(crate) fn force_as<const FORM: u8>(
+        &self,
+        contact: (ContactPair, f64, f64, Vector3<f64>),
+        history: &mut Vector3<f64>,
+        dt: f64,
+    ) -> ContactResult {
+        if FORM == form::ANY {
+            let (pair, overlap_m, approach_mps, slip_mps) = contact;
+            return self.force(pair, overlap_m, approach_mps, slip_mps, history, dt);
+        }
+        let (pair, overlap_m, approach_mps, slip_mps) = contact;
         *history += slip_mps * dt;
-        let (kn, gn, kt, gt) = self.coefficients(pair, overlap_m);
+        let (kn, gn, kt, gt) = self.coefficients::<FORM>(pair, overlap_m);
         let spring_and_damping = kn * overlap_m + gn * approach_mps;
-        let (normal, limit) = if self.may_pull {
+        let (normal, limit) = if FORM == form::CHRONO_PULLING {
             let pull = spring_and_damping;
-            (pull, self.law.friction() * pull.abs())
+            (pull, self.friction * pull.abs())
         } else {
             let push = spring_and_damping.max(0.0);
-            (push, self.law.friction() * push)
+            (push, self.friction * push)
         };
-        if let ContactLaw::Material {
-            coulomb_cap: CoulombCap::Spring,
-            ..
-        } = self.law
-        {
+        if FORM == form::MATERIAL_SPRING_CAP {
             return spring_capped(kt, gt, normal, limit, slip_mps, history);
         }
         let mut tangential = -kt * *history - gt * slip_mps;
@@ -300,33 +363,28 @@ impl PreparedLaw {
     /// `(k_n, γ_n, k_t, γ_t)` at this overlap: `F_n = k_n δ + γ_n v_approach`,
     /// `F_t = −k_t δ_t − γ_t v_t`.
     #[inline(always)]
-    fn coefficients(&self, pair: ContactPair, overlap_m: f64) -> (f64, f64, f64, f64) {
-        match self.law {
-            ContactLaw::Chrono {
-                normal_stiffness_n_per_m,
-                normal_damping_per_s,
-                tangential_stiffness_n_per_m,
-                tangential_damping_per_s,
-                ..
-            } => {
-                let scale = (overlap_m / pair.sphere_radius_m).sqrt();
-                (
-                    scale * normal_stiffness_n_per_m,
-                    scale * normal_damping_per_s * pair.mass_kg,
-                    scale * tangential_stiffness_n_per_m,
-                    scale * tangential_damping_per_s * pair.mass_kg,
-                )
-            }
-            ContactLaw::Material { .. } => {
-                let root = (pair.radius_m * overlap_m).sqrt();
-                let gn = self.damping_factor * (self.normal_s * root * pair.mass_kg).sqrt();
-                (
-                    self.normal_stiffness * root,
-                    gn,
-                    self.tangential_stiffness * root,
-                    gn * self.damping_ratio,
-                )
-            }
+    fn coefficients<const FORM: u8>(
+        &self,
+        pair: ContactPair,
+        overlap_m: f64,
+    ) -> (f64, f64, f64, f64) {
+        if FORM == form::CHRONO || FORM == form::CHRONO_PULLING {
+            let scale = (overlap_m / pair.sphere_radius_m).sqrt();
+            (
+                scale * self.normal_stiffness,
+                scale * self.normal_s * pair.mass_kg,
+                scale * self.tangential_stiffness,
+                scale * self.damping_factor * pair.mass_kg,
+            )
+        } else {
+            let root = (pair.radius_m * overlap_m).sqrt();
+            let gn = self.damping_factor * (self.normal_s * root * pair.mass_kg).sqrt();
+            (
+                self.normal_stiffness * root,
+                gn,
+                self.tangential_stiffness * root,
+                gn * self.damping_ratio,
+            )
         }
     }
 }

@@ -298,9 +298,10 @@ pub(super) struct PairState {
 
 /// The force of sphere `b` on sphere `a`, advancing their spring, and whether
 /// it counts: they overlap at a nonzero distance (else the spring is cleared
-/// and the force is to be ignored). Without branches, for SIMD lanes.
+/// and the force is to be ignored), with a law of form `FORM` (see
+/// [`PreparedLaw::force_as`]). Without branches, for SIMD lanes.
 #[inline(always)]
-pub(super) fn pair_force(
+pub(super) fn pair_force<const FORM: u8>(
     s: &PairState,
     law: PreparedLaw,
     spring: &mut Vector3<f64>,
@@ -316,7 +317,7 @@ pub(super) fn pair_force(
     let spin = s.wa.cross(&(n * s.ra)) + s.wb.cross(&(n * s.rb));
     let relative = s.v - spin;
     let pair = ContactPair::spheres(s.ra, s.ma, s.rb, s.mb);
-    let f = contact(law, pair, overlap, n, relative, spring, dt);
+    let f = contact::<FORM>(law, pair, overlap, n, relative, spring, dt);
     if !counts {
         *spring = Vector3::zeros();
     }
@@ -324,10 +325,11 @@ pub(super) fn pair_force(
 }
 
 /// One contact's force; `n` points from the other body to this sphere,
-/// `relative` is this sphere's contact-point velocity relative to the other's.
-/// Inlined into the pair loop (a call returned the force through memory).
+/// `relative` is this sphere's contact-point velocity relative to the other's;
+/// the law of form `FORM` (see [`PreparedLaw::force_as`]). Inlined into the
+/// pair loop (a call returned the force through memory).
 #[inline(always)]
-pub(super) fn contact(
+pub(super) fn contact<const FORM: u8>(
     law: PreparedLaw,
     pair: ContactPair,
     overlap: f64,
@@ -340,7 +342,7 @@ pub(super) fn contact(
     let slip = relative + n * approach;
     // Keep the spring in the current tangent plane.
     *spring -= n * spring.dot(&n);
-    let f = law.force(pair, overlap, approach, slip, spring, dt);
+    let f = law.force_as::<FORM>((pair, overlap, approach, slip), spring, dt);
     ForceCouple {
         force: n * f.normal_n + f.tangential_n,
         couple: n.cross(&f.tangential_n),

@@ -11,7 +11,7 @@
 #![allow(unsafe_code)]
 
 use super::forces::{pair_force, ForceCouple, PairState};
-use crate::law::PreparedLaw;
+use crate::law::{form, PreparedLaw};
 use nalgebra::Vector3;
 
 /// Contacts per batch: its arrays (about 13 KB) stay in the L1 cache.
@@ -216,38 +216,50 @@ impl PairBatch {
         }
     }
 
-    /// The law over the batch, compiled as `lanes` says.
+    /// The law over the batch, compiled as `lanes` says, for the law's form.
     pub(super) fn work(&mut self, lanes: Lanes, law: PreparedLaw, dt: f64) {
+        match law.form() {
+            form::CHRONO => self.work_as::<{ form::CHRONO }>(lanes, law, dt),
+            form::CHRONO_PULLING => self.work_as::<{ form::CHRONO_PULLING }>(lanes, law, dt),
+            form::MATERIAL_SPRING_CAP => {
+                self.work_as::<{ form::MATERIAL_SPRING_CAP }>(lanes, law, dt)
+            }
+            _ => self.work_as::<{ form::MATERIAL_TOTAL_CAP }>(lanes, law, dt),
+        }
+    }
+
+    /// The law of form `FORM` over the batch, compiled as `lanes` says.
+    fn work_as<const FORM: u8>(&mut self, lanes: Lanes, law: PreparedLaw, dt: f64) {
         match lanes.0 {
-            Width::Baseline => self.work_lanes(law, dt),
+            Width::Baseline => self.work_lanes::<FORM>(law, dt),
             // SAFETY: a `Lanes` of AVX2 is made only where `Lanes::widths`
             // found it on this CPU.
             #[cfg(target_arch = "x86_64")]
-            Width::Avx2 => unsafe { self.work_avx2(law, dt) },
+            Width::Avx2 => unsafe { self.work_avx2::<FORM>(law, dt) },
             // SAFETY: as above, AVX-512F, DQ and VL.
             #[cfg(target_arch = "x86_64")]
-            Width::Avx512 => unsafe { self.work_avx512(law, dt) },
+            Width::Avx512 => unsafe { self.work_avx512::<FORM>(law, dt) },
         }
     }
 
     /// The law, compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn work_avx2(&mut self, law: PreparedLaw, dt: f64) {
-        self.work_lanes(law, dt)
+    fn work_avx2<const FORM: u8>(&mut self, law: PreparedLaw, dt: f64) {
+        self.work_lanes::<FORM>(law, dt)
     }
 
     /// The law, compiled for AVX-512.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-    fn work_avx512(&mut self, law: PreparedLaw, dt: f64) {
-        self.work_lanes(law, dt)
+    fn work_avx512<const FORM: u8>(&mut self, law: PreparedLaw, dt: f64) {
+        self.work_lanes::<FORM>(law, dt)
     }
 
     /// The law of every contact held: one loop over the columns, which the
     /// compiler runs in as many lanes as the caller's features give.
     #[inline(always)]
-    fn work_lanes(&mut self, law: PreparedLaw, dt: f64) {
+    fn work_lanes<const FORM: u8>(&mut self, law: PreparedLaw, dt: f64) {
         let n = self.len.min(LANES);
         for k in 0..n {
             let column =
@@ -263,7 +275,7 @@ impl PairBatch {
                 mb: self.mb[k],
             };
             let mut spring = column(&self.spring);
-            let (f, counts) = pair_force(&state, law, &mut spring, dt);
+            let (f, counts) = pair_force::<FORM>(&state, law, &mut spring, dt);
             for axis in 0..3 {
                 self.spring[axis][k] = spring[axis];
                 self.force[axis][k] = f.force[axis];

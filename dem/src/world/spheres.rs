@@ -4,7 +4,7 @@
 
 use super::body_springs::{BlockSprings, Rewrite};
 use super::forces::{contact, ForceCouple, IntruderContact, Scene, Span};
-use crate::law::ContactPair;
+use crate::law::{form, ContactPair};
 use nalgebra::Vector3;
 
 /// Adds to each of `span`'s sums of pair forces (left zero) the sphere's wall
@@ -85,7 +85,7 @@ fn bodies_on(
             let n = wall.normal;
             let relative = v - w.cross(&(n * r));
             let mut spring = springs.take(a, body);
-            add(contact(
+            add(contact::<{ form::ANY }>(
                 law,
                 ContactPair::wall(r, m),
                 overlap,
@@ -102,7 +102,7 @@ fn bodies_on(
         if let Some(c) = intruder.contact(&x, r) {
             let relative = v - w.cross(&(c.normal * r)) - intruder.velocity();
             let mut spring = springs.take(a, body);
-            let f = contact(
+            let f = contact::<{ form::ANY }>(
                 scene.intruder_law,
                 ContactPair::body(r, m, intruder.contact_mass_kg),
                 c.overlap,

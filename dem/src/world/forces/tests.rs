@@ -1,5 +1,5 @@
 use super::*;
-use crate::law::{ContactLaw, CoulombCap};
+use crate::law::{form, ContactLaw, CoulombCap};
 use crate::world::DemWorld;
 
 /// A compressed, jittered lattice of 1,728 spheres (every sphere overlaps its
@@ -56,11 +56,41 @@ fn bits(vectors: impl IntoIterator<Item = Vector3<f64>>) -> Vec<u64> {
         .collect()
 }
 
+/// The laws of every form: the lattice's, its other Coulomb cap, and Chrono's
+/// with the normal force cut and free to pull.
+fn every_form(world: &DemWorld) -> Vec<ContactLaw> {
+    let chrono = |normal_force_may_pull| ContactLaw::Chrono {
+        normal_stiffness_n_per_m: 2e5,
+        normal_damping_per_s: 3e4,
+        tangential_stiffness_n_per_m: 6e4,
+        tangential_damping_per_s: 1e4,
+        friction: 0.3,
+        normal_force_may_pull,
+    };
+    let ContactLaw::Material { .. } = world.law else {
+        panic!("the lattice has the material law");
+    };
+    let mut total = world.law;
+    if let ContactLaw::Material { coulomb_cap, .. } = &mut total {
+        *coulomb_cap = CoulombCap::Total;
+    }
+    vec![world.law, total, chrono(false), chrono(true)]
+}
+
 #[test]
-fn every_simd_width_gives_bitwise_what_each_pair_alone_gives() {
+fn every_simd_width_gives_bitwise_what_each_pair_alone_gives_for_every_form() {
     let world = squeezed_lattice();
+    let laws = every_form(&world);
+    let forms: Vec<u8> = laws.iter().map(|&l| PreparedLaw::new(l).form()).collect();
+    assert_eq!(forms, [2, 3, 0, 1]);
+    for law in laws {
+        simd_widths_match_each_pair_alone(&world, PreparedLaw::new(law));
+    }
+}
+
+/// Every listed pair of `world` with `law`: every SIMD width against each pair alone.
+fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
     let (p, list) = (&world.particles, &world.neighbours);
-    let law = PreparedLaw::new(world.law);
     let dt = world.dt;
     // Every listed pair, touching or not, one at a time, added in slot order.
     let mut plain_springs = world.pair_history.clone();
@@ -68,7 +98,8 @@ fn every_simd_width_gives_bitwise_what_each_pair_alone_gives() {
     let mut apart = 0;
     for (slot, (&a, &b)) in list.owners().iter().zip(&list.indices).enumerate() {
         let (a, b) = (a as usize, b as usize);
-        let (f, counts) = pair_force(&state(p, a, b), law, &mut plain_springs[slot], dt);
+        let (f, counts) =
+            pair_force::<{ form::ANY }>(&state(p, a, b), law, &mut plain_springs[slot], dt);
         if counts {
             plain[a].force += f.force;
             plain[a].couple += f.couple;
@@ -156,7 +187,8 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
     for a in 0..p.len() {
         for slot in list.slots(a) {
             let b = list.indices[slot] as usize;
-            let (f, counts) = pair_force(&state(p, a, b), law, &mut plain_springs[slot], dt);
+            let (f, counts) =
+                pair_force::<{ form::ANY }>(&state(p, a, b), law, &mut plain_springs[slot], dt);
             if counts {
                 plain[a].force += f.force;
                 plain[a].couple += f.couple;
