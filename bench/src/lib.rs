@@ -440,11 +440,12 @@ pub fn dem(
         census = world.pair_census();
     }
     println!(
-        "DEM, {} ({n} spheres), {steps} steps of 5e-5 s after {WARM_UP_STEPS} untimed; {} listed pairs, {} touching at the end, {} slabs:",
+        "DEM, {} ({n} spheres), {steps} steps of 5e-5 s after {WARM_UP_STEPS} untimed; {} listed pairs, {} touching at the end, {} slabs; pair law in {}:",
         bed.display(),
         census.listed,
         census.touching,
-        census.slabs
+        census.slabs,
+        granhop_dem::simd_width()
     );
     for (t, rate, times) in &rates {
         println!(

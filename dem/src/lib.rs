@@ -27,4 +27,4 @@ pub use law::{ContactLaw, ContactPair, ContactResult, CoulombCap, PreparedLaw};
 pub use neighbours::NeighbourList;
 pub use snapshot::{key_of, SnapshotError};
 pub use timestep::{check as check_time_step, contact_times, TimeStepError};
-pub use world::{DemWorld, PairCensus, Particles, StageTimes, Wall};
+pub use world::{simd_width, DemWorld, PairCensus, Particles, StageTimes, Wall};

@@ -17,6 +17,12 @@ pub use stages::{PairCensus, StageTimes};
 /// springs, which the pass rewrites block by block).
 const BLOCK: usize = 512;
 
+/// The SIMD width the pair law runs in on this CPU, in words (the widest
+/// of AVX-512, AVX2 and the build's baseline the CPU has).
+pub fn simd_width() -> &'static str {
+    pair_batch::Lanes::detect().name()
+}
+
 /// A plane wall: the half-space `(x − point)·normal ≥ 0` is inside.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Wall {

@@ -115,6 +115,17 @@ impl Lanes {
         Self(*Self::widths().last().unwrap_or(&Width::Baseline))
     }
 
+    /// What it is, in words.
+    pub(super) fn name(self) -> &'static str {
+        match self.0 {
+            Width::Baseline => "the build's baseline",
+            #[cfg(target_arch = "x86_64")]
+            Width::Avx2 => "AVX2, 4 lanes of f64",
+            #[cfg(target_arch = "x86_64")]
+            Width::Avx512 => "AVX-512, 8 lanes of f64",
+        }
+    }
+
     /// Every width this CPU runs.
     #[cfg(test)]
     pub(super) fn available() -> Vec<Self> {
