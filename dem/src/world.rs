@@ -8,7 +8,7 @@ use super::intruder::Intruder;
 use super::law::{ContactLaw, PreparedLaw};
 use super::neighbours::NeighbourList;
 pub(crate) use body_springs::{BodySpring, BodySprings};
-use forces::ForceCouple;
+use contact::ForceCouple;
 use nalgebra::Vector3;
 use stages::Laps;
 pub use stages::{PairCensus, StageTimes};
@@ -223,7 +223,7 @@ impl DemWorld {
         let law = PreparedLaw::new(self.law);
         self.pair_sums
             .resize(self.particles.len(), ForceCouple::default());
-        let scene = forces::Scene {
+        let scene = spheres::Scene {
             walls: &self.walls,
             intruders: &self.intruders,
             law,
@@ -339,6 +339,7 @@ pub(crate) struct SavedState {
 }
 
 mod body_springs;
+mod contact;
 mod forces;
 mod pair_batch;
 mod reorder;

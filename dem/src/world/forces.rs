@@ -10,46 +10,16 @@
 //! the result is the same, for any thread count.
 
 use super::body_springs::BodySprings;
+use super::contact::ForceCouple;
 use super::pair_batch::{Lanes, PairBatch, SlabRows, SphereStates, LANES};
-use super::spheres;
-use super::{Particles, Wall, BLOCK};
-use crate::intruder::Intruder;
-use crate::law::{ContactPair, PreparedLaw};
+use super::spheres::{self, IntruderContact, Scene, Span};
+use super::{Particles, BLOCK};
+use crate::law::PreparedLaw;
 use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::ops::Range;
 use std::time::{Duration, Instant};
-
-/// A force on a sphere and the couple `n × F_t` of its contacts (the torque
-/// on a sphere of radius r is `−r n × F_t`, for both spheres of a pair), of
-/// one contact or summed.
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct ForceCouple {
-    /// The force, N.
-    pub force: Vector3<f64>,
-    /// The couple `n × F_t`, N.
-    pub couple: Vector3<f64>,
-}
-
-/// What every sphere's wall, intruder and integration work reads.
-pub(super) struct Scene<'a> {
-    /// The walls.
-    pub walls: &'a [Wall],
-    /// The intruders.
-    pub intruders: &'a [Intruder],
-    /// The contact law.
-    pub law: PreparedLaw,
-    /// The law of the sphere–intruder contacts.
-    pub intruder_law: PreparedLaw,
-    /// Gravity, m/s².
-    pub gravity: Vector3<f64>,
-    /// Time step, s.
-    pub dt: f64,
-}
-
-/// A grain's contact with an intruder: `(intruder, force on the grain, contact point)`.
-pub(super) type IntruderContact = (usize, Vector3<f64>, Vector3<f64>);
 
 /// The blocks of `n` spheres.
 pub(super) fn blocks(n: usize) -> Vec<Range<usize>> {
@@ -69,25 +39,6 @@ pub(super) fn pieces<T>(mut items: &mut [T], ends: impl Iterator<Item = usize>) 
         head
     })
     .collect()
-}
-
-/// The spheres `first..first + len` of a phase's task: their state to move,
-/// their sizes and their sums of pair forces.
-pub(super) struct Span<'a> {
-    /// The first sphere.
-    pub first: usize,
-    /// Their centres, m.
-    pub position: &'a mut [Vector3<f64>],
-    /// Their velocities, m/s.
-    pub velocity: &'a mut [Vector3<f64>],
-    /// Their angular velocities, rad/s.
-    pub angular_velocity: &'a mut [Vector3<f64>],
-    /// Their radii, m.
-    pub radius: &'a [f64],
-    /// Their masses, kg.
-    pub mass: &'a [f64],
-    /// Their sums of pair forces.
-    pub sums: &'a mut [ForceCouple],
 }
 
 /// `p` and `sums` cut into spans ending at `ends` (ascending, the last `p.len()`).
@@ -272,80 +223,6 @@ impl<'a> Slab<'a> {
             batch.work(lanes, law, dt);
             batch.scatter(springs, span.sums);
         }
-    }
-}
-
-/// What the force between two spheres `a` and `b` depends on: `a`'s state
-/// relative to `b`'s, and both spheres' sizes.
-pub(super) struct PairState {
-    /// `x_a − x_b`, m.
-    pub d: Vector3<f64>,
-    /// `v_a − v_b`, m/s.
-    pub v: Vector3<f64>,
-    /// `ω_a`, rad/s.
-    pub wa: Vector3<f64>,
-    /// `ω_b`, rad/s.
-    pub wb: Vector3<f64>,
-    /// `r_a`, m.
-    pub ra: f64,
-    /// `r_b`, m.
-    pub rb: f64,
-    /// `m_a`, kg.
-    pub ma: f64,
-    /// `m_b`, kg.
-    pub mb: f64,
-}
-
-/// The force of sphere `b` on sphere `a`, advancing their spring, and whether
-/// it counts: they overlap at a nonzero distance (else the spring is cleared
-/// and the force is to be ignored), with a law of form `FORM` (see
-/// [`PreparedLaw::force_as`]). Without branches, for SIMD lanes.
-#[inline(always)]
-pub(super) fn pair_force<const FORM: u8>(
-    s: &PairState,
-    law: PreparedLaw,
-    spring: &mut Vector3<f64>,
-    dt: f64,
-) -> (ForceCouple, bool) {
-    let touching = s.ra + s.rb;
-    let squared = s.d.norm_squared();
-    let distance = squared.sqrt();
-    let overlap = touching - distance;
-    let counts = (squared <= touching * touching) & (overlap > 0.0) & (distance != 0.0);
-    let n = s.d * (1.0 / distance);
-    // Written so that the pair's two sides would compute exactly negated values.
-    let spin = s.wa.cross(&(n * s.ra)) + s.wb.cross(&(n * s.rb));
-    let relative = s.v - spin;
-    let pair = ContactPair::spheres(s.ra, s.ma, s.rb, s.mb);
-    let f = contact::<FORM>(law, pair, overlap, n, relative, spring, dt);
-    if !counts {
-        *spring = Vector3::zeros();
-    }
-    (f, counts)
-}
-
-/// One contact's force; `n` points from the other body to this sphere,
-/// `relative` is this sphere's contact-point velocity relative to the other's;
-/// the law of form `FORM` (see [`PreparedLaw::force_as`]). Inlined into the
-/// pair loop (a call returned the force through memory).
-#[inline(always)]
-pub(super) fn contact<const FORM: u8>(
-    law: PreparedLaw,
-    pair: ContactPair,
-    overlap: f64,
-    n: Vector3<f64>,
-    relative: Vector3<f64>,
-    spring: &mut Vector3<f64>,
-    dt: f64,
-) -> ForceCouple {
-    let approach = -relative.dot(&n);
-    let slip = relative + n * approach;
-    // Keep the spring in the current tangent plane.
-    *spring -= n * spring.dot(&n);
-    let f = law.force_as::<FORM>((pair, overlap, approach, slip), spring, dt);
-    ForceCouple {
-        force: n * f.normal_n + f.tangential_n,
-        couple: n.cross(&f.tangential_n),
     }
 }
 

@@ -10,7 +10,7 @@
 // feature, after checking at run time that the CPU has it.
 #![allow(unsafe_code)]
 
-use super::forces::{pair_force, ForceCouple, PairState};
+use super::contact::{pair_force, ForceCouple, PairState};
 use crate::law::{form, PreparedLaw};
 use nalgebra::Vector3;
 

@@ -3,9 +3,49 @@
 //! semi-implicit Euler update of its translation and rotation.
 
 use super::body_springs::{BlockSprings, Rewrite};
-use super::forces::{contact, ForceCouple, IntruderContact, Scene, Span};
-use crate::law::{form, ContactPair};
+use super::contact::{contact, ForceCouple};
+use super::Wall;
+use crate::intruder::Intruder;
+use crate::law::{form, ContactPair, PreparedLaw};
 use nalgebra::Vector3;
+
+/// What every sphere's wall, intruder and integration work reads.
+pub(super) struct Scene<'a> {
+    /// The walls.
+    pub walls: &'a [Wall],
+    /// The intruders.
+    pub intruders: &'a [Intruder],
+    /// The contact law.
+    pub law: PreparedLaw,
+    /// The law of the sphere–intruder contacts.
+    pub intruder_law: PreparedLaw,
+    /// Gravity, m/s².
+    pub gravity: Vector3<f64>,
+    /// Time step, s.
+    pub dt: f64,
+}
+
+/// A grain's contact with an intruder: `(intruder, force on the grain, contact point)`.
+pub(super) type IntruderContact = (usize, Vector3<f64>, Vector3<f64>);
+
+/// The spheres `first..first + len` of a phase's task: their state to move,
+/// their sizes and their sums of pair forces.
+pub(super) struct Span<'a> {
+    /// The first sphere.
+    pub first: usize,
+    /// Their centres, m.
+    pub position: &'a mut [Vector3<f64>],
+    /// Their velocities, m/s.
+    pub velocity: &'a mut [Vector3<f64>],
+    /// Their angular velocities, rad/s.
+    pub angular_velocity: &'a mut [Vector3<f64>],
+    /// Their radii, m.
+    pub radius: &'a [f64],
+    /// Their masses, kg.
+    pub mass: &'a [f64],
+    /// Their sums of pair forces.
+    pub sums: &'a mut [ForceCouple],
+}
 
 /// Adds to each of `span`'s sums of pair forces (left zero) the sphere's wall
 /// and intruder contacts, carrying their springs through `body_springs` (the

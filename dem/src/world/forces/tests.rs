@@ -1,5 +1,6 @@
 use super::*;
 use crate::law::{form, ContactLaw, CoulombCap};
+use crate::world::contact::{pair_force, PairState};
 use crate::world::DemWorld;
 
 /// A compressed, jittered lattice of 1,728 spheres (every sphere overlaps its
