@@ -88,13 +88,37 @@ impl Intruder {
 
     /// The contact of a sphere at `x` with radius `r`, if they overlap.
     pub fn contact(&self, x: &Vector3<f64>, r: f64) -> Option<BoxContact> {
-        let h = self.half_extents;
+        self.contact_within(x, r, self.circumradius())
+    }
+
+    /// The radius of the box's circumscribed sphere, m.
+    pub fn circumradius(&self) -> f64 {
+        self.half_extents.norm()
+    }
+
+    /// [`Intruder::contact`], given the box's [`Intruder::circumradius`]
+    /// (worked out once for many spheres). Inlined: most spheres are beyond
+    /// it, and a call for each cost more than the test.
+    #[inline(always)]
+    pub fn contact_within(
+        &self,
+        x: &Vector3<f64>,
+        r: f64,
+        circumradius: f64,
+    ) -> Option<BoxContact> {
         // Beyond the box's circumscribed sphere: no contact (most spheres).
         let offset = x - self.center;
-        let reach = r + h.norm();
+        let reach = r + circumradius;
         if offset.norm_squared() > reach * reach {
             return None;
         }
+        self.contact_inside(offset, r)
+    }
+
+    /// The contact of a sphere within reach of the box's circumscribed
+    /// sphere, at `offset` from the centre.
+    fn contact_inside(&self, offset: Vector3<f64>, r: f64) -> Option<BoxContact> {
+        let h = self.half_extents;
         let local = self.rotation.transpose() * offset;
         let closest = Vector3::new(
             local.x.clamp(-h.x, h.x),

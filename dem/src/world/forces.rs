@@ -181,11 +181,11 @@ impl<'a> Slab<'a> {
     }
 
     /// The slab's pairs, in order, their forces added to `span`'s sums (the
-    /// span holds every sphere they reach). The touching ones are picked out
-    /// without branches (half the listed pairs touch, a branch on it is a
-    /// coin toss), the springs of the others cleared; their law then runs
-    /// [`LANES`] at a time in SIMD lanes (`lanes`), and their forces are
-    /// added in order.
+    /// span holds every sphere they reach). The touching ones, and those
+    /// apart whose spring is to be cleared, are picked out without branches
+    /// (half the listed pairs touch, a branch on it is a coin toss); their
+    /// law then runs [`LANES`] at a time in SIMD lanes (`lanes`), and their
+    /// forces are added in order.
     fn pairs(self, span: &mut Span<'_>, (lanes, law): (Lanes, PreparedLaw), dt: f64) {
         let Slab {
             springs,
@@ -207,15 +207,16 @@ impl<'a> Slab<'a> {
         };
         let mut touching = vec![0u32; springs.len()];
         let mut count = 0;
-        for (k, spring) in springs.iter_mut().enumerate() {
+        for (k, spring) in springs.iter().enumerate() {
             let (a, b) = rows.spheres(k);
             let reach = states.radius[a] + states.radius[b];
             let near = (states.position[a] - states.position[b]).norm_squared() <= reach * reach;
-            // Cleared by a product, not a branch: a zero's sign changes
-            // nothing it is later added to or multiplied into.
-            *spring *= f64::from(u8::from(near));
+            // A pair apart with a spring left joins too, for the law to
+            // clear it: the springs are only read here, so the cache lines
+            // of the pairs apart (about half) are not written back.
+            let held = (spring.x != 0.0) | (spring.y != 0.0) | (spring.z != 0.0);
             touching[count] = k as u32;
-            count += usize::from(near);
+            count += usize::from(near | held);
         }
         let mut batch = PairBatch::new();
         for chunk in touching[..count].chunks(LANES) {

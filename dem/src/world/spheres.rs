@@ -56,6 +56,7 @@ pub(super) fn advance(
     body_springs: &mut BlockSprings,
 ) -> Vec<IntruderContact> {
     let mut touched = Vec::new();
+    let circumradii: Vec<f64> = scene.intruders.iter().map(Intruder::circumradius).collect();
     body_springs.rewrite(|springs| {
         for k in 0..span.position.len() {
             let total = std::mem::take(&mut span.sums[k]);
@@ -67,10 +68,13 @@ pub(super) fn advance(
                 r: span.radius[k],
                 m: span.mass[k],
             };
-            let ForceCouple { force, couple } =
-                bodies_on(&sphere, scene, springs, total, |body, f, point| {
-                    touched.push((body, f, point))
-                });
+            let ForceCouple { force, couple } = bodies_on(
+                &sphere,
+                (scene, &circumradii),
+                springs,
+                total,
+                |body, f, point| touched.push((body, f, point)),
+            );
             let inertia = 0.4 * sphere.m * sphere.r.powi(2);
             let torque = couple * -sphere.r;
             span.velocity[k] += (force * (1.0 / sphere.m) + scene.gravity) * scene.dt;
@@ -92,14 +96,14 @@ struct Sphere {
     m: f64,
 }
 
-/// `total` plus the forces of the walls, then of the intruders, on `sphere`,
-/// carrying their springs through `springs`; `touch` hears of each intruder
-/// contact. Inlined into the per-sphere loop (a call per sphere spilled and
+/// `total` plus the forces of the walls, then of the intruders (of
+/// circumscribed radii `circumradii`), on `sphere`, carrying their springs
+/// through `springs`; `touch` hears of each intruder contact. Inlined into the per-sphere loop (a call per sphere spilled and
 /// reloaded the sphere's state).
 #[inline(always)]
 fn bodies_on(
     sphere: &Sphere,
-    scene: &Scene<'_>,
+    (scene, circumradii): (&Scene<'_>, &[f64]),
     springs: &mut Rewrite<'_>,
     mut total: ForceCouple,
     mut touch: impl FnMut(usize, Vector3<f64>, Vector3<f64>),
@@ -139,7 +143,7 @@ fn bodies_on(
         body += 1;
     }
     for (k, intruder) in scene.intruders.iter().enumerate() {
-        if let Some(c) = intruder.contact(&x, r) {
+        if let Some(c) = intruder.contact_within(&x, r, circumradii[k]) {
             let relative = v - w.cross(&(c.normal * r)) - intruder.velocity();
             let mut spring = springs.take(a, body);
             let f = contact::<{ form::ANY }>(

@@ -49,6 +49,31 @@ fn state(p: &Particles, a: usize, b: usize) -> PairState {
     }
 }
 
+/// Every listed pair of `world` with `law`, one at a time in slot order, each
+/// force added where it belongs: the springs, the sums, and how many touch.
+fn each_pair_alone(
+    world: &DemWorld,
+    law: PreparedLaw,
+) -> (Vec<Vector3<f64>>, Vec<ForceCouple>, usize) {
+    let (p, list) = (&world.particles, &world.neighbours);
+    let mut springs = world.pair_history.clone();
+    let mut sums = vec![ForceCouple::default(); p.len()];
+    let mut contacts = 0;
+    for (slot, (&a, &b)) in list.owners().iter().zip(&list.indices).enumerate() {
+        let (a, b) = (a as usize, b as usize);
+        let (f, counts) =
+            pair_force::<{ form::ANY }>(&state(p, a, b), law, &mut springs[slot], world.dt);
+        if counts {
+            sums[a].force += f.force;
+            sums[a].couple += f.couple;
+            sums[b].force -= f.force;
+            sums[b].couple += f.couple;
+            contacts += 1;
+        }
+    }
+    (springs, sums, contacts)
+}
+
 /// Every component's bits.
 fn bits(vectors: impl IntoIterator<Item = Vector3<f64>>) -> Vec<u64> {
     vectors
@@ -94,22 +119,8 @@ fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
     let (p, list) = (&world.particles, &world.neighbours);
     let dt = world.dt;
     // Every listed pair, touching or not, one at a time, added in slot order.
-    let mut plain_springs = world.pair_history.clone();
-    let mut plain = vec![ForceCouple::default(); p.len()];
-    let mut apart = 0;
-    for (slot, (&a, &b)) in list.owners().iter().zip(&list.indices).enumerate() {
-        let (a, b) = (a as usize, b as usize);
-        let (f, counts) =
-            pair_force::<{ form::ANY }>(&state(p, a, b), law, &mut plain_springs[slot], dt);
-        if counts {
-            plain[a].force += f.force;
-            plain[a].couple += f.couple;
-            plain[b].force -= f.force;
-            plain[b].couple += f.couple;
-        } else {
-            apart += 1;
-        }
-    }
+    let (plain_springs, plain, contacts) = each_pair_alone(world, law);
+    let apart = list.indices.len() - contacts;
     assert!(
         apart > 0 && apart < list.indices.len(),
         "{apart} pairs apart"
@@ -140,12 +151,12 @@ fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
         }
         assert!(
             bits(springs) == bits(plain_springs.clone()),
-            "{lanes:?}: springs differ"
+            "{lanes:?}, {law:?}: springs differ"
         );
         let sum_bits = |sums: &[ForceCouple]| bits(sums.iter().flat_map(|s| [s.force, s.couple]));
         assert!(
             sum_bits(&sums) == sum_bits(&plain),
-            "{lanes:?}: sums differ"
+            "{lanes:?}, {law:?}: sums differ"
         );
     }
 }
@@ -182,23 +193,7 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
         .iter()
         .all(|s| s.force == Vector3::zeros() && s.couple == Vector3::zeros()));
     // The same pairs one by one, each added where it belongs.
-    let mut plain_springs = world.pair_history.clone();
-    let mut plain = vec![ForceCouple::default(); p.len()];
-    let mut contacts = 0;
-    for a in 0..p.len() {
-        for slot in list.slots(a) {
-            let b = list.indices[slot] as usize;
-            let (f, counts) =
-                pair_force::<{ form::ANY }>(&state(p, a, b), law, &mut plain_springs[slot], dt);
-            if counts {
-                plain[a].force += f.force;
-                plain[a].couple += f.couple;
-                plain[b].force -= f.force;
-                plain[b].couple += f.couple;
-                contacts += 1;
-            }
-        }
-    }
+    let (plain_springs, plain, contacts) = each_pair_alone(&world, law);
     assert!(contacts > 2 * p.len(), "{contacts} contacts");
     // Springs bitwise (a cleared one may be −0.0 where the plain loop has 0.0).
     assert!(springs == plain_springs, "springs differ");
