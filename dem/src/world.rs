@@ -13,8 +13,7 @@ use nalgebra::Vector3;
 use stages::Laps;
 pub use stages::{PairCensus, StageTimes};
 
-/// Spheres per task of the parallel force pass (and per block of the body
-/// springs, which the pass rewrites block by block).
+/// Spheres per task when a neighbour rebuild carries the pair springs over.
 const BLOCK: usize = 512;
 
 /// The SIMD width the pair law runs in on this CPU, in words (the widest

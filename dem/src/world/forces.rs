@@ -13,21 +13,12 @@ use super::body_springs::BodySprings;
 use super::contact::ForceCouple;
 use super::pair_batch::{Lanes, PairBatch, SlabRows, SphereStates, LANES};
 use super::spheres::{self, IntruderContact, Scene, Span};
-use super::{Particles, BLOCK};
+use super::Particles;
 use crate::law::PreparedLaw;
 use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use std::ops::Range;
 use std::time::{Duration, Instant};
-
-/// The blocks of `n` spheres.
-pub(super) fn blocks(n: usize) -> Vec<Range<usize>> {
-    (0..n)
-        .step_by(BLOCK)
-        .map(|a| a..(a + BLOCK).min(n))
-        .collect()
-}
 
 /// `items` cut into consecutive pieces ending at `ends` (ascending, the last `items.len()`).
 pub(super) fn pieces<T>(mut items: &mut [T], ends: impl Iterator<Item = usize>) -> Vec<&mut [T]> {

@@ -1,5 +1,6 @@
-//! The touching pairs of a run of a slab's rows, gathered one array per
-//! quantity, so that their contact law runs in SIMD lanes: a contact per lane,
+//! Up to 64 of a slab's touching pairs (and pairs apart whose spring is to be
+//! cleared), gathered one array per quantity, so that their contact law runs
+//! in SIMD lanes: a contact per lane,
 //! the law compiled for AVX-512 and for AVX2, picked at run time where the CPU
 //! has them, and for the build's baseline otherwise. A lane does what the
 //! scalar law does, operation by operation (no fused multiply–add, nothing

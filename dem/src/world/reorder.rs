@@ -2,11 +2,12 @@
 //! permuted alike), a fresh list, and each surviving contact's spring carried
 //! over from the old list.
 
-use super::{forces, DemWorld};
+use super::{forces, DemWorld, BLOCK};
 use crate::grid::Grid;
 use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// `items` in `order`: the k-th becomes `items[order[k]]`.
 fn permute<T: Copy + Send + Sync>(items: &mut Vec<T>, order: &[usize]) {
@@ -34,7 +35,7 @@ impl DemWorld {
         let carried = old.len() == order.len();
         // Filled in place, block by block, so that no task allocates.
         let mut springs = vec![Vector3::zeros(); fresh.indices.len()];
-        let blocks = forces::blocks(order.len());
+        let blocks = blocks(order.len());
         let ends = blocks.iter().map(|b| fresh.offsets[b.end] as usize);
         let pieces = forces::pieces(&mut springs, ends);
         blocks
@@ -64,4 +65,12 @@ impl DemWorld {
         self.pair_history = springs;
         self.neighbours = fresh;
     }
+}
+
+/// The blocks of `n` spheres.
+fn blocks(n: usize) -> Vec<Range<usize>> {
+    (0..n)
+        .step_by(BLOCK)
+        .map(|a| a..(a + BLOCK).min(n))
+        .collect()
 }
