@@ -11,7 +11,7 @@
 
 use super::body_springs::BodySprings;
 use super::contact::ForceCouple;
-use super::pair_batch::{Lanes, PairBatch, SlabRows, SphereStates, LANES};
+use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
 use super::spheres::{self, IntruderContact, Scene, Span};
 use super::Particles;
 use crate::law::PreparedLaw;
@@ -96,7 +96,7 @@ pub(super) fn step(
             busy: Default::default(),
         };
     }
-    let lanes = (Lanes::detect(), scene.law);
+    let law = (Lanes::detect(), scene.law);
     let row_start = |s: usize| list.offsets[slabs[s]] as usize;
     // Each slab's springs, with its index, the even slabs' apart from the odd.
     let (even, odd): (Vec<_>, Vec<_>) = pieces(springs, (1..=count).map(row_start))
@@ -109,10 +109,10 @@ pub(super) fn step(
     let work: Vec<_> = even.into_iter().zip(spans(p, sums, &ends)).collect();
     let even_busy: Duration = work
         .into_par_iter()
-        .map(|(springs, mut span)| {
+        .map_init(PairScratch::new, |scratch, (springs, mut span)| {
             let mut pairs = Duration::ZERO;
             busy(timed, &mut pairs, || {
-                Slab::new(list, springs).pairs(&mut span, lanes, scene.dt)
+                Slab::new(list, springs).pairs(&mut span, scratch, law, scene.dt)
             });
             pairs
         })
@@ -129,18 +129,21 @@ pub(super) fn step(
         .collect();
     let per_span: Vec<_> = work
         .into_par_iter()
-        .map(|((springs, mut span), body_springs)| {
-            let (mut pairs, mut spheres) = (Duration::ZERO, Duration::ZERO);
-            if let Some(springs) = springs {
-                busy(timed, &mut pairs, || {
-                    Slab::new(list, springs).pairs(&mut span, lanes, scene.dt)
+        .map_init(
+            PairScratch::new,
+            |scratch, ((springs, mut span), body_springs)| {
+                let (mut pairs, mut spheres) = (Duration::ZERO, Duration::ZERO);
+                if let Some(springs) = springs {
+                    busy(timed, &mut pairs, || {
+                        Slab::new(list, springs).pairs(&mut span, scratch, law, scene.dt)
+                    });
+                }
+                let touched = busy(timed, &mut spheres, || {
+                    spheres::advance(span, scene, body_springs)
                 });
-            }
-            let touched = busy(timed, &mut spheres, || {
-                spheres::advance(span, scene, body_springs)
-            });
-            (touched, pairs, spheres)
-        })
+                (touched, pairs, spheres)
+            },
+        )
         .collect();
     let mut stepped = Stepped {
         on_intruders: Vec::new(),
@@ -176,8 +179,15 @@ impl<'a> Slab<'a> {
     /// apart whose spring is to be cleared, are picked out without branches
     /// (half the listed pairs touch, a branch on it is a coin toss); their
     /// law then runs [`LANES`] at a time in SIMD lanes (`lanes`), and their
-    /// forces are added in order.
-    fn pairs(self, span: &mut Span<'_>, (lanes, law): (Lanes, PreparedLaw), dt: f64) {
+    /// forces are added in order. `scratch` is the task's, kept from slab
+    /// to slab.
+    fn pairs(
+        self,
+        span: &mut Span<'_>,
+        scratch: &mut PairScratch,
+        (lanes, law): (Lanes, PreparedLaw),
+        dt: f64,
+    ) {
         let Slab {
             springs,
             spring_base,
@@ -189,29 +199,25 @@ impl<'a> Slab<'a> {
             indices: &list.indices[slots],
             first: u32::try_from(span.first).expect("fewer than 2^32 spheres"),
         };
-        let states = SphereStates {
-            position: span.position,
-            velocity: span.velocity,
-            angular_velocity: span.angular_velocity,
-            radius: span.radius,
-            mass: span.mass,
-        };
-        let mut touching = vec![0u32; springs.len()];
+        let PairScratch { picked, batch } = scratch;
+        // Grown to the longest slab, never cleared: the first `count` are written first.
+        if picked.len() < springs.len() {
+            picked.resize(springs.len(), 0);
+        }
         let mut count = 0;
         for (k, spring) in springs.iter().enumerate() {
             let (a, b) = rows.spheres(k);
-            let reach = states.radius[a] + states.radius[b];
-            let near = (states.position[a] - states.position[b]).norm_squared() <= reach * reach;
+            let reach = span.radius[a] + span.radius[b];
+            let near = (span.position[a] - span.position[b]).norm_squared() <= reach * reach;
             // A pair apart with a spring left joins too, for the law to
             // clear it: the springs are only read here, so the cache lines
             // of the pairs apart (about half) are not written back.
             let held = (spring.x != 0.0) | (spring.y != 0.0) | (spring.z != 0.0);
-            touching[count] = k as u32;
+            picked[count] = k as u32;
             count += usize::from(near | held);
         }
-        let mut batch = PairBatch::new();
-        for chunk in touching[..count].chunks(LANES) {
-            batch.gather(&states, rows, chunk, springs);
+        for chunk in picked[..count].chunks(LANES) {
+            batch.gather(span, rows, chunk, springs);
             batch.work(lanes, law, dt);
             batch.scatter(springs, span.sums);
         }

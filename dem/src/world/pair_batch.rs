@@ -12,6 +12,7 @@
 #![allow(unsafe_code)]
 
 use super::contact::{pair_force, ForceCouple, PairState};
+use super::spheres::Span;
 use crate::law::{form, PreparedLaw};
 use nalgebra::Vector3;
 
@@ -42,20 +43,6 @@ impl SlabRows<'_> {
         let local = |i: u32| (i - self.first) as usize;
         (local(self.owners[k]), local(self.indices[k]))
     }
-}
-
-/// The state of a span's spheres that their pairs' law reads.
-pub(super) struct SphereStates<'a> {
-    /// Centres, m.
-    pub position: &'a [Vector3<f64>],
-    /// Velocities, m/s.
-    pub velocity: &'a [Vector3<f64>],
-    /// Angular velocities, rad/s.
-    pub angular_velocity: &'a [Vector3<f64>],
-    /// Radii, m.
-    pub radius: &'a [f64],
-    /// Masses, kg.
-    pub mass: &'a [f64],
 }
 
 /// Up to [`LANES`] touching pairs: what their law reads, then what it gives.
@@ -152,6 +139,26 @@ impl Lanes {
     }
 }
 
+/// What a slab task reuses from one slab to the next: the list of the pairs
+/// picked, and the batch.
+pub(super) struct PairScratch {
+    /// Slots of the pairs picked (only the first of them written per slab
+    /// are read).
+    pub picked: Vec<u32>,
+    /// The batch.
+    pub batch: Box<PairBatch>,
+}
+
+impl PairScratch {
+    /// Empty scratch.
+    pub(super) fn new() -> Self {
+        Self {
+            picked: Vec::new(),
+            batch: PairBatch::new(),
+        }
+    }
+}
+
 impl PairBatch {
     /// An empty batch, on the heap.
     pub(super) fn new() -> Box<Self> {
@@ -177,10 +184,10 @@ impl PairBatch {
     }
 
     /// Holds the pairs at `slots` (at most [`LANES`]) of a slab's `rows`,
-    /// the spheres' state `p` and the springs `springs` of the slab.
+    /// the spheres of span `p` and the springs `springs` of the slab.
     pub(super) fn gather(
         &mut self,
-        p: &SphereStates<'_>,
+        p: &Span<'_>,
         rows: SlabRows<'_>,
         slots: &[u32],
         springs: &[Vector3<f64>],

@@ -1,6 +1,7 @@
 use super::*;
 use crate::law::{form, ContactLaw, CoulombCap};
 use crate::world::contact::{pair_force, PairState};
+use crate::world::pair_batch::PairBatch;
 use crate::world::DemWorld;
 
 /// A compressed, jittered lattice of 1,728 spheres (every sphere overlaps its
@@ -131,23 +132,26 @@ fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
         first: 0,
     };
     let slots: Vec<u32> = (0..list.indices.len() as u32).collect();
-    let states = SphereStates {
-        position: &p.position,
-        velocity: &p.velocity,
-        angular_velocity: &p.angular_velocity,
-        radius: &p.radius,
-        mass: &p.mass,
-    };
     let widths = Lanes::available();
     assert!(widths.contains(&Lanes::detect()));
     for lanes in widths {
         let mut springs = world.pair_history.clone();
         let mut sums = vec![ForceCouple::default(); p.len()];
+        let mut spheres = p.clone();
+        let span = Span {
+            first: 0,
+            position: &mut spheres.position,
+            velocity: &mut spheres.velocity,
+            angular_velocity: &mut spheres.angular_velocity,
+            radius: &p.radius,
+            mass: &p.mass,
+            sums: &mut sums,
+        };
         let mut batch = PairBatch::new();
         for chunk in slots.chunks(LANES) {
-            batch.gather(&states, rows, chunk, &springs);
+            batch.gather(&span, rows, chunk, &springs);
             batch.work(lanes, law, dt);
-            batch.scatter(&mut springs, &mut sums);
+            batch.scatter(&mut springs, span.sums);
         }
         assert!(
             bits(springs) == bits(plain_springs.clone()),
