@@ -346,3 +346,4 @@ mod spheres;
 mod stages;
 #[cfg(test)]
 mod tests;
+mod wavefront;

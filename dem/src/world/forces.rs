@@ -1,23 +1,23 @@
-//! The step's forces and motion, in two parallel phases over the neighbour
-//! list's slabs (a slab's pairs reach only itself and the next). First the
-//! even slabs at once, each working its pairs in order and adding every
-//! pair's force to both its spheres' sums; then the odd slabs at once, each
-//! working its pairs and then moving the spheres it completed (its own and
-//! the next slab's: their pairs are all done then) while they are still in
-//! the cache, with their wall and intruder contacts and a semi-implicit Euler
-//! update; the first slab moves alongside. Slabs depend on the spheres, not
-//! on the threads, so each sphere's forces are added in the same order, and
-//! the result is the same, for any thread count.
+//! The step's forces and motion over the neighbour list's slabs (a slab's
+//! pairs reach only itself and the next), in the order of [`wavefront`]:
+//! each task works a run of slabs, adding every pair's force to both its
+//! spheres' sums and moving the spheres it has completed (their wall and
+//! intruder contacts, a semi-implicit Euler update) while they are still in
+//! the cache; then the short tasks at the runs' boundaries. Each sphere's
+//! forces are added in an order that depends on the slabs alone, so the
+//! result is the same for any thread count and any cut into runs.
 
-use super::body_springs::BodySprings;
+use super::body_springs::{BlockSprings, BodySprings};
 use super::contact::ForceCouple;
 use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
 use super::spheres::{self, IntruderContact, Scene, Span};
+use super::wavefront::{self, Task, Work};
 use super::Particles;
 use crate::law::PreparedLaw;
 use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::ops::Range;
 use std::time::{Duration, Instant};
 
 /// `items` cut into consecutive pieces ending at `ends` (ascending, the last `items.len()`).
@@ -32,8 +32,18 @@ pub(super) fn pieces<T>(mut items: &mut [T], ends: impl Iterator<Item = usize>) 
     .collect()
 }
 
-/// `p` and `sums` cut into spans ending at `ends` (ascending, the last `p.len()`).
-fn spans<'a>(p: &'a mut Particles, sums: &'a mut [ForceCouple], ends: &[usize]) -> Vec<Span<'a>> {
+/// The spans of `p` and `sums` over the spheres `ranges` (ascending, apart).
+fn spans<'a>(
+    p: &'a mut Particles,
+    sums: &'a mut [ForceCouple],
+    ranges: &[Range<usize>],
+) -> Vec<Span<'a>> {
+    // Cut at each range's ends: the pieces alternate gap, range, gap…
+    let ends: Vec<usize> = ranges
+        .iter()
+        .flat_map(|r| [r.start, r.end])
+        .chain(std::iter::once(p.len()))
+        .collect();
     let cut = || ends.iter().copied();
     let mut starts = std::iter::once(0).chain(cut());
     pieces(&mut p.position, cut())
@@ -54,6 +64,8 @@ fn spans<'a>(p: &'a mut Particles, sums: &'a mut [ForceCouple], ends: &[usize]) 
                 sums,
             }
         })
+        .skip(1)
+        .step_by(2)
         .collect()
 }
 
@@ -79,82 +91,169 @@ fn busy<R>(timed: bool, busy: &mut Duration, work: impl FnOnce() -> R) -> R {
 /// One step of every sphere: every listed pair's force, advancing its spring
 /// (`springs`), added to both its spheres' `sums` (zero on entry, left zero),
 /// then each sphere's wall and intruder contacts (their springs in
-/// `body_springs`) and its motion.
+/// `body_springs`) and its motion; the slabs cut into as many runs as the
+/// pool has threads.
 pub(super) fn step(
+    p: &mut Particles,
+    list: &NeighbourList,
+    scene: &Scene<'_>,
+    state: (&mut [Vector3<f64>], &mut [ForceCouple]),
+    body_springs: &mut BodySprings,
+    timed: bool,
+) -> Stepped {
+    let runs = rayon::current_num_threads();
+    step_in_runs(p, list, scene, state, body_springs, (timed, runs))
+}
+
+/// [`step`] with the slabs cut into up to `runs` runs.
+pub(super) fn step_in_runs(
     p: &mut Particles,
     list: &NeighbourList,
     scene: &Scene<'_>,
     (springs, sums): (&mut [Vector3<f64>], &mut [ForceCouple]),
     body_springs: &mut BodySprings,
-    timed: bool,
+    (timed, runs): (bool, usize),
 ) -> Stepped {
     let slabs = list.slabs();
     let count = slabs.len().saturating_sub(1);
-    if count == 0 {
-        return Stepped {
-            on_intruders: Vec::new(),
-            busy: Default::default(),
-        };
-    }
-    let law = (Lanes::detect(), scene.law);
-    let row_start = |s: usize| list.offsets[slabs[s]] as usize;
-    // Each slab's springs, with its index, the even slabs' apart from the odd.
-    let (even, odd): (Vec<_>, Vec<_>) = pieces(springs, (1..=count).map(row_start))
-        .into_iter()
-        .enumerate()
-        .partition(|(s, _)| s % 2 == 0);
-    // Slab s reaches the spheres `slabs[s]..span_end(s)`.
-    let span_end = |s: usize| slabs[(s + 2).min(count)];
-    let ends: Vec<usize> = even.iter().map(|&(s, _)| span_end(s)).collect();
-    let work: Vec<_> = even.into_iter().zip(spans(p, sums, &ends)).collect();
-    let even_busy: Duration = work
-        .into_par_iter()
-        .map_init(PairScratch::new, |scratch, (springs, mut span)| {
-            let mut pairs = Duration::ZERO;
-            busy(timed, &mut pairs, || {
-                Slab::new(list, springs).pairs(&mut span, scratch, law, scene.dt)
-            });
-            pairs
-        })
-        .sum();
-    // The first slab, then each odd one with the next.
-    let ends: Vec<usize> = std::iter::once(slabs[1])
-        .chain(odd.iter().map(|&(s, _)| span_end(s)))
-        .collect();
-    let starts: Vec<usize> = std::iter::once(0).chain(ends.iter().copied()).collect();
-    let odd = std::iter::once(None).chain(odd.into_iter().map(Some));
-    let work: Vec<_> = odd
-        .zip(spans(p, sums, &ends))
-        .zip(body_springs.groups_mut(&starts))
-        .collect();
-    let per_span: Vec<_> = work
-        .into_par_iter()
-        .map_init(
-            PairScratch::new,
-            |scratch, ((springs, mut span), body_springs)| {
-                let (mut pairs, mut spheres) = (Duration::ZERO, Duration::ZERO);
-                if let Some(springs) = springs {
-                    busy(timed, &mut pairs, || {
-                        Slab::new(list, springs).pairs(&mut span, scratch, law, scene.dt)
-                    });
-                }
-                let touched = busy(timed, &mut spheres, || {
-                    spheres::advance(span, scene, body_springs)
-                });
-                (touched, pairs, spheres)
-            },
-        )
-        .collect();
     let mut stepped = Stepped {
         on_intruders: Vec::new(),
-        busy: (even_busy, Duration::ZERO),
+        busy: Default::default(),
     };
-    for (touched, pairs, spheres) in per_span {
+    if count == 0 {
+        return stepped;
+    }
+    let row_start = |s: usize| list.offsets[slabs[s]] as usize;
+    // A pair and a sphere cost about the same.
+    let work_before = |s: usize| (row_start(s) + slabs[s]) as u64;
+    let tasks = wavefront::plan(count, &wavefront::bounds(count, runs, work_before));
+    // Each task's slabs' springs (those it works the pairs of), and its units' body springs.
+    let mut slab_springs: Vec<Option<&mut [Vector3<f64>]>> =
+        pieces(springs, (1..=count).map(row_start))
+            .into_iter()
+            .map(Some)
+            .collect();
+    let unit_starts: Vec<usize> = (0..wavefront::units(count))
+        .map(|u| slabs[wavefront::unit_slabs(u, count).start])
+        .chain(std::iter::once(p.len()))
+        .collect();
+    let moves = |t: &Task| t.work.iter().filter(|w| matches!(w, Work::Move(_))).count();
+    let unit_ends = tasks.iter().scan(0, |at, t| {
+        *at += moves(t);
+        Some(*at)
+    });
+    let groups = pieces(body_springs.groups_mut(&unit_starts), unit_ends);
+    let mut inputs: Vec<Option<_>> = tasks
+        .iter()
+        .zip(groups)
+        .map(|(task, groups)| {
+            let mut springs: Vec<Option<&mut [Vector3<f64>]>> =
+                task.slabs.clone().map(|_| None).collect();
+            for &w in &task.work {
+                if let Work::Pairs(s) = w {
+                    springs[s - task.slabs.start] = slab_springs[s].take();
+                }
+            }
+            Some((springs, groups))
+        })
+        .collect();
+    let law = (Lanes::detect(), scene.law);
+    let mut done: Vec<Done> = Vec::new();
+    for phase in [0, 1] {
+        let picked: Vec<usize> = (0..tasks.len())
+            .filter(|&i| tasks[i].phase == phase)
+            .collect();
+        let ranges: Vec<Range<usize>> = picked
+            .iter()
+            .map(|&i| slabs[tasks[i].slabs.start]..slabs[tasks[i].slabs.end])
+            .collect();
+        let work: Vec<_> = picked
+            .iter()
+            .zip(spans(p, sums, &ranges))
+            .map(|(&i, span)| (i, span, inputs[i].take()))
+            .collect();
+        let run = Run {
+            list,
+            scene,
+            law,
+            timed,
+            count,
+        };
+        done.par_extend(work.into_par_iter().map_init(
+            PairScratch::new,
+            |scratch, (i, span, input)| {
+                let (springs, groups) = input.expect("each task runs once");
+                (i, run.task(&tasks[i], span, springs, groups, scratch))
+            },
+        ));
+    }
+    // The tasks' contacts in their units' order: sphere order.
+    done.sort_unstable_by_key(|(i, _)| *i);
+    for (_, (touched, pairs, spheres)) in done {
         stepped.on_intruders.extend(touched);
         stepped.busy.0 += pairs;
         stepped.busy.1 += spheres;
     }
     stepped
+}
+
+/// A finished task: its index, its intruder contacts, its time on pairs and on spheres.
+type Done = (usize, (Vec<IntruderContact>, Duration, Duration));
+
+/// What every task of a step reads.
+#[derive(Clone, Copy)]
+struct Run<'a> {
+    list: &'a NeighbourList,
+    scene: &'a Scene<'a>,
+    law: (Lanes, PreparedLaw),
+    timed: bool,
+    /// The slabs.
+    count: usize,
+}
+
+impl Run<'_> {
+    /// Does `task`'s work in order over `span` (its spheres), with the
+    /// springs of the slabs it works (`springs`, by slab from its first) and
+    /// the body springs of the units it moves (`groups`, in order).
+    fn task(
+        &self,
+        task: &Task,
+        mut span: Span<'_>,
+        mut springs: Vec<Option<&mut [Vector3<f64>]>>,
+        groups: &mut [BlockSprings],
+        scratch: &mut PairScratch,
+    ) -> (Vec<IntruderContact>, Duration, Duration) {
+        let slabs = self.list.slabs();
+        let (mut pairs, mut spheres) = (Duration::ZERO, Duration::ZERO);
+        let mut groups = groups.iter_mut();
+        let mut touched = Vec::new();
+        for &w in &task.work {
+            match w {
+                Work::Pairs(s) => {
+                    let springs = springs[s - task.slabs.start]
+                        .as_deref_mut()
+                        .expect("the plan gives a task the slabs it works");
+                    busy(self.timed, &mut pairs, || {
+                        Slab::new(self.list, (s, springs)).pairs(
+                            &mut span,
+                            scratch,
+                            self.law,
+                            self.scene.dt,
+                        )
+                    });
+                }
+                Work::Move(u) => {
+                    let unit = wavefront::unit_slabs(u, self.count);
+                    let range = slabs[unit.start] - span.first..slabs[unit.end] - span.first;
+                    let group = groups.next().expect("a group for each unit");
+                    touched.extend(busy(self.timed, &mut spheres, || {
+                        spheres::advance(span.part(range), self.scene, group)
+                    }));
+                }
+            }
+        }
+        (touched, pairs, spheres)
+    }
 }
 
 /// One slab's pairs (the list's, from slot `spring_base`) and their springs.

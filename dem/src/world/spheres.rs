@@ -47,6 +47,21 @@ pub(super) struct Span<'a> {
     pub sums: &'a mut [ForceCouple],
 }
 
+impl Span<'_> {
+    /// Its spheres `range` (counted from its first), as a span of their own.
+    pub fn part(&mut self, range: std::ops::Range<usize>) -> Span<'_> {
+        Span {
+            first: self.first + range.start,
+            position: &mut self.position[range.clone()],
+            velocity: &mut self.velocity[range.clone()],
+            angular_velocity: &mut self.angular_velocity[range.clone()],
+            radius: &self.radius[range.clone()],
+            mass: &self.mass[range.clone()],
+            sums: &mut self.sums[range],
+        }
+    }
+}
+
 /// Adds to each of `span`'s sums of pair forces (left zero) the sphere's wall
 /// and intruder contacts, carrying their springs through `body_springs` (the
 /// span's), and moves it; returns the intruder contacts in sphere order.

@@ -277,11 +277,17 @@ fn a_plate_of_its_own_friction_lets_a_sphere_slide_where_the_law_would_roll_it()
 }
 
 #[test]
-fn a_world_of_many_blocks_is_bitwise_the_same_on_one_and_two_threads() {
-    assert_bitwise_equal(
-        &gas_on_threads(1, 1500, 0.1, 600),
-        &gas_on_threads(2, 1500, 0.1, 600),
+fn a_world_of_many_slabs_is_bitwise_the_same_on_any_number_of_threads() {
+    // The slabs are cut into as many runs as the pool has threads.
+    let one = gas_on_threads(1, 1500, 0.1, 600);
+    assert!(
+        one.neighbours.slabs().len() > 6,
+        "{:?}",
+        one.neighbours.slabs()
     );
+    for threads in [2, 3, 5] {
+        assert_bitwise_equal(&one, &gas_on_threads(threads, 1500, 0.1, 600));
+    }
 }
 
 #[test]

@@ -1,0 +1,225 @@
+//! The order of a step's work over the neighbour list's slabs (a slab's
+//! pairs reach only itself and the next), cut into runs of slabs ("chunks"),
+//! one task each. A chunk works its slabs as a wavefront: the first slab's
+//! pairs, then for each odd slab `o` the pairs of `o + 1`, then of `o`, then
+//! moves the spheres of `o` and `o + 1`, which are then complete. So each
+//! sphere's slabs are worked while they are still in the cache, once a step,
+//! where two phases over the whole list each read them from memory. The last
+//! odd slab of a chunk reaches the next chunk's first, so it is left to a
+//! second, short phase, one task per boundary between chunks.
+//!
+//! Every order made here gives each sphere's pair forces in the same order
+//! (for a sphere in an even slab `e`: `e`'s pairs, then `e − 1`'s; in an odd
+//! slab `o`: `o − 1`'s, then `o`'s) and moves it by the same unit, so the
+//! results are the same, bit for bit, for any cut into chunks, and the same
+//! as working all even slabs, then all odd ones.
+
+use std::ops::Range;
+
+/// One piece of a task's work.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Work {
+    /// Slab `s`'s pairs.
+    Pairs(usize),
+    /// Moving the spheres of a unit: unit 0 is slab 0, unit `u ≥ 1` the
+    /// slabs `2u − 1` and `2u` (the last has one slab if the count is even).
+    Move(usize),
+}
+
+/// The slabs of move unit `u`, of `count` slabs.
+pub(super) fn unit_slabs(u: usize, count: usize) -> Range<usize> {
+    if u == 0 {
+        0..1.min(count)
+    } else {
+        2 * u - 1..(2 * u + 1).min(count)
+    }
+}
+
+/// How many move units `count` slabs make.
+pub(super) fn units(count: usize) -> usize {
+    if count == 0 {
+        0
+    } else {
+        1 + count / 2
+    }
+}
+
+/// A task's spheres (those of its slabs) and its work, in order.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(super) struct Task {
+    /// The slabs whose spheres it reads and moves.
+    pub slabs: Range<usize>,
+    /// Its work, in order.
+    pub work: Vec<Work>,
+    /// Which phase it runs in: 0, or 1 for a boundary between chunks.
+    pub phase: u8,
+}
+
+/// The tasks of a step over `count` slabs cut into chunks at `bounds` (from
+/// 0, ascending by at least 2, even, up to `count`), in the order of the
+/// units they move: the first chunk, the boundary after it, the next chunk…
+pub(super) fn plan(count: usize, bounds: &[usize]) -> Vec<Task> {
+    let mut tasks = Vec::new();
+    for (i, chunk) in bounds.windows(2).enumerate() {
+        let (a, b) = (chunk[0], chunk[1]);
+        if i > 0 {
+            // The boundary at `a`: the odd slab before it, then its unit.
+            tasks.push(Task {
+                slabs: a - 1..(a + 1).min(count),
+                work: vec![Work::Pairs(a - 1), Work::Move(a / 2)],
+                phase: 1,
+            });
+        }
+        let last = b == count;
+        let mut work = vec![Work::Pairs(a)];
+        if a == 0 {
+            work.push(Work::Move(0));
+        }
+        // Each odd slab but one reaching the next chunk.
+        for o in (a + 1..b).step_by(2).filter(|&o| last || o + 1 < b) {
+            if o + 1 < count {
+                work.push(Work::Pairs(o + 1));
+            }
+            work.extend([Work::Pairs(o), Work::Move(o.div_ceil(2))]);
+        }
+        tasks.push(Task {
+            slabs: a..b,
+            work,
+            phase: 0,
+        });
+    }
+    tasks
+}
+
+/// Cuts for `count` slabs into up to `chunks` chunks of about equal work,
+/// `work(s)` being the work before slab `s` (ascending): bounds for [`plan`].
+pub(super) fn bounds(count: usize, chunks: usize, work: impl Fn(usize) -> u64) -> Vec<usize> {
+    let total = work(count);
+    let mut cuts = vec![0];
+    for i in 1..chunks.max(1) {
+        let aim = total * i as u64 / chunks as u64;
+        let previous = *cuts.last().unwrap_or(&0);
+        // The first even slab at or past the aim, leaving a slab after it.
+        let cut = (previous + 2..count).step_by(2).find(|&s| work(s) >= aim);
+        if let Some(cut) = cut {
+            cuts.push(cut);
+        }
+    }
+    cuts.push(count);
+    cuts
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every cut of `count` slabs into chunks [`plan`] accepts.
+    fn every_bounds(count: usize) -> Vec<Vec<usize>> {
+        let inner: Vec<usize> = (2..count).step_by(2).collect();
+        (0..1u32 << inner.len())
+            .map(|mask| {
+                let mut b = vec![0];
+                b.extend(
+                    inner
+                        .iter()
+                        .enumerate()
+                        .filter(|(k, _)| mask & (1 << k) != 0)
+                        .map(|(_, &s)| s),
+                );
+                b.push(count);
+                b
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_cut_adds_each_spheres_forces_in_one_order_and_moves_it_once_after_them() {
+        for count in 1..=11 {
+            for bounds in every_bounds(count) {
+                let tasks = plan(count, &bounds);
+                let context = format!("{count} slabs, bounds {bounds:?}");
+                // Phase 0's tasks may run in any order, then phase 1's.
+                let mut order: Vec<&Task> = tasks.iter().filter(|t| t.phase == 0).collect();
+                order.extend(tasks.iter().filter(|t| t.phase == 1));
+                // Whose pairs reach each slab, in the order they must come.
+                let want = |t: usize| match t {
+                    0 => vec![0],
+                    t if t % 2 == 0 => vec![t, t - 1],
+                    t => vec![t - 1, t],
+                };
+                let mut seen: Vec<Vec<usize>> = vec![Vec::new(); count];
+                let mut moved = vec![0; count];
+                let mut paired = vec![0; count];
+                for task in &order {
+                    for &w in &task.work {
+                        match w {
+                            Work::Pairs(s) => {
+                                paired[s] += 1;
+                                for t in s..(s + 2).min(count) {
+                                    assert!(task.slabs.contains(&t), "{context}: {task:?}");
+                                    assert_eq!(
+                                        moved[t], 0,
+                                        "{context}: slab {t} paired after moving"
+                                    );
+                                    seen[t].push(s);
+                                }
+                            }
+                            Work::Move(u) => {
+                                for t in unit_slabs(u, count) {
+                                    assert!(task.slabs.contains(&t), "{context}: {task:?}");
+                                    assert_eq!(seen[t], want(t), "{context}: slab {t} moved early");
+                                    moved[t] += 1;
+                                }
+                            }
+                        }
+                    }
+                }
+                assert!(paired.iter().all(|&n| n == 1), "{context}: {paired:?}");
+                assert!(moved.iter().all(|&n| n == 1), "{context}: {moved:?}");
+                // Units in order, so the intruder contacts come in sphere order.
+                let units: Vec<usize> = tasks
+                    .iter()
+                    .flat_map(|t| &t.work)
+                    .filter_map(|w| match w {
+                        Work::Move(u) => Some(*u),
+                        Work::Pairs(_) => None,
+                    })
+                    .collect();
+                assert_eq!(
+                    units,
+                    (0..super::units(count)).collect::<Vec<_>>(),
+                    "{context}"
+                );
+                // Phase 0's spheres apart, likewise phase 1's.
+                for phase in [0, 1] {
+                    let spans: Vec<_> = tasks.iter().filter(|t| t.phase == phase).collect();
+                    assert!(
+                        spans.windows(2).all(|w| w[0].slabs.end <= w[1].slabs.start),
+                        "{context}: phase {phase}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bounds_cut_even_slabs_near_equal_work_and_never_an_empty_chunk() {
+        let even = |s: usize| 10 * s as u64;
+        assert_eq!(bounds(10, 1, even), vec![0, 10]);
+        assert_eq!(bounds(10, 2, even), vec![0, 6, 10]);
+        assert_eq!(bounds(10, 4, even), vec![0, 4, 6, 8, 10]);
+        assert_eq!(bounds(3, 4, even), vec![0, 2, 3]);
+        assert_eq!(bounds(1, 2, even), vec![0, 1]);
+        for count in 1..20 {
+            for chunks in 1..8 {
+                let b = bounds(count, chunks, even);
+                assert!(b.windows(2).all(|w| w[1] > w[0]), "{b:?}");
+                assert!(b[1..b.len() - 1].iter().all(|&s| s % 2 == 0), "{b:?}");
+                assert!(
+                    b.windows(2).take(b.len() - 2).all(|w| w[1] >= w[0] + 2),
+                    "{b:?}"
+                );
+            }
+        }
+    }
+}
