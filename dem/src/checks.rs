@@ -4,8 +4,7 @@
 //! soon as a sphere's state is not finite or it has passed through a wall.
 //! Spheres are named by their original ids (`DemWorld::original_ids`).
 
-use super::world::DemWorld;
-use rayon::prelude::*;
+use super::world::{DemWorld, Fault};
 
 /// Overlap allowed between spheres, or a sphere and a wall, at the start, as a
 /// fraction of the smaller diameter (settled beds overlap by about 0.2 %).
@@ -163,24 +162,20 @@ impl DemWorld {
     pub fn try_step(&mut self) -> Result<(), StepFault> {
         self.step();
         let step = self.steps_taken();
-        let p = &self.particles;
-        // In parallel, and the lowest-indexed faulty sphere whatever the thread count.
-        let fault = (0..p.len()).into_par_iter().find_map_first(|i| {
-            let x = p.position[i];
-            if !(x.iter().all(|c| c.is_finite()) && p.velocity[i].iter().all(|c| c.is_finite())) {
-                return Some(StepFault::NonFinite {
-                    step,
-                    sphere: self.original_ids()[i],
-                    position: [x.x, x.y, x.z],
-                });
+        // The step's move found the lowest-indexed faulty sphere, whatever the thread count.
+        let fault = self.first_fault().map(|(i, fault)| {
+            let sphere = self.original_ids()[i];
+            match fault {
+                Fault::NonFinite => {
+                    let x = self.particles.position[i];
+                    StepFault::NonFinite {
+                        step,
+                        sphere,
+                        position: [x.x, x.y, x.z],
+                    }
+                }
+                Fault::Escaped(wall) => StepFault::Escaped { step, sphere, wall },
             }
-            self.walls.iter().enumerate().find_map(|(w, wall)| {
-                ((x - wall.point).dot(&wall.normal) < -p.radius[i]).then(|| StepFault::Escaped {
-                    step,
-                    sphere: self.original_ids()[i],
-                    wall: w,
-                })
-            })
         });
         fault.map_or(Ok(()), Err)
     }

@@ -144,7 +144,7 @@ impl NeighbourList {
 
     /// Whether some particle moved more than half the skin since the build.
     pub fn is_stale(&self, positions: &[Vector3<f64>]) -> bool {
-        let limit = 0.25 * self.skin * self.skin;
+        let limit = self.stale_beyond_sq();
         positions.len() != self.built_at.len()
             || positions
                 .par_iter()
@@ -177,6 +177,12 @@ impl NeighbourList {
     /// Positions when the list was built.
     pub(crate) fn built_positions(&self) -> &[Vector3<f64>] {
         &self.built_at
+    }
+
+    /// How far a particle may move from where the list was built before
+    /// the list is stale (half the skin), squared, m².
+    pub(crate) fn stale_beyond_sq(&self) -> f64 {
+        0.25 * self.skin * self.skin
     }
 
     /// The skin, m.

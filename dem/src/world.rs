@@ -10,6 +10,7 @@ use super::neighbours::NeighbourList;
 pub(crate) use body_springs::{BodySpring, BodySprings};
 use contact::ForceCouple;
 use nalgebra::Vector3;
+pub(crate) use spheres::Fault;
 use stages::Laps;
 pub use stages::{PairCensus, StageTimes};
 
@@ -87,8 +88,9 @@ impl Particles {
 /// was made with.
 #[derive(Clone, Debug)]
 pub struct DemWorld {
-    /// The spheres, in cell order as of the last neighbour rebuild.
-    pub particles: Particles,
+    /// The spheres, in cell order as of the last neighbour rebuild
+    /// ([`DemWorld::particles`], [`DemWorld::particles_mut`]).
+    pub(crate) particles: Particles,
     /// The walls.
     pub walls: Vec<Wall>,
     /// The intruders (plates, feet).
@@ -118,6 +120,14 @@ pub struct DemWorld {
     original_ids: Vec<usize>,
     /// Scratch: this step's sum of each sphere's pair forces (zero between steps).
     pair_sums: Vec<ForceCouple>,
+    /// Whether the last step left a sphere further from where the list was
+    /// built than the skin allows.
+    list_stale: bool,
+    /// Whether the spheres may have been changed from outside since the last
+    /// step (the next one then checks the list against them).
+    check_list: bool,
+    /// The first faulty sphere after the last step, if any.
+    fault: Option<(usize, Fault)>,
 }
 
 impl DemWorld {
@@ -147,9 +157,30 @@ impl DemWorld {
             pair_history: Vec::new(),
             original_ids: (0..n).collect(),
             pair_sums: Vec::new(),
+            list_stale: false,
+            check_list: false,
+            fault: None,
         };
         world.rebuild_neighbours();
         world
+    }
+
+    /// The spheres, in cell order as of the last neighbour rebuild.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The spheres, to change (the next step then checks its neighbour list
+    /// against them).
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        self.check_list = true;
+        &mut self.particles
+    }
+
+    /// The first faulty sphere after the last step (non-finite, or wholly
+    /// behind a wall), if any: its index and its fault.
+    pub(crate) fn first_fault(&self) -> Option<(usize, Fault)> {
+        self.fault
     }
 
     /// Steps taken since the world was made.
@@ -214,7 +245,14 @@ impl DemWorld {
     }
 
     fn step_with(&mut self, mut laps: Laps<'_>) {
-        if self.neighbours.is_stale(&self.particles.position) {
+        // The last step's move said whether a sphere went too far, unless
+        // the spheres were changed from outside since.
+        let stale = if std::mem::take(&mut self.check_list) {
+            self.neighbours.is_stale(&self.particles.position)
+        } else {
+            self.list_stale
+        };
+        if stale {
             self.rebuild_neighbours();
             laps.rebuilt();
         }
@@ -229,6 +267,7 @@ impl DemWorld {
             intruder_law: self.intruder_law.map_or(law, PreparedLaw::new),
             gravity: self.gravity,
             dt: self.dt,
+            stale_beyond_sq: self.neighbours.stale_beyond_sq(),
         };
         let stepped = forces::step(
             &mut self.particles,
@@ -244,7 +283,9 @@ impl DemWorld {
             body.force = Vector3::zeros();
             body.torque = Vector3::zeros();
         }
-        for (k, f, point) in stepped.on_intruders {
+        self.list_stale = stepped.moved.far;
+        self.fault = stepped.moved.fault;
+        for (k, f, point) in stepped.moved.touched {
             let body = &mut self.intruders[k];
             body.force -= f;
             body.torque += (point - body.center).cross(&-f);
@@ -307,6 +348,7 @@ impl DemWorld {
         self.pair_history = pair_history;
         self.original_ids = original_ids;
         self.steps = steps;
+        self.check_list = true;
         Ok(())
     }
 }

@@ -44,7 +44,7 @@ fn a_settled_column_carries_its_weight() {
         "the floor carries {carried} N, the column weighs {weight} N"
     );
     // Overlaps grow down the column like (spheres above)^(2/3).
-    let z = &world.particles.position;
+    let z = &world.particles().position;
     let overlap = |k: usize| 2.0 * R - (z[k + 1].z - z[k].z);
     let (top, bottom) = (overlap(SPHERES - 2), overlap(0));
     let expected = ((SPHERES - 1) as f64).powf(2.0 / 3.0);

@@ -43,7 +43,7 @@ pub fn settled_bed(
     match prepared.settled_steps {
         Some(steps) => eprintln!(
             "settled {} spheres in {steps} steps ({wall_s:.1} s); cached as {}",
-            prepared.world.particles.len(),
+            prepared.world.particles().len(),
             prepared.snapshot.display()
         ),
         None => eprintln!("loaded the settled bed {}", prepared.snapshot.display()),

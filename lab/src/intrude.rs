@@ -81,7 +81,7 @@ pub fn intrude(request: &LabRequest) -> anyhow::Result<()> {
         "plate_size_m": cfg.plate.size_m,
         "plate_friction": cfg.plate.friction,
         "plate_mass_kg": cfg.plate.mass_kg,
-        "spheres": world.particles.len(),
+        "spheres": world.particles().len(),
         "dt_s": cfg.step.dt_s,
         "intrusion_steps": intrusion.steps,
         "bed_snapshot": prepared.snapshot.display().to_string(),

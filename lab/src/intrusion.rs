@@ -166,7 +166,7 @@ pub type FloorRegion = ([f64; 2], [f64; 2]);
 /// (all spheres, if none is) whose centres lie in `region` (anywhere, if
 /// none does).
 pub fn bed_top_in(world: &DemWorld, region: FloorRegion) -> f64 {
-    let p = &world.particles;
+    let p = &world.particles();
     let ([x0, x1], [y0, y1]) = region;
     let inside = |i: usize| {
         let c = p.position[i];
@@ -203,7 +203,7 @@ pub fn place_plate(
     let across = horizontal_run(plate, intrusion);
     let [cx, cy] = start_xy(box_size_m, plate, intrusion);
     // Spheres a diameter beyond the plate's reach along the path count too.
-    let margin = 2.0 * world.particles.radius.iter().copied().fold(0.0, f64::max);
+    let margin = 2.0 * world.particles().radius.iter().copied().fold(0.0, f64::max);
     let reach = half.norm() + margin;
     let path_x = [cx.min(cx - across) - reach, cx.max(cx - across) + reach];
     let top = bed_top_in(world, (path_x, [cy - reach, cy + reach]));
@@ -239,7 +239,7 @@ pub fn drive(
     // Grains jammed between the plate and the floor: no longer a bed's response.
     let floor_clearance = FLOOR_CLEARANCE_DIAMETERS
         * 2.0
-        * world.particles.radius.iter().copied().fold(0.0, f64::max);
+        * world.particles().radius.iter().copied().fold(0.0, f64::max);
     let extraction = intrusion.gamma_deg < 0.0;
     // The way back up, for the progress of an extraction.
     let rise_path_m = if extraction {

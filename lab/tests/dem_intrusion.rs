@@ -37,7 +37,7 @@ fn a_bed_is_settled_once_then_loaded_a_too_deep_run_is_stopped_and_a_plate_extra
         loaded.settled_steps, None,
         "the second call loads the snapshot"
     );
-    assert_eq!(loaded.world.particles, settled.world.particles);
+    assert_eq!(loaded.world.particles(), settled.world.particles());
     let other = BedSection { seed: 2, ..bed() };
     let fresh = prepare_bed(&other, &contact, &step, 0.05, &cache, &mut |_| ()).expect("settles");
     assert!(fresh.settled_steps.is_some(), "another seed is another bed");

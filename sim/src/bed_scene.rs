@@ -107,7 +107,7 @@ pub struct SettleProgress {
 /// from the lattice's top plus the largest initial velocity, m/s.
 fn settling_speed_mps(world: &DemWorld, bed: &BedSection, gravity_z: f64) -> f64 {
     let top = world
-        .particles
+        .particles()
         .position
         .iter()
         .map(|x| x.z)
@@ -281,7 +281,7 @@ fn file_bed(
     // Non-finite or overlapping spheres are refused before their speeds count.
     world.check_scene()?;
     let fastest = world
-        .particles
+        .particles()
         .velocity
         .iter()
         .map(|v| v.norm())

@@ -59,7 +59,7 @@ pub fn dem_world(cfg: &RunConfig) -> anyhow::Result<DemHopWorld> {
     }
     let world = DemHopWorld::new(cfg, prepared.world)?;
     tracing::info!(
-        spheres = world.grains.particles.len(),
+        spheres = world.grains.particles().len(),
         surface_z_m = world.surface_z_m,
         "foot placed on the DEM bed"
     );

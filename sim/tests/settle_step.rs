@@ -71,8 +71,8 @@ fn the_settle_and_the_intrusion_are_each_checked_at_their_own_speeds() {
     assert_eq!(again.key, prepared.key);
     assert_eq!(again.world.dt, 1.1 * dt);
     assert_eq!(
-        again.world.particles.position,
-        prepared.world.particles.position
+        again.world.particles().position,
+        prepared.world.particles().position
     );
     let _ = std::fs::remove_dir_all(cache());
 }

@@ -10,7 +10,7 @@
 use super::body_springs::{BlockSprings, BodySprings};
 use super::contact::ForceCouple;
 use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
-use super::spheres::{self, IntruderContact, Scene, Span};
+use super::spheres::{self, Moved, Scene, Span};
 use super::wavefront::{self, Task, Work};
 use super::Particles;
 use crate::law::PreparedLaw;
@@ -71,8 +71,9 @@ fn spans<'a>(
 
 /// What [`step`] gives back.
 pub(super) struct Stepped {
-    /// The intruder contacts, in sphere order.
-    pub on_intruders: Vec<IntruderContact>,
+    /// The intruder contacts in sphere order, whether the list is now
+    /// stale, the first faulty sphere.
+    pub moved: Moved,
     /// With `timed`, the time the tasks spent on pairs and on moving the
     /// spheres, summed over the tasks (zero without).
     pub busy: (Duration, Duration),
@@ -117,7 +118,7 @@ pub(super) fn step_in_runs(
     let slabs = list.slabs();
     let count = slabs.len().saturating_sub(1);
     let mut stepped = Stepped {
-        on_intruders: Vec::new(),
+        moved: Moved::default(),
         busy: Default::default(),
     };
     if count == 0 {
@@ -189,16 +190,16 @@ pub(super) fn step_in_runs(
     }
     // The tasks' contacts in their units' order: sphere order.
     done.sort_unstable_by_key(|(i, _)| *i);
-    for (_, (touched, pairs, spheres)) in done {
-        stepped.on_intruders.extend(touched);
+    for (_, (moved, pairs, spheres)) in done {
+        stepped.moved.then(moved);
         stepped.busy.0 += pairs;
         stepped.busy.1 += spheres;
     }
     stepped
 }
 
-/// A finished task: its index, its intruder contacts, its time on pairs and on spheres.
-type Done = (usize, (Vec<IntruderContact>, Duration, Duration));
+/// A finished task: its index, what its moves gave, its time on pairs and on spheres.
+type Done = (usize, (Moved, Duration, Duration));
 
 /// What every task of a step reads.
 #[derive(Clone, Copy)]
@@ -222,11 +223,11 @@ impl Run<'_> {
         mut springs: Vec<Option<&mut [Vector3<f64>]>>,
         groups: &mut [BlockSprings],
         scratch: &mut PairScratch,
-    ) -> (Vec<IntruderContact>, Duration, Duration) {
+    ) -> (Moved, Duration, Duration) {
         let slabs = self.list.slabs();
         let (mut pairs, mut spheres) = (Duration::ZERO, Duration::ZERO);
         let mut groups = groups.iter_mut();
-        let mut touched = Vec::new();
+        let mut moved = Moved::default();
         for &w in &task.work {
             match w {
                 Work::Pairs(s) => {
@@ -244,15 +245,17 @@ impl Run<'_> {
                 }
                 Work::Move(u) => {
                     let unit = wavefront::unit_slabs(u, self.count);
-                    let range = slabs[unit.start] - span.first..slabs[unit.end] - span.first;
+                    let spheres_of = slabs[unit.start]..slabs[unit.end];
+                    let built_at = &self.list.built_positions()[spheres_of.clone()];
+                    let local = spheres_of.start - span.first..spheres_of.end - span.first;
                     let group = groups.next().expect("a group for each unit");
-                    touched.extend(busy(self.timed, &mut spheres, || {
-                        spheres::advance(span.part(range), self.scene, group)
+                    moved.then(busy(self.timed, &mut spheres, || {
+                        spheres::advance(span.part(local), built_at, self.scene, group)
                     }));
                 }
             }
         }
-        (touched, pairs, spheres)
+        (moved, pairs, spheres)
     }
 }
 

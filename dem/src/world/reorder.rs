@@ -64,6 +64,7 @@ impl DemWorld {
             });
         self.pair_history = springs;
         self.neighbours = fresh;
+        self.list_stale = false;
     }
 }
 

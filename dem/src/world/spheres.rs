@@ -23,6 +23,51 @@ pub(super) struct Scene<'a> {
     pub gravity: Vector3<f64>,
     /// Time step, s.
     pub dt: f64,
+    /// How far a sphere may move from where the neighbour list was built
+    /// before the list is stale, squared, m².
+    pub stale_beyond_sq: f64,
+}
+
+/// What is wrong with a sphere after its move.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Fault {
+    /// Its position or velocity is not finite.
+    NonFinite,
+    /// It is wholly behind this wall.
+    Escaped(usize),
+}
+
+/// What moving a span's spheres gives back.
+#[derive(Default)]
+pub(super) struct Moved {
+    /// The intruder contacts, in sphere order.
+    pub touched: Vec<IntruderContact>,
+    /// Whether a sphere is now further than the list allows from where the
+    /// list was built.
+    pub far: bool,
+    /// The first faulty sphere, if any: its index and its fault.
+    pub fault: Option<(usize, Fault)>,
+}
+
+impl Moved {
+    /// This and then `later` (of spheres after these).
+    pub fn then(&mut self, later: Moved) {
+        self.touched.extend(later.touched);
+        self.far |= later.far;
+        self.fault = self.fault.or(later.fault);
+    }
+}
+
+/// What is wrong with a sphere at `x` of velocity `v` and radius `r` among
+/// `walls`, if anything.
+fn fault(x: Vector3<f64>, v: Vector3<f64>, r: f64, walls: &[Wall]) -> Option<Fault> {
+    if !(x.iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite())) {
+        return Some(Fault::NonFinite);
+    }
+    walls
+        .iter()
+        .position(|wall| (x - wall.point).dot(&wall.normal) < -r)
+        .map(Fault::Escaped)
 }
 
 /// A grain's contact with an intruder: `(intruder, force on the grain, contact point)`.
@@ -64,16 +109,19 @@ impl Span<'_> {
 
 /// Adds to each of `span`'s sums of pair forces (left zero) the sphere's wall
 /// and intruder contacts, carrying their springs through `body_springs` (the
-/// span's), and moves it; returns the intruder contacts in sphere order.
+/// span's), and moves it; `built_at` holds where the spheres were when the
+/// neighbour list was built.
 pub(super) fn advance(
     span: Span<'_>,
+    built_at: &[Vector3<f64>],
     scene: &Scene<'_>,
     body_springs: &mut BlockSprings,
-) -> Vec<IntruderContact> {
+) -> Moved {
     let mut touched = Vec::new();
+    let (mut far, mut first_fault) = (false, None);
     let circumradii: Vec<f64> = scene.intruders.iter().map(Intruder::circumradius).collect();
     body_springs.rewrite(|springs| {
-        for k in 0..span.position.len() {
+        for (k, built) in built_at[..span.position.len()].iter().enumerate() {
             let total = std::mem::take(&mut span.sums[k]);
             let sphere = Sphere {
                 index: span.first + k,
@@ -96,9 +144,18 @@ pub(super) fn advance(
             span.angular_velocity[k] += torque * (1.0 / inertia) * scene.dt;
             let v = span.velocity[k];
             span.position[k] += v * scene.dt;
+            let x = span.position[k];
+            far |= (x - built).norm_squared() > scene.stale_beyond_sq;
+            if first_fault.is_none() {
+                first_fault = fault(x, v, sphere.r, scene.walls).map(|f| (sphere.index, f));
+            }
         }
     });
-    touched
+    Moved {
+        touched,
+        far,
+        fault: first_fault,
+    }
 }
 
 /// A sphere's state at the start of the step.

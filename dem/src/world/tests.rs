@@ -291,6 +291,31 @@ fn a_world_of_many_slabs_is_bitwise_the_same_on_any_number_of_threads() {
 }
 
 #[test]
+fn the_move_tells_when_the_list_is_stale_as_a_check_of_every_sphere_would() {
+    let mut w = gas_on_threads(2, 300, 0.03, 0);
+    let mut stale_steps = 0;
+    for _ in 0..400 {
+        w.step();
+        assert_eq!(w.list_stale, w.neighbours.is_stale(&w.particles.position));
+        stale_steps += usize::from(w.list_stale);
+    }
+    assert!(stale_steps > 3, "{stale_steps} stale steps");
+    // Spheres changed from outside: the next step checks them itself.
+    w.particles_mut().position[0].x += 10.0 * w.skin;
+    assert!(w.check_list && !w.list_stale);
+    let mut before = vec![Vector3::zeros(); w.particles.len()];
+    for (k, &id) in w.original_ids().iter().enumerate() {
+        before[id] = w.particles.position[k];
+    }
+    w.step();
+    // The list was rebuilt where the spheres were when the step began.
+    assert!(!w.check_list);
+    for (k, &id) in w.original_ids().iter().enumerate() {
+        assert_eq!(w.neighbours.built_positions()[k], before[id], "sphere {id}");
+    }
+}
+
+#[test]
 fn a_timed_step_computes_what_a_plain_one_does_and_counts_its_stages() {
     let plain = gas_on_threads(1, 64, 0.03, 300);
     let mut timed = DemWorld::new(

@@ -182,6 +182,7 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
         intruder_law: law,
         gravity: Vector3::zeros(),
         dt,
+        stale_beyond_sq: list.stale_beyond_sq(),
     };
     let mut body_springs = BodySprings::new(p.len());
     let stepped = step(
@@ -192,7 +193,8 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
         &mut body_springs,
         false,
     );
-    assert!(stepped.on_intruders.is_empty());
+    assert!(stepped.moved.touched.is_empty() && stepped.moved.fault.is_none());
+    assert_eq!(stepped.moved.far, list.is_stale(&moved.position));
     assert!(sums
         .iter()
         .all(|s| s.force == Vector3::zeros() && s.couple == Vector3::zeros()));
