@@ -11,7 +11,9 @@ use std::time::{Duration, Instant};
 pub struct StageTimes {
     /// Steps timed.
     pub steps: u64,
-    /// The staleness check and the neighbour rebuilds (re-sort, list, springs carried).
+    /// The neighbour rebuilds (re-sort, list, springs carried), and the
+    /// staleness check where the spheres were changed from outside (the move
+    /// tells it otherwise).
     pub neighbours: Duration,
     /// Neighbour rebuilds among the steps.
     pub rebuilds: u64,
