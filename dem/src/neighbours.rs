@@ -3,8 +3,8 @@
 //! list: each pair appears once, in the row of its lower-indexed particle, rows
 //! ascending. The rows are cut into slabs, runs of consecutive particles whose
 //! pairs reach no further than the next slab, so that the force pass can work
-//! every other slab at once and add each pair's force to both particles
-//! without two tasks touching one particle.
+//! runs of slabs at once and add each pair's force to both particles without
+//! two tasks touching one particle.
 
 use super::grid::Grid;
 use nalgebra::Vector3;

@@ -170,8 +170,8 @@ impl DemWorld {
         &self.particles
     }
 
-    /// The spheres, to change (the next step then checks its neighbour list
-    /// against them).
+    /// The spheres, to change in place, not in number (the next step then
+    /// checks its neighbour list against them).
     pub fn particles_mut(&mut self) -> &mut Particles {
         self.check_list = true;
         &mut self.particles
@@ -348,7 +348,7 @@ impl DemWorld {
         self.pair_history = pair_history;
         self.original_ids = original_ids;
         self.steps = steps;
-        self.check_list = true;
+        (self.check_list, self.list_stale, self.fault) = (true, false, None);
         Ok(())
     }
 }

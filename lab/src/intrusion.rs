@@ -166,7 +166,7 @@ pub type FloorRegion = ([f64; 2], [f64; 2]);
 /// (all spheres, if none is) whose centres lie in `region` (anywhere, if
 /// none does).
 pub fn bed_top_in(world: &DemWorld, region: FloorRegion) -> f64 {
-    let p = &world.particles();
+    let p = world.particles();
     let ([x0, x1], [y0, y1]) = region;
     let inside = |i: usize| {
         let c = p.position[i];

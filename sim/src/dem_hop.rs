@@ -237,7 +237,7 @@ impl HopWorld for DemHopWorld {
             [c.x, c.y],
             self.surface_z_m,
         );
-        let p = &self.grains.particles();
+        let p = self.grains.particles();
         frames.publish_frame(header, p.len(), |i| {
             let (x, v) = (p.position[i], p.velocity[i]);
             Sphere {
@@ -253,7 +253,7 @@ impl HopWorld for DemHopWorld {
 /// and y) at which it overlaps no sphere of `bed`: the foot let down from
 /// above meets its first grain there (0 on an empty bed).
 pub fn first_contact_height(bed: &DemWorld, center: [f64; 2], size: [f64; 2]) -> f64 {
-    let p = &bed.particles();
+    let p = bed.particles();
     (0..p.len())
         .filter_map(|i| {
             let c = p.position[i];

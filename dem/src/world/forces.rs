@@ -45,28 +45,28 @@ fn spans<'a>(
         .chain(std::iter::once(p.len()))
         .collect();
     let cut = || ends.iter().copied();
-    let mut starts = std::iter::once(0).chain(cut());
-    pieces(&mut p.position, cut())
-        .into_iter()
-        .zip(pieces(&mut p.velocity, cut()))
-        .zip(pieces(&mut p.angular_velocity, cut()))
-        .zip(pieces(sums, cut()))
-        .map(|(((position, velocity), angular_velocity), sums)| {
-            let first = starts.next().unwrap_or(0);
-            let len = position.len();
-            Span {
-                first,
+    kept(pieces(&mut p.position, cut()))
+        .zip(kept(pieces(&mut p.velocity, cut())))
+        .zip(kept(pieces(&mut p.angular_velocity, cut())))
+        .zip(kept(pieces(sums, cut())))
+        .zip(ranges)
+        .map(
+            |((((position, velocity), angular_velocity), sums), range)| Span {
+                first: range.start,
                 position,
                 velocity,
                 angular_velocity,
-                radius: &p.radius[first..first + len],
-                mass: &p.mass[first..first + len],
+                radius: &p.radius[range.clone()],
+                mass: &p.mass[range.clone()],
                 sums,
-            }
-        })
-        .skip(1)
-        .step_by(2)
+            },
+        )
         .collect()
+}
+
+/// Every other one of `pieces`, from the second: the ranges between the gaps.
+fn kept<T>(pieces: Vec<T>) -> impl Iterator<Item = T> {
+    pieces.into_iter().skip(1).step_by(2)
 }
 
 /// What [`step`] gives back.
@@ -208,7 +208,7 @@ struct Run<'a> {
     scene: &'a Scene<'a>,
     law: (Lanes, PreparedLaw),
     timed: bool,
-    /// The slabs.
+    /// The number of slabs.
     count: usize,
 }
 

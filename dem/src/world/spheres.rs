@@ -110,7 +110,9 @@ impl Span<'_> {
 /// Adds to each of `span`'s sums of pair forces (left zero) the sphere's wall
 /// and intruder contacts, carrying their springs through `body_springs` (the
 /// span's), and moves it; `built_at` holds where the spheres were when the
-/// neighbour list was built.
+/// neighbour list was built. Gives back the intruder contacts, whether a
+/// sphere went further from there than the list allows, and the first
+/// faulty sphere.
 pub(super) fn advance(
     span: Span<'_>,
     built_at: &[Vector3<f64>],

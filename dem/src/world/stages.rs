@@ -1,8 +1,8 @@
 //! Where a step's time goes: the wall time of each of its stages, summed over
 //! the steps timed, and a census of the listed pairs, for the per-stage
 //! benchmark (`granhop bench dem`). Timing reads the clock four times a step
-//! and twice per task of the step's phases, and changes nothing the step
-//! computes.
+//! and twice per piece of a task's work (a slab's pairs, a unit's move), and
+//! changes nothing the step computes.
 
 use std::time::{Duration, Instant};
 

@@ -292,10 +292,10 @@ fn a_world_of_many_slabs_is_bitwise_the_same_on_any_number_of_threads() {
 
 #[test]
 fn the_move_tells_when_the_list_is_stale_as_a_check_of_every_sphere_would() {
-    let mut w = gas_on_threads(2, 300, 0.03, 0);
+    let mut w = gas_on_threads(2, 300, 0.06, 0);
     let mut stale_steps = 0;
-    for _ in 0..400 {
-        w.step();
+    for _ in 0..2_000 {
+        w.try_step().expect("a gas in its box");
         assert_eq!(w.list_stale, w.neighbours.is_stale(&w.particles.position));
         stale_steps += usize::from(w.list_stale);
     }

@@ -55,10 +55,19 @@ pub(super) struct Task {
     pub phase: u8,
 }
 
-/// The tasks of a step over `count` slabs cut into chunks at `bounds` (from
-/// 0, ascending by at least 2, even, up to `count`), in the order of the
-/// units they move: the first chunk, the boundary after it, the next chunk…
+/// The tasks of a step over `count` slabs cut into chunks at `bounds` (0,
+/// then even cuts at least 2 apart, then `count`, which may be 1 past the
+/// last cut), in the order of the units they move: the first chunk, the
+/// boundary after it, the next chunk…
 pub(super) fn plan(count: usize, bounds: &[usize]) -> Vec<Task> {
+    debug_assert!(
+        bounds.first() == Some(&0)
+            && bounds.last() == Some(&count)
+            && bounds[1..bounds.len() - 1].iter().all(|&b| b % 2 == 0)
+            && bounds.windows(2).all(|w| w[1] > w[0])
+            && bounds.windows(2).rev().skip(1).all(|w| w[1] >= w[0] + 2),
+        "bounds {bounds:?} of {count} slabs"
+    );
     let mut tasks = Vec::new();
     for (i, chunk) in bounds.windows(2).enumerate() {
         let (a, b) = (chunk[0], chunk[1]);

@@ -166,6 +166,45 @@ fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
 }
 
 #[test]
+fn every_cut_into_runs_gives_bitwise_one_runs_step() {
+    let world = squeezed_lattice();
+    let (p, list) = (&world.particles, &world.neighbours);
+    let count = list.slabs().len() - 1;
+    assert!(count > 4, "slabs {:?}", list.slabs());
+    let law = PreparedLaw::new(world.law);
+    let scene = Scene {
+        walls: &world.walls,
+        intruders: &[],
+        law,
+        intruder_law: law,
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        dt: world.dt,
+        stale_beyond_sq: list.stale_beyond_sq(),
+    };
+    let stepped_in = |runs: usize| {
+        let mut moved = p.clone();
+        let mut springs = world.pair_history.clone();
+        let mut sums = vec![ForceCouple::default(); p.len()];
+        let mut body_springs = BodySprings::new(p.len());
+        let state = (&mut springs[..], &mut sums[..]);
+        step_in_runs(
+            &mut moved,
+            list,
+            &scene,
+            state,
+            &mut body_springs,
+            (false, runs),
+        );
+        let state = [moved.position, moved.velocity, moved.angular_velocity];
+        (bits(state.into_iter().flatten()), bits(springs))
+    };
+    let one = stepped_in(1);
+    for runs in 2..=count {
+        assert!(stepped_in(runs) == one, "{runs} runs differ from one");
+    }
+}
+
+#[test]
 fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
     let world = squeezed_lattice();
     let (p, list) = (&world.particles, &world.neighbours);
