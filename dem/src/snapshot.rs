@@ -255,17 +255,34 @@ mod tests {
         let key = key_of(&[&spec, &law, &5e-5]);
         let mut straight = spec.world(law, g, 5e-5).expect("bed");
         let mut resumed = straight.clone();
-        for _ in 0..3000 {
-            straight.step();
-        }
-        for _ in 0..1500 {
+        // Saved where the last step left the list stale: the loaded world
+        // must rebuild it first, as the uninterrupted one does.
+        let mut saved_at = 0;
+        while saved_at < 1500
+            || !resumed
+                .contact_state()
+                .neighbours
+                .is_stale(&resumed.particles.position)
+        {
             resumed.step();
+            saved_at += 1;
+            assert!(saved_at < 3000, "no step left the list stale");
+        }
+        for _ in 0..saved_at + 1500 {
+            straight.step();
         }
         let path = std::env::temp_dir().join(format!("granhop-snap-{}.snap", std::process::id()));
         resumed.save_snapshot(&path, key).expect("save");
         let mut loaded = spec.world(law, g, 5e-5).expect("bed");
         loaded.load_snapshot(&path, key).expect("load");
-        for _ in 0..1500 {
+        resumed.step();
+        loaded.step();
+        let built_at = |w: &DemWorld| w.contact_state().neighbours.built_positions().to_vec();
+        assert!(
+            built_at(&loaded) == built_at(&resumed),
+            "the loaded world rebuilt its list where the uninterrupted one did"
+        );
+        for _ in 1..1500 {
             loaded.step();
         }
         for i in 0..straight.particles.len() {
