@@ -260,9 +260,11 @@ impl DemWorld {
         let law = PreparedLaw::new(self.law);
         self.pair_sums
             .resize(self.particles.len(), ForceCouple::default());
+        let circumradii: Vec<f64> = self.intruders.iter().map(Intruder::circumradius).collect();
         let scene = spheres::Scene {
             walls: &self.walls,
             intruders: &self.intruders,
+            circumradii: &circumradii,
             law,
             intruder_law: self.intruder_law.map_or(law, PreparedLaw::new),
             gravity: self.gravity,

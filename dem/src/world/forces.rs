@@ -128,12 +128,8 @@ pub(super) fn step_in_runs(
     // A pair and a sphere cost about the same.
     let work_before = |s: usize| (row_start(s) + slabs[s]) as u64;
     let tasks = wavefront::plan(count, &wavefront::bounds(count, runs, work_before));
-    // Each task's slabs' springs (those it works the pairs of), and its units' body springs.
-    let mut slab_springs: Vec<Option<&mut [Vector3<f64>]>> =
-        pieces(springs, (1..=count).map(row_start))
-            .into_iter()
-            .map(Some)
-            .collect();
+    // Each task's springs (of the slabs it works the pairs of), and its units' body springs.
+    let task_springs = pieces(springs, tasks.iter().map(|t| row_start(t.paired.end)));
     let unit_starts: Vec<usize> = (0..wavefront::units(count))
         .map(|u| slabs[wavefront::unit_slabs(u, count).start])
         .chain(std::iter::once(p.len()))
@@ -144,20 +140,7 @@ pub(super) fn step_in_runs(
         Some(*at)
     });
     let groups = pieces(body_springs.groups_mut(&unit_starts), unit_ends);
-    let mut inputs: Vec<Option<_>> = tasks
-        .iter()
-        .zip(groups)
-        .map(|(task, groups)| {
-            let mut springs: Vec<Option<&mut [Vector3<f64>]>> =
-                task.slabs.clone().map(|_| None).collect();
-            for &w in &task.work {
-                if let Work::Pairs(s) = w {
-                    springs[s - task.slabs.start] = slab_springs[s].take();
-                }
-            }
-            Some((springs, groups))
-        })
-        .collect();
+    let mut inputs: Vec<Option<_>> = task_springs.into_iter().zip(groups).map(Some).collect();
     let law = (Lanes::detect(), scene.law);
     let mut done: Vec<Done> = Vec::new();
     for phase in [0, 1] {
@@ -214,13 +197,13 @@ struct Run<'a> {
 
 impl Run<'_> {
     /// Does `task`'s work in order over `span` (its spheres), with the
-    /// springs of the slabs it works (`springs`, by slab from its first) and
-    /// the body springs of the units it moves (`groups`, in order).
+    /// springs of the slabs it works the pairs of (`springs`) and the body
+    /// springs of the units it moves (`groups`, in order).
     fn task(
         &self,
         task: &Task,
         mut span: Span<'_>,
-        mut springs: Vec<Option<&mut [Vector3<f64>]>>,
+        springs: &mut [Vector3<f64>],
         groups: &mut [BlockSprings],
         scratch: &mut PairScratch,
     ) -> (Moved, Duration, Duration) {
@@ -231,9 +214,9 @@ impl Run<'_> {
         for &w in &task.work {
             match w {
                 Work::Pairs(s) => {
-                    let springs = springs[s - task.slabs.start]
-                        .as_deref_mut()
-                        .expect("the plan gives a task the slabs it works");
+                    let slot = |s: usize| self.list.offsets[slabs[s]] as usize;
+                    let base = slot(task.paired.start);
+                    let springs = &mut springs[slot(s) - base..slot(s + 1) - base];
                     busy(self.timed, &mut pairs, || {
                         Slab::new(self.list, (s, springs)).pairs(
                             &mut span,

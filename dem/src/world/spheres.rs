@@ -15,6 +15,8 @@ pub(super) struct Scene<'a> {
     pub walls: &'a [Wall],
     /// The intruders.
     pub intruders: &'a [Intruder],
+    /// Their circumscribed radii, m.
+    pub circumradii: &'a [f64],
     /// The contact law.
     pub law: PreparedLaw,
     /// The law of the sphere–intruder contacts.
@@ -121,7 +123,6 @@ pub(super) fn advance(
 ) -> Moved {
     let mut touched = Vec::new();
     let (mut far, mut first_fault) = (false, None);
-    let circumradii: Vec<f64> = scene.intruders.iter().map(Intruder::circumradius).collect();
     body_springs.rewrite(|springs| {
         for (k, built) in built_at[..span.position.len()].iter().enumerate() {
             let total = std::mem::take(&mut span.sums[k]);
@@ -133,13 +134,10 @@ pub(super) fn advance(
                 r: span.radius[k],
                 m: span.mass[k],
             };
-            let ForceCouple { force, couple } = bodies_on(
-                &sphere,
-                (scene, &circumradii),
-                springs,
-                total,
-                |body, f, point| touched.push((body, f, point)),
-            );
+            let ForceCouple { force, couple } =
+                bodies_on(&sphere, scene, springs, total, |body, f, point| {
+                    touched.push((body, f, point))
+                });
             let inertia = 0.4 * sphere.m * sphere.r.powi(2);
             let torque = couple * -sphere.r;
             span.velocity[k] += (force * (1.0 / sphere.m) + scene.gravity) * scene.dt;
@@ -170,14 +168,14 @@ struct Sphere {
     m: f64,
 }
 
-/// `total` plus the forces of the walls, then of the intruders (of
-/// circumscribed radii `circumradii`), on `sphere`, carrying their springs
-/// through `springs`; `touch` hears of each intruder contact. Inlined into the per-sphere loop (a call per sphere spilled and
-/// reloaded the sphere's state).
+/// `total` plus the forces of the walls, then of the intruders, on
+/// `sphere`, carrying their springs through `springs`; `touch` hears of each
+/// intruder contact. Inlined into the per-sphere loop (a call per sphere
+/// spilled and reloaded the sphere's state).
 #[inline(always)]
 fn bodies_on(
     sphere: &Sphere,
-    (scene, circumradii): (&Scene<'_>, &[f64]),
+    scene: &Scene<'_>,
     springs: &mut Rewrite<'_>,
     mut total: ForceCouple,
     mut touch: impl FnMut(usize, Vector3<f64>, Vector3<f64>),
@@ -217,7 +215,7 @@ fn bodies_on(
         body += 1;
     }
     for (k, intruder) in scene.intruders.iter().enumerate() {
-        if let Some(c) = intruder.contact_within(&x, r, circumradii[k]) {
+        if let Some(c) = intruder.contact_within(&x, r, scene.circumradii[k]) {
             let relative = v - w.cross(&(c.normal * r)) - intruder.velocity();
             let mut spring = springs.take(a, body);
             let f = contact::<{ form::ANY }>(

@@ -49,6 +49,9 @@ pub(super) fn units(count: usize) -> usize {
 pub(super) struct Task {
     /// The slabs whose spheres it reads and moves.
     pub slabs: Range<usize>,
+    /// The slabs whose pairs it works (in plan order, the tasks' runs of
+    /// them follow one another from slab 0).
+    pub paired: Range<usize>,
     /// Its work, in order.
     pub work: Vec<Work>,
     /// Which phase it runs in: 0, or 1 for a boundary between chunks.
@@ -75,6 +78,7 @@ pub(super) fn plan(count: usize, bounds: &[usize]) -> Vec<Task> {
             // The boundary at `a`: the odd slab before it, then its unit.
             tasks.push(Task {
                 slabs: a - 1..(a + 1).min(count),
+                paired: a - 1..a,
                 work: vec![Work::Pairs(a - 1), Work::Move(a / 2)],
                 phase: 1,
             });
@@ -93,6 +97,8 @@ pub(super) fn plan(count: usize, bounds: &[usize]) -> Vec<Task> {
         }
         tasks.push(Task {
             slabs: a..b,
+            // All but the odd slab the boundary after it works.
+            paired: a..if last { b } else { b - 1 },
             work,
             phase: 0,
         });
@@ -184,6 +190,22 @@ mod tests {
                     }
                 }
                 assert!(paired.iter().all(|&n| n == 1), "{context}: {paired:?}");
+                let mut next = 0;
+                for task in &tasks {
+                    assert_eq!(task.paired.start, next, "{context}: {task:?}");
+                    next = task.paired.end;
+                    let mut works: Vec<usize> = task
+                        .work
+                        .iter()
+                        .filter_map(|w| match w {
+                            Work::Pairs(s) => Some(*s),
+                            Work::Move(_) => None,
+                        })
+                        .collect();
+                    works.sort_unstable();
+                    assert_eq!(works, task.paired.clone().collect::<Vec<_>>(), "{context}");
+                }
+                assert_eq!(next, count, "{context}");
                 assert!(moved.iter().all(|&n| n == 1), "{context}: {moved:?}");
                 // Units in order, so the intruder contacts come in sphere order.
                 let units: Vec<usize> = tasks

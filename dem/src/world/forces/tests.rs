@@ -175,6 +175,7 @@ fn every_cut_into_runs_gives_bitwise_one_runs_step() {
     let scene = Scene {
         walls: &world.walls,
         intruders: &[],
+        circumradii: &[],
         law,
         intruder_law: law,
         gravity: Vector3::new(0.0, 0.0, -9.81),
@@ -217,6 +218,7 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
     let scene = Scene {
         walls: &[],
         intruders: &[],
+        circumradii: &[],
         law,
         intruder_law: law,
         gravity: Vector3::zeros(),
