@@ -386,6 +386,7 @@ mod contact;
 mod forces;
 mod pair_batch;
 mod reorder;
+mod span;
 mod spheres;
 mod stages;
 #[cfg(test)]

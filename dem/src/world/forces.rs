@@ -10,7 +10,8 @@
 use super::body_springs::{BlockSprings, BodySprings};
 use super::contact::ForceCouple;
 use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
-use super::spheres::{self, Moved, Scene, Span};
+use super::span::{Joined, Span, Spheres};
+use super::spheres::{self, Moved, Scene};
 use super::wavefront::{self, Task, Work};
 use super::Particles;
 use crate::law::PreparedLaw;
@@ -18,6 +19,7 @@ use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::ops::Range;
+use std::sync::{Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 /// `items` cut into consecutive pieces ending at `ends` (ascending, the last `items.len()`).
@@ -80,7 +82,7 @@ pub(super) struct Stepped {
 }
 
 /// Runs `work`, and adds its time to `busy` if `timed`.
-fn busy<R>(timed: bool, busy: &mut Duration, work: impl FnOnce() -> R) -> R {
+fn time<R>(timed: bool, busy: &mut Duration, work: impl FnOnce() -> R) -> R {
     let start = timed.then(Instant::now);
     let result = work();
     if let Some(start) = start {
@@ -130,49 +132,72 @@ pub(super) fn step_in_runs(
     let tasks = wavefront::plan(count, &wavefront::bounds(count, runs, work_before));
     // Each task's springs (of the slabs it works the pairs of), and its units' body springs.
     let task_springs = pieces(springs, tasks.iter().map(|t| row_start(t.paired.end)));
-    let unit_starts: Vec<usize> = (0..wavefront::units(count))
-        .map(|u| slabs[wavefront::unit_slabs(u, count).start])
-        .chain(std::iter::once(p.len()))
+    // The body springs in a group for each run of spheres moved at once: a
+    // chunk's unit, or one of a boundary's two slabs (each from its own span).
+    let moved: Vec<Vec<usize>> = tasks
+        .iter()
+        .map(|t| {
+            let units = t.work.iter().filter_map(|w| match w {
+                Work::Move(u) => Some(wavefront::unit_slabs(*u, count)),
+                Work::Pairs(_) => None,
+            });
+            if t.boundary {
+                units.flatten().map(|s| slabs[s]).collect()
+            } else {
+                units.map(|unit| slabs[unit.start]).collect()
+            }
+        })
         .collect();
-    let moves = |t: &Task| t.work.iter().filter(|w| matches!(w, Work::Move(_))).count();
-    let unit_ends = tasks.iter().scan(0, |at, t| {
-        *at += moves(t);
+    let group_starts: Vec<usize> = moved.iter().flatten().copied().chain([p.len()]).collect();
+    let group_ends = moved.iter().scan(0, |at, starts| {
+        *at += starts.len();
         Some(*at)
     });
-    let groups = pieces(body_springs.groups_mut(&unit_starts), unit_ends);
-    let mut inputs: Vec<Option<_>> = task_springs.into_iter().zip(groups).map(Some).collect();
-    let law = (Lanes::detect(), scene.law);
-    let mut done: Vec<Done> = Vec::new();
-    for phase in [0, 1] {
-        let picked: Vec<usize> = (0..tasks.len())
-            .filter(|&i| tasks[i].phase == phase)
-            .collect();
-        let ranges: Vec<Range<usize>> = picked
-            .iter()
-            .map(|&i| slabs[tasks[i].slabs.start]..slabs[tasks[i].slabs.end])
-            .collect();
-        let work: Vec<_> = picked
-            .iter()
-            .zip(spans(p, sums, &ranges))
-            .map(|(&i, span)| (i, span, inputs[i].take()))
-            .collect();
-        let run = Run {
-            list,
-            scene,
-            law,
-            timed,
-            count,
-        };
-        done.par_extend(work.into_par_iter().map_init(
-            PairScratch::new,
-            |scratch, (i, span, input)| {
-                let (springs, groups) = input.expect("each task runs once");
-                (i, run.task(&tasks[i], span, springs, groups, scratch))
-            },
-        ));
-    }
+    let groups = pieces(body_springs.groups_mut(&group_starts), group_ends);
+    let mut inputs: Vec<Option<Input<'_>>> =
+        task_springs.into_iter().zip(groups).map(Some).collect();
+    let chunks: Vec<usize> = (0..tasks.len()).filter(|&i| !tasks[i].boundary).collect();
+    let ranges: Vec<Range<usize>> = chunks
+        .iter()
+        .map(|&i| slabs[tasks[i].slabs.start]..slabs[tasks[i].slabs.end])
+        .collect();
+    let handovers: Vec<Mutex<Handover<'_>>> = (0..tasks.len())
+        .filter(|&i| tasks[i].boundary)
+        .map(|i| {
+            Mutex::new(Handover {
+                task: i,
+                lower: None,
+                upper: None,
+                input: inputs[i].take(),
+            })
+        })
+        .collect();
+    let work: Vec<_> = chunks
+        .iter()
+        .zip(spans(p, sums, &ranges))
+        .enumerate()
+        .map(|(k, (&i, span))| (k, i, span, inputs[i].take()))
+        .collect();
+    let run = Run {
+        list,
+        scene,
+        law: (Lanes::detect(), scene.law),
+        timed,
+        count,
+        tasks: &tasks,
+        handovers: &handovers,
+    };
+    let mut done: Vec<Done> = work
+        .into_par_iter()
+        .map_init(PairScratch::new, |scratch, (k, i, span, input)| {
+            let input = input.expect("each chunk runs once");
+            run.chunk(k, i, span, input, scratch)
+        })
+        .flatten_iter()
+        .collect();
     // The tasks' contacts in their units' order: sphere order.
     done.sort_unstable_by_key(|(i, _)| *i);
+    debug_assert_eq!(done.len(), tasks.len(), "every task ran once");
     for (_, (moved, pairs, spheres)) in done {
         stepped.moved.then(moved);
         stepped.busy.0 += pairs;
@@ -184,61 +209,214 @@ pub(super) fn step_in_runs(
 /// A finished task: its index, what its moves gave, its time on pairs and on spheres.
 type Done = (usize, (Moved, Duration, Duration));
 
+/// A task's springs: of the slabs whose pairs it works, and the body springs
+/// of the units it moves, in order.
+type Input<'a> = (&'a mut [Vector3<f64>], &'a mut [BlockSprings]);
+
+/// A boundary between two chunks: the slabs each has given it so far, and
+/// its springs.
+struct Handover<'a> {
+    /// Its index among the tasks.
+    task: usize,
+    /// The last slab of the chunk before, once it has ended.
+    lower: Option<Span<'a>>,
+    /// The first slab of the chunk after, once it has worked its pairs.
+    upper: Option<Span<'a>>,
+    /// Its springs, until it runs.
+    input: Option<Input<'a>>,
+}
+
+/// A boundary given both its slabs: its index, its spheres, its springs.
+type Ready<'a> = (usize, Joined<'a>, Input<'a>);
+
+impl<'a> Handover<'a> {
+    /// Gives `slot` the slab `part` (its upper slab if `upper`), and hands
+    /// back everything the boundary needs if it now has both; so the chunk
+    /// that gives the second runs it, and neither ever waits for the other.
+    fn give(slot: &Mutex<Self>, part: Span<'a>, upper: bool) -> Option<Ready<'a>> {
+        let mut handover = slot.lock().unwrap_or_else(PoisonError::into_inner);
+        *if upper {
+            &mut handover.upper
+        } else {
+            &mut handover.lower
+        } = Some(part);
+        if handover.lower.is_none() || handover.upper.is_none() {
+            return None;
+        }
+        let (lower, upper) = (handover.lower.take()?, handover.upper.take()?);
+        let input = handover.input.take().expect("a boundary runs once");
+        Some((handover.task, Joined::new(lower, upper), input))
+    }
+}
+
 /// What every task of a step reads.
 #[derive(Clone, Copy)]
-struct Run<'a> {
+struct Run<'a, 'b> {
     list: &'a NeighbourList,
     scene: &'a Scene<'a>,
     law: (Lanes, PreparedLaw),
     timed: bool,
     /// The number of slabs.
     count: usize,
+    /// The step's plan.
+    tasks: &'a [Task],
+    /// The boundaries between the chunks, in order.
+    handovers: &'a [Mutex<Handover<'b>>],
 }
 
-impl Run<'_> {
-    /// Does `task`'s work in order over `span` (its spheres), with the
-    /// springs of the slabs it works the pairs of (`springs`) and the body
-    /// springs of the units it moves (`groups`, in order).
-    fn task(
+/// The time a task spent on pairs and on spheres.
+#[derive(Default)]
+struct Busy {
+    pairs: Duration,
+    spheres: Duration,
+}
+
+impl<'b> Run<'_, 'b> {
+    /// Does the `k`-th chunk's work (task `i`) in order over `span` (its
+    /// spheres), with `input` its springs; gives its first slab to the
+    /// boundary before it after its first piece of work, its last slab to
+    /// the boundary after it at its end, and runs each boundary it gives the
+    /// second slab of.
+    fn chunk(
         &self,
-        task: &Task,
-        mut span: Span<'_>,
-        springs: &mut [Vector3<f64>],
-        groups: &mut [BlockSprings],
+        k: usize,
+        i: usize,
+        mut span: Span<'b>,
+        (springs, groups): Input<'_>,
         scratch: &mut PairScratch,
-    ) -> (Moved, Duration, Duration) {
+    ) -> Vec<Done> {
+        let task = &self.tasks[i];
         let slabs = self.list.slabs();
-        let (mut pairs, mut spheres) = (Duration::ZERO, Duration::ZERO);
+        let mut done = Vec::new();
+        let mut give = |part, boundary: usize, upper, scratch: &mut PairScratch| {
+            if let Some(ready) = Handover::give(&self.handovers[boundary], part, upper) {
+                done.push(self.boundary(ready, scratch));
+            }
+        };
         let mut groups = groups.iter_mut();
+        let (mut busy, mut moved) = (Busy::default(), Moved::default());
+        for (n, &w) in task.work.iter().enumerate() {
+            self.work(
+                w,
+                task,
+                &mut span,
+                springs,
+                &mut groups,
+                scratch,
+                &mut busy,
+                &mut moved,
+            );
+            if n == 0 && k > 0 {
+                let (first, rest) = span.split_before(slabs[task.slabs.start + 1]);
+                span = rest;
+                give(first, k - 1, true, scratch);
+            }
+        }
+        if k < self.handovers.len() {
+            let (_, last) = span.split_before(slabs[task.slabs.end - 1]);
+            give(last, k, false, scratch);
+        }
+        done.push((i, (moved, busy.pairs, busy.spheres)));
+        done
+    }
+
+    /// A boundary's work: the pairs of the chunk before's last slab over its
+    /// spheres (that slab's and the next's), then the move of both slabs.
+    fn boundary(
+        &self,
+        (i, mut spheres, (springs, groups)): Ready<'_>,
+        scratch: &mut PairScratch,
+    ) -> Done {
+        let task = &self.tasks[i];
+        let mut busy = Busy::default();
         let mut moved = Moved::default();
         for &w in &task.work {
             match w {
-                Work::Pairs(s) => {
-                    let slot = |s: usize| self.list.offsets[slabs[s]] as usize;
-                    let base = slot(task.paired.start);
-                    let springs = &mut springs[slot(s) - base..slot(s + 1) - base];
-                    busy(self.timed, &mut pairs, || {
-                        Slab::new(self.list, (s, springs)).pairs(
-                            &mut span,
-                            scratch,
-                            self.law,
-                            self.scene.dt,
-                        )
-                    });
-                }
+                Work::Pairs(s) => self.pairs(s, task, &mut spheres, springs, scratch, &mut busy),
                 Work::Move(u) => {
-                    let unit = wavefront::unit_slabs(u, self.count);
-                    let spheres_of = slabs[unit.start]..slabs[unit.end];
-                    let built_at = &self.list.built_positions()[spheres_of.clone()];
-                    let local = spheres_of.start - span.first..spheres_of.end - span.first;
-                    let group = groups.next().expect("a group for each unit");
-                    moved.then(busy(self.timed, &mut spheres, || {
-                        spheres::advance(span.part(local), built_at, self.scene, group)
-                    }));
+                    debug_assert_eq!(
+                        wavefront::unit_slabs(u, self.count),
+                        task.slabs,
+                        "a boundary moves its two slabs"
+                    );
+                    let Joined { lower, upper } = &mut spheres;
+                    for (t, (part, group)) in [lower, upper]
+                        .into_iter()
+                        .zip(groups.iter_mut())
+                        .enumerate()
+                    {
+                        let slab = task.slabs.start + t;
+                        moved.then(self.move_slabs(
+                            slab..slab + 1,
+                            part.part(0..part.len()),
+                            group,
+                            &mut busy,
+                        ));
+                    }
                 }
             }
         }
-        (moved, pairs, spheres)
+        (i, (moved, busy.pairs, busy.spheres))
+    }
+
+    /// One piece of a chunk's work over `span`: a slab's pairs, or moving a
+    /// unit's spheres with the next of `groups`.
+    #[allow(clippy::too_many_arguments)]
+    fn work<'g>(
+        &self,
+        w: Work,
+        task: &Task,
+        span: &mut Span<'_>,
+        springs: &mut [Vector3<f64>],
+        groups: &mut impl Iterator<Item = &'g mut BlockSprings>,
+        scratch: &mut PairScratch,
+        busy: &mut Busy,
+        moved: &mut Moved,
+    ) {
+        match w {
+            Work::Pairs(s) => self.pairs(s, task, span, springs, scratch, busy),
+            Work::Move(u) => {
+                let slabs = self.list.slabs();
+                let unit = wavefront::unit_slabs(u, self.count);
+                let local = slabs[unit.start] - span.first..slabs[unit.end] - span.first;
+                let group = groups.next().expect("a group for each unit");
+                moved.then(self.move_slabs(unit, span.part(local), group, busy));
+            }
+        }
+    }
+
+    /// Moves the spheres of the slabs `run` (`span`) with `group` their body springs.
+    fn move_slabs(
+        &self,
+        run: Range<usize>,
+        span: Span<'_>,
+        group: &mut BlockSprings,
+        busy: &mut Busy,
+    ) -> Moved {
+        let slabs = self.list.slabs();
+        let built_at = &self.list.built_positions()[slabs[run.start]..slabs[run.end]];
+        time(self.timed, &mut busy.spheres, || {
+            spheres::advance(span, built_at, self.scene, group)
+        })
+    }
+
+    /// Slab `s`'s pairs over `spheres`, with `springs` those of the slabs
+    /// `task` works the pairs of.
+    fn pairs(
+        &self,
+        s: usize,
+        task: &Task,
+        spheres: &mut impl Spheres,
+        springs: &mut [Vector3<f64>],
+        scratch: &mut PairScratch,
+        busy: &mut Busy,
+    ) {
+        let slot = |s: usize| self.list.offsets[self.list.slabs()[s]] as usize;
+        let base = slot(task.paired.start);
+        let springs = &mut springs[slot(s) - base..slot(s + 1) - base];
+        time(self.timed, &mut busy.pairs, || {
+            Slab::new(self.list, (s, springs)).pairs(spheres, scratch, self.law, self.scene.dt)
+        });
     }
 }
 
@@ -268,7 +446,7 @@ impl<'a> Slab<'a> {
     /// to slab.
     fn pairs(
         self,
-        span: &mut Span<'_>,
+        span: &mut impl Spheres,
         scratch: &mut PairScratch,
         (lanes, law): (Lanes, PreparedLaw),
         dt: f64,
@@ -282,7 +460,7 @@ impl<'a> Slab<'a> {
         let rows = SlabRows {
             owners: &list.owners()[slots.clone()],
             indices: &list.indices[slots],
-            first: u32::try_from(span.first).expect("fewer than 2^32 spheres"),
+            first: u32::try_from(span.first()).expect("fewer than 2^32 spheres"),
         };
         let PairScratch { picked, batch } = scratch;
         // Grown to the longest slab, never cleared: the first `count` are written first.
@@ -292,8 +470,8 @@ impl<'a> Slab<'a> {
         let mut count = 0;
         for (k, spring) in springs.iter().enumerate() {
             let (a, b) = rows.spheres(k);
-            let reach = span.radius[a] + span.radius[b];
-            let near = (span.position[a] - span.position[b]).norm_squared() <= reach * reach;
+            let reach = span.radius(a) + span.radius(b);
+            let near = (span.position(a) - span.position(b)).norm_squared() <= reach * reach;
             // A pair apart with a spring left joins too, for the law to
             // clear it: the springs are only read here, so the cache lines
             // of the pairs apart (about half) are not written back.
@@ -304,7 +482,7 @@ impl<'a> Slab<'a> {
         for chunk in picked[..count].chunks(LANES) {
             batch.gather(span, rows, chunk, springs);
             batch.work(lanes, law, dt);
-            batch.scatter(springs, span.sums);
+            batch.scatter(springs, span);
         }
     }
 }

@@ -11,8 +11,8 @@
 // feature, after checking at run time that the CPU has it.
 #![allow(unsafe_code)]
 
-use super::contact::{pair_force, ForceCouple, PairState};
-use super::spheres::Span;
+use super::contact::{pair_force, PairState};
+use super::span::Spheres;
 use crate::law::{form, PreparedLaw};
 use nalgebra::Vector3;
 
@@ -139,6 +139,12 @@ impl Lanes {
     }
 }
 
+/// Lane `k` of three columns, as a vector.
+#[inline(always)]
+fn lane(columns: &Columns, k: usize) -> Vector3<f64> {
+    Vector3::new(columns[0][k], columns[1][k], columns[2][k])
+}
+
 /// What a slab task reuses from one slab to the next: the list of the pairs
 /// picked, and the batch.
 pub(super) struct PairScratch {
@@ -184,10 +190,11 @@ impl PairBatch {
     }
 
     /// Holds the pairs at `slots` (at most [`LANES`]) of a slab's `rows`,
-    /// the spheres of span `p` and the springs `springs` of the slab.
+    /// the spheres `p` and the springs `springs` of the slab.
+    #[inline(always)]
     pub(super) fn gather(
         &mut self,
-        p: &Span<'_>,
+        p: &impl Spheres,
         rows: SlabRows<'_>,
         slots: &[u32],
         springs: &[Vector3<f64>],
@@ -204,31 +211,31 @@ impl PairBatch {
                     column[k] = *x;
                 }
             };
-            put(&mut self.d, p.position[a] - p.position[b]);
-            put(&mut self.v, p.velocity[a] - p.velocity[b]);
-            put(&mut self.wa, p.angular_velocity[a]);
-            put(&mut self.wb, p.angular_velocity[b]);
+            put(&mut self.d, p.position(a) - p.position(b));
+            put(&mut self.v, p.velocity(a) - p.velocity(b));
+            put(&mut self.wa, p.angular_velocity(a));
+            put(&mut self.wb, p.angular_velocity(b));
             put(&mut self.spring, springs[slot]);
-            self.ra[k] = p.radius[a];
-            self.rb[k] = p.radius[b];
-            self.ma[k] = p.mass[a];
-            self.mb[k] = p.mass[b];
+            self.ra[k] = p.radius(a);
+            self.rb[k] = p.radius(b);
+            self.ma[k] = p.mass(a);
+            self.mb[k] = p.mass(b);
         }
     }
 
     /// Writes the springs back to `springs` and adds each force that counts
-    /// to both spheres' entries of `sums`, in order.
-    pub(super) fn scatter(&self, springs: &mut [Vector3<f64>], sums: &mut [ForceCouple]) {
+    /// to both spheres' sums in `p`, in order.
+    #[inline(always)]
+    pub(super) fn scatter(&self, springs: &mut [Vector3<f64>], p: &mut impl Spheres) {
         for k in 0..self.len {
-            let column =
-                |columns: &Columns| Vector3::new(columns[0][k], columns[1][k], columns[2][k]);
+            let column = |columns: &Columns| lane(columns, k);
             springs[self.slot[k] as usize] = column(&self.spring);
             if self.counts[k] {
                 let (force, couple) = (column(&self.force), column(&self.couple));
-                let on_a = &mut sums[self.a[k] as usize];
+                let on_a = p.sum_mut(self.a[k] as usize);
                 on_a.force += force;
                 on_a.couple += couple;
-                let on_b = &mut sums[self.b[k] as usize];
+                let on_b = p.sum_mut(self.b[k] as usize);
                 on_b.force -= force;
                 on_b.couple += couple;
             }
@@ -281,8 +288,7 @@ impl PairBatch {
     fn work_lanes<const FORM: u8>(&mut self, law: PreparedLaw, dt: f64) {
         let n = self.len.min(LANES);
         for k in 0..n {
-            let column =
-                |columns: &Columns| Vector3::new(columns[0][k], columns[1][k], columns[2][k]);
+            let column = |columns: &Columns| lane(columns, k);
             let state = PairState {
                 d: column(&self.d),
                 v: column(&self.v),

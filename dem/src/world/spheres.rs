@@ -4,6 +4,7 @@
 
 use super::body_springs::{BlockSprings, Rewrite};
 use super::contact::{contact, ForceCouple};
+use super::span::Span;
 use super::Wall;
 use crate::intruder::Intruder;
 use crate::law::{form, ContactPair, PreparedLaw};
@@ -74,40 +75,6 @@ fn fault(x: Vector3<f64>, v: Vector3<f64>, r: f64, walls: &[Wall]) -> Option<Fau
 
 /// A grain's contact with an intruder: `(intruder, force on the grain, contact point)`.
 pub(super) type IntruderContact = (usize, Vector3<f64>, Vector3<f64>);
-
-/// The spheres `first..first + len` of a phase's task: their state to move,
-/// their sizes and their sums of pair forces.
-pub(super) struct Span<'a> {
-    /// The first sphere.
-    pub first: usize,
-    /// Their centres, m.
-    pub position: &'a mut [Vector3<f64>],
-    /// Their velocities, m/s.
-    pub velocity: &'a mut [Vector3<f64>],
-    /// Their angular velocities, rad/s.
-    pub angular_velocity: &'a mut [Vector3<f64>],
-    /// Their radii, m.
-    pub radius: &'a [f64],
-    /// Their masses, kg.
-    pub mass: &'a [f64],
-    /// Their sums of pair forces.
-    pub sums: &'a mut [ForceCouple],
-}
-
-impl Span<'_> {
-    /// Its spheres `range` (counted from its first), as a span of their own.
-    pub fn part(&mut self, range: std::ops::Range<usize>) -> Span<'_> {
-        Span {
-            first: self.first + range.start,
-            position: &mut self.position[range.clone()],
-            velocity: &mut self.velocity[range.clone()],
-            angular_velocity: &mut self.angular_velocity[range.clone()],
-            radius: &self.radius[range.clone()],
-            mass: &self.mass[range.clone()],
-            sums: &mut self.sums[range],
-        }
-    }
-}
 
 /// Adds to each of `span`'s sums of pair forces (left zero) the sphere's wall
 /// and intruder contacts, carrying their springs through `body_springs` (the

@@ -6,7 +6,12 @@
 //! sphere's slabs are worked while they are still in the cache, once a step,
 //! where two phases over the whole list each read them from memory. The last
 //! odd slab of a chunk reaches the next chunk's first, so it is left to a
-//! second, short phase, one task per boundary between chunks.
+//! short task at the boundary between them: a chunk's first piece of work
+//! (its first slab's pairs) is the last to touch that slab, and its last
+//! slab is the chunk's own until it ends, so the boundary can run as soon as
+//! the chunk before it has ended and the chunk after it has done its first
+//! piece, beside whatever else the latter still has to do (its slabs then
+//! are others).
 //!
 //! Every order made here gives each sphere's pair forces in the same order
 //! (for a sphere in an even slab `e`: `e`'s pairs, then `e − 1`'s; in an odd
@@ -36,6 +41,7 @@ pub(super) fn unit_slabs(u: usize, count: usize) -> Range<usize> {
 }
 
 /// How many move units `count` slabs make.
+#[cfg(test)]
 pub(super) fn units(count: usize) -> usize {
     if count == 0 {
         0
@@ -54,8 +60,9 @@ pub(super) struct Task {
     pub paired: Range<usize>,
     /// Its work, in order.
     pub work: Vec<Work>,
-    /// Which phase it runs in: 0, or 1 for a boundary between chunks.
-    pub phase: u8,
+    /// Whether it is a boundary between two chunks, whose slabs are the
+    /// chunk before's last and the chunk after's first.
+    pub boundary: bool,
 }
 
 /// The tasks of a step over `count` slabs cut into chunks at `bounds` (0,
@@ -80,7 +87,7 @@ pub(super) fn plan(count: usize, bounds: &[usize]) -> Vec<Task> {
                 slabs: a - 1..(a + 1).min(count),
                 paired: a - 1..a,
                 work: vec![Work::Pairs(a - 1), Work::Move(a / 2)],
-                phase: 1,
+                boundary: true,
             });
         }
         let last = b == count;
@@ -100,7 +107,7 @@ pub(super) fn plan(count: usize, bounds: &[usize]) -> Vec<Task> {
             // All but the odd slab the boundary after it works.
             paired: a..if last { b } else { b - 1 },
             work,
-            phase: 0,
+            boundary: false,
         });
     }
     tasks
@@ -153,9 +160,11 @@ mod tests {
             for bounds in every_bounds(count) {
                 let tasks = plan(count, &bounds);
                 let context = format!("{count} slabs, bounds {bounds:?}");
-                // Phase 0's tasks may run in any order, then phase 1's.
-                let mut order: Vec<&Task> = tasks.iter().filter(|t| t.phase == 0).collect();
-                order.extend(tasks.iter().filter(|t| t.phase == 1));
+                // The chunks may run in any order, and each boundary beside
+                // the chunk after it once that has done its first piece:
+                // apart from its slabs (below), so as if after all chunks.
+                let mut order: Vec<&Task> = tasks.iter().filter(|t| !t.boundary).collect();
+                order.extend(tasks.iter().filter(|t| t.boundary));
                 // Whose pairs reach each slab, in the order they must come.
                 let want = |t: usize| match t {
                     0 => vec![0],
@@ -221,13 +230,29 @@ mod tests {
                     (0..super::units(count)).collect::<Vec<_>>(),
                     "{context}"
                 );
-                // Phase 0's spheres apart, likewise phase 1's.
-                for phase in [0, 1] {
-                    let spans: Vec<_> = tasks.iter().filter(|t| t.phase == phase).collect();
-                    assert!(
-                        spans.windows(2).all(|w| w[0].slabs.end <= w[1].slabs.start),
-                        "{context}: phase {phase}"
-                    );
+                // The chunks' spheres apart, and each boundary's the last
+                // slab of the chunk before and the first of the chunk after,
+                // which that chunk's work after its first piece never reaches.
+                let chunks: Vec<&Task> = tasks.iter().filter(|t| !t.boundary).collect();
+                assert!(
+                    chunks
+                        .windows(2)
+                        .all(|w| w[0].slabs.end <= w[1].slabs.start),
+                    "{context}"
+                );
+                for (k, boundary) in tasks.iter().filter(|t| t.boundary).enumerate() {
+                    let (before, after) = (chunks[k], chunks[k + 1]);
+                    let a = after.slabs.start;
+                    assert_eq!(boundary.slabs, a - 1..a + 1, "{context}: {boundary:?}");
+                    assert_eq!(before.slabs.end, a, "{context}: {before:?}");
+                    assert_eq!(after.work[0], Work::Pairs(a), "{context}: {after:?}");
+                    for &w in &after.work[1..] {
+                        let reached = match w {
+                            Work::Pairs(s) => s..s + 2,
+                            Work::Move(u) => unit_slabs(u, count),
+                        };
+                        assert!(reached.start > a, "{context}: {after:?} reaches slab {a}");
+                    }
                 }
             }
         }

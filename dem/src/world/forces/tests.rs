@@ -138,7 +138,7 @@ fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
         let mut springs = world.pair_history.clone();
         let mut sums = vec![ForceCouple::default(); p.len()];
         let mut spheres = p.clone();
-        let span = Span {
+        let mut span = Span {
             first: 0,
             position: &mut spheres.position,
             velocity: &mut spheres.velocity,
@@ -151,7 +151,7 @@ fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
         for chunk in slots.chunks(LANES) {
             batch.gather(&span, rows, chunk, &springs);
             batch.work(lanes, law, dt);
-            batch.scatter(&mut springs, span.sums);
+            batch.scatter(&mut springs, &mut span);
         }
         assert!(
             bits(springs) == bits(plain_springs.clone()),
@@ -200,8 +200,19 @@ fn every_cut_into_runs_gives_bitwise_one_runs_step() {
         (bits(state.into_iter().flatten()), bits(springs))
     };
     let one = stepped_in(1);
-    for runs in 2..=count {
-        assert!(stepped_in(runs) == one, "{runs} runs differ from one");
+    // On two threads a boundary runs in whichever chunk gives it its second
+    // slab; on one, the chunks run in order, so always in the chunk after it.
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a thread pool");
+        for runs in 2..=count {
+            assert!(
+                pool.install(|| stepped_in(runs)) == one,
+                "{runs} runs on {threads} thread(s) differ from one"
+            );
+        }
     }
 }
 
