@@ -18,7 +18,7 @@ pub struct StageTimes {
     /// Neighbour rebuilds among the steps.
     pub rebuilds: u64,
     /// The pairs: every listed pair's contact force. The step works pairs
-    /// and spheres in the same parallel phases; their wall time is split
+    /// and spheres in the same parallel region; its wall time is split
     /// between the two as the tasks' time on each.
     pub pairs: Duration,
     /// The spheres: the walls and intruders, the integration.
