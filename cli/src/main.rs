@@ -28,37 +28,17 @@ fn main() -> ExitCode {
     let command = match cli.command {
         Cmd::Process(process) => {
             granhop::launcher_watch::make_stderr_harmless();
-            return on_pool_worker(|| process.run());
+            return process.run();
         }
         other => other,
     };
     granhop::args::init_logging("granhop");
-    let result = on_pool_worker(|| command.run());
+    let result = command.run();
     result.unwrap_or_else(|e| {
         eprintln!("error: {e:#}");
         let config_error = e.downcast_ref::<granhop_config::ConfigError>().is_some();
         ExitCode::from(if config_error { EXIT_CONFIG } else { 1 })
     })
-}
-
-/// Runs `work` on a thread of a rayon pool of the usual size
-/// (`RAYON_NUM_THREADS`, else one a CPU), with the main thread's stack.
-///
-/// The DEM's step is a parallel region a step. Started from a thread outside
-/// the pool, each region hands its work to a sleeping worker and sleeps until
-/// the pool is done, two wake-ups a step that a virtual machine is slow to
-/// give (tens to hundreds of µs in a step of a few ms); from a worker it
-/// starts at once and the calling thread takes its share.
-fn on_pool_worker<R: Send>(work: impl FnOnce() -> R + Send) -> R {
-    const MAIN_STACK_BYTES: usize = 8 << 20;
-    match rayon::ThreadPoolBuilder::new()
-        .stack_size(MAIN_STACK_BYTES)
-        .build()
-    {
-        Ok(pool) => pool.install(work),
-        // No threads to be had: the work runs here, on rayon's global pool.
-        Err(_) => work(),
-    }
 }
 
 #[cfg(test)]

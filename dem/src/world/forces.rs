@@ -3,9 +3,11 @@
 //! each task works a run of slabs, adding every pair's force to both its
 //! spheres' sums and moving the spheres it has completed (their wall and
 //! intruder contacts, a semi-implicit Euler update) while they are still in
-//! the cache; then the short tasks at the runs' boundaries. Each sphere's
-//! forces are added in an order that depends on the slabs alone, so the
-//! result is the same for any thread count and any cut into runs.
+//! the cache. Each boundary between two runs is worked in the same parallel
+//! region, by whichever run hands it its second slab. Each sphere's forces
+//! are added in an order that depends on the slabs alone, so the result is
+//! the same for any thread count, any cut into runs, and whichever run works
+//! a boundary.
 
 use super::body_springs::{BlockSprings, BodySprings};
 use super::contact::ForceCouple;
@@ -134,7 +136,7 @@ pub(super) fn step_in_runs(
     let task_springs = pieces(springs, tasks.iter().map(|t| row_start(t.paired.end)));
     // The body springs in a group for each run of spheres moved at once: a
     // chunk's unit, or one of a boundary's two slabs (each from its own span).
-    let moved: Vec<Vec<usize>> = tasks
+    let group_starts_by_task: Vec<Vec<usize>> = tasks
         .iter()
         .map(|t| {
             let units = t.work.iter().filter_map(|w| match w {
@@ -148,8 +150,13 @@ pub(super) fn step_in_runs(
             }
         })
         .collect();
-    let group_starts: Vec<usize> = moved.iter().flatten().copied().chain([p.len()]).collect();
-    let group_ends = moved.iter().scan(0, |at, starts| {
+    let group_starts: Vec<usize> = group_starts_by_task
+        .iter()
+        .flatten()
+        .copied()
+        .chain([p.len()])
+        .collect();
+    let group_ends = group_starts_by_task.iter().scan(0, |at, starts| {
         *at += starts.len();
         Some(*at)
     });
@@ -210,7 +217,8 @@ pub(super) fn step_in_runs(
 type Done = (usize, (Moved, Duration, Duration));
 
 /// A task's springs: of the slabs whose pairs it works, and the body springs
-/// of the units it moves, in order.
+/// of each run of spheres it moves at once (a chunk's unit, a boundary's
+/// slab), in order.
 type Input<'a> = (&'a mut [Vector3<f64>], &'a mut [BlockSprings]);
 
 /// A boundary between two chunks: the slabs each has given it so far, and
@@ -229,27 +237,36 @@ struct Handover<'a> {
 /// A boundary given both its slabs: its index, its spheres, its springs.
 type Ready<'a> = (usize, Joined<'a>, Input<'a>);
 
+/// Which of a boundary's two slabs a chunk gives it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Side {
+    /// The chunk before's last slab.
+    Lower,
+    /// The chunk after's first slab.
+    Upper,
+}
+
 impl<'a> Handover<'a> {
-    /// Gives `slot` the slab `part` (its upper slab if `upper`), and hands
-    /// back everything the boundary needs if it now has both; so the chunk
-    /// that gives the second runs it, and neither ever waits for the other.
-    fn give(slot: &Mutex<Self>, part: Span<'a>, upper: bool) -> Option<Ready<'a>> {
+    /// Gives `slot` the slab `part` (its `side`), and hands back everything
+    /// the boundary needs if it now has both; so the chunk that gives the
+    /// second runs it, and neither ever waits for the other.
+    fn give(slot: &Mutex<Self>, part: Span<'a>, side: Side) -> Option<Ready<'a>> {
         let mut handover = slot.lock().unwrap_or_else(PoisonError::into_inner);
-        *if upper {
-            &mut handover.upper
-        } else {
-            &mut handover.lower
-        } = Some(part);
-        if handover.lower.is_none() || handover.upper.is_none() {
+        let place = match side {
+            Side::Lower => &mut handover.lower,
+            Side::Upper => &mut handover.upper,
+        };
+        *place = Some(part);
+        let (Some(_), Some(_)) = (&handover.lower, &handover.upper) else {
             return None;
-        }
+        };
         let (lower, upper) = (handover.lower.take()?, handover.upper.take()?);
         let input = handover.input.take().expect("a boundary runs once");
         Some((handover.task, Joined::new(lower, upper), input))
     }
 }
 
-/// What every task of a step reads.
+/// What every task of a step reads, and the boundaries' hand-overs.
 #[derive(Clone, Copy)]
 struct Run<'a, 'b> {
     list: &'a NeighbourList,
@@ -267,7 +284,9 @@ struct Run<'a, 'b> {
 /// The time a task spent on pairs and on spheres.
 #[derive(Default)]
 struct Busy {
+    /// On its slabs' pairs.
     pairs: Duration,
+    /// On moving its spheres.
     spheres: Duration,
 }
 
@@ -288,8 +307,8 @@ impl<'b> Run<'_, 'b> {
         let task = &self.tasks[i];
         let slabs = self.list.slabs();
         let mut done = Vec::new();
-        let mut give = |part, boundary: usize, upper, scratch: &mut PairScratch| {
-            if let Some(ready) = Handover::give(&self.handovers[boundary], part, upper) {
+        let mut give = |part, boundary: usize, side, scratch: &mut PairScratch| {
+            if let Some(ready) = Handover::give(&self.handovers[boundary], part, side) {
                 done.push(self.boundary(ready, scratch));
             }
         };
@@ -309,12 +328,12 @@ impl<'b> Run<'_, 'b> {
             if n == 0 && k > 0 {
                 let (first, rest) = span.split_before(slabs[task.slabs.start + 1]);
                 span = rest;
-                give(first, k - 1, true, scratch);
+                give(first, k - 1, Side::Upper, scratch);
             }
         }
         if k < self.handovers.len() {
             let (_, last) = span.split_before(slabs[task.slabs.end - 1]);
-            give(last, k, false, scratch);
+            give(last, k, Side::Lower, scratch);
         }
         done.push((i, (moved, busy.pairs, busy.spheres)));
         done
@@ -437,8 +456,9 @@ impl<'a> Slab<'a> {
         }
     }
 
-    /// The slab's pairs, in order, their forces added to `span`'s sums (the
-    /// span holds every sphere they reach). The touching ones, and those
+    /// The slab's pairs, in order, their forces added to the sums of
+    /// `spheres` (a span, or a boundary's two, holding every sphere they
+    /// reach). The touching ones, and those
     /// apart whose spring is to be cleared, are picked out without branches
     /// (half the listed pairs touch, a branch on it is a coin toss); their
     /// law then runs [`LANES`] at a time in SIMD lanes (`lanes`), and their
@@ -446,7 +466,7 @@ impl<'a> Slab<'a> {
     /// to slab.
     fn pairs(
         self,
-        span: &mut impl Spheres,
+        spheres: &mut impl Spheres,
         scratch: &mut PairScratch,
         (lanes, law): (Lanes, PreparedLaw),
         dt: f64,
@@ -460,7 +480,7 @@ impl<'a> Slab<'a> {
         let rows = SlabRows {
             owners: &list.owners()[slots.clone()],
             indices: &list.indices[slots],
-            first: u32::try_from(span.first()).expect("fewer than 2^32 spheres"),
+            first: u32::try_from(spheres.first()).expect("fewer than 2^32 spheres"),
         };
         let PairScratch { picked, batch } = scratch;
         // Grown to the longest slab, never cleared: the first `count` are written first.
@@ -470,8 +490,8 @@ impl<'a> Slab<'a> {
         let mut count = 0;
         for (k, spring) in springs.iter().enumerate() {
             let (a, b) = rows.spheres(k);
-            let reach = span.radius(a) + span.radius(b);
-            let near = (span.position(a) - span.position(b)).norm_squared() <= reach * reach;
+            let reach = spheres.radius(a) + spheres.radius(b);
+            let near = (spheres.position(a) - spheres.position(b)).norm_squared() <= reach * reach;
             // A pair apart with a spring left joins too, for the law to
             // clear it: the springs are only read here, so the cache lines
             // of the pairs apart (about half) are not written back.
@@ -480,9 +500,9 @@ impl<'a> Slab<'a> {
             count += usize::from(near | held);
         }
         for chunk in picked[..count].chunks(LANES) {
-            batch.gather(span, rows, chunk, springs);
+            batch.gather(spheres, rows, chunk, springs);
             batch.work(lanes, law, dt);
-            batch.scatter(springs, span);
+            batch.scatter(springs, spheres);
         }
     }
 }

@@ -4,10 +4,12 @@
 //! pairs, then for each odd slab `o` the pairs of `o + 1`, then of `o`, then
 //! moves the spheres of `o` and `o + 1`, which are then complete. So each
 //! sphere's slabs are worked while they are still in the cache, once a step,
-//! where two phases over the whole list each read them from memory. The last
+//! where a pass over the even slabs, then one over the odd, each read them
+//! from memory. The last
 //! odd slab of a chunk reaches the next chunk's first, so it is left to a
-//! short task at the boundary between them: a chunk's first piece of work
-//! (its first slab's pairs) is the last to touch that slab, and its last
+//! short task at the boundary between them: the first piece of work of a
+//! chunk after the first (its first slab's pairs) is the last to touch that
+//! slab, and its last
 //! slab is the chunk's own until it ends, so the boundary can run as soon as
 //! the chunk before it has ended and the chunk after it has done its first
 //! piece, beside whatever else the latter still has to do (its slabs then
@@ -37,16 +39,6 @@ pub(super) fn unit_slabs(u: usize, count: usize) -> Range<usize> {
         0..1.min(count)
     } else {
         2 * u - 1..(2 * u + 1).min(count)
-    }
-}
-
-/// How many move units `count` slabs make.
-#[cfg(test)]
-pub(super) fn units(count: usize) -> usize {
-    if count == 0 {
-        0
-    } else {
-        1 + count / 2
     }
 }
 
@@ -135,6 +127,15 @@ pub(super) fn bounds(count: usize, chunks: usize, work: impl Fn(usize) -> u64) -
 mod tests {
     use super::*;
 
+    /// How many move units `count` slabs make.
+    fn units(count: usize) -> usize {
+        if count == 0 {
+            0
+        } else {
+            1 + count / 2
+        }
+    }
+
     /// Every cut of `count` slabs into chunks [`plan`] accepts.
     fn every_bounds(count: usize) -> Vec<Vec<usize>> {
         let inner: Vec<usize> = (2..count).step_by(2).collect();
@@ -217,7 +218,7 @@ mod tests {
                 assert_eq!(next, count, "{context}");
                 assert!(moved.iter().all(|&n| n == 1), "{context}: {moved:?}");
                 // Units in order, so the intruder contacts come in sphere order.
-                let units: Vec<usize> = tasks
+                let moved_units: Vec<usize> = tasks
                     .iter()
                     .flat_map(|t| &t.work)
                     .filter_map(|w| match w {
@@ -226,8 +227,8 @@ mod tests {
                     })
                     .collect();
                 assert_eq!(
-                    units,
-                    (0..super::units(count)).collect::<Vec<_>>(),
+                    moved_units,
+                    (0..units(count)).collect::<Vec<_>>(),
                     "{context}"
                 );
                 // The chunks' spheres apart, and each boundary's the last

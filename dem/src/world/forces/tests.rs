@@ -2,7 +2,7 @@ use super::*;
 use crate::law::{form, ContactLaw, CoulombCap};
 use crate::world::contact::{pair_force, PairState};
 use crate::world::pair_batch::PairBatch;
-use crate::world::DemWorld;
+use crate::world::{DemWorld, Wall};
 
 /// A compressed, jittered lattice of 1,728 spheres (every sphere overlaps its
 /// neighbours), each moving and spinning its own way, stepped a few times so
@@ -166,14 +166,20 @@ fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
 }
 
 #[test]
-fn every_cut_into_runs_gives_bitwise_one_runs_step() {
+fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
     let world = squeezed_lattice();
     let (p, list) = (&world.particles, &world.neighbours);
     let count = list.slabs().len() - 1;
     assert!(count > 4, "slabs {:?}", list.slabs());
     let law = PreparedLaw::new(world.law);
+    // A floor through the lattice's bottom layer: every slab's lowest spheres
+    // touch it, so each run's, and each boundary's, body springs are kept.
+    let floor = [Wall {
+        point: Vector3::new(0.0, 0.0, 5e-4),
+        normal: Vector3::z(),
+    }];
     let scene = Scene {
-        walls: &world.walls,
+        walls: &floor,
         intruders: &[],
         circumradii: &[],
         law,
@@ -182,24 +188,34 @@ fn every_cut_into_runs_gives_bitwise_one_runs_step() {
         dt: world.dt,
         stale_beyond_sq: list.stale_beyond_sq(),
     };
+    // Two steps, the body springs carried from the first to the second.
     let stepped_in = |runs: usize| {
         let mut moved = p.clone();
         let mut springs = world.pair_history.clone();
         let mut sums = vec![ForceCouple::default(); p.len()];
         let mut body_springs = BodySprings::new(p.len());
-        let state = (&mut springs[..], &mut sums[..]);
-        step_in_runs(
-            &mut moved,
-            list,
-            &scene,
-            state,
-            &mut body_springs,
-            (false, runs),
-        );
+        let mut told = Vec::new();
+        for _ in 0..2 {
+            let state = (&mut springs[..], &mut sums[..]);
+            let stepped = step_in_runs(
+                &mut moved,
+                list,
+                &scene,
+                state,
+                &mut body_springs,
+                (false, runs),
+            );
+            told.push((stepped.moved.far, stepped.moved.fault));
+        }
+        let body: Vec<(u32, u32, Vec<u64>)> = body_springs
+            .entries()
+            .map(|e| (e.sphere, e.body, bits([e.spring])))
+            .collect();
         let state = [moved.position, moved.velocity, moved.angular_velocity];
-        (bits(state.into_iter().flatten()), bits(springs))
+        (bits(state.into_iter().flatten()), bits(springs), body, told)
     };
     let one = stepped_in(1);
+    assert!(one.2.len() > 10, "{} floor springs", one.2.len());
     // On two threads a boundary runs in whichever chunk gives it its second
     // slab; on one, the chunks run in order, so always in the chunk after it.
     for threads in [1, 2] {
@@ -213,6 +229,44 @@ fn every_cut_into_runs_gives_bitwise_one_runs_step() {
                 "{runs} runs on {threads} thread(s) differ from one"
             );
         }
+    }
+}
+
+#[test]
+fn a_boundary_is_ready_once_it_has_both_its_slabs_given_in_either_order() {
+    let n = 5;
+    let radius: Vec<f64> = (0..n).map(|i| i as f64).collect();
+    for order in [[Side::Lower, Side::Upper], [Side::Upper, Side::Lower]] {
+        let mut x = vec![Vector3::zeros(); n];
+        let (mut v, mut w) = (x.clone(), x.clone());
+        let mut sums = vec![ForceCouple::default(); n];
+        let whole = Span {
+            first: 20,
+            position: &mut x,
+            velocity: &mut v,
+            angular_velocity: &mut w,
+            radius: &radius,
+            mass: &radius,
+            sums: &mut sums,
+        };
+        let (lower, upper) = whole.split_before(22);
+        let mut springs = [Vector3::zeros(); 3];
+        let mut groups = vec![BlockSprings::default(); 2];
+        let slot = Mutex::new(Handover {
+            task: 7,
+            lower: None,
+            upper: None,
+            input: Some((&mut springs[..], &mut groups[..])),
+        });
+        let mut parts = [Some(lower), Some(upper)];
+        let mut give = |side: Side| {
+            let part = parts[side as usize].take().expect("each slab given once");
+            Handover::give(&slot, part, side)
+        };
+        assert!(give(order[0]).is_none(), "{order:?}: ready with one slab");
+        let (task, joined, (springs, groups)) = give(order[1]).expect("ready with both slabs");
+        assert_eq!((task, springs.len(), groups.len()), (7, 3, 2), "{order:?}");
+        assert_eq!((joined.first(), joined.radius(4)), (20, 4.0), "{order:?}");
     }
 }
 
