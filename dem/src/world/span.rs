@@ -188,6 +188,44 @@ impl Spheres for Joined<'_> {
     }
 }
 
+/// Spheres held for a test: sphere `k` of radius and mass `k`, at rest.
+#[cfg(test)]
+pub(super) struct TestSpheres {
+    position: Vec<Vector3<f64>>,
+    velocity: Vec<Vector3<f64>>,
+    angular_velocity: Vec<Vector3<f64>>,
+    size: Vec<f64>,
+    /// Their sums of pair forces.
+    pub sums: Vec<ForceCouple>,
+}
+
+#[cfg(test)]
+impl TestSpheres {
+    /// `n` spheres.
+    pub fn new(n: usize) -> Self {
+        Self {
+            position: vec![Vector3::zeros(); n],
+            velocity: vec![Vector3::zeros(); n],
+            angular_velocity: vec![Vector3::zeros(); n],
+            size: (0..n).map(|k| k as f64).collect(),
+            sums: vec![ForceCouple::default(); n],
+        }
+    }
+
+    /// All of them as a span, numbered from `first`.
+    pub fn span(&mut self, first: usize) -> Span<'_> {
+        Span {
+            first,
+            position: &mut self.position,
+            velocity: &mut self.velocity,
+            angular_velocity: &mut self.angular_velocity,
+            radius: &self.size,
+            mass: &self.size,
+            sums: &mut self.sums,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -195,21 +233,9 @@ mod tests {
     #[test]
     fn a_span_cut_in_two_and_joined_finds_each_sphere_where_the_whole_had_it() {
         let n = 7;
-        let radius: Vec<f64> = (0..n).map(|i| i as f64).collect();
         for at in 0..=n {
-            let mut x = vec![Vector3::zeros(); n];
-            let (mut v, mut w) = (x.clone(), x.clone());
-            let mut sums = vec![ForceCouple::default(); n];
-            let whole = Span {
-                first: 10,
-                position: &mut x,
-                velocity: &mut v,
-                angular_velocity: &mut w,
-                radius: &radius,
-                mass: &radius,
-                sums: &mut sums,
-            };
-            let (lower, upper) = whole.split_before(10 + at);
+            let mut spheres = TestSpheres::new(n);
+            let (lower, upper) = spheres.span(10).split_before(10 + at);
             assert_eq!(
                 (lower.first, lower.len(), upper.first, upper.len()),
                 (10, at, 10 + at, n - at)
@@ -220,7 +246,11 @@ mod tests {
                 assert_eq!(joined.radius(i), i as f64, "sphere {i}, cut at {at}");
                 joined.sum_mut(i).force.x = i as f64;
             }
-            assert!(sums.iter().enumerate().all(|(i, s)| s.force.x == i as f64));
+            assert!(spheres
+                .sums
+                .iter()
+                .enumerate()
+                .all(|(i, s)| s.force.x == i as f64));
         }
     }
 }

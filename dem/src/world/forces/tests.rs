@@ -2,6 +2,7 @@ use super::*;
 use crate::law::{form, ContactLaw, CoulombCap};
 use crate::world::contact::{pair_force, PairState};
 use crate::world::pair_batch::PairBatch;
+use crate::world::span::TestSpheres;
 use crate::world::{DemWorld, Wall};
 
 /// A compressed, jittered lattice of 1,728 spheres (every sphere overlaps its
@@ -234,22 +235,9 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
 
 #[test]
 fn a_boundary_is_ready_once_it_has_both_its_slabs_given_in_either_order() {
-    let n = 5;
-    let radius: Vec<f64> = (0..n).map(|i| i as f64).collect();
     for order in [[Side::Lower, Side::Upper], [Side::Upper, Side::Lower]] {
-        let mut x = vec![Vector3::zeros(); n];
-        let (mut v, mut w) = (x.clone(), x.clone());
-        let mut sums = vec![ForceCouple::default(); n];
-        let whole = Span {
-            first: 20,
-            position: &mut x,
-            velocity: &mut v,
-            angular_velocity: &mut w,
-            radius: &radius,
-            mass: &radius,
-            sums: &mut sums,
-        };
-        let (lower, upper) = whole.split_before(22);
+        let mut spheres = TestSpheres::new(5);
+        let (lower, upper) = spheres.span(20).split_before(22);
         let mut springs = [Vector3::zeros(); 3];
         let mut groups = vec![BlockSprings::default(); 2];
         let slot = Mutex::new(Handover {
