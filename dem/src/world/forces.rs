@@ -132,7 +132,7 @@ pub(super) fn step_in_runs(
     // A pair and a sphere cost about the same.
     let work_before = |s: usize| (row_start(s) + slabs[s]) as u64;
     let tasks = wavefront::plan(count, &wavefront::bounds(count, runs, work_before));
-    // Each task's springs (of the slabs it works the pairs of), and its units' body springs.
+    // Each task's pair springs: of the slabs it works the pairs of.
     let task_springs = pieces(springs, tasks.iter().map(|t| row_start(t.paired.end)));
     // The body springs in a group for each run of spheres moved at once: a
     // chunk's unit, or one of a boundary's two slabs (each from its own span).
