@@ -288,19 +288,23 @@ mod tests {
             ),
             "{err:?}"
         );
-        let mut w = world(&[[0.0, 0.0, R]]);
-        w.particles.velocity[0].z = -1e3; // through the floor in one step
-        let err = w.try_step().expect_err("stopped");
-        assert!(
-            matches!(
-                err,
-                StepFault::Escaped {
-                    step: 1,
-                    sphere: 0,
-                    wall: 0
-                }
-            ),
-            "{err:?}"
-        );
+        // Through the floor in one step: one on it, and one far above it,
+        // which no wall can reach while the list stands.
+        for z in [R, 0.05] {
+            let mut w = world(&[[0.0, 0.0, z]]);
+            w.particles.velocity[0].z = -2.0 * z / w.dt;
+            let err = w.try_step().expect_err("stopped");
+            assert!(
+                matches!(
+                    err,
+                    StepFault::Escaped {
+                        step: 1,
+                        sphere: 0,
+                        wall: 0
+                    }
+                ),
+                "z = {z}: {err:?}"
+            );
+        }
     }
 }

@@ -13,6 +13,7 @@ use nalgebra::Vector3;
 pub(crate) use spheres::Fault;
 use stages::Laps;
 pub use stages::{PairCensus, StageTimes};
+use wall_reach::WallReach;
 
 /// Spheres per task when a neighbour rebuild carries the pair springs over.
 const BLOCK: usize = 512;
@@ -128,6 +129,8 @@ pub struct DemWorld {
     check_list: bool,
     /// The first faulty sphere after the last step, if any.
     fault: Option<(usize, Fault)>,
+    /// Which spheres a wall may reach while the list stands.
+    wall_reach: WallReach,
 }
 
 impl DemWorld {
@@ -160,6 +163,7 @@ impl DemWorld {
             list_stale: false,
             check_list: false,
             fault: None,
+            wall_reach: WallReach::default(),
         };
         world.rebuild_neighbours();
         world
@@ -248,6 +252,7 @@ impl DemWorld {
         // The last step's move said whether a sphere went too far, unless
         // the spheres were changed from outside since.
         let stale = if std::mem::take(&mut self.check_list) {
+            self.wall_reach.clear();
             self.neighbours.is_stale(&self.particles.position)
         } else {
             self.list_stale
@@ -261,8 +266,15 @@ impl DemWorld {
         self.pair_sums
             .resize(self.particles.len(), ForceCouple::default());
         let circumradii: Vec<f64> = self.intruders.iter().map(Intruder::circumradius).collect();
+        let near_wall = self.wall_reach.flags(
+            &self.walls,
+            self.neighbours.built_positions(),
+            &self.particles.radius,
+            self.neighbours.skin(),
+        );
         let scene = spheres::Scene {
             walls: &self.walls,
+            near_wall,
             intruders: &self.intruders,
             circumradii: &circumradii,
             law,
@@ -347,6 +359,7 @@ impl DemWorld {
             .ok_or("wall or intruder springs out of order, or of other spheres or bodies")?;
         self.particles = particles;
         self.neighbours = neighbours;
+        self.wall_reach.clear();
         self.pair_history = pair_history;
         self.original_ids = original_ids;
         self.steps = steps;
@@ -391,4 +404,5 @@ mod spheres;
 mod stages;
 #[cfg(test)]
 mod tests;
+mod wall_reach;
 mod wavefront;

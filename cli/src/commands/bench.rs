@@ -1,6 +1,9 @@
 //! `granhop bench`: the benchmarks ([`granhop_bench`]), figures for
 //! docs/PERFORMANCE.md.
 
+use granhop_bench::dem::{BenchBed, ConfigBed};
+use granhop_config::{BedSection, ContactLaw, StepSection};
+use std::path::Path;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -16,10 +19,21 @@ pub enum BenchCmd {
         #[arg(long, default_value_t = 50)]
         runs: usize,
     },
-    /// DEM throughput on a bench-kit bed (LAMMPS data file, plain or .gz).
+    /// DEM throughput on a bench-kit bed (LAMMPS data file, plain or .gz),
+    /// or on the settled bed of a granhop config (--config).
     Dem {
         /// The bed, e.g. the kit's `beds/bed_small.data.gz`.
-        bed: PathBuf,
+        #[arg(required_unless_present = "config", conflicts_with = "config")]
+        bed: Option<PathBuf>,
+        /// Instead of a kit bed, the settled bed of this config with its law,
+        /// step and skin, e.g. configs/hop_dem_chapter3.toml (loaded from the
+        /// bed cache, settled there first if missing).
+        #[arg(long, conflicts_with = "peers")]
+        config: Option<PathBuf>,
+        /// The bed cache for --config (default: $GRANHOP_BED_CACHE, else
+        /// ~/.cache/granhop/beds).
+        #[arg(long, requires = "config")]
+        bed_cache: Option<PathBuf>,
         /// Steps to time.
         #[arg(long, default_value_t = 200)]
         steps: usize,
@@ -84,8 +98,32 @@ impl BenchCmd {
             Self::Planner { v0, runs } => {
                 granhop_bench::planner(v0, runs).map(|()| ExitCode::SUCCESS)
             }
-            Self::Dem { bed, steps, peers } => {
-                granhop_bench::dem(&bed, steps, peers.as_deref()).map(|()| ExitCode::SUCCESS)
+            Self::Dem {
+                bed,
+                config,
+                bed_cache,
+                steps,
+                peers,
+            } => {
+                let cache = bed_cache.unwrap_or_else(granhop_sim::bed_scene::default_bed_cache);
+                let run = match (&bed, &config) {
+                    (Some(path), _) => {
+                        granhop_bench::dem::throughput(BenchBed::Kit(path), steps, peers.as_deref())
+                    }
+                    (None, Some(path)) => {
+                        let (bed, contact, step) = bed_sections(path)?;
+                        let scene = ConfigBed {
+                            path,
+                            bed: &bed,
+                            contact: &contact,
+                            step: &step,
+                            cache: &cache,
+                        };
+                        granhop_bench::dem::throughput(BenchBed::Config(scene), steps, None)
+                    }
+                    (None, None) => anyhow::bail!("bench dem: name a kit bed or --config"),
+                };
+                run.map(|()| ExitCode::SUCCESS)
             }
             Self::RoundTrip {
                 ticks,
@@ -117,5 +155,22 @@ impl BenchCmd {
                 granhop_bench::replay::replay_timing(&mcap).map(|()| ExitCode::SUCCESS)
             }
         }
+    }
+}
+
+/// The bed, law and step of a run config, or of an intrusion config (one
+/// with an `[intrusion]` table), each loaded and checked as its command does.
+fn bed_sections(path: &Path) -> anyhow::Result<(BedSection, ContactLaw, StepSection)> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let is_intrusion = text
+        .parse::<toml::Table>()
+        .is_ok_and(|table| table.contains_key("intrusion"));
+    if is_intrusion {
+        let cfg = granhop_lab::intrude_config::load_intrude(path, &[])?;
+        Ok((cfg.bed, cfg.contact, cfg.step))
+    } else {
+        let cfg = granhop_config::load(path, &[])?;
+        Ok((cfg.bed, cfg.contact, cfg.step))
     }
 }

@@ -13,7 +13,7 @@ use super::body_springs::{BlockSprings, BodySprings};
 use super::contact::ForceCouple;
 use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
 use super::span::{Joined, Span, Spheres};
-use super::spheres::{self, Moved, Scene};
+use super::spheres::{self, Built, Moved, Scene};
 use super::wavefront::{self, Task, Work};
 use super::Particles;
 use crate::law::PreparedLaw;
@@ -412,10 +412,13 @@ impl<'b> Run<'_, 'b> {
         group: &mut BlockSprings,
         busy: &mut Busy,
     ) -> Moved {
-        let slabs = self.list.slabs();
-        let built_at = &self.list.built_positions()[slabs[run.start]..slabs[run.end]];
+        let ids = self.list.slabs()[run.start]..self.list.slabs()[run.end];
+        let built = Built {
+            at: &self.list.built_positions()[ids.clone()],
+            near_wall: &self.scene.near_wall[ids],
+        };
         time(self.timed, &mut busy.spheres, || {
-            spheres::advance(span, built_at, self.scene, group)
+            spheres::advance(span, built, self.scene, group)
         })
     }
 

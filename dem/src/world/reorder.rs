@@ -64,6 +64,7 @@ impl DemWorld {
             });
         self.pair_history = springs;
         self.neighbours = fresh;
+        self.wall_reach.clear();
         self.list_stale = false;
     }
 }

@@ -14,6 +14,9 @@ use nalgebra::Vector3;
 pub(super) struct Scene<'a> {
     /// The walls.
     pub walls: &'a [Wall],
+    /// Whether a wall may reach each sphere while the neighbour list stands
+    /// (`WallReach`): the others skip the walls.
+    pub near_wall: &'a [bool],
     /// The intruders.
     pub intruders: &'a [Intruder],
     /// Their circumscribed radii, m.
@@ -76,22 +79,33 @@ fn fault(x: Vector3<f64>, v: Vector3<f64>, r: f64, walls: &[Wall]) -> Option<Fau
 /// A grain's contact with an intruder: `(intruder, force on the grain, contact point)`.
 pub(super) type IntruderContact = (usize, Vector3<f64>, Vector3<f64>);
 
+/// Where a span's spheres were when the neighbour list was built, and whether
+/// a wall may reach each while it stands.
+#[derive(Clone, Copy)]
+pub(super) struct Built<'a> {
+    /// Their positions then, m.
+    pub at: &'a [Vector3<f64>],
+    /// Whether a wall may reach each.
+    pub near_wall: &'a [bool],
+}
+
 /// Adds to each of `span`'s sums of pair forces (left zero) the sphere's wall
 /// and intruder contacts, carrying their springs through `body_springs` (the
-/// span's), and moves it; `built_at` holds where the spheres were when the
-/// neighbour list was built. Gives back the intruder contacts, whether a
-/// sphere went further from there than the list allows, and the first
-/// faulty sphere.
+/// span's), and moves it; `built` says where the spheres were when the
+/// neighbour list was built, and which a wall may reach. Gives back the
+/// intruder contacts, whether a sphere went further from there than the list
+/// allows, and the first faulty sphere.
 pub(super) fn advance(
     span: Span<'_>,
-    built_at: &[Vector3<f64>],
+    built: Built<'_>,
     scene: &Scene<'_>,
     body_springs: &mut BlockSprings,
 ) -> Moved {
     let mut touched = Vec::new();
     let (mut far, mut first_fault) = (false, None);
+    let spheres = built.at[..span.position.len()].iter().zip(built.near_wall);
     body_springs.rewrite(|springs| {
-        for (k, built) in built_at[..span.position.len()].iter().enumerate() {
+        for (k, (at, &near_wall)) in spheres.enumerate() {
             let total = std::mem::take(&mut span.sums[k]);
             let sphere = Sphere {
                 index: span.first + k,
@@ -101,8 +115,9 @@ pub(super) fn advance(
                 r: span.radius[k],
                 m: span.mass[k],
             };
+            let walls = if near_wall { scene.walls } else { &[] };
             let ForceCouple { force, couple } =
-                bodies_on(&sphere, scene, springs, total, |body, f, point| {
+                bodies_on(&sphere, (walls, scene), springs, total, |body, f, point| {
                     touched.push((body, f, point))
                 });
             let inertia = 0.4 * sphere.m * sphere.r.powi(2);
@@ -112,9 +127,17 @@ pub(super) fn advance(
             let v = span.velocity[k];
             span.position[k] += v * scene.dt;
             let x = span.position[k];
-            far |= (x - built).norm_squared() > scene.stale_beyond_sq;
+            let moved_far = (x - at).norm_squared() > scene.stale_beyond_sq;
+            far |= moved_far;
             if first_fault.is_none() {
-                first_fault = fault(x, v, sphere.r, scene.walls).map(|f| (sphere.index, f));
+                // A sphere out of every wall's reach can be behind one only
+                // if it went further than the list allows.
+                let walls = if near_wall || moved_far {
+                    scene.walls
+                } else {
+                    &[]
+                };
+                first_fault = fault(x, v, sphere.r, walls).map(|f| (sphere.index, f));
             }
         }
     });
@@ -135,14 +158,15 @@ struct Sphere {
     m: f64,
 }
 
-/// `total` plus the forces of the walls, then of the intruders, on
-/// `sphere`, carrying their springs through `springs`; `touch` hears of each
-/// intruder contact. Inlined into the per-sphere loop (a call per sphere
-/// spilled and reloaded the sphere's state).
+/// `total` plus the forces of `walls` (the scene's, or none where no wall
+/// can reach the sphere), then of the intruders, on `sphere`, carrying their
+/// springs through `springs`; `touch` hears of each intruder contact. Inlined
+/// into the per-sphere loop (a call per sphere spilled and reloaded the
+/// sphere's state).
 #[inline(always)]
 fn bodies_on(
     sphere: &Sphere,
-    scene: &Scene<'_>,
+    (walls, scene): (&[Wall], &Scene<'_>),
     springs: &mut Rewrite<'_>,
     mut total: ForceCouple,
     mut touch: impl FnMut(usize, Vector3<f64>, Vector3<f64>),
@@ -161,8 +185,10 @@ fn bodies_on(
         total.force += f.force;
         total.couple += f.couple;
     };
-    let mut body = 0u32;
-    for wall in scene.walls {
+    // A body's number: the walls', then the intruders'.
+    let number = |k: usize| u32::try_from(k).expect("fewer than 2^32 bodies");
+    for (k, wall) in walls.iter().enumerate() {
+        let body = number(k);
         let overlap = r - (x - wall.point).dot(&wall.normal);
         if overlap > 0.0 {
             let n = wall.normal;
@@ -179,9 +205,9 @@ fn bodies_on(
             ));
             springs.keep(a, body, spring);
         }
-        body += 1;
     }
     for (k, intruder) in scene.intruders.iter().enumerate() {
+        let body = number(scene.walls.len() + k);
         if let Some(c) = intruder.contact_within(&x, r, scene.circumradii[k]) {
             let relative = v - w.cross(&(c.normal * r)) - intruder.velocity();
             let mut spring = springs.take(a, body);
@@ -198,7 +224,6 @@ fn bodies_on(
             touch(k, f.force, c.point);
             add(f);
         }
-        body += 1;
     }
     total
 }

@@ -3,6 +3,7 @@ use crate::law::{form, ContactLaw, CoulombCap};
 use crate::world::contact::{pair_force, PairState};
 use crate::world::pair_batch::PairBatch;
 use crate::world::span::TestSpheres;
+use crate::world::wall_reach::WallReach;
 use crate::world::{DemWorld, Wall};
 
 /// A compressed, jittered lattice of 1,728 spheres (every sphere overlaps its
@@ -179,8 +180,22 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         point: Vector3::new(0.0, 0.0, 5e-4),
         normal: Vector3::z(),
     }];
-    let scene = Scene {
+    // The spheres a wall may reach, as the world works them out, and every
+    // sphere checked against the floor.
+    let mut reach = WallReach::default();
+    let near_wall = reach
+        .flags(&floor, list.built_positions(), &p.radius, list.skin())
+        .to_vec();
+    let near = near_wall.iter().filter(|&&near| near).count();
+    assert!(
+        0 < near && near < p.len(),
+        "{near} of {} near the floor",
+        p.len()
+    );
+    let every_sphere = vec![true; p.len()];
+    let scene = |near_wall| Scene {
         walls: &floor,
+        near_wall,
         intruders: &[],
         circumradii: &[],
         law,
@@ -190,7 +205,7 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         stale_beyond_sq: list.stale_beyond_sq(),
     };
     // Two steps, the body springs carried from the first to the second.
-    let stepped_in = |runs: usize| {
+    let stepped_in = |runs: usize, scene: &Scene| {
         let mut moved = p.clone();
         let mut springs = world.pair_history.clone();
         let mut sums = vec![ForceCouple::default(); p.len()];
@@ -201,7 +216,7 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
             let stepped = step_in_runs(
                 &mut moved,
                 list,
-                &scene,
+                scene,
                 state,
                 &mut body_springs,
                 (false, runs),
@@ -215,8 +230,13 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         let state = [moved.position, moved.velocity, moved.angular_velocity];
         (bits(state.into_iter().flatten()), bits(springs), body, told)
     };
-    let one = stepped_in(1);
+    let (reached, checked) = (scene(&near_wall), scene(&every_sphere));
+    let one = stepped_in(1, &reached);
     assert!(one.2.len() > 10, "{} floor springs", one.2.len());
+    assert!(
+        stepped_in(1, &checked) == one,
+        "skipping the spheres no wall can reach changes the step"
+    );
     // On two threads a boundary runs in whichever chunk gives it its second
     // slab; on one, the chunks run in order, so always in the chunk after it.
     for threads in [1, 2] {
@@ -226,7 +246,7 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
             .expect("a thread pool");
         for runs in 2..=count {
             assert!(
-                pool.install(|| stepped_in(runs)) == one,
+                pool.install(|| stepped_in(runs, &reached)) == one,
                 "{runs} runs on {threads} thread(s) differ from one"
             );
         }
@@ -270,6 +290,7 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
     let mut sums = vec![ForceCouple::default(); p.len()];
     let scene = Scene {
         walls: &[],
+        near_wall: &vec![false; p.len()],
         intruders: &[],
         circumradii: &[],
         law,
