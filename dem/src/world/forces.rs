@@ -442,23 +442,19 @@ impl<'b> Run<'_, 'b> {
     }
 }
 
-/// One slab's pairs (the list's rows of the spheres `owners`, from slot
-/// `spring_base`) and their springs.
+/// One slab's pairs (the list's, from slot `spring_base`) and their springs.
 struct Slab<'a> {
     springs: &'a mut [Vector3<f64>],
     spring_base: usize,
-    owners: Range<usize>,
     rows: &'a NeighbourList,
 }
 
 impl<'a> Slab<'a> {
     /// Slab `s` of `list`, with its springs `springs`.
     fn new(list: &'a NeighbourList, (s, springs): (usize, &'a mut [Vector3<f64>])) -> Self {
-        let owners = list.slabs()[s]..list.slabs()[s + 1];
         Self {
             springs,
-            spring_base: list.offsets[owners.start] as usize,
-            owners,
+            spring_base: list.offsets[list.slabs()[s]] as usize,
             rows: list,
         }
     }
@@ -481,7 +477,6 @@ impl<'a> Slab<'a> {
         let Slab {
             springs,
             spring_base,
-            owners,
             rows: list,
         } = self;
         let slots = spring_base..spring_base + springs.len();
@@ -496,27 +491,16 @@ impl<'a> Slab<'a> {
             picked.resize(springs.len(), 0);
         }
         let mut count = 0;
-        // Row by row, each row's sphere read once.
-        for a in owners {
-            let row =
-                list.offsets[a] as usize - spring_base..list.offsets[a + 1] as usize - spring_base;
-            let a = a - spheres.first();
-            let (xa, ra) = (spheres.position(a), spheres.radius(a));
-            let row_pairs = rows.indices[row.clone()].iter().zip(&springs[row.clone()]);
-            for (j, (&b, spring)) in row_pairs.enumerate() {
-                let b = (b - rows.first) as usize;
-                let reach = ra + spheres.radius(b);
-                let near = (xa - spheres.position(b)).norm_squared() <= reach * reach;
-                // A pair apart with a spring left joins too, for the law to
-                // clear it: the springs are only read here, so the cache
-                // lines of the pairs apart (about half) are not written
-                // back. A spring is held unless each part is ±0 (the sign
-                // bit shifted out).
-                let bits = spring.x.to_bits() | spring.y.to_bits() | spring.z.to_bits();
-                let held = bits << 1 != 0;
-                picked[count] = (row.start + j) as u32;
-                count += usize::from(near | held);
-            }
+        for (k, spring) in springs.iter().enumerate() {
+            let (a, b) = rows.spheres(k);
+            let reach = spheres.radius(a) + spheres.radius(b);
+            let near = (spheres.position(a) - spheres.position(b)).norm_squared() <= reach * reach;
+            // A pair apart with a spring left joins too, for the law to
+            // clear it: the springs are only read here, so the cache lines
+            // of the pairs apart (about half) are not written back.
+            let held = (spring.x != 0.0) | (spring.y != 0.0) | (spring.z != 0.0);
+            picked[count] = k as u32;
+            count += usize::from(near | held);
         }
         for chunk in picked[..count].chunks(LANES) {
             batch.gather(spheres, rows, chunk, springs);
