@@ -4,7 +4,6 @@
 //! or on the settled bed of a granhop config (the hop's or an intrusion's,
 //! with its own law, step and skin).
 
-use granhop_config::{BedSection, ContactLaw as ConfigLaw, StepSection};
 use granhop_dem::{read_data, ContactLaw, DemWorld, PairCensus, StageTimes, Wall};
 use nalgebra::Vector3;
 use std::path::Path;
@@ -14,31 +13,20 @@ use std::time::Instant;
 const WARM_UP_STEPS: usize = 10;
 
 /// The bed a DEM benchmark steps.
-#[derive(Clone, Copy, Debug)]
 pub enum BenchBed<'a> {
     /// A bench-kit bed (the kit's `beds/*.data.gz`, a LAMMPS data file) with
     /// the kit's material parameters (`params.lmp`), its box's floor and side
     /// walls, a step of 5e-5 s.
     Kit(&'a Path),
-    /// The settled bed of a granhop config's sections (loaded from the bed
-    /// cache, settled there first if missing), with the config's law, walls,
-    /// step and skin, and no intruder.
-    Config(ConfigBed<'a>),
-}
-
-/// The bed sections of a granhop config (a run's or an intrusion's).
-#[derive(Clone, Copy, Debug)]
-pub struct ConfigBed<'a> {
-    /// The config file, for the report.
-    pub path: &'a Path,
-    /// Its `[bed]`.
-    pub bed: &'a BedSection,
-    /// Its `[contact]`.
-    pub contact: &'a ConfigLaw,
-    /// Its `[step]`.
-    pub step: &'a StepSection,
-    /// The bed cache.
-    pub cache: &'a Path,
+    /// A bed made by `load` (a config's settled bed, with its law, walls,
+    /// step and skin), called once for each run so that only one world is
+    /// held at a time; `label` names it in the report.
+    Loaded {
+        /// What the report calls it (the config file).
+        label: String,
+        /// Makes the world, the same each time.
+        load: &'a mut dyn FnMut() -> anyhow::Result<DemWorld>,
+    },
 }
 
 /// DEM throughput on `bed` over `steps` steps: particle-steps per second on
@@ -46,26 +34,37 @@ pub struct ConfigBed<'a> {
 /// `peers` (the kit's folder, only for a kit bed), LAMMPS and LIGGGHTS on the
 /// same bed too, each against granhop's one-thread figure.
 pub fn throughput(bed: BenchBed, steps: usize, peers: Option<&Path>) -> anyhow::Result<()> {
-    let (label, world) = match bed {
-        BenchBed::Kit(path) => (path.display().to_string(), kit_world(path)?),
-        BenchBed::Config(scene) => (scene.path.display().to_string(), config_world(scene)?),
+    let kit_scene = match (&bed, peers) {
+        (BenchBed::Kit(path), Some(_)) => Some(crate::peers::scene_of(path)?),
+        (BenchBed::Loaded { .. }, Some(_)) => {
+            anyhow::bail!("--peers times the peer codes on a kit bed only, not on a config's bed")
+        }
+        (_, None) => None,
     };
-    let n = world.particles().len();
-    let dt = world.dt;
-    // The bed is moved into the last run's world rather than copied (peak memory).
-    let mut bed_world = Some(world);
     let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
+    let runs = [1, threads];
+    let (label, mut world_for_run): (String, Box<dyn FnMut(bool) -> anyhow::Result<DemWorld>>) =
+        match bed {
+            BenchBed::Kit(path) => {
+                // The spheres are moved into the last run's world rather
+                // than copied (peak memory: one world at a time).
+                let mut kit = Some(KitBed::read(path)?);
+                let make = move |last: bool| {
+                    let bed = if last { kit.take() } else { kit.clone() };
+                    bed.map(KitBed::world)
+                        .ok_or_else(|| anyhow::anyhow!("the kit bed was used up"))
+                };
+                (path.display().to_string(), Box::new(make))
+            }
+            BenchBed::Loaded { label, load } => (label, Box::new(|_| load())),
+        };
     let mut rates = Vec::new();
     let mut census = PairCensus::default();
-    let runs = [1, threads];
+    let (mut n, mut dt) = (0, 0.0);
     for (k, t) in runs.into_iter().enumerate() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
-        let mut world = if k + 1 == runs.len() {
-            bed_world.take()
-        } else {
-            bed_world.clone()
-        }
-        .ok_or_else(|| anyhow::anyhow!("no bed left for the run on {t} threads"))?;
+        let mut world = world_for_run(k + 1 == runs.len())?;
+        (n, dt) = (world.particles().len(), world.dt);
         let mut times = StageTimes::default();
         // Untimed, as LAMMPS's setup before its "Loop time": the first
         // steps size the scratch and fault in the pages.
@@ -95,11 +94,7 @@ pub fn throughput(bed: BenchBed, steps: usize, peers: Option<&Path>) -> anyhow::
         );
         print_stages(times, n);
     }
-    if let Some(kit) = peers {
-        let BenchBed::Kit(path) = bed else {
-            anyhow::bail!("--peers times the peer codes on a kit bed only, not on a config's bed");
-        };
-        let scene = crate::peers::scene_of(path)?;
+    if let (Some(kit), Some(scene)) = (peers, kit_scene) {
         for (code, rate) in crate::peers::peer_rates(kit, scene, n, steps)? {
             println!(
                 "  {code}, 1 rank: {rate:.3e} particle-steps/s (granhop 1 thread is {:.2}× this)",
@@ -110,45 +105,45 @@ pub fn throughput(bed: BenchBed, steps: usize, peers: Option<&Path>) -> anyhow::
     Ok(())
 }
 
-/// A kit bed in its box (floor and four side walls) under the kit's law.
-fn kit_world(path: &Path) -> anyhow::Result<DemWorld> {
-    let data = read_data(path)?;
-    let (lo, hi) = (data.lower, data.upper);
-    let walls = [
-        (lo, Vector3::z()),
-        (lo, Vector3::x()),
-        (hi, -Vector3::x()),
-        (lo, Vector3::y()),
-        (hi, -Vector3::y()),
-    ]
-    .map(|(point, normal)| Wall { point, normal });
-    let diameter = 2.0 * data.particles.radius.first().copied().unwrap_or(3e-3);
-    Ok(DemWorld::new(
-        data.particles,
-        walls.to_vec(),
-        ContactLaw::BENCH_KIT,
-        Vector3::new(0.0, 0.0, -9.81),
-        5e-5,
-        0.2 * diameter,
-    ))
+/// A kit bed's spheres and box.
+#[derive(Clone)]
+struct KitBed {
+    particles: granhop_dem::Particles,
+    walls: [Wall; 5],
 }
 
-/// The settled bed of a config's sections, as its runs load it.
-fn config_world(scene: ConfigBed) -> anyhow::Result<DemWorld> {
-    eprintln!(
-        "loading the bed of {} (settled first if not cached: minutes)",
-        scene.path.display()
-    );
-    let prepared = granhop_sim::bed_scene::prepare_bed(
-        scene.bed,
-        scene.contact,
-        scene.step,
-        0.0,
-        scene.cache,
-        &mut |_| {},
-    )?;
-    eprintln!("bed: {}", prepared.snapshot.display());
-    Ok(prepared.world)
+impl KitBed {
+    /// The bed of the kit's data file at `path`, in its box (floor and four
+    /// side walls).
+    fn read(path: &Path) -> anyhow::Result<Self> {
+        let data = read_data(path)?;
+        let (lo, hi) = (data.lower, data.upper);
+        let walls = [
+            (lo, Vector3::z()),
+            (lo, Vector3::x()),
+            (hi, -Vector3::x()),
+            (lo, Vector3::y()),
+            (hi, -Vector3::y()),
+        ]
+        .map(|(point, normal)| Wall { point, normal });
+        Ok(Self {
+            particles: data.particles,
+            walls,
+        })
+    }
+
+    /// Its world under the kit's law, with a skin of a fifth of a diameter.
+    fn world(self) -> DemWorld {
+        let diameter = 2.0 * self.particles.radius.first().copied().unwrap_or(3e-3);
+        DemWorld::new(
+            self.particles,
+            self.walls.to_vec(),
+            ContactLaw::BENCH_KIT,
+            Vector3::new(0.0, 0.0, -9.81),
+            5e-5,
+            0.2 * diameter,
+        )
+    }
 }
 
 /// Each stage's share of the timed steps and its time per sphere-step, the

@@ -1,7 +1,7 @@
 //! `granhop bench`: measured figures, each beside a baseline measured in the same
 //! run (figures go to docs/PERFORMANCE.md; tests never assert on time): the
-//! planner, the DEM step (against the peer codes of the bench kits,
-//! [`peers`]), the bus round trip and echo, particle frames ([`frames`],
+//! planner, the DEM step ([`dem`]: on a bench-kit bed against the peer
+//! codes, [`peers`], or on a config's own settled bed), the bus round trip and echo, particle frames ([`frames`],
 //! [`frames_dem`]) and replay timing ([`replay`]).
 
 pub mod dem;

@@ -261,17 +261,17 @@ impl DemWorld {
             self.rebuild_neighbours();
             laps.rebuilt();
         }
-        laps.lap(|t| &mut t.neighbours);
-        let law = PreparedLaw::new(self.law);
-        self.pair_sums
-            .resize(self.particles.len(), ForceCouple::default());
-        let circumradii: Vec<f64> = self.intruders.iter().map(Intruder::circumradius).collect();
-        let near_wall = self.wall_reach.flags(
+        let near_wall = self.wall_reach.near_wall(
             &self.walls,
             self.neighbours.built_positions(),
             &self.particles.radius,
             self.neighbours.skin(),
         );
+        laps.lap(|t| &mut t.neighbours);
+        let law = PreparedLaw::new(self.law);
+        self.pair_sums
+            .resize(self.particles.len(), ForceCouple::default());
+        let circumradii: Vec<f64> = self.intruders.iter().map(Intruder::circumradius).collect();
         let scene = spheres::Scene {
             walls: &self.walls,
             near_wall,

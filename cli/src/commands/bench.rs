@@ -1,10 +1,9 @@
 //! `granhop bench`: the benchmarks ([`granhop_bench`]), figures for
 //! docs/PERFORMANCE.md.
 
-use granhop_bench::dem::{BenchBed, ConfigBed};
+use granhop_bench::dem::BenchBed;
 use granhop_config::{BedSection, ContactLaw, StepSection};
-use std::path::Path;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Which benchmark.
@@ -25,15 +24,19 @@ pub enum BenchCmd {
         /// The bed, e.g. the kit's `beds/bed_small.data.gz`.
         #[arg(required_unless_present = "config", conflicts_with = "config")]
         bed: Option<PathBuf>,
-        /// Instead of a kit bed, the settled bed of this config with its law,
-        /// step and skin, e.g. configs/hop_dem_chapter3.toml (loaded from the
-        /// bed cache, settled there first if missing).
+        /// Instead of a kit bed, the settled bed of this run or intrusion
+        /// config with its law, step and skin, e.g.
+        /// configs/hop_dem_chapter3.toml (loaded from the bed cache, settled
+        /// there first if missing).
         #[arg(long, conflicts_with = "peers")]
         config: Option<PathBuf>,
         /// The bed cache for --config (default: $GRANHOP_BED_CACHE, else
         /// ~/.cache/granhop/beds).
-        #[arg(long, requires = "config")]
+        #[arg(long, conflicts_with = "bed")]
         bed_cache: Option<PathBuf>,
+        /// Override a value of the --config, e.g. `--set bed.spheres=2000`.
+        #[arg(long = "set", value_name = "KEY=VALUE", conflicts_with = "bed")]
+        overrides: Vec<String>,
         /// Steps to time.
         #[arg(long, default_value_t = 200)]
         steps: usize,
@@ -102,6 +105,7 @@ impl BenchCmd {
                 bed,
                 config,
                 bed_cache,
+                overrides,
                 steps,
                 peers,
             } => {
@@ -111,15 +115,22 @@ impl BenchCmd {
                         granhop_bench::dem::throughput(BenchBed::Kit(path), steps, peers.as_deref())
                     }
                     (None, Some(path)) => {
-                        let (bed, contact, step) = bed_sections(path)?;
-                        let scene = ConfigBed {
-                            path,
-                            bed: &bed,
-                            contact: &contact,
-                            step: &step,
-                            cache: &cache,
+                        let scene = DemScene::load(path, &overrides)?;
+                        let mut load = || {
+                            let prepared = granhop_lab::beds::settled_bed(
+                                &scene.bed,
+                                &scene.contact,
+                                &scene.step,
+                                scene.speed_mps,
+                                &cache,
+                            )?;
+                            Ok(prepared.world)
                         };
-                        granhop_bench::dem::throughput(BenchBed::Config(scene), steps, None)
+                        let bed = BenchBed::Loaded {
+                            label: path.display().to_string(),
+                            load: &mut load,
+                        };
+                        granhop_bench::dem::throughput(bed, steps, None)
                     }
                     (None, None) => anyhow::bail!("bench dem: name a kit bed or --config"),
                 };
@@ -158,19 +169,53 @@ impl BenchCmd {
     }
 }
 
-/// The bed, law and step of a run config, or of an intrusion config (one
-/// with an `[intrusion]` table), each loaded and checked as its command does.
-fn bed_sections(path: &Path) -> anyhow::Result<(BedSection, ContactLaw, StepSection)> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    let is_intrusion = text
-        .parse::<toml::Table>()
-        .is_ok_and(|table| table.contains_key("intrusion"));
-    if is_intrusion {
-        let cfg = granhop_lab::intrude_config::load_intrude(path, &[])?;
-        Ok((cfg.bed, cfg.contact, cfg.step))
-    } else {
-        let cfg = granhop_config::load(path, &[])?;
-        Ok((cfg.bed, cfg.contact, cfg.step))
+/// What `bench dem --config` needs of a config: its bed, law and step, and
+/// the fastest its bodies hit the grains (the time step is checked against
+/// it as the config's command checks it).
+struct DemScene {
+    bed: BedSection,
+    contact: ContactLaw,
+    step: StepSection,
+    speed_mps: f64,
+}
+
+impl DemScene {
+    /// The scene of a run config (the hop's impact speed), or of an
+    /// intrusion config (one with an `[intrusion]` table; the plate's
+    /// speed), loaded with `overrides` and checked as its command does.
+    fn load(path: &Path, overrides: &[String]) -> anyhow::Result<Self> {
+        if has_intrusion_table(path) {
+            let cfg = granhop_lab::intrude_config::load_intrude(path, overrides)?;
+            Ok(Self {
+                speed_mps: cfg.intrusion.speed_mps,
+                bed: cfg.bed,
+                contact: cfg.contact,
+                step: cfg.step,
+            })
+        } else {
+            let cfg = granhop_config::load(path, overrides)?;
+            Ok(Self {
+                speed_mps: cfg.hop.impact_velocity_mps.abs(),
+                bed: cfg.bed,
+                contact: cfg.contact,
+                step: cfg.step,
+            })
+        }
     }
+}
+
+/// Whether the TOML file at `path` has an `[intrusion]` table. A file that
+/// cannot be read or parsed has none: the run config's loader then says
+/// what is wrong with it.
+fn has_intrusion_table(path: &Path) -> bool {
+    use std::io::Read;
+    /// Far beyond any config; a larger file is the loader's to refuse.
+    const LIMIT: u64 = 1 << 20;
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(LIMIT).read_to_string(&mut text))
+        .is_ok()
+        && text
+            .parse::<toml::Table>()
+            .is_ok_and(|table| table.contains_key("intrusion"))
 }

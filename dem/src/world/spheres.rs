@@ -103,7 +103,8 @@ pub(super) fn advance(
 ) -> Moved {
     let mut touched = Vec::new();
     let (mut far, mut first_fault) = (false, None);
-    let spheres = built.at[..span.position.len()].iter().zip(built.near_wall);
+    let n = span.position.len();
+    let spheres = built.at[..n].iter().zip(&built.near_wall[..n]);
     body_springs.rewrite(|springs| {
         for (k, (at, &near_wall)) in spheres.enumerate() {
             let total = std::mem::take(&mut span.sums[k]);

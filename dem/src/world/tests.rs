@@ -340,3 +340,62 @@ fn a_timed_step_computes_what_a_plain_one_does_and_counts_its_stages() {
     assert_eq!(census.listed, timed.neighbours.indices.len());
     assert!(census.touching <= census.listed);
 }
+
+/// One sphere of `RADIUS` at height `z` over the floor, falling at `vz`,
+/// without gravity, the skin `skin`.
+fn over_the_floor(z: f64, vz: f64, skin: f64) -> DemWorld {
+    let mut p = Particles::default();
+    p.push(Vector3::new(0.0, 0.0, z), RADIUS, DENSITY);
+    p.velocity[0].z = vz;
+    DemWorld::new(
+        p,
+        vec![floor()],
+        law(0.7, 0.385),
+        Vector3::zeros(),
+        5e-5,
+        skin,
+    )
+}
+
+#[test]
+fn a_sphere_built_just_out_of_a_walls_reach_is_pushed_by_it_before_the_list_is_rebuilt() {
+    // 0.5 mm above touching at the build, falling 25 µm a step: it touches
+    // after 20 steps and is still within half the 1.2 mm skin at 23.
+    let skin = 1.2e-3;
+    let mut w = over_the_floor(RADIUS + 0.5e-3, -0.5, skin);
+    let built = w.neighbours.built_positions()[0];
+    for _ in 0..23 {
+        w.step();
+    }
+    let p = &w.particles;
+    assert!(
+        (p.position[0] - built).norm() < skin / 2.0,
+        "not stale yet: moved {}",
+        (p.position[0] - built).norm()
+    );
+    assert!(
+        p.position[0].z < RADIUS,
+        "it overlaps the floor: {}",
+        p.position[0].z
+    );
+    assert!(
+        p.velocity[0].z > -0.45,
+        "the floor pushes it: v_z {}",
+        p.velocity[0].z
+    );
+}
+
+#[test]
+fn a_sphere_grown_from_outside_onto_a_wall_is_pushed_by_it_at_the_next_step() {
+    // 8 mm up: beyond its radius plus the skin from the floor when built.
+    let mut w = over_the_floor(8e-3, 0.0, 1.2e-3);
+    w.step();
+    assert_eq!(w.particles.velocity[0].z, 0.0, "nothing touches it");
+    w.particles_mut().radius[0] = 8.5e-3;
+    w.step();
+    assert!(
+        w.particles.velocity[0].z > 0.0,
+        "the floor pushes the grown sphere: v_z {}",
+        w.particles.velocity[0].z
+    );
+}

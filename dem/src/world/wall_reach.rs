@@ -5,7 +5,10 @@
 //! of them and cannot be behind one unless it has just moved further than the
 //! list allows (which the fault check then looks at in full). Skipping a wall
 //! that does not touch adds nothing, so the forces are bitwise those of
-//! checking every wall.
+//! checking every wall. The margin is twice what a contact needs (half the
+//! skin), so rounding never matters; it is scaled by the length of the
+//! wall's normal and taken on the radius's magnitude, so that it holds for
+//! any wall and sphere the step takes (not only those `check_scene` passes).
 
 use super::Wall;
 use nalgebra::Vector3;
@@ -14,9 +17,9 @@ use rayon::prelude::*;
 /// Spheres per task when the reach is worked out in parallel.
 const BLOCK: usize = 4096;
 
-/// For each sphere, whether a wall may reach it while the list stands; and
-/// the walls that was worked out for.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// For each sphere, whether a wall may reach it while the list stands, and
+/// the walls these flags are for.
+#[derive(Clone, Debug, Default)]
 pub(crate) struct WallReach {
     /// The walls the flags are for.
     walls: Vec<Wall>,
@@ -29,7 +32,7 @@ impl WallReach {
     /// Each sphere's flag, worked out anew if the walls changed or the flags
     /// were cleared: the spheres of radii `radius` as they were at the list's
     /// build (`built_at`), with the list's skin `skin`.
-    pub(crate) fn flags(
+    pub(crate) fn near_wall(
         &mut self,
         walls: &[Wall],
         built_at: &[Vector3<f64>],
@@ -42,7 +45,7 @@ impl WallReach {
                 .par_iter()
                 .zip(radius)
                 .with_min_len(BLOCK)
-                .map(|(x, &r)| reaches(walls, x, r + skin))
+                .map(|(x, &r)| reaches(walls, x, r.abs(), skin))
                 .collect();
         }
         &self.near
@@ -55,12 +58,13 @@ impl WallReach {
     }
 }
 
-/// Whether some wall's plane is closer than `within` to `x` (or `x` is
-/// behind it).
-fn reaches(walls: &[Wall], x: &Vector3<f64>, within: f64) -> bool {
+/// Whether some wall's plane is closer than `r` plus `skin` to `x` (or `x`
+/// is behind it), distances measured as the contact measures them (along
+/// the wall's normal, as given).
+fn reaches(walls: &[Wall], x: &Vector3<f64>, r: f64, skin: f64) -> bool {
     walls
         .iter()
-        .any(|wall| (x - wall.point).dot(&wall.normal) < within)
+        .any(|wall| (x - wall.point).dot(&wall.normal) < r + skin * wall.normal.norm())
 }
 
 #[cfg(test)]
@@ -82,7 +86,7 @@ mod tests {
             Vector3::new(0.0, 0.0, 0.0041),
             Vector3::new(0.0, 0.0, -0.01),
         ];
-        let flags = reach.flags(&[floor()], &built, &[0.003; 3], 0.001);
+        let flags = reach.near_wall(&[floor()], &built, &[0.003; 3], 0.001);
         assert_eq!(flags, [true, false, true]);
     }
 
@@ -90,14 +94,17 @@ mod tests {
     fn the_flags_are_worked_out_again_when_the_walls_change_or_after_a_clear() {
         let mut reach = WallReach::default();
         let built = [Vector3::new(0.0, 0.0, 0.01)];
-        assert_eq!(reach.flags(&[floor()], &built, &[0.003], 0.001), [false]);
+        assert_eq!(
+            reach.near_wall(&[floor()], &built, &[0.003], 0.001),
+            [false]
+        );
         let raised = Wall {
             point: Vector3::new(0.0, 0.0, 0.008),
             ..floor()
         };
-        assert_eq!(reach.flags(&[raised], &built, &[0.003], 0.001), [true]);
+        assert_eq!(reach.near_wall(&[raised], &built, &[0.003], 0.001), [true]);
         reach.clear();
         let moved = [Vector3::new(0.0, 0.0, 0.02)];
-        assert_eq!(reach.flags(&[raised], &moved, &[0.003], 0.001), [false]);
+        assert_eq!(reach.near_wall(&[raised], &moved, &[0.003], 0.001), [false]);
     }
 }

@@ -184,7 +184,7 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
     // sphere checked against the floor.
     let mut reach = WallReach::default();
     let near_wall = reach
-        .flags(&floor, list.built_positions(), &p.radius, list.skin())
+        .near_wall(&floor, list.built_positions(), &p.radius, list.skin())
         .to_vec();
     let near = near_wall.iter().filter(|&&near| near).count();
     assert!(
