@@ -12,52 +12,58 @@ use std::time::Instant;
 /// Steps each world takes before the timed ones.
 const WARM_UP_STEPS: usize = 10;
 
-/// The bed a DEM benchmark steps.
-pub enum BenchBed<'a> {
-    /// A bench-kit bed (the kit's `beds/*.data.gz`, a LAMMPS data file) with
-    /// the kit's material parameters (`params.lmp`), its box's floor and side
-    /// walls, a step of 5e-5 s.
-    Kit(&'a Path),
-    /// A bed made by `load` (a config's settled bed, with its law, walls,
-    /// step and skin), called once for each run so that only one world is
-    /// held at a time; `label` names it in the report.
-    Loaded {
-        /// What the report calls it (the config file).
-        label: String,
-        /// Makes the world, the same each time.
-        load: &'a mut dyn FnMut() -> anyhow::Result<DemWorld>,
-    },
+/// DEM throughput on a bench-kit bed (the kit's `beds/*.data.gz`, a LAMMPS
+/// data file) with the kit's material parameters (`params.lmp`), its box's
+/// floor and side walls and a step of 5e-5 s, over `steps` steps; with
+/// `peers` (the kit's folder), LAMMPS and LIGGGHTS on the same bed too, each
+/// against granhop's one-thread figure.
+pub fn kit(path: &Path, steps: usize, peers: Option<&Path>) -> anyhow::Result<()> {
+    let peers = peers
+        .map(|kit| crate::peers::scene_of(path).map(|scene| (kit, scene)))
+        .transpose()?;
+    // The spheres are moved into the last run's world rather than copied
+    // (peak memory: one world at a time).
+    let mut bed = Some(KitBed::read(path)?);
+    let mut world_for_run = |last: bool| {
+        let run_bed = if last { bed.take() } else { bed.clone() };
+        run_bed
+            .map(KitBed::world)
+            .ok_or_else(|| anyhow::anyhow!("the kit bed was used up"))
+    };
+    let (n, rate) = throughput(&path.display().to_string(), &mut world_for_run, steps)?;
+    if let Some((kit, scene)) = peers {
+        for (code, peer) in crate::peers::peer_rates(kit, scene, n, steps)? {
+            println!(
+                "  {code}, 1 rank: {peer:.3e} particle-steps/s (granhop 1 thread is {:.2}× this)",
+                rate / peer
+            );
+        }
+    }
+    Ok(())
 }
 
-/// DEM throughput on `bed` over `steps` steps: particle-steps per second on
-/// one thread and on all threads, the one-thread figure the baseline; with
-/// `peers` (the kit's folder, only for a kit bed), LAMMPS and LIGGGHTS on the
-/// same bed too, each against granhop's one-thread figure.
-pub fn throughput(bed: BenchBed, steps: usize, peers: Option<&Path>) -> anyhow::Result<()> {
-    let kit_scene = match (&bed, peers) {
-        (BenchBed::Kit(path), Some(_)) => Some(crate::peers::scene_of(path)?),
-        (BenchBed::Loaded { .. }, Some(_)) => {
-            anyhow::bail!("--peers times the peer codes on a kit bed only, not on a config's bed")
-        }
-        (_, None) => None,
-    };
+/// DEM throughput on a bed made by `load` (a config's settled bed, with its
+/// law, walls, step and skin; `label` names it), over `steps` steps. `load`
+/// is called once for each run, so that only one world is held at a time.
+pub fn loaded(
+    label: &str,
+    load: &mut dyn FnMut() -> anyhow::Result<DemWorld>,
+    steps: usize,
+) -> anyhow::Result<()> {
+    throughput(label, &mut |_| load(), steps).map(|_| ())
+}
+
+/// Particle-steps per second on one thread and on all threads, each run on
+/// the world `world_for_run` makes (told whether it is the last run), the
+/// one-thread figure the baseline, printed with each stage's share; gives
+/// back the spheres and the one-thread rate.
+fn throughput(
+    label: &str,
+    world_for_run: &mut dyn FnMut(bool) -> anyhow::Result<DemWorld>,
+    steps: usize,
+) -> anyhow::Result<(usize, f64)> {
     let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
     let runs = [1, threads];
-    let (label, mut world_for_run): (String, Box<dyn FnMut(bool) -> anyhow::Result<DemWorld>>) =
-        match bed {
-            BenchBed::Kit(path) => {
-                // The spheres are moved into the last run's world rather
-                // than copied (peak memory: one world at a time).
-                let mut kit = Some(KitBed::read(path)?);
-                let make = move |last: bool| {
-                    let bed = if last { kit.take() } else { kit.clone() };
-                    bed.map(KitBed::world)
-                        .ok_or_else(|| anyhow::anyhow!("the kit bed was used up"))
-                };
-                (path.display().to_string(), Box::new(make))
-            }
-            BenchBed::Loaded { label, load } => (label, Box::new(|_| load())),
-        };
     let mut rates = Vec::new();
     let mut census = PairCensus::default();
     let (mut n, mut dt) = (0, 0.0);
@@ -94,15 +100,7 @@ pub fn throughput(bed: BenchBed, steps: usize, peers: Option<&Path>) -> anyhow::
         );
         print_stages(times, n);
     }
-    if let (Some(kit), Some(scene)) = (peers, kit_scene) {
-        for (code, rate) in crate::peers::peer_rates(kit, scene, n, steps)? {
-            println!(
-                "  {code}, 1 rank: {rate:.3e} particle-steps/s (granhop 1 thread is {:.2}× this)",
-                rates[0].1 / rate
-            );
-        }
-    }
-    Ok(())
+    Ok((n, rates[0].1))
 }
 
 /// A kit bed's spheres and box.

@@ -359,10 +359,11 @@ impl DemWorld {
             .ok_or("wall or intruder springs out of order, or of other spheres or bodies")?;
         self.particles = particles;
         self.neighbours = neighbours;
-        self.wall_reach.clear();
         self.pair_history = pair_history;
         self.original_ids = original_ids;
         self.steps = steps;
+        // The next step checks the list against the spheres and works the
+        // wall reach out again (`check_list`).
         (self.check_list, self.list_stale, self.fault) = (true, false, None);
         Ok(())
     }

@@ -1,7 +1,6 @@
 //! `granhop bench`: the benchmarks ([`granhop_bench`]), figures for
 //! docs/PERFORMANCE.md.
 
-use granhop_bench::dem::BenchBed;
 use granhop_config::{BedSection, ContactLaw, StepSection};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -111,9 +110,7 @@ impl BenchCmd {
             } => {
                 let cache = bed_cache.unwrap_or_else(granhop_sim::bed_scene::default_bed_cache);
                 let run = match (&bed, &config) {
-                    (Some(path), _) => {
-                        granhop_bench::dem::throughput(BenchBed::Kit(path), steps, peers.as_deref())
-                    }
+                    (Some(path), _) => granhop_bench::dem::kit(path, steps, peers.as_deref()),
                     (None, Some(path)) => {
                         let scene = DemScene::load(path, &overrides)?;
                         let mut load = || {
@@ -126,11 +123,7 @@ impl BenchCmd {
                             )?;
                             Ok(prepared.world)
                         };
-                        let bed = BenchBed::Loaded {
-                            label: path.display().to_string(),
-                            load: &mut load,
-                        };
-                        granhop_bench::dem::throughput(bed, steps, None)
+                        granhop_bench::dem::loaded(&path.display().to_string(), &mut load, steps)
                     }
                     (None, None) => anyhow::bail!("bench dem: name a kit bed or --config"),
                 };
