@@ -4,7 +4,7 @@
 //! soon as a sphere's state is not finite or it has passed through a wall.
 //! Spheres are named by their original ids (`DemWorld::original_ids`).
 
-use super::world::{DemWorld, Fault};
+use super::world::{DemWorld, Fault, StageTimes};
 
 /// Overlap allowed between spheres, or a sphere and a wall, at the start, as a
 /// fraction of the smaller diameter (settled beds overlap by about 0.2 %).
@@ -161,6 +161,17 @@ impl DemWorld {
     /// or a sphere has passed through a wall (naming it by its original id).
     pub fn try_step(&mut self) -> Result<(), StepFault> {
         self.step();
+        self.step_fault()
+    }
+
+    /// [`DemWorld::try_step`], its stages' wall times added to `times`.
+    pub fn try_step_timed(&mut self, times: &mut StageTimes) -> Result<(), StepFault> {
+        self.step_timed(times);
+        self.step_fault()
+    }
+
+    /// The fault the last step found, if any.
+    fn step_fault(&self) -> Result<(), StepFault> {
         let step = self.steps_taken();
         // The step's move found the lowest-indexed faulty sphere, whatever the thread count.
         let fault = self.first_fault().map(|(i, fault)| {

@@ -18,7 +18,7 @@
 use crate::hop_world::{frame_header, HopWorld, RobotReport, TickReport, WorldError};
 use granhop_bus::{BusError, PublishFrame, RobotState, Sphere};
 use granhop_config::RunConfig;
-use granhop_dem::{DemWorld, Intruder, Motion, SceneError};
+use granhop_dem::{DemWorld, Intruder, Motion, SceneError, StageTimes};
 use granhop_model::{GroundPhase, HopperParams, HopperState};
 use nalgebra::Vector3;
 
@@ -68,6 +68,8 @@ pub struct DemHopWorld {
     /// Mean vertical grain force on the foot over the last tick, N (up > 0).
     pub ground_force_n: f64,
     floor_clearance_m: f64,
+    /// Where the DEM steps' wall time went (logged at the run's end).
+    stages: StageTimes,
 }
 
 impl DemHopWorld {
@@ -109,6 +111,7 @@ impl DemHopWorld {
             applied_force_n: 0.0,
             ground_force_n: 0.0,
             floor_clearance_m: FLOOR_CLEARANCE_DIAMETERS * 2.0 * cfg.bed.sphere_radius_m,
+            stages: StageTimes::default(),
         })
     }
 
@@ -146,7 +149,7 @@ impl DemHopWorld {
         if let Motion::DynamicZ { external_z_n, .. } = &mut self.grains.intruders[0].motion {
             *external_z_n = -force_n;
         }
-        self.grains.try_step()?;
+        self.grains.try_step_timed(&mut self.stages)?;
         let dt = self.grains.dt;
         let body_accel = force_n / self.params.body_mass_kg - self.params.gravity_mps2;
         self.body_height_m += self.body_velocity_mps * dt + 0.5 * body_accel * dt * dt;
@@ -225,6 +228,10 @@ impl HopWorld for DemHopWorld {
 
     fn sphere_count(&self) -> usize {
         self.grains.particles().len()
+    }
+
+    fn dem_stages(&self) -> Option<StageTimes> {
+        Some(self.stages)
     }
 
     /// The bed's spheres in single precision, with their speeds.

@@ -4,6 +4,7 @@
 //! bookkeeping the process stamps on each state it publishes.
 
 use granhop_bus::{failure, BusError, FrameHeader, PublishFrame, RobotState};
+use granhop_dem::StageTimes;
 use granhop_model::{GroundPhase, HopperParams, HopperState, StepError};
 
 /// A world the sim process can run in lockstep. Each tick is a pure function
@@ -22,6 +23,11 @@ pub trait HopWorld {
     /// Publishes the world now as particle frame `seq`: the foot, the body
     /// and every sphere, written in place into the publisher's sample.
     fn publish_frame(&self, frames: &impl PublishFrame, seq: u64) -> Result<(), BusError>;
+    /// Where the DEM steps' wall time has gone so far, stage by stage (none
+    /// on the RFT spring, which has no stages).
+    fn dem_stages(&self) -> Option<StageTimes> {
+        None
+    }
 }
 
 /// The header of a particle frame showing the robot of `params` in `state`,

@@ -1,5 +1,5 @@
 //! The monopod on a DEM bed (`configs/hop_dem_small.toml`): a tick is bitwise
-//! the same for one and two threads, a foot dropped from above touches down
+//! the same for one and two threads, the stage times count every DEM step, a foot dropped from above touches down
 //! once, within a few steps of the free-fall time, at the surface, and the stroke end stop, a too shallow bed and
 //! a non-finite force end the tick with their errors.
 
@@ -8,6 +8,7 @@ use granhop_config::RunConfig;
 use granhop_sim::bed_scene::prepare_bed;
 use granhop_sim::{DemHopWorld, HopWorld, WorldError};
 use std::path::PathBuf;
+use std::time::Duration;
 
 fn config(overrides: &[&str]) -> RunConfig {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/hop_dem_small.toml");
@@ -51,6 +52,23 @@ fn ticks_are_bitwise_the_same_for_one_and_two_threads() {
         "the pushed foot went into the bed"
     );
     assert!(last.ground_force_n > 0.0, "and the grains push back");
+}
+
+#[test]
+fn the_dem_stages_count_every_step_of_the_ticks() {
+    let mut w = world(&config(&[]));
+    assert_eq!(w.dem_stages().map(|s| s.steps), Some(0));
+    for _ in 0..5 {
+        w.tick(3.0).expect("tick");
+    }
+    let stages = w.dem_stages().expect("a DEM world has stages");
+    assert_eq!(stages.steps, 5 * u64::from(w.substeps));
+    assert!(stages.pairs > Duration::ZERO && stages.spheres > Duration::ZERO);
+    assert!(stages.rebuilds <= stages.steps);
+    assert_eq!(
+        stages.total(),
+        stages.neighbours + stages.pairs + stages.spheres + stages.intruders
+    );
 }
 
 #[test]
