@@ -99,8 +99,9 @@ fn slabs(offsets: &[u32], indices: &[u32]) -> Vec<usize> {
 impl NeighbourList {
     /// Builds the list of pairs closer than `r_i + r_j + skin`; `positions` and
     /// `radii` are in `grid.order` (the grid was made from the same spheres in
-    /// their former order, with cells at least `2 r_max + skin` wide). The rows
-    /// are counted, then filled in place, so that no task allocates.
+    /// their former order, with cells at least `2 r_max + skin` wide). Each
+    /// block of rows is searched once, into its own buffer, and the buffers
+    /// are then joined.
     pub fn build(grid: &Grid, positions: &[Vector3<f64>], radii: &[f64], skin: f64) -> Self {
         let n = positions.len();
         let search = Search {
@@ -109,36 +110,33 @@ impl NeighbourList {
             radii,
             skin,
         };
-        let mut offsets = vec![0u32; n + 1];
-        offsets[1..]
-            .par_chunks_mut(BLOCK)
-            .enumerate()
-            .for_each(|(block, counts)| {
-                for (k, count) in counts.iter_mut().enumerate() {
-                    search.above(block * BLOCK + k, |_| *count += 1);
+        // One search per block of rows: each row's count and the block's
+        // neighbours, in row order (where a count pass and then a fill pass
+        // searched twice).
+        let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|block| {
+                let rows = block * BLOCK..((block + 1) * BLOCK).min(n);
+                let mut counts = Vec::with_capacity(rows.len());
+                let mut found = Vec::new();
+                for a in rows {
+                    let before = found.len();
+                    search.above(a, |b| found.push(small(b)));
+                    counts.push(small(found.len() - before));
                 }
-            });
-        for k in 1..offsets.len() {
-            offsets[k] = small(offsets[k] as usize + offsets[k - 1] as usize);
+                (counts, found)
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0u32);
+        for &count in blocks.iter().flat_map(|(counts, _)| counts) {
+            let end = offsets.last().map_or(0, |&at| at as usize);
+            offsets.push(small(end + count as usize));
         }
-        let mut indices = vec![0u32; offsets.last().map_or(0, |&end| end as usize)];
-        let mut rest = indices.as_mut_slice();
-        let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
-        for from in (0..n).step_by(BLOCK) {
-            let len = offsets[(from + BLOCK).min(n)] - offsets[from];
-            let (piece, tail) = std::mem::take(&mut rest).split_at_mut(len as usize);
-            pieces.push((from, piece));
-            rest = tail;
+        let mut indices = Vec::with_capacity(offsets[n] as usize);
+        for (_, found) in blocks {
+            indices.extend(found);
         }
-        pieces.into_par_iter().for_each(|(from, piece)| {
-            let mut at = 0;
-            for a in from..(from + BLOCK).min(n) {
-                search.above(a, |b| {
-                    piece[at] = small(b);
-                    at += 1;
-                });
-            }
-        });
         Self::from_parts(offsets, indices, positions.to_vec(), skin)
     }
 
@@ -236,18 +234,26 @@ impl NeighbourList {
 mod tests {
     use super::*;
 
-    #[test]
-    fn lists_exactly_the_pairs_within_reach_in_order() {
-        let positions: Vec<Vector3<f64>> = (0..60)
+    /// `n` spheres of radius 1 mm scattered along a curve rising `rise` m a
+    /// sphere, sorted by `grid`'s cells (cells 2.5 mm wide), and their list
+    /// with a 0.5 mm skin.
+    fn scattered(n: usize, rise: f64) -> (Vec<Vector3<f64>>, NeighbourList) {
+        let positions: Vec<Vector3<f64>> = (0..n)
             .map(|k| {
                 let k = k as f64;
-                Vector3::new((k * 0.37).sin() * 0.02, (k * 0.91).cos() * 0.02, k * 1e-4)
+                Vector3::new((k * 0.37).sin() * 0.02, (k * 0.91).cos() * 0.02, k * rise)
             })
             .collect();
-        let radii = vec![1e-3; positions.len()];
+        let radii = vec![1e-3; n];
         let grid = Grid::new(&positions, 2.5e-3);
         let sorted: Vec<Vector3<f64>> = grid.order.iter().map(|&i| positions[i]).collect();
         let list = NeighbourList::build(&grid, &sorted, &radii, 5e-4);
+        (sorted, list)
+    }
+
+    /// Each row of `list` over `sorted` is exactly the particles above its
+    /// own within reach, in order, each at its slot.
+    fn assert_lists_exactly(sorted: &[Vector3<f64>], list: &NeighbourList) {
         for i in 0..sorted.len() {
             let near = |j: usize| j != i && (sorted[j] - sorted[i]).norm() < 2.5e-3;
             let above: Vec<u32> = (i + 1..sorted.len())
@@ -262,10 +268,27 @@ mod tests {
             }
         }
         assert_eq!(list.owners().len(), list.indices.len());
+    }
+
+    #[test]
+    fn lists_exactly_the_pairs_within_reach_in_order() {
+        let (sorted, list) = scattered(60, 1e-4);
+        assert_lists_exactly(&sorted, &list);
         assert!(!list.is_stale(&sorted));
         let mut moved = sorted.clone();
         moved[7].x += 3e-4;
         assert!(list.is_stale(&moved));
+    }
+
+    #[test]
+    fn rows_searched_in_several_blocks_join_in_order() {
+        let (sorted, list) = scattered(3 * BLOCK + 17, 2e-6);
+        assert!(
+            list.indices.len() > sorted.len(),
+            "{} pairs",
+            list.indices.len()
+        );
+        assert_lists_exactly(&sorted, &list);
     }
 
     /// Every pair of a particle in slab s ends in slab s or s + 1.
