@@ -254,6 +254,8 @@ mod tests {
     /// Each row of `list` over `sorted` is exactly the particles above its
     /// own within reach, in order, each at its slot.
     fn assert_lists_exactly(sorted: &[Vector3<f64>], list: &NeighbourList) {
+        assert_eq!(list.offsets.len(), sorted.len() + 1);
+        assert_eq!(list.offsets.first(), Some(&0));
         for i in 0..sorted.len() {
             let near = |j: usize| j != i && (sorted[j] - sorted[i]).norm() < 2.5e-3;
             let above: Vec<u32> = (i + 1..sorted.len())

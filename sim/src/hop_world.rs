@@ -181,6 +181,9 @@ pub struct Counters {
     /// Wall time spent in the world's ticks (the physics alone), ns; logged
     /// at the end, never part of a message.
     pub tick_wall_ns: u64,
+    /// Where the DEM steps' wall time went so far, stage by stage (none on
+    /// the RFT spring); logged at the end, never part of a message.
+    pub dem_stages: Option<StageTimes>,
 }
 
 impl Counters {

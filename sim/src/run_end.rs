@@ -1,11 +1,12 @@
 //! How a run ends, the same in both clock modes: the final state published
-//! (again, while lingering, until every subscriber has it), the counters
-//! logged, and the process kept a while so the recorder can read the last
-//! samples.
+//! (again, while lingering, until every subscriber has it), the counters and
+//! the DEM steps' stage times logged, and the process kept a while so the
+//! recorder can read the last samples.
 
 use crate::hop_world::Counters;
 use granhop_bus::{failure, run_status, Publish, RobotState, Transport};
 use granhop_config::Fallback;
+use granhop_dem::StageTimes;
 use std::time::{Duration, Instant};
 
 /// How a run ended.
@@ -87,6 +88,9 @@ pub(crate) fn finish<T: Transport>(
         tick_wall_s = counters.tick_wall_ns as f64 * 1e-9,
         "run over"
     );
+    if let Some(stages) = counters.dem_stages {
+        log_stages(&stages);
+    }
     let start = Instant::now();
     let (at_least, at_most) = (start + MIN_LINGER, start + LINGER);
     while Instant::now() < at_most && !(Instant::now() >= at_least && bus.termination_requested()) {
@@ -103,4 +107,25 @@ pub(crate) fn finish<T: Transport>(
         failure: counters.failure,
         ticks,
     })
+}
+
+/// Logs where the DEM steps' wall time went: each stage's seconds and share
+/// (as `granhop bench dem` splits them), and the neighbour rebuilds.
+fn log_stages(stages: &StageTimes) {
+    let total = stages.total().as_secs_f64();
+    let share = |stage: Duration| 100.0 * stage.as_secs_f64() / total.max(f64::MIN_POSITIVE);
+    tracing::info!(
+        steps = stages.steps,
+        rebuilds = stages.rebuilds,
+        total_s = total,
+        neighbours_s = stages.neighbours.as_secs_f64(),
+        neighbours_pct = share(stages.neighbours),
+        pairs_s = stages.pairs.as_secs_f64(),
+        pairs_pct = share(stages.pairs),
+        spheres_s = stages.spheres.as_secs_f64(),
+        spheres_pct = share(stages.spheres),
+        intruders_s = stages.intruders.as_secs_f64(),
+        intruders_pct = share(stages.intruders),
+        "DEM stages"
+    );
 }

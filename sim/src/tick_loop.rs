@@ -15,7 +15,6 @@ use granhop_bus::{
     Transport,
 };
 use granhop_config::RunConfig;
-use granhop_dem::StageTimes;
 use std::io::Write;
 
 /// Ticks between checks for a stop request while commands keep coming.
@@ -119,6 +118,7 @@ where
         let started = clock.now();
         let ticked = world.tick(force);
         counters.tick_wall_ns += clock.now().saturating_duration_since(started).as_nanos() as u64;
+        counters.dem_stages = world.dem_stages();
         if let Err(e) = ticked {
             // The tick did not complete: report the world as it was at its start.
             tracing::error!(seq, error = %e, "physics step failed");
@@ -132,9 +132,6 @@ where
         }
     };
     pacing.report(outcome.ticks, &counters);
-    if let Some(stages) = world.dem_stages() {
-        log_stages(&stages);
-    }
     Ok(outcome)
 }
 
@@ -164,26 +161,4 @@ fn progress_or_stop<T: Transport, W: HopWorld, S: Publish<RobotState>, F: Publis
         return end_failed(bus, ports.states, last, seq, *counters, code).map(Some);
     }
     Ok(None)
-}
-
-/// Logs where the DEM steps' wall time went: each stage's seconds and share
-/// (as `granhop bench dem` splits them), and the neighbour rebuilds.
-fn log_stages(stages: &StageTimes) {
-    let total = stages.total().as_secs_f64();
-    let share =
-        |stage: std::time::Duration| 100.0 * stage.as_secs_f64() / total.max(f64::MIN_POSITIVE);
-    tracing::info!(
-        steps = stages.steps,
-        rebuilds = stages.rebuilds,
-        total_s = total,
-        neighbours_s = stages.neighbours.as_secs_f64(),
-        neighbours_pct = share(stages.neighbours),
-        pairs_s = stages.pairs.as_secs_f64(),
-        pairs_pct = share(stages.pairs),
-        spheres_s = stages.spheres.as_secs_f64(),
-        spheres_pct = share(stages.spheres),
-        intruders_s = stages.intruders.as_secs_f64(),
-        intruders_pct = share(stages.intruders),
-        "DEM stages"
-    );
 }

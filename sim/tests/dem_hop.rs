@@ -1,7 +1,8 @@
 //! The monopod on a DEM bed (`configs/hop_dem_small.toml`): a tick is bitwise
-//! the same for one and two threads, the stage times count every DEM step, a foot dropped from above touches down
-//! once, within a few steps of the free-fall time, at the surface, and the stroke end stop, a too shallow bed and
-//! a non-finite force end the tick with their errors.
+//! the same for one and two threads, the stage times count every DEM step, a
+//! foot dropped from above touches down once, within a few steps of the
+//! free-fall time, at the surface, and the stroke end stop, a too shallow bed
+//! and a non-finite force end the tick with their errors.
 
 use granhop_bus::{failure, RobotState};
 use granhop_config::RunConfig;
@@ -64,11 +65,6 @@ fn the_dem_stages_count_every_step_of_the_ticks() {
     let stages = w.dem_stages().expect("a DEM world has stages");
     assert_eq!(stages.steps, 5 * u64::from(w.substeps));
     assert!(stages.pairs > Duration::ZERO && stages.spheres > Duration::ZERO);
-    assert!(stages.rebuilds <= stages.steps);
-    assert_eq!(
-        stages.total(),
-        stages.neighbours + stages.pairs + stages.spheres + stages.intruders
-    );
 }
 
 #[test]

@@ -7,7 +7,7 @@
 use std::time::{Duration, Instant};
 
 /// The wall time of each stage of [`super::DemWorld::step_timed`], summed.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StageTimes {
     /// Steps timed.
     pub steps: u64,
