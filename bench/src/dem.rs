@@ -147,7 +147,6 @@ impl KitBed {
 /// Each stage's share of the timed steps and its time per sphere-step, the
 /// whole step the baseline.
 fn print_stages(times: &StageTimes, spheres: usize) {
-    let total = times.total().as_secs_f64();
     let per = (times.steps as f64 * spheres as f64).max(1.0);
     let stages = [
         ("neighbours", times.neighbours),
@@ -158,11 +157,10 @@ fn print_stages(times: &StageTimes, spheres: usize) {
     let line: Vec<String> = stages
         .iter()
         .map(|(name, d)| {
-            let s = d.as_secs_f64();
             format!(
                 "{name} {:.1} ns ({:.1} %)",
-                s * 1e9 / per,
-                100.0 * s / total.max(f64::MIN_POSITIVE)
+                d.as_secs_f64() * 1e9 / per,
+                times.share_pct(*d)
             )
         })
         .collect();

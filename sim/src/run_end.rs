@@ -112,20 +112,18 @@ pub(crate) fn finish<T: Transport>(
 /// Logs where the DEM steps' wall time went: each stage's seconds and share
 /// (as `granhop bench dem` splits them), and the neighbour rebuilds.
 fn log_stages(stages: &StageTimes) {
-    let total = stages.total().as_secs_f64();
-    let share = |stage: Duration| 100.0 * stage.as_secs_f64() / total.max(f64::MIN_POSITIVE);
     tracing::info!(
         steps = stages.steps,
         rebuilds = stages.rebuilds,
-        total_s = total,
+        total_s = stages.total().as_secs_f64(),
         neighbours_s = stages.neighbours.as_secs_f64(),
-        neighbours_pct = share(stages.neighbours),
+        neighbours_pct = stages.share_pct(stages.neighbours),
         pairs_s = stages.pairs.as_secs_f64(),
-        pairs_pct = share(stages.pairs),
+        pairs_pct = stages.share_pct(stages.pairs),
         spheres_s = stages.spheres.as_secs_f64(),
-        spheres_pct = share(stages.spheres),
+        spheres_pct = stages.share_pct(stages.spheres),
         intruders_s = stages.intruders.as_secs_f64(),
-        intruders_pct = share(stages.intruders),
+        intruders_pct = stages.share_pct(stages.intruders),
         "DEM stages"
     );
 }

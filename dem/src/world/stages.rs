@@ -32,6 +32,11 @@ impl StageTimes {
     pub fn total(&self) -> Duration {
         self.neighbours + self.pairs + self.spheres + self.intruders
     }
+
+    /// `stage`'s share of all stages together, % (0 when none was timed).
+    pub fn share_pct(&self, stage: Duration) -> f64 {
+        100.0 * stage.as_secs_f64() / self.total().as_secs_f64().max(f64::MIN_POSITIVE)
+    }
 }
 
 /// A stopwatch for one step: each `lap` adds the time since the last to a
