@@ -165,8 +165,9 @@ fn print_stages(times: &StageTimes, spheres: usize) {
         })
         .collect();
     println!(
-        "    per sphere-step: {} ({} rebuilds)",
+        "    per sphere-step: {} ({} rebuilds); threads busy {:.1} % of the pairs and spheres",
         line.join(", "),
-        times.rebuilds
+        times.rebuilds,
+        times.threads_busy_pct()
     );
 }

@@ -7,6 +7,7 @@
 use super::intruder::Intruder;
 use super::law::{ContactLaw, PreparedLaw};
 use super::neighbours::NeighbourList;
+use balance::Balance;
 pub(crate) use body_springs::{BodySpring, BodySprings};
 use contact::ForceCouple;
 use nalgebra::Vector3;
@@ -131,6 +132,8 @@ pub struct DemWorld {
     fault: Option<(usize, Fault)>,
     /// Which spheres a wall may reach while the list stands.
     wall_reach: WallReach,
+    /// Where the step cuts the slabs into runs (changes nothing it computes).
+    balance: Balance,
 }
 
 impl DemWorld {
@@ -164,6 +167,7 @@ impl DemWorld {
             check_list: false,
             fault: None,
             wall_reach: WallReach::default(),
+            balance: Balance::default(),
         };
         world.rebuild_neighbours();
         world
@@ -289,7 +293,7 @@ impl DemWorld {
             &scene,
             (&mut self.pair_history, &mut self.pair_sums),
             &mut self.body_springs,
-            laps.is_timing(),
+            (laps.is_timing(), &mut self.balance),
         );
         self.steps += 1;
         laps.split_lap(stepped.busy, |t| (&mut t.pairs, &mut t.spheres));
@@ -395,6 +399,7 @@ pub(crate) struct SavedState {
     pub original_ids: Vec<usize>,
 }
 
+mod balance;
 mod body_springs;
 mod contact;
 mod forces;

@@ -124,6 +124,7 @@ fn log_stages(stages: &StageTimes) {
         spheres_pct = stages.share_pct(stages.spheres),
         intruders_s = stages.intruders.as_secs_f64(),
         intruders_pct = stages.share_pct(stages.intruders),
+        threads_busy_pct = stages.threads_busy_pct(),
         "DEM stages"
     );
 }

@@ -9,6 +9,7 @@
 //! the same for any thread count, any cut into runs, and whichever run works
 //! a boundary.
 
+use super::balance::Balance;
 use super::body_springs::{BlockSprings, BodySprings};
 use super::contact::ForceCouple;
 use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
@@ -97,17 +98,17 @@ fn time<R>(timed: bool, busy: &mut Duration, work: impl FnOnce() -> R) -> R {
 /// (`springs`), added to both its spheres' `sums` (zero on entry, left zero),
 /// then each sphere's wall and intruder contacts (their springs in
 /// `body_springs`) and its motion; the slabs cut into as many runs as the
-/// pool has threads.
+/// pool has threads, where `balance` aims, which learns from the step.
 pub(super) fn step(
     p: &mut Particles,
     list: &NeighbourList,
     scene: &Scene<'_>,
     state: (&mut [Vector3<f64>], &mut [ForceCouple]),
     body_springs: &mut BodySprings,
-    timed: bool,
+    (timed, balance): (bool, &mut Balance),
 ) -> Stepped {
     let runs = rayon::current_num_threads();
-    step_in_runs(p, list, scene, state, body_springs, (timed, runs))
+    step_in_runs(p, list, scene, state, body_springs, (timed, runs, balance))
 }
 
 /// [`step`] with the slabs cut into up to `runs` runs.
@@ -117,7 +118,7 @@ pub(super) fn step_in_runs(
     scene: &Scene<'_>,
     (springs, sums): (&mut [Vector3<f64>], &mut [ForceCouple]),
     body_springs: &mut BodySprings,
-    (timed, runs): (bool, usize),
+    (timed, runs, balance): (bool, usize, &mut Balance),
 ) -> Stepped {
     let slabs = list.slabs();
     let count = slabs.len().saturating_sub(1);
@@ -129,9 +130,11 @@ pub(super) fn step_in_runs(
         return stepped;
     }
     let row_start = |s: usize| list.offsets[slabs[s]] as usize;
-    // A pair and a sphere cost about the same.
+    // A pair and a sphere cost about the same (the balance learns what
+    // else a run's time depends on).
     let work_before = |s: usize| (row_start(s) + slabs[s]) as u64;
-    let tasks = wavefront::plan(count, &wavefront::bounds(count, runs, work_before));
+    let bounds = wavefront::bounds(count, &balance.aims(runs), work_before);
+    let tasks = wavefront::plan(count, &bounds);
     // Each task's pair springs: of the slabs it works the pairs of.
     let task_springs = pieces(springs, tasks.iter().map(|t| row_start(t.paired.end)));
     // The body springs in a group for each run of spheres moved at once: a
@@ -194,14 +197,22 @@ pub(super) fn step_in_runs(
         tasks: &tasks,
         handovers: &handovers,
     };
-    let mut done: Vec<Done> = work
+    let started = Instant::now();
+    let by_chunk: Vec<(Vec<Done>, Duration)> = work
         .into_par_iter()
         .map_init(PairScratch::new, |scratch, (k, i, span, input)| {
             let input = input.expect("each chunk runs once");
-            run.chunk(k, i, span, input, scratch)
+            let done = run.chunk(k, i, span, input, scratch);
+            (done, started.elapsed())
         })
-        .flatten_iter()
         .collect();
+    let chunk_work: Vec<u64> = bounds
+        .windows(2)
+        .map(|w| work_before(w[1]) - work_before(w[0]))
+        .collect();
+    let took: Vec<Duration> = by_chunk.iter().map(|(_, took)| *took).collect();
+    balance.learn(&chunk_work, &took);
+    let mut done: Vec<Done> = by_chunk.into_iter().flat_map(|(done, _)| done).collect();
     // The tasks' contacts in their units' order: sphere order.
     done.sort_unstable_by_key(|(i, _)| *i);
     debug_assert_eq!(done.len(), tasks.len(), "every task ran once");

@@ -25,6 +25,11 @@ pub struct StageTimes {
     pub spheres: Duration,
     /// The intruders' forces summed and their motion.
     pub intruders: Duration,
+    /// The tasks' time on pairs and spheres, summed over the tasks.
+    pub tasks_busy: Duration,
+    /// The wall time of the parallel region of pairs and spheres times the
+    /// pool's threads: what the threads could have worked in it.
+    pub threads_time: Duration,
 }
 
 impl StageTimes {
@@ -35,8 +40,20 @@ impl StageTimes {
 
     /// `stage`'s share of all stages together, % (0 when none was timed).
     pub fn share_pct(&self, stage: Duration) -> f64 {
-        100.0 * stage.as_secs_f64() / self.total().as_secs_f64().max(f64::MIN_POSITIVE)
+        percent(stage, self.total())
     }
+
+    /// How busy the threads were in the parallel region of pairs and
+    /// spheres, % (the rest they waited: for the other run to end, to be
+    /// woken); 0 when none was timed.
+    pub fn threads_busy_pct(&self) -> f64 {
+        percent(self.tasks_busy, self.threads_time)
+    }
+}
+
+/// `part` of `whole`, % (0 of nothing).
+fn percent(part: Duration, whole: Duration) -> f64 {
+    100.0 * part.as_secs_f64() / whole.as_secs_f64().max(f64::MIN_POSITIVE)
 }
 
 /// A stopwatch for one step: each `lap` adds the time since the last to a
@@ -84,6 +101,9 @@ impl<'a> Laps<'a> {
                 0.5
             };
             let first = wall.mul_f64(share);
+            times.tasks_busy += busy.0 + busy.1;
+            let threads = u32::try_from(rayon::current_num_threads()).unwrap_or(u32::MAX);
+            times.threads_time += wall.saturating_mul(threads);
             let (a, b) = stages(times);
             *a += first;
             *b += wall - first;

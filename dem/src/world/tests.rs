@@ -335,6 +335,10 @@ fn a_timed_step_computes_what_a_plain_one_does_and_counts_its_stages() {
     assert!(times.rebuilds > 0, "the gas moves past the skin");
     assert!(times.pairs > std::time::Duration::ZERO);
     assert!(times.spheres > std::time::Duration::ZERO);
+    // No more busy than the pool's threads could be in the pass's wall time.
+    assert!(times.tasks_busy <= times.threads_time, "{times:?}");
+    let busy = times.threads_busy_pct();
+    assert!(busy > 0.0 && busy <= 100.0, "{busy} %");
     let census = timed.pair_census();
     assert_eq!(census.spheres, 64);
     assert_eq!(census.listed, timed.neighbours.indices.len());

@@ -105,16 +105,22 @@ pub(super) fn plan(count: usize, bounds: &[usize]) -> Vec<Task> {
     tasks
 }
 
-/// Cuts for `count` slabs into up to `chunks` chunks of about equal work,
-/// `work(s)` being the work before slab `s` (ascending): bounds for [`plan`].
-pub(super) fn bounds(count: usize, chunks: usize, work: impl Fn(usize) -> u64) -> Vec<usize> {
-    let total = work(count);
+/// Cuts for `count` slabs into chunks at `aims` (each cut's share of the
+/// work before it, ascending), `work(s)` being the work before slab `s`
+/// (ascending): each cut the even slab nearest its aim that leaves the
+/// chunk before it two slabs and one slab after it (a cut none fits is
+/// left out, so there may be fewer chunks); bounds for [`plan`].
+pub(super) fn bounds(count: usize, aims: &[f64], work: impl Fn(usize) -> u64) -> Vec<usize> {
+    let total = work(count) as f64;
     let mut cuts = vec![0];
-    for i in 1..chunks.max(1) {
-        let aim = total * i as u64 / chunks as u64;
+    for aim in aims {
+        let aim = total * aim;
         let previous = *cuts.last().unwrap_or(&0);
-        // The first even slab at or past the aim, leaving a slab after it.
-        let cut = (previous + 2..count).step_by(2).find(|&s| work(s) >= aim);
+        let off = |s: &usize| (work(*s) as f64 - aim).abs();
+        // The first of the nearest, so that a tie cuts the same way each time.
+        let cut = (previous + 2..count)
+            .step_by(2)
+            .min_by(|a, b| off(a).total_cmp(&off(b)));
         if let Some(cut) = cut {
             cuts.push(cut);
         }
@@ -260,22 +266,31 @@ mod tests {
     }
 
     #[test]
-    fn bounds_cut_even_slabs_near_equal_work_and_never_an_empty_chunk() {
+    fn bounds_cut_even_slabs_nearest_their_aims_and_never_an_empty_chunk() {
         let even = |s: usize| 10 * s as u64;
-        assert_eq!(bounds(10, 1, even), vec![0, 10]);
-        assert_eq!(bounds(10, 2, even), vec![0, 6, 10]);
-        assert_eq!(bounds(10, 4, even), vec![0, 4, 6, 8, 10]);
-        assert_eq!(bounds(3, 4, even), vec![0, 2, 3]);
-        assert_eq!(bounds(1, 2, even), vec![0, 1]);
+        assert_eq!(bounds(10, &[], even), vec![0, 10]);
+        assert_eq!(bounds(10, &[0.5], even), vec![0, 4, 10]);
+        assert_eq!(bounds(10, &[0.6], even), vec![0, 6, 10]);
+        assert_eq!(bounds(10, &[0.25, 0.5, 0.75], even), vec![0, 2, 4, 8, 10]);
+        assert_eq!(bounds(3, &[0.25, 0.5, 0.75], even), vec![0, 2, 3]);
+        assert_eq!(bounds(1, &[0.5], even), vec![0, 1]);
+        // A slow first run: the cut moves toward it.
+        let steep = |s: usize| (s * s) as u64;
+        assert_eq!(bounds(20, &[0.5], steep), vec![0, 14, 20]);
+        assert_eq!(bounds(20, &[0.1], steep), vec![0, 6, 20]);
         for count in 1..20 {
             for chunks in 1..8 {
-                let b = bounds(count, chunks, even);
-                assert!(b.windows(2).all(|w| w[1] > w[0]), "{b:?}");
-                assert!(b[1..b.len() - 1].iter().all(|&s| s % 2 == 0), "{b:?}");
-                assert!(
-                    b.windows(2).take(b.len() - 2).all(|w| w[1] >= w[0] + 2),
-                    "{b:?}"
-                );
+                let aims: Vec<f64> = (1..chunks).map(|i| i as f64 / chunks as f64).collect();
+                for aims in [aims.clone(), aims.iter().map(|a| a * a).collect()] {
+                    let b = bounds(count, &aims, even);
+                    assert!(b.windows(2).all(|w| w[1] > w[0]), "{b:?}");
+                    assert!(b[1..b.len() - 1].iter().all(|&s| s % 2 == 0), "{b:?}");
+                    assert!(
+                        b.windows(2).take(b.len() - 2).all(|w| w[1] >= w[0] + 2),
+                        "{b:?}"
+                    );
+                    assert!(b.len() <= chunks + 1, "{b:?}");
+                }
             }
         }
     }

@@ -205,7 +205,9 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         stale_beyond_sq: list.stale_beyond_sq(),
     };
     // Two steps, the body springs carried from the first to the second.
-    let stepped_in = |runs: usize, scene: &Scene| {
+    // The cut follows `balance`, and moves as it learns after the first.
+    let stepped_in = |runs: usize, scene: &Scene, balance: &Balance| {
+        let mut balance = balance.clone();
         let mut moved = p.clone();
         let mut springs = world.pair_history.clone();
         let mut sums = vec![ForceCouple::default(); p.len()];
@@ -219,7 +221,7 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
                 scene,
                 state,
                 &mut body_springs,
-                (false, runs),
+                (false, runs, &mut balance),
             );
             told.push((stepped.moved.far, stepped.moved.fault));
         }
@@ -231,10 +233,11 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         (bits(state.into_iter().flatten()), bits(springs), body, told)
     };
     let (reached, checked) = (scene(&near_wall), scene(&every_sphere));
-    let one = stepped_in(1, &reached);
+    let even = Balance::default();
+    let one = stepped_in(1, &reached, &even);
     assert!(one.2.len() > 10, "{} floor springs", one.2.len());
     assert!(
-        stepped_in(1, &checked) == one,
+        stepped_in(1, &checked, &even) == one,
         "skipping the spheres no wall can reach changes the step"
     );
     // On two threads a boundary runs in whichever chunk gives it its second
@@ -245,10 +248,20 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
             .build()
             .expect("a thread pool");
         for runs in 2..=count {
-            assert!(
-                pool.install(|| stepped_in(runs, &reached)) == one,
-                "{runs} runs on {threads} thread(s) differ from one"
-            );
+            // The first run ten times as fast as the rest, then as slow.
+            let skewed = |first: u64| {
+                let mut balance = Balance::default();
+                let work: Vec<u64> = (0..runs).map(|k| if k == 0 { first } else { 10 }).collect();
+                balance.learn(&work, &vec![Duration::from_millis(1); runs]);
+                balance
+            };
+            for balance in [even.clone(), skewed(100), skewed(1)] {
+                assert!(
+                    pool.install(|| stepped_in(runs, &reached, &balance)) == one,
+                    "{runs} runs on {threads} thread(s), cut as {:?}, differ from one",
+                    balance.aims(runs)
+                );
+            }
         }
     }
 }
@@ -306,7 +319,7 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
         &scene,
         (&mut springs, &mut sums),
         &mut body_springs,
-        false,
+        (false, &mut Balance::default()),
     );
     assert!(stepped.moved.touched.is_empty() && stepped.moved.fault.is_none());
     assert_eq!(stepped.moved.far, list.is_stale(&moved.position));

@@ -1,0 +1,104 @@
+//! Where a step cuts its slabs into runs, one a thread, learned from the
+//! steps before: each run's speed (its estimated work over the wall time
+//! from the start of the parallel region to its task's end, the boundaries
+//! it ran included) smoothed over the steps, and the next cut aimed at
+//! shares of the work in proportion to the speeds. A VM's CPUs run at
+//! speeds that wander and stay apart for tens of steps, and the run that
+//! works a boundary, or starts later, has more to do than the estimate
+//! says: an even cut left one thread waiting for the other a tenth of a
+//! step. Where the slabs are cut changes nothing the step computes (see
+//! [`super::wavefront`]), so the results stay the same for any thread count.
+
+use std::time::Duration;
+
+/// How far one step's speeds move the smoothed ones (a time constant of
+/// about four steps: one step's hiccup moves the cut a little).
+const SMOOTHING: f64 = 0.25;
+
+/// The runs' smoothed speeds, in estimated work a second (only their ratios count).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(super) struct Balance {
+    speeds: Vec<f64>,
+}
+
+impl Balance {
+    /// The share of the work before each cut between `runs` runs
+    /// (`runs − 1` of them, ascending in (0, 1)): in proportion to the runs'
+    /// speeds once they are known for as many runs, equal shares before.
+    pub fn aims(&self, runs: usize) -> Vec<f64> {
+        let known =
+            self.speeds.len() == runs && self.speeds.iter().all(|v| v.is_finite() && *v > 0.0);
+        let speeds = if known {
+            self.speeds.clone()
+        } else {
+            vec![1.0; runs]
+        };
+        let total: f64 = speeds.iter().sum();
+        speeds
+            .iter()
+            .take(runs.saturating_sub(1))
+            .scan(0.0, |before, v| {
+                *before += v;
+                Some(*before / total)
+            })
+            .collect()
+    }
+
+    /// Learns from a step whose runs had the estimated `work` and ended
+    /// `took` after its parallel region began (a run of no time counts as
+    /// a nanosecond); a step of another number of runs starts afresh.
+    pub fn learn(&mut self, work: &[u64], took: &[Duration]) {
+        let speeds = work
+            .iter()
+            .zip(took)
+            .map(|(&w, t)| w as f64 / t.as_secs_f64().max(1e-9));
+        if self.speeds.len() == work.len() {
+            for (smoothed, v) in self.speeds.iter_mut().zip(speeds) {
+                *smoothed += SMOOTHING * (v - *smoothed);
+            }
+        } else {
+            self.speeds = speeds.collect();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_shares_until_the_runs_are_timed_then_in_proportion_to_their_speeds() {
+        let mut balance = Balance::default();
+        assert_eq!(balance.aims(1), Vec::<f64>::new());
+        assert_eq!(balance.aims(2), vec![0.5]);
+        assert_eq!(balance.aims(4), vec![0.25, 0.5, 0.75]);
+        // The first run did as much in twice the time: half the speed.
+        let ms = Duration::from_millis;
+        balance.learn(&[100, 100], &[ms(20), ms(10)]);
+        let aims = balance.aims(2);
+        assert!((aims[0] - 1.0 / 3.0).abs() < 1e-12, "{aims:?}");
+        // Another number of runs than timed: equal shares.
+        assert_eq!(balance.aims(3), vec![1.0 / 3.0, 2.0 / 3.0]);
+        // Equal speeds from now on: the aim moves a quarter of the way a step.
+        balance.learn(&[100, 100], &[ms(10), ms(10)]);
+        let speeds = &balance.speeds;
+        assert!(
+            (speeds[0] - 5_000.0 - 0.25 * 5_000.0).abs() < 1e-6,
+            "{speeds:?}"
+        );
+        for _ in 0..100 {
+            balance.learn(&[100, 100], &[ms(10), ms(10)]);
+        }
+        assert!((balance.aims(2)[0] - 0.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_run_without_work_or_time_never_gives_an_aim_outside_the_work() {
+        let mut balance = Balance::default();
+        balance.learn(&[0, 100], &[Duration::ZERO, Duration::ZERO]);
+        assert_eq!(balance.aims(2), vec![0.5]);
+        balance.learn(&[100, 100], &[Duration::ZERO, Duration::from_millis(1)]);
+        let aims = balance.aims(2);
+        assert!(aims.iter().all(|a| (0.0..=1.0).contains(a)), "{aims:?}");
+    }
+}
