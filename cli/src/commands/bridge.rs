@@ -9,9 +9,11 @@ use crate::transport_args::ZenohArgs;
 use anyhow::{bail, Context};
 use granhop_bus::bridge::{forward, Forwarded};
 use granhop_bus::iceoryx::Iceoryx;
+use granhop_bus::zenoh_bus::Zenoh;
 use granhop_bus::{MotorCommand, Plan, PlanRequest, RobotState, Topic, Transport};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// `granhop bridge`'s arguments.
@@ -70,6 +72,14 @@ pub fn parse_topics(list: &str) -> anyhow::Result<Vec<Topic>> {
 /// Least time between two log lines about refused bytes on one topic.
 const REJECT_LOG_INTERVAL: Duration = Duration::from_secs(1);
 
+/// How long the forwarders have to end once a stop is requested: a
+/// forwarder blocked in a send (Zenoh blocks a publisher while a peer does
+/// not read) would otherwise keep the bridge from stopping at all.
+const STOP_GRACE: Duration = Duration::from_secs(3);
+
+/// How often the bridge looks whether its forwarders have ended.
+const STOP_POLL: Duration = Duration::from_millis(20);
+
 /// Runs the bridge until SIGINT/SIGTERM; logs what each forwarder did.
 pub fn run(spec: &BridgeSpec, zenoh: &ZenohArgs) -> anyhow::Result<()> {
     if let Some(t) = spec.to_zenoh.iter().find(|t| spec.from_zenoh.contains(t)) {
@@ -79,9 +89,11 @@ pub fn run(spec: &BridgeSpec, zenoh: &ZenohArgs) -> anyhow::Result<()> {
         bail!("no topics to bridge (give --to-zenoh and/or --from-zenoh)");
     }
     let session = zenoh.open(&spec.run_id)?;
-    // One stop flag for all forwarders: whichever signal handler owns SIGTERM
-    // (iceoryx2's or ours), the first forwarder to see the request tells the rest.
+    // One stop flag for the forwarders and the bridge: whichever signal
+    // handler owns SIGTERM (iceoryx2's or ours), the first to see the
+    // request tells the rest.
     let stopping = Arc::new(AtomicBool::new(false));
+    let local = Iceoryx::new(&spec.run_id)?;
     tracing::info!(zid = %session.zid(), run_id = %spec.run_id, "bridge up");
     let directions = spec
         .to_zenoh
@@ -95,12 +107,7 @@ pub fn run(spec: &BridgeSpec, zenoh: &ZenohArgs) -> anyhow::Result<()> {
             let stopping = stopping.clone();
             let worker = std::thread::spawn(move || -> anyhow::Result<Forwarded> {
                 let local = Iceoryx::new(&run_id)?;
-                let stop = || {
-                    if local.termination_requested() || session.termination_requested() {
-                        stopping.store(true, Ordering::SeqCst);
-                    }
-                    stopping.load(Ordering::SeqCst)
-                };
+                let stop = || stop_requested((&local, &session), &stopping);
                 Ok(if outward {
                     forward_topic(topic, &local, &session, &stop)?
                 } else {
@@ -110,6 +117,26 @@ pub fn run(spec: &BridgeSpec, zenoh: &ZenohArgs) -> anyhow::Result<()> {
             (topic, outward, worker)
         })
         .collect();
+    let handles = workers.iter().map(|(_, _, worker)| worker);
+    let stop = || stop_requested((&local, &session), &stopping);
+    if let Err(stuck) = wait_for_workers(handles, stop, STOP_GRACE) {
+        let names: Vec<String> = stuck
+            .iter()
+            .map(|&k| {
+                let (topic, outward, _) = &workers[k];
+                format!(
+                    "{topic} {}",
+                    if *outward { "to zenoh" } else { "from zenoh" }
+                )
+            })
+            .collect();
+        // Their threads end with the process.
+        bail!(
+            "forwarding {} did not stop within {} s of the stop request",
+            names.join(", "),
+            STOP_GRACE.as_secs()
+        );
+    }
     let mut failed = None;
     for (topic, outward, worker) in workers {
         let way = if outward { "to zenoh" } else { "from zenoh" };
@@ -128,6 +155,43 @@ pub fn run(spec: &BridgeSpec, zenoh: &ZenohArgs) -> anyhow::Result<()> {
         }
     }
     failed.map_or(Ok(()), Err)
+}
+
+/// Whether a stop was requested: a signal seen by either bus now, or by
+/// whoever set `stopping` (which a signal seen here sets).
+fn stop_requested((local, session): (&Iceoryx, &Zenoh), stopping: &AtomicBool) -> bool {
+    if local.termination_requested() || session.termination_requested() {
+        stopping.store(true, Ordering::SeqCst);
+    }
+    stopping.load(Ordering::SeqCst)
+}
+
+/// Waits until every one of `workers` has ended, or, once `stop_requested()`,
+/// at most `grace` longer: the indices of those still running then.
+fn wait_for_workers<'a, T: 'a>(
+    workers: impl Iterator<Item = &'a JoinHandle<T>> + Clone,
+    stop_requested: impl Fn() -> bool,
+    grace: Duration,
+) -> Result<(), Vec<usize>> {
+    let mut give_up = None;
+    loop {
+        let running: Vec<usize> = workers
+            .clone()
+            .enumerate()
+            .filter(|(_, w)| !w.is_finished())
+            .map(|(k, _)| k)
+            .collect();
+        if running.is_empty() {
+            return Ok(());
+        }
+        if give_up.is_none() && stop_requested() {
+            give_up = Some(Instant::now() + grace);
+        }
+        if give_up.is_some_and(|at| Instant::now() >= at) {
+            return Err(running);
+        }
+        std::thread::sleep(STOP_POLL);
+    }
 }
 
 /// [`forward`] with the topic's message type, logging refused bytes as they come.
@@ -165,4 +229,41 @@ fn forward_topic<S: Transport, D: Transport>(
         Topic::Plan => forward::<Plan, _, _>(topic, source, destination, stop, &mut on_progress),
     }?;
     Ok(done)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::mpsc;
+
+    #[test]
+    fn a_forwarder_that_never_ends_is_given_up_after_the_grace_once_a_stop_is_asked() {
+        let (never, blocked) = mpsc::channel::<()>();
+        let workers = [
+            std::thread::spawn(|| ()),
+            // Blocked as a send to a peer that never reads would be.
+            std::thread::spawn(move || {
+                let _ = blocked.recv();
+            }),
+            std::thread::spawn(|| ()),
+        ];
+        let asked = AtomicBool::new(false);
+        let stop_requested = || asked.swap(true, Ordering::SeqCst);
+        let stuck = wait_for_workers(workers.iter(), stop_requested, Duration::from_millis(50));
+        assert_eq!(stuck, Err(vec![1]));
+        drop(never);
+        for worker in workers {
+            worker.join().expect("worker");
+        }
+    }
+
+    #[test]
+    fn forwarders_that_end_are_waited_for_without_a_stop_request() {
+        let workers = [std::thread::spawn(|| std::thread::sleep(STOP_POLL * 3))];
+        assert_eq!(
+            wait_for_workers(workers.iter(), || false, Duration::ZERO),
+            Ok(())
+        );
+        assert!(workers.iter().all(JoinHandle::is_finished));
+    }
 }
