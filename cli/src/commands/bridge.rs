@@ -119,27 +119,17 @@ pub fn run(spec: &BridgeSpec, zenoh: &ZenohArgs) -> anyhow::Result<()> {
         .collect();
     let handles = workers.iter().map(|(_, _, worker)| worker);
     let stop = || stop_requested((&local, &session), &stopping);
-    if let Err(stuck) = wait_for_workers(handles, stop, STOP_GRACE) {
-        let names: Vec<String> = stuck
-            .iter()
-            .map(|&k| {
-                let (topic, outward, _) = &workers[k];
-                format!(
-                    "{topic} {}",
-                    if *outward { "to zenoh" } else { "from zenoh" }
-                )
-            })
-            .collect();
-        // Their threads end with the process.
-        bail!(
-            "forwarding {} did not stop within {} s of the stop request",
-            names.join(", "),
-            STOP_GRACE.as_secs()
-        );
-    }
-    let mut failed = None;
-    for (topic, outward, worker) in workers {
+    let stuck = wait_for_workers(handles, stop, STOP_GRACE)
+        .err()
+        .unwrap_or_default();
+    let (mut failed, mut hung) = (None, Vec::new());
+    for (k, (topic, outward, worker)) in workers.into_iter().enumerate() {
         let way = if outward { "to zenoh" } else { "from zenoh" };
+        if stuck.contains(&k) {
+            // Its thread ends with the process.
+            hung.push(format!("{topic} {way}"));
+            continue;
+        }
         match worker.join() {
             Ok(Ok(done)) => tracing::info!(
                 %topic,
@@ -153,6 +143,17 @@ pub fn run(spec: &BridgeSpec, zenoh: &ZenohArgs) -> anyhow::Result<()> {
             Ok(Err(e)) => failed = Some(e.context(format!("forwarding {topic} {way}"))),
             Err(_) => failed = Some(anyhow::anyhow!("the {topic} forwarder panicked")),
         }
+    }
+    if !hung.is_empty() {
+        let hung = anyhow::anyhow!(
+            "forwarding {} did not stop within {} s of the stop request",
+            hung.join(", "),
+            STOP_GRACE.as_secs()
+        );
+        return Err(match failed {
+            Some(e) => hung.context(format!("{e:#}")),
+            None => hung,
+        });
     }
     failed.map_or(Ok(()), Err)
 }
@@ -247,6 +248,10 @@ mod tests {
             }),
             std::thread::spawn(|| ()),
         ];
+        // The two that end have ended before the wait begins.
+        while !(workers[0].is_finished() && workers[2].is_finished()) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
         let asked = AtomicBool::new(false);
         let stop_requested = || asked.swap(true, Ordering::SeqCst);
         let stuck = wait_for_workers(workers.iter(), stop_requested, Duration::from_millis(50));

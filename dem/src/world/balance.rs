@@ -6,7 +6,8 @@
 //! speeds that wander and stay apart for tens of steps, and the run that
 //! works a boundary, or starts later, has more to do than the estimate
 //! says: an even cut left one thread waiting for the other a tenth of a
-//! step. Where the slabs are cut changes nothing the step computes (see
+//! step. (The speeds are a run's, not a thread's: rayon may give a run to
+//! either thread, and the smoothing rides that out.) Where the slabs are cut changes nothing the step computes (see
 //! [`super::wavefront`]), so the results stay the same for any thread count.
 
 use std::time::Duration;
@@ -16,7 +17,7 @@ use std::time::Duration;
 const SMOOTHING: f64 = 0.25;
 
 /// The runs' smoothed speeds, in estimated work a second (only their ratios count).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default)]
 pub(super) struct Balance {
     speeds: Vec<f64>,
 }
@@ -48,6 +49,7 @@ impl Balance {
     /// `took` after its parallel region began (a run of no time counts as
     /// a nanosecond); a step of another number of runs starts afresh.
     pub fn learn(&mut self, work: &[u64], took: &[Duration]) {
+        debug_assert_eq!(work.len(), took.len(), "a time for each run");
         let speeds = work
             .iter()
             .zip(took)

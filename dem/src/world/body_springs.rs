@@ -3,7 +3,8 @@
 //! contact opens, so nothing else needs keeping): per group of consecutive
 //! spheres (the step's spans), one list sorted by sphere then body, rewritten
 //! by its group at every step (two buffers, swapped, so a warm world
-//! allocates nothing), regrouped when the spans change and re-sorted when the
+//! allocates nothing while its spans stay), regrouped when the spans change
+//! (a rebuild, a move of the cut between the runs) and re-sorted when the
 //! spheres are.
 
 use nalgebra::Vector3;

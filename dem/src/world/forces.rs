@@ -211,7 +211,11 @@ pub(super) fn step_in_runs(
         .map(|w| work_before(w[1]) - work_before(w[0]))
         .collect();
     let took: Vec<Duration> = by_chunk.iter().map(|(_, took)| *took).collect();
-    balance.learn(&chunk_work, &took);
+    // A step cut into fewer runs than threads (too few slabs left for a
+    // cut) says nothing about the runs of the next.
+    if took.len() == runs {
+        balance.learn(&chunk_work, &took);
+    }
     let mut done: Vec<Done> = by_chunk.into_iter().flat_map(|(done, _)| done).collect();
     // The tasks' contacts in their units' order: sphere order.
     done.sort_unstable_by_key(|(i, _)| *i);

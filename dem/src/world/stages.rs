@@ -27,8 +27,9 @@ pub struct StageTimes {
     pub intruders: Duration,
     /// The tasks' time on pairs and spheres, summed over the tasks.
     pub tasks_busy: Duration,
-    /// The wall time of the parallel region of pairs and spheres times the
-    /// pool's threads: what the threads could have worked in it.
+    /// The wall time of the stage of pairs and spheres (its parallel region
+    /// and the serial setup around it) times the pool's threads: what the
+    /// threads could have worked in it.
     pub threads_time: Duration,
 }
 
@@ -43,9 +44,9 @@ impl StageTimes {
         percent(stage, self.total())
     }
 
-    /// How busy the threads were in the parallel region of pairs and
-    /// spheres, % (the rest they waited: for the other run to end, to be
-    /// woken); 0 when none was timed.
+    /// How busy the threads were in the stage of pairs and spheres, % (the
+    /// rest they waited: for the other run to end, to be woken, for the
+    /// stage's serial setup); 0 when none was timed.
     pub fn threads_busy_pct(&self) -> f64 {
         percent(self.tasks_busy, self.threads_time)
     }

@@ -274,7 +274,8 @@ mod tests {
         assert_eq!(bounds(10, &[0.25, 0.5, 0.75], even), vec![0, 2, 4, 8, 10]);
         assert_eq!(bounds(3, &[0.25, 0.5, 0.75], even), vec![0, 2, 3]);
         assert_eq!(bounds(1, &[0.5], even), vec![0, 1]);
-        // A slow first run: the cut moves toward it.
+        // Work growing along the slabs: half of it is past the middle slab;
+        // a slow first run (a tenth of the work) gets fewer slabs still.
         let steep = |s: usize| (s * s) as u64;
         assert_eq!(bounds(20, &[0.5], steep), vec![0, 14, 20]);
         assert_eq!(bounds(20, &[0.1], steep), vec![0, 6, 20]);

@@ -204,16 +204,16 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         dt: world.dt,
         stale_beyond_sq: list.stale_beyond_sq(),
     };
-    // Two steps, the body springs carried from the first to the second.
-    // The cut follows `balance`, and moves as it learns after the first.
-    let stepped_in = |runs: usize, scene: &Scene, balance: &Balance| {
-        let mut balance = balance.clone();
+    // Two steps, the body springs carried from the first to the second,
+    // each cut as its own of `balances` aims (what a step learns is dropped,
+    // so the cuts do not depend on the clock).
+    let stepped_in = |runs: usize, scene: &Scene, balances: [&Balance; 2]| {
         let mut moved = p.clone();
         let mut springs = world.pair_history.clone();
         let mut sums = vec![ForceCouple::default(); p.len()];
         let mut body_springs = BodySprings::new(p.len());
         let mut told = Vec::new();
-        for _ in 0..2 {
+        for balance in balances {
             let state = (&mut springs[..], &mut sums[..]);
             let stepped = step_in_runs(
                 &mut moved,
@@ -221,7 +221,7 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
                 scene,
                 state,
                 &mut body_springs,
-                (false, runs, &mut balance),
+                (false, runs, &mut balance.clone()),
             );
             told.push((stepped.moved.far, stepped.moved.fault));
         }
@@ -234,10 +234,10 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
     };
     let (reached, checked) = (scene(&near_wall), scene(&every_sphere));
     let even = Balance::default();
-    let one = stepped_in(1, &reached, &even);
+    let one = stepped_in(1, &reached, [&even, &even]);
     assert!(one.2.len() > 10, "{} floor springs", one.2.len());
     assert!(
-        stepped_in(1, &checked, &even) == one,
+        stepped_in(1, &checked, [&even, &even]) == one,
         "skipping the spheres no wall can reach changes the step"
     );
     // On two threads a boundary runs in whichever chunk gives it its second
@@ -255,11 +255,17 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
                 balance.learn(&work, &vec![Duration::from_millis(1); runs]);
                 balance
             };
-            for balance in [even.clone(), skewed(100), skewed(1)] {
+            let (fast, slow) = (skewed(100), skewed(1));
+            // The cut moved between the two steps too, both ways.
+            for balances in [[&even, &even], [&fast, &slow], [&slow, &fast]] {
+                let cuts = balances.map(|b| {
+                    let slabs = list.slabs();
+                    let work = |s: usize| (list.offsets[slabs[s]] as usize + slabs[s]) as u64;
+                    wavefront::bounds(count, &b.aims(runs), work)
+                });
                 assert!(
-                    pool.install(|| stepped_in(runs, &reached, &balance)) == one,
-                    "{runs} runs on {threads} thread(s), cut as {:?}, differ from one",
-                    balance.aims(runs)
+                    pool.install(|| stepped_in(runs, &reached, balances)) == one,
+                    "{runs} runs on {threads} thread(s), cut at {cuts:?}, differ from one"
                 );
             }
         }
