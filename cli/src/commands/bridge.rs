@@ -145,15 +145,12 @@ pub fn run(spec: &BridgeSpec, zenoh: &ZenohArgs) -> anyhow::Result<()> {
         }
     }
     if !hung.is_empty() {
-        let hung = anyhow::anyhow!(
-            "forwarding {} did not stop within {} s of the stop request",
+        let also = failed.map_or(String::new(), |e| format!("; and {e:#}"));
+        bail!(
+            "forwarding {} did not stop within {} s of the stop request{also}",
             hung.join(", "),
             STOP_GRACE.as_secs()
         );
-        return Err(match failed {
-            Some(e) => hung.context(format!("{e:#}")),
-            None => hung,
-        });
     }
     failed.map_or(Ok(()), Err)
 }

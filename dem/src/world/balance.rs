@@ -45,11 +45,16 @@ impl Balance {
             .collect()
     }
 
-    /// Learns from a step whose runs had the estimated `work` and ended
-    /// `took` after its parallel region began (a run of no time counts as
-    /// a nanosecond); a step of another number of runs starts afresh.
-    pub fn learn(&mut self, work: &[u64], took: &[Duration]) {
+    /// Learns from a step cut for `runs` runs whose runs had the estimated
+    /// `work` and ended `took` after its parallel region began (a run of no
+    /// time counts as a nanosecond). A step cut into fewer (too few slabs
+    /// left for a cut) says nothing about the next; one of another number
+    /// of runs than those learned starts afresh.
+    pub fn learn(&mut self, runs: usize, work: &[u64], took: &[Duration]) {
         debug_assert_eq!(work.len(), took.len(), "a time for each run");
+        if work.len() != runs {
+            return;
+        }
         let speeds = work
             .iter()
             .zip(took)
@@ -76,20 +81,20 @@ mod tests {
         assert_eq!(balance.aims(4), vec![0.25, 0.5, 0.75]);
         // The first run did as much in twice the time: half the speed.
         let ms = Duration::from_millis;
-        balance.learn(&[100, 100], &[ms(20), ms(10)]);
+        balance.learn(2, &[100, 100], &[ms(20), ms(10)]);
         let aims = balance.aims(2);
         assert!((aims[0] - 1.0 / 3.0).abs() < 1e-12, "{aims:?}");
         // Another number of runs than timed: equal shares.
         assert_eq!(balance.aims(3), vec![1.0 / 3.0, 2.0 / 3.0]);
         // Equal speeds from now on: the aim moves a quarter of the way a step.
-        balance.learn(&[100, 100], &[ms(10), ms(10)]);
+        balance.learn(2, &[100, 100], &[ms(10), ms(10)]);
         let speeds = &balance.speeds;
         assert!(
             (speeds[0] - 5_000.0 - 0.25 * 5_000.0).abs() < 1e-6,
             "{speeds:?}"
         );
         for _ in 0..100 {
-            balance.learn(&[100, 100], &[ms(10), ms(10)]);
+            balance.learn(2, &[100, 100], &[ms(10), ms(10)]);
         }
         assert!((balance.aims(2)[0] - 0.5).abs() < 1e-9);
     }
@@ -97,10 +102,14 @@ mod tests {
     #[test]
     fn a_run_without_work_or_time_never_gives_an_aim_outside_the_work() {
         let mut balance = Balance::default();
-        balance.learn(&[0, 100], &[Duration::ZERO, Duration::ZERO]);
+        balance.learn(2, &[0, 100], &[Duration::ZERO, Duration::ZERO]);
         assert_eq!(balance.aims(2), vec![0.5]);
-        balance.learn(&[100, 100], &[Duration::ZERO, Duration::from_millis(1)]);
+        balance.learn(2, &[100, 100], &[Duration::ZERO, Duration::from_millis(1)]);
         let aims = balance.aims(2);
         assert!(aims.iter().all(|a| (0.0..=1.0).contains(a)), "{aims:?}");
+        // A step cut into fewer runs than asked for teaches nothing.
+        let before = balance.aims(2);
+        balance.learn(2, &[100], &[Duration::from_millis(1)]);
+        assert_eq!(balance.aims(2), before);
     }
 }

@@ -74,6 +74,14 @@ fn kept<T>(pieces: Vec<T>) -> impl Iterator<Item = T> {
     pieces.into_iter().skip(1).step_by(2)
 }
 
+/// The estimated work of the slabs before slab `s` of `list`: their pairs
+/// and spheres (a pair and a sphere cost about the same; the balance learns
+/// what else a run's time depends on).
+pub(super) fn work_before(list: &NeighbourList, s: usize) -> u64 {
+    let slab_start = list.slabs()[s];
+    (list.offsets[slab_start] as usize + slab_start) as u64
+}
+
 /// What [`step`] gives back.
 pub(super) struct Stepped {
     /// The intruder contacts in sphere order, whether the list is now
@@ -130,9 +138,7 @@ pub(super) fn step_in_runs(
         return stepped;
     }
     let row_start = |s: usize| list.offsets[slabs[s]] as usize;
-    // A pair and a sphere cost about the same (the balance learns what
-    // else a run's time depends on).
-    let work_before = |s: usize| (row_start(s) + slabs[s]) as u64;
+    let work_before = |s: usize| work_before(list, s);
     let bounds = wavefront::bounds(count, &balance.aims(runs), work_before);
     let tasks = wavefront::plan(count, &bounds);
     // Each task's pair springs: of the slabs it works the pairs of.
@@ -211,11 +217,7 @@ pub(super) fn step_in_runs(
         .map(|w| work_before(w[1]) - work_before(w[0]))
         .collect();
     let took: Vec<Duration> = by_chunk.iter().map(|(_, took)| *took).collect();
-    // A step cut into fewer runs than threads (too few slabs left for a
-    // cut) says nothing about the runs of the next.
-    if took.len() == runs {
-        balance.learn(&chunk_work, &took);
-    }
+    balance.learn(runs, &chunk_work, &took);
     let mut done: Vec<Done> = by_chunk.into_iter().flat_map(|(done, _)| done).collect();
     // The tasks' contacts in their units' order: sphere order.
     done.sort_unstable_by_key(|(i, _)| *i);

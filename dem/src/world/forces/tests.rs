@@ -252,17 +252,14 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
             let skewed = |first: u64| {
                 let mut balance = Balance::default();
                 let work: Vec<u64> = (0..runs).map(|k| if k == 0 { first } else { 10 }).collect();
-                balance.learn(&work, &vec![Duration::from_millis(1); runs]);
+                balance.learn(runs, &work, &vec![Duration::from_millis(1); runs]);
                 balance
             };
             let (fast, slow) = (skewed(100), skewed(1));
             // The cut moved between the two steps too, both ways.
             for balances in [[&even, &even], [&fast, &slow], [&slow, &fast]] {
-                let cuts = balances.map(|b| {
-                    let slabs = list.slabs();
-                    let work = |s: usize| (list.offsets[slabs[s]] as usize + slabs[s]) as u64;
-                    wavefront::bounds(count, &b.aims(runs), work)
-                });
+                let cuts = balances
+                    .map(|b| wavefront::bounds(count, &b.aims(runs), |s| work_before(list, s)));
                 assert!(
                     pool.install(|| stepped_in(runs, &reached, balances)) == one,
                     "{runs} runs on {threads} thread(s), cut at {cuts:?}, differ from one"
