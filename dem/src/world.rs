@@ -11,6 +11,7 @@ use balance::Balance;
 pub(crate) use body_springs::{BodySpring, BodySprings};
 use contact::ForceCouple;
 use nalgebra::Vector3;
+use sizes::OneSize;
 pub(crate) use spheres::Fault;
 use stages::Laps;
 pub use stages::{PairCensus, StageTimes};
@@ -134,6 +135,9 @@ pub struct DemWorld {
     wall_reach: WallReach,
     /// Where the step cuts the slabs into runs (changes nothing it computes).
     balance: Balance,
+    /// The radius and mass of every sphere, where all have the same (worked
+    /// out again whenever the spheres may have been changed from outside).
+    one_size: Option<OneSize>,
 }
 
 impl DemWorld {
@@ -168,7 +172,9 @@ impl DemWorld {
             fault: None,
             wall_reach: WallReach::default(),
             balance: Balance::default(),
+            one_size: None,
         };
+        world.one_size = OneSize::of(&world.particles);
         world.rebuild_neighbours();
         world
     }
@@ -257,6 +263,7 @@ impl DemWorld {
         // the spheres were changed from outside since.
         let stale = if std::mem::take(&mut self.check_list) {
             self.wall_reach.clear();
+            self.one_size = OneSize::of(&self.particles);
             self.neighbours.is_stale(&self.particles.position)
         } else {
             self.list_stale
@@ -283,6 +290,7 @@ impl DemWorld {
             circumradii: &circumradii,
             law,
             intruder_law: self.intruder_law.map_or(law, PreparedLaw::new),
+            one_size: self.one_size,
             gravity: self.gravity,
             dt: self.dt,
             stale_beyond_sq: self.neighbours.stale_beyond_sq(),
@@ -405,6 +413,7 @@ mod contact;
 mod forces;
 mod pair_batch;
 mod reorder;
+mod sizes;
 mod span;
 mod spheres;
 mod stages;

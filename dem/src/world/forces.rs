@@ -13,6 +13,7 @@ use super::balance::Balance;
 use super::body_springs::{BlockSprings, BodySprings};
 use super::contact::ForceCouple;
 use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
+use super::sizes::{EachOwn, Sizes};
 use super::span::{Joined, Span, Spheres};
 use super::spheres::{self, Built, Moved, Scene};
 use super::wavefront::{self, Task, Work};
@@ -106,7 +107,8 @@ fn time<R>(timed: bool, busy: &mut Duration, work: impl FnOnce() -> R) -> R {
 /// (`springs`), added to both its spheres' `sums` (zero on entry, left zero),
 /// then each sphere's wall and intruder contacts (their springs in
 /// `body_springs`) and its motion; the slabs cut into as many runs as the
-/// pool has threads, where `balance` aims, which learns from the step.
+/// pool has threads, where `balance` aims, which learns from the step; the
+/// step compiled for spheres of one size where the scene says they have it.
 pub(super) fn step(
     p: &mut Particles,
     list: &NeighbourList,
@@ -124,9 +126,25 @@ pub(super) fn step_in_runs(
     p: &mut Particles,
     list: &NeighbourList,
     scene: &Scene<'_>,
+    state: (&mut [Vector3<f64>], &mut [ForceCouple]),
+    body_springs: &mut BodySprings,
+    runs: (bool, usize, &mut Balance),
+) -> Stepped {
+    match scene.one_size {
+        Some(one) => step_sized(p, list, scene, state, body_springs, runs, one),
+        None => step_sized(p, list, scene, state, body_springs, runs, EachOwn),
+    }
+}
+
+/// [`step_in_runs`] with the spheres' sizes read as `sizes` says.
+fn step_sized(
+    p: &mut Particles,
+    list: &NeighbourList,
+    scene: &Scene<'_>,
     (springs, sums): (&mut [Vector3<f64>], &mut [ForceCouple]),
     body_springs: &mut BodySprings,
     (timed, runs, balance): (bool, usize, &mut Balance),
+    sizes: impl Sizes,
 ) -> Stepped {
     let slabs = list.slabs();
     let count = slabs.len().saturating_sub(1);
@@ -198,6 +216,7 @@ pub(super) fn step_in_runs(
         list,
         scene,
         law: (Lanes::detect(), scene.law),
+        sizes,
         timed,
         count,
         tasks: &tasks,
@@ -285,10 +304,12 @@ impl<'a> Handover<'a> {
 
 /// What every task of a step reads, and the boundaries' hand-overs.
 #[derive(Clone, Copy)]
-struct Run<'a, 'b> {
+struct Run<'a, 'b, S> {
     list: &'a NeighbourList,
     scene: &'a Scene<'a>,
     law: (Lanes, PreparedLaw),
+    /// Where the spheres' sizes are read.
+    sizes: S,
     timed: bool,
     /// The number of slabs.
     count: usize,
@@ -307,7 +328,7 @@ struct Busy {
     spheres: Duration,
 }
 
-impl<'b> Run<'_, 'b> {
+impl<'b, S: Sizes> Run<'_, 'b, S> {
     /// Does the `k`-th chunk's work (task `i`) in order over `span` (its
     /// spheres), with `input` its springs; gives its first slab to the
     /// boundary before it after its first piece of work, its last slab to
@@ -435,7 +456,7 @@ impl<'b> Run<'_, 'b> {
             near_wall: &self.scene.near_wall[ids],
         };
         time(self.timed, &mut busy.spheres, || {
-            spheres::advance(span, built, self.scene, group)
+            spheres::advance((span, self.sizes), built, self.scene, group)
         })
     }
 
@@ -454,7 +475,9 @@ impl<'b> Run<'_, 'b> {
         let base = slot(task.paired.start);
         let springs = &mut springs[slot(s) - base..slot(s + 1) - base];
         time(self.timed, &mut busy.pairs, || {
-            Slab::new(self.list, (s, springs)).pairs(spheres, scratch, self.law, self.scene.dt)
+            let (lanes, law) = self.law;
+            let slab = Slab::new(self.list, (s, springs));
+            slab.pairs((spheres, self.sizes), scratch, (lanes, law), self.scene.dt)
         });
     }
 }
@@ -478,7 +501,7 @@ impl<'a> Slab<'a> {
 
     /// The slab's pairs, in order, their forces added to the sums of
     /// `spheres` (a span, or a boundary's two, holding every sphere they
-    /// reach). The touching ones, and those
+    /// reach; their sizes read as `sizes` says). The touching ones, and those
     /// apart whose spring is to be cleared, are picked out without branches
     /// (half the listed pairs touch, a branch on it is a coin toss); their
     /// law then runs [`LANES`] at a time in SIMD lanes (`lanes`), and their
@@ -486,7 +509,7 @@ impl<'a> Slab<'a> {
     /// to slab.
     fn pairs(
         self,
-        spheres: &mut impl Spheres,
+        (spheres, sizes): (&mut impl Spheres, impl Sizes),
         scratch: &mut PairScratch,
         (lanes, law): (Lanes, PreparedLaw),
         dt: f64,
@@ -510,7 +533,7 @@ impl<'a> Slab<'a> {
         let mut count = 0;
         for (k, spring) in springs.iter().enumerate() {
             let (a, b) = rows.spheres(k);
-            let reach = spheres.radius(a) + spheres.radius(b);
+            let reach = sizes.radius(spheres, a) + sizes.radius(spheres, b);
             let near = (spheres.position(a) - spheres.position(b)).norm_squared() <= reach * reach;
             // A pair apart with a spring left joins too, for the law to
             // clear it: the springs are only read here, so the cache lines
@@ -520,8 +543,8 @@ impl<'a> Slab<'a> {
             count += usize::from(near | held);
         }
         for chunk in picked[..count].chunks(LANES) {
-            batch.gather(spheres, rows, chunk, springs);
-            batch.work(lanes, law, dt);
+            batch.gather((spheres, sizes), rows, chunk, springs);
+            batch.work(lanes, (law, sizes), dt);
             batch.scatter(springs, spheres);
         }
     }

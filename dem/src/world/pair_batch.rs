@@ -12,6 +12,7 @@
 #![allow(unsafe_code)]
 
 use super::contact::{pair_force, PairState};
+use super::sizes::Sizes;
 use super::span::Spheres;
 use crate::law::{form, PreparedLaw};
 use nalgebra::Vector3;
@@ -63,10 +64,10 @@ pub(super) struct PairBatch {
     wa: Columns,
     /// `ω_b`, rad/s.
     wb: Columns,
-    /// `r_a`, `r_b`, m.
+    /// `r_a`, `r_b`, m (kept only for spheres of their own sizes).
     ra: Column,
     rb: Column,
-    /// `m_a`, `m_b`, kg.
+    /// `m_a`, `m_b`, kg (likewise).
     ma: Column,
     mb: Column,
     /// The tangential spring: read in, advanced by the law, m.
@@ -190,11 +191,12 @@ impl PairBatch {
     }
 
     /// Holds the pairs at `slots` (at most [`LANES`]) of a slab's `rows`,
-    /// the spheres `p` and the springs `springs` of the slab.
+    /// the spheres `p` (their sizes as `sizes` says) and the springs
+    /// `springs` of the slab.
     #[inline(always)]
     pub(super) fn gather(
         &mut self,
-        p: &impl Spheres,
+        (p, sizes): (&impl Spheres, impl Sizes),
         rows: SlabRows<'_>,
         slots: &[u32],
         springs: &[Vector3<f64>],
@@ -216,10 +218,12 @@ impl PairBatch {
             put(&mut self.wa, p.angular_velocity(a));
             put(&mut self.wb, p.angular_velocity(b));
             put(&mut self.spring, springs[slot]);
-            self.ra[k] = p.radius(a);
-            self.rb[k] = p.radius(b);
-            self.ma[k] = p.mass(a);
-            self.mb[k] = p.mass(b);
+            if sizes.one().is_none() {
+                self.ra[k] = p.radius(a);
+                self.rb[k] = p.radius(b);
+                self.ma[k] = p.mass(a);
+                self.mb[k] = p.mass(b);
+            }
         }
     }
 
@@ -242,62 +246,75 @@ impl PairBatch {
         }
     }
 
-    /// The law over the batch, compiled as `lanes` says, for the law's form.
-    pub(super) fn work(&mut self, lanes: Lanes, law: PreparedLaw, dt: f64) {
+    /// The law over the batch, compiled as `lanes` says, for the law's form,
+    /// the spheres' sizes as `sizes` says (as the gather had them).
+    pub(super) fn work(&mut self, lanes: Lanes, (law, sizes): (PreparedLaw, impl Sizes), dt: f64) {
         match law.form() {
-            form::CHRONO => self.work_as::<{ form::CHRONO }>(lanes, law, dt),
-            form::CHRONO_PULLING => self.work_as::<{ form::CHRONO_PULLING }>(lanes, law, dt),
-            form::MATERIAL_SPRING_CAP => {
-                self.work_as::<{ form::MATERIAL_SPRING_CAP }>(lanes, law, dt)
+            form::CHRONO => self.work_as::<{ form::CHRONO }>(lanes, (law, sizes), dt),
+            form::CHRONO_PULLING => {
+                self.work_as::<{ form::CHRONO_PULLING }>(lanes, (law, sizes), dt)
             }
-            _ => self.work_as::<{ form::MATERIAL_TOTAL_CAP }>(lanes, law, dt),
+            form::MATERIAL_SPRING_CAP => {
+                self.work_as::<{ form::MATERIAL_SPRING_CAP }>(lanes, (law, sizes), dt)
+            }
+            _ => self.work_as::<{ form::MATERIAL_TOTAL_CAP }>(lanes, (law, sizes), dt),
         }
     }
 
     /// The law of form `FORM` over the batch, compiled as `lanes` says.
-    fn work_as<const FORM: u8>(&mut self, lanes: Lanes, law: PreparedLaw, dt: f64) {
+    fn work_as<const FORM: u8>(
+        &mut self,
+        lanes: Lanes,
+        (law, sizes): (PreparedLaw, impl Sizes),
+        dt: f64,
+    ) {
         match lanes.0 {
-            Width::Baseline => self.work_lanes::<FORM>(law, dt),
+            Width::Baseline => self.work_lanes::<FORM>(law, sizes, dt),
             // SAFETY: a `Lanes` of AVX2 is made only where `Lanes::widths`
             // found it on this CPU.
             #[cfg(target_arch = "x86_64")]
-            Width::Avx2 => unsafe { self.work_avx2::<FORM>(law, dt) },
+            Width::Avx2 => unsafe { self.work_avx2::<FORM>(law, sizes, dt) },
             // SAFETY: as above, AVX-512F, DQ and VL.
             #[cfg(target_arch = "x86_64")]
-            Width::Avx512 => unsafe { self.work_avx512::<FORM>(law, dt) },
+            Width::Avx512 => unsafe { self.work_avx512::<FORM>(law, sizes, dt) },
         }
     }
 
     /// The law, compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn work_avx2<const FORM: u8>(&mut self, law: PreparedLaw, dt: f64) {
-        self.work_lanes::<FORM>(law, dt)
+    fn work_avx2<const FORM: u8>(&mut self, law: PreparedLaw, sizes: impl Sizes, dt: f64) {
+        self.work_lanes::<FORM>(law, sizes, dt)
     }
 
     /// The law, compiled for AVX-512.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-    fn work_avx512<const FORM: u8>(&mut self, law: PreparedLaw, dt: f64) {
-        self.work_lanes::<FORM>(law, dt)
+    fn work_avx512<const FORM: u8>(&mut self, law: PreparedLaw, sizes: impl Sizes, dt: f64) {
+        self.work_lanes::<FORM>(law, sizes, dt)
     }
 
     /// The law of every contact held: one loop over the columns, which the
-    /// compiler runs in as many lanes as the caller's features give.
+    /// compiler runs in as many lanes as the caller's features give (with
+    /// one size, what depends on the sizes alone is worked out once).
     #[inline(always)]
-    fn work_lanes<const FORM: u8>(&mut self, law: PreparedLaw, dt: f64) {
+    fn work_lanes<const FORM: u8>(&mut self, law: PreparedLaw, sizes: impl Sizes, dt: f64) {
         let n = self.len.min(LANES);
         for k in 0..n {
             let column = |columns: &Columns| lane(columns, k);
+            let (ra, rb, ma, mb) = match sizes.one() {
+                Some(one) => (one.radius, one.radius, one.mass, one.mass),
+                None => (self.ra[k], self.rb[k], self.ma[k], self.mb[k]),
+            };
             let state = PairState {
                 d: column(&self.d),
                 v: column(&self.v),
                 wa: column(&self.wa),
                 wb: column(&self.wb),
-                ra: self.ra[k],
-                rb: self.rb[k],
-                ma: self.ma[k],
-                mb: self.mb[k],
+                ra,
+                rb,
+                ma,
+                mb,
             };
             let mut spring = column(&self.spring);
             let (f, counts) = pair_force::<FORM>(&state, law, &mut spring, dt);

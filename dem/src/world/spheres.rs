@@ -4,6 +4,7 @@
 
 use super::body_springs::{BlockSprings, Rewrite};
 use super::contact::{contact, ForceCouple};
+use super::sizes::{OneSize, Sizes};
 use super::span::Span;
 use super::Wall;
 use crate::intruder::Intruder;
@@ -25,6 +26,8 @@ pub(super) struct Scene<'a> {
     pub law: PreparedLaw,
     /// The law of the sphere–intruder contacts.
     pub intruder_law: PreparedLaw,
+    /// The radius and mass of every sphere, where all have the same.
+    pub one_size: Option<OneSize>,
     /// Gravity, m/s².
     pub gravity: Vector3<f64>,
     /// Time step, s.
@@ -91,12 +94,12 @@ pub(super) struct Built<'a> {
 
 /// Adds to each of `span`'s sums of pair forces (left zero) the sphere's wall
 /// and intruder contacts, carrying their springs through `body_springs` (the
-/// span's), and moves it; `built` says where the spheres were when the
+/// span's), and moves it (its size read as `sizes` says); `built` says where the spheres were when the
 /// neighbour list was built, and which a wall may reach. Gives back the
 /// intruder contacts, whether a sphere went further from there than the list
 /// allows, and the first faulty sphere.
 pub(super) fn advance(
-    span: Span<'_>,
+    (span, sizes): (Span<'_>, impl Sizes),
     built: Built<'_>,
     scene: &Scene<'_>,
     body_springs: &mut BlockSprings,
@@ -113,8 +116,8 @@ pub(super) fn advance(
                 x: span.position[k],
                 v: span.velocity[k],
                 w: span.angular_velocity[k],
-                r: span.radius[k],
-                m: span.mass[k],
+                r: sizes.radius(&span, k),
+                m: sizes.mass(&span, k),
             };
             let walls = if near_wall { scene.walls } else { &[] };
             let ForceCouple { force, couple } =

@@ -2,6 +2,7 @@ use super::*;
 use crate::law::{form, ContactLaw, CoulombCap};
 use crate::world::contact::{pair_force, PairState};
 use crate::world::pair_batch::PairBatch;
+use crate::world::sizes::OneSize;
 use crate::world::span::TestSpheres;
 use crate::world::wall_reach::WallReach;
 use crate::world::{DemWorld, Wall};
@@ -117,10 +118,10 @@ fn every_simd_width_gives_bitwise_what_each_pair_alone_gives_for_every_form() {
     }
 }
 
-/// Every listed pair of `world` with `law`: every SIMD width against each pair alone.
+/// Every listed pair of `world` with `law`: every SIMD width, the sizes read
+/// from each sphere and as the lattice's one size, against each pair alone.
 fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
     let (p, list) = (&world.particles, &world.neighbours);
-    let dt = world.dt;
     // Every listed pair, touching or not, one at a time, added in slot order.
     let (plain_springs, plain, contacts) = each_pair_alone(world, law);
     let apart = list.indices.len() - contacts;
@@ -128,43 +129,58 @@ fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
         apart > 0 && apart < list.indices.len(),
         "{apart} pairs apart"
     );
+    let sum_bits = |sums: &[ForceCouple]| bits(sums.iter().flat_map(|s| [s.force, s.couple]));
+    let plain = (bits(plain_springs), sum_bits(&plain));
+    let widths = Lanes::available();
+    assert!(widths.contains(&Lanes::detect()));
+    let one = OneSize::of(p).expect("the lattice's spheres are of one size");
+    for lanes in widths {
+        let (springs, sums) = batched(world, (lanes, law), EachOwn);
+        assert!(
+            (bits(springs), sum_bits(&sums)) == plain,
+            "{lanes:?}, {law:?}: springs or sums differ"
+        );
+        let (springs, sums) = batched(world, (lanes, law), one);
+        assert!(
+            (bits(springs), sum_bits(&sums)) == plain,
+            "{lanes:?}, {law:?}, one size: springs or sums differ"
+        );
+    }
+}
+
+/// Every listed pair of `world` in slot order, in batches run in `lanes`
+/// with `law`, the sizes read as `sizes` says: the springs and the sums.
+fn batched(
+    world: &DemWorld,
+    (lanes, law): (Lanes, PreparedLaw),
+    sizes: impl Sizes,
+) -> (Vec<Vector3<f64>>, Vec<ForceCouple>) {
+    let (p, list) = (&world.particles, &world.neighbours);
     let rows = SlabRows {
         owners: list.owners(),
         indices: &list.indices,
         first: 0,
     };
     let slots: Vec<u32> = (0..list.indices.len() as u32).collect();
-    let widths = Lanes::available();
-    assert!(widths.contains(&Lanes::detect()));
-    for lanes in widths {
-        let mut springs = world.pair_history.clone();
-        let mut sums = vec![ForceCouple::default(); p.len()];
-        let mut spheres = p.clone();
-        let mut span = Span {
-            first: 0,
-            position: &mut spheres.position,
-            velocity: &mut spheres.velocity,
-            angular_velocity: &mut spheres.angular_velocity,
-            radius: &p.radius,
-            mass: &p.mass,
-            sums: &mut sums,
-        };
-        let mut batch = PairBatch::new();
-        for chunk in slots.chunks(LANES) {
-            batch.gather(&span, rows, chunk, &springs);
-            batch.work(lanes, law, dt);
-            batch.scatter(&mut springs, &mut span);
-        }
-        assert!(
-            bits(springs) == bits(plain_springs.clone()),
-            "{lanes:?}, {law:?}: springs differ"
-        );
-        let sum_bits = |sums: &[ForceCouple]| bits(sums.iter().flat_map(|s| [s.force, s.couple]));
-        assert!(
-            sum_bits(&sums) == sum_bits(&plain),
-            "{lanes:?}, {law:?}: sums differ"
-        );
+    let mut springs = world.pair_history.clone();
+    let mut sums = vec![ForceCouple::default(); p.len()];
+    let mut spheres = p.clone();
+    let mut span = Span {
+        first: 0,
+        position: &mut spheres.position,
+        velocity: &mut spheres.velocity,
+        angular_velocity: &mut spheres.angular_velocity,
+        radius: &p.radius,
+        mass: &p.mass,
+        sums: &mut sums,
+    };
+    let mut batch = PairBatch::new();
+    for chunk in slots.chunks(LANES) {
+        batch.gather((&span, sizes), rows, chunk, &springs);
+        batch.work(lanes, (law, sizes), world.dt);
+        batch.scatter(&mut springs, &mut span);
     }
+    (springs, sums)
 }
 
 #[test]
@@ -200,6 +216,7 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         circumradii: &[],
         law,
         intruder_law: law,
+        one_size: None,
         gravity: Vector3::new(0.0, 0.0, -9.81),
         dt: world.dt,
         stale_beyond_sq: list.stale_beyond_sq(),
@@ -240,6 +257,11 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         stepped_in(1, &checked, [&even, &even]) == one,
         "skipping the spheres no wall can reach changes the step"
     );
+    // The step compiled for spheres of one size (the lattice's).
+    let one_size = Scene {
+        one_size: Some(OneSize::of(p).expect("the lattice's spheres are of one size")),
+        ..scene(&near_wall)
+    };
     // On two threads a boundary runs in whichever chunk gives it its second
     // slab; on one, the chunks run in order, so always in the chunk after it.
     for threads in [1, 2] {
@@ -260,10 +282,12 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
             for balances in [[&even, &even], [&fast, &slow], [&slow, &fast]] {
                 let cuts = balances
                     .map(|b| wavefront::bounds(count, &b.aims(runs), |s| work_before(list, s)));
-                assert!(
-                    pool.install(|| stepped_in(runs, &reached, balances)) == one,
-                    "{runs} runs on {threads} thread(s), cut at {cuts:?}, differ from one"
-                );
+                for (scene, sizes) in [(&reached, "each sphere's"), (&one_size, "one")] {
+                    assert!(
+                        pool.install(|| stepped_in(runs, scene, balances)) == one,
+                        "{runs} runs on {threads} thread(s), cut at {cuts:?}, {sizes} size: differ from one"
+                    );
+                }
             }
         }
     }
@@ -311,6 +335,8 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
         circumradii: &[],
         law,
         intruder_law: law,
+        // The step compiled for the lattice's one size (the runs test steps both).
+        one_size: OneSize::of(p),
         gravity: Vector3::zeros(),
         dt,
         stale_beyond_sq: list.stale_beyond_sq(),
