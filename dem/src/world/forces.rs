@@ -75,6 +75,10 @@ fn kept<T>(pieces: Vec<T>) -> impl Iterator<Item = T> {
     pieces.into_iter().skip(1).step_by(2)
 }
 
+/// How many slots ahead of the one it tests the pair pick asks for the
+/// second sphere's centre (which no hardware prefetcher can foresee).
+const PICK_AHEAD: usize = 16;
+
 /// The estimated work of the slabs before slab `s` of `list`: their pairs
 /// and spheres (a pair and a sphere cost about the same; the balance learns
 /// what else a run's time depends on).
@@ -505,8 +509,10 @@ impl<'a> Slab<'a> {
     /// apart whose spring is to be cleared, are picked out without branches
     /// (half the listed pairs touch, a branch on it is a coin toss); their
     /// law then runs [`LANES`] at a time in SIMD lanes (`lanes`), and their
-    /// forces are added in order. `scratch` is the task's, kept from slab
-    /// to slab.
+    /// forces are added in order. The second spheres' state is asked for
+    /// ahead of its use (their centres [`PICK_AHEAD`] slots ahead of the
+    /// pick, the rest a batch ahead of the gather), which changes no value.
+    /// `scratch` is the task's, kept from slab to slab.
     fn pairs(
         self,
         (spheres, sizes): (&mut impl Spheres, impl Sizes),
@@ -532,6 +538,9 @@ impl<'a> Slab<'a> {
         }
         let mut count = 0;
         for (k, spring) in springs.iter().enumerate() {
+            if let Some(ahead) = rows.indices.get(k + PICK_AHEAD) {
+                spheres.prefetch_position((ahead - rows.first) as usize);
+            }
             let (a, b) = rows.spheres(k);
             let reach = sizes.radius(spheres, a) + sizes.radius(spheres, b);
             let near = (spheres.position(a) - spheres.position(b)).norm_squared() <= reach * reach;
@@ -542,7 +551,12 @@ impl<'a> Slab<'a> {
             picked[count] = k as u32;
             count += usize::from(near | held);
         }
-        for chunk in picked[..count].chunks(LANES) {
+        let picked = &picked[..count];
+        for (n, chunk) in picked.chunks(LANES).enumerate() {
+            // The next batch's second spheres, asked for while this one works.
+            for &slot in picked.iter().skip((n + 1) * LANES).take(LANES) {
+                spheres.prefetch(rows.spheres(slot as usize).1);
+            }
             batch.gather((spheres, sizes), rows, chunk, springs);
             batch.work(lanes, (law, sizes), dt);
             batch.scatter(springs, spheres);
