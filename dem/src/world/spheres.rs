@@ -126,11 +126,14 @@ pub(super) fn advance(
                 });
             let inertia = 0.4 * sphere.m * sphere.r.powi(2);
             let torque = couple * -sphere.r;
-            span.velocity[k] += (force * (1.0 / sphere.m) + scene.gravity) * scene.dt;
+            // The new velocity and centre kept as computed, not read back
+            // from where they were just stored (a read of what two stores of
+            // different widths wrote waits for both to reach the cache).
+            let v = sphere.v + (force * (1.0 / sphere.m) + scene.gravity) * scene.dt;
+            span.velocity[k] = v;
             span.angular_velocity[k] += torque * (1.0 / inertia) * scene.dt;
-            let v = span.velocity[k];
-            span.position[k] += v * scene.dt;
-            let x = span.position[k];
+            let x = sphere.x + v * scene.dt;
+            span.position[k] = x;
             let moved_far = (x - at).norm_squared() > scene.stale_beyond_sq;
             far |= moved_far;
             if first_fault.is_none() {
