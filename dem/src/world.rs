@@ -152,6 +152,7 @@ impl DemWorld {
         skin: f64,
     ) -> Self {
         let n = particles.len();
+        let one_size = OneSize::of(&particles);
         let mut world = Self {
             particles,
             body_springs: BodySprings::new(n),
@@ -172,9 +173,8 @@ impl DemWorld {
             fault: None,
             wall_reach: WallReach::default(),
             balance: Balance::default(),
-            one_size: None,
+            one_size,
         };
-        world.one_size = OneSize::of(&world.particles);
         world.rebuild_neighbours();
         world
     }
@@ -412,6 +412,7 @@ mod body_springs;
 mod contact;
 mod forces;
 mod pair_batch;
+mod prefetch;
 mod reorder;
 mod sizes;
 mod span;

@@ -479,9 +479,8 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
         let base = slot(task.paired.start);
         let springs = &mut springs[slot(s) - base..slot(s + 1) - base];
         time(self.timed, &mut busy.pairs, || {
-            let (lanes, law) = self.law;
             let slab = Slab::new(self.list, (s, springs));
-            slab.pairs((spheres, self.sizes), scratch, (lanes, law), self.scene.dt)
+            slab.pairs((spheres, self.sizes), scratch, self.law, self.scene.dt)
         });
     }
 }
@@ -538,8 +537,8 @@ impl<'a> Slab<'a> {
         }
         let mut count = 0;
         for (k, spring) in springs.iter().enumerate() {
-            if let Some(ahead) = rows.indices.get(k + PICK_AHEAD) {
-                spheres.prefetch_position((ahead - rows.first) as usize);
+            if let Some(&ahead) = rows.indices.get(k + PICK_AHEAD) {
+                spheres.prefetch_position(rows.local(ahead));
             }
             let (a, b) = rows.spheres(k);
             let reach = sizes.radius(spheres, a) + sizes.radius(spheres, b);

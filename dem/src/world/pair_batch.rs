@@ -7,9 +7,8 @@
 //! reordered; square root and division are exactly rounded in every width),
 //! so every path gives bitwise the same forces and springs. The forces are then
 //! added to the spheres' sums in the pairs' order, as one pair at a time would.
-// The one unsafe code of the engine: calling the law compiled for a CPU
-// feature, after checking at run time that the CPU has it, and the cache
-// prefetch hint.
+// Unsafe code of the engine (with `prefetch`): calling the law compiled for
+// a CPU feature, after checking at run time that the CPU has it.
 #![allow(unsafe_code)]
 
 use super::contact::{pair_force, PairState};
@@ -42,8 +41,13 @@ pub(super) struct SlabRows<'a> {
 impl SlabRows<'_> {
     /// Slot `k`'s two spheres, counted from the span's first.
     pub(super) fn spheres(&self, k: usize) -> (usize, usize) {
-        let local = |i: u32| (i - self.first) as usize;
-        (local(self.owners[k]), local(self.indices[k]))
+        (self.local(self.owners[k]), self.local(self.indices[k]))
+    }
+
+    /// Sphere `i`, counted from the span's first.
+    #[inline(always)]
+    pub(super) fn local(&self, i: u32) -> usize {
+        (i - self.first) as usize
     }
 }
 
@@ -139,21 +143,6 @@ impl Lanes {
         }
         all
     }
-}
-
-/// Asks the CPU to bring `item`'s cache line into its caches (a hint: it
-/// reads nothing, and does nothing where the CPU has no such instruction).
-#[inline(always)]
-pub(super) fn prefetch<T>(item: &T) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch of the address of a live reference: it never faults
-    // and touches no value (SSE, which every x86-64 CPU has).
-    unsafe {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        _mm_prefetch::<_MM_HINT_T0>((item as *const T).cast::<i8>());
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = item;
 }
 
 /// Lane `k` of three columns, as a vector.

@@ -4,7 +4,7 @@
 //! runs of slabs reach (one from each task, as each gives it up).
 
 use super::contact::ForceCouple;
-use super::pair_batch::prefetch;
+use super::prefetch::prefetch;
 use nalgebra::Vector3;
 
 /// The spheres `first..first + len`: their state to move, their sizes and
