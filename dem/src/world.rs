@@ -127,7 +127,8 @@ pub struct DemWorld {
     /// built than the skin allows.
     list_stale: bool,
     /// Whether the spheres may have been changed from outside since the last
-    /// step (the next one then checks the list against them).
+    /// step (the next one then checks the list against them, and works out
+    /// the wall reach and the one size again).
     check_list: bool,
     /// The first faulty sphere after the last step, if any.
     fault: Option<(usize, Fault)>,
@@ -185,7 +186,8 @@ impl DemWorld {
     }
 
     /// The spheres, to change in place, not in number (the next step then
-    /// checks its neighbour list against them).
+    /// checks its neighbour list against them, and whether they still have
+    /// one size).
     pub fn particles_mut(&mut self) -> &mut Particles {
         self.check_list = true;
         &mut self.particles
@@ -375,7 +377,7 @@ impl DemWorld {
         self.original_ids = original_ids;
         self.steps = steps;
         // The next step checks the list against the spheres and works the
-        // wall reach out again (`check_list`).
+        // wall reach and the one size out again (`check_list`).
         (self.check_list, self.list_stale, self.fault) = (true, false, None);
         Ok(())
     }

@@ -94,8 +94,9 @@ pub(super) struct Built<'a> {
 
 /// Adds to each of `span`'s sums of pair forces (left zero) the sphere's wall
 /// and intruder contacts, carrying their springs through `body_springs` (the
-/// span's), and moves it (its size read as `sizes` says); `built` says where the spheres were when the
-/// neighbour list was built, and which a wall may reach. Gives back the
+/// span's), and moves it (its size read as `sizes` says); `built` says where
+/// the spheres were when the neighbour list was built, and which a wall may
+/// reach. Gives back the
 /// intruder contacts, whether a sphere went further from there than the list
 /// allows, and the first faulty sphere.
 pub(super) fn advance(

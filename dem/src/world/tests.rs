@@ -403,3 +403,31 @@ fn a_sphere_grown_from_outside_onto_a_wall_is_pushed_by_it_at_the_next_step() {
         w.particles.velocity[0].z
     );
 }
+
+#[test]
+fn a_sphere_grown_from_outside_among_spheres_of_one_size_is_pushed_at_the_next_step() {
+    // Spheres 0.2 mm apart, within the 1 mm skin (listed) but not touching,
+    // and one far off.
+    let mut p = Particles::default();
+    for x in [0.0, 2.0 * RADIUS + 2e-4, 10.0 * RADIUS] {
+        p.push(Vector3::new(x, 0.0, 0.0), RADIUS, DENSITY);
+    }
+    let mut w = DemWorld::new(p, Vec::new(), law(0.5, 0.3), Vector3::zeros(), 1e-6, 1e-3);
+    w.step();
+    assert!(w.one_size.is_some(), "three spheres of one size");
+    assert!(
+        w.particles.velocity.iter().all(|v| *v == Vector3::zeros()),
+        "nothing touches"
+    );
+    let grown = (0..3)
+        .find(|&i| w.original_ids()[i] == 0)
+        .expect("the first sphere");
+    w.particles_mut().radius[grown] = RADIUS + 4e-4;
+    w.step();
+    assert_eq!(w.one_size, None, "one sphere grown");
+    let pushed = w.particles.velocity[grown];
+    assert!(
+        pushed.x < 0.0,
+        "its neighbour pushes the grown sphere away: {pushed:?}"
+    );
+}
