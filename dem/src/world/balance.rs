@@ -7,8 +7,9 @@
 //! works a boundary, or starts later, has more to do than the estimate
 //! says: an even cut left one thread waiting for the other a tenth of a
 //! step. (The speeds are a run's, not a thread's: rayon may give a run to
-//! either thread, and the smoothing rides that out.) Where the slabs are cut changes nothing the step computes (see
-//! [`super::wavefront`]), so the results stay the same for any thread count.
+//! either thread, and the smoothing rides that out.) Where the slabs are cut
+//! changes nothing the step computes (see [`super::wavefront`]), so the
+//! results stay the same for any thread count.
 
 use std::time::Duration;
 
@@ -29,17 +30,11 @@ impl Balance {
     pub fn aims(&self, runs: usize) -> Vec<f64> {
         let known =
             self.speeds.len() == runs && self.speeds.iter().all(|v| v.is_finite() && *v > 0.0);
-        let speeds = if known {
-            self.speeds.clone()
-        } else {
-            vec![1.0; runs]
-        };
-        let total: f64 = speeds.iter().sum();
-        speeds
-            .iter()
-            .take(runs.saturating_sub(1))
-            .scan(0.0, |before, v| {
-                *before += v;
+        let speed = |k: usize| if known { self.speeds[k] } else { 1.0 };
+        let total: f64 = (0..runs).map(speed).sum();
+        (0..runs.saturating_sub(1))
+            .scan(0.0, |before, k| {
+                *before += speed(k);
                 Some(*before / total)
             })
             .collect()
