@@ -16,7 +16,7 @@ use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
 use super::sizes::{EachOwn, Sizes};
 use super::span::{Joined, Span, Spheres};
 use super::spheres::{self, Built, Moved, Scene};
-use super::wavefront::{self, Task, Work};
+use super::wavefront::{self, Kind, Load, Task, Work};
 use super::Particles;
 use crate::law::PreparedLaw;
 use crate::neighbours::NeighbourList;
@@ -79,12 +79,15 @@ fn kept<T>(pieces: Vec<T>) -> impl Iterator<Item = T> {
 /// second sphere's centre (which no hardware prefetcher can foresee).
 const PICK_AHEAD: usize = 16;
 
-/// The estimated work of the slabs before slab `s` of `list`: their pairs
-/// and spheres (a pair and a sphere cost about the same; the balance learns
-/// what else a run's time depends on).
-pub(super) fn work_before(list: &NeighbourList, s: usize) -> u64 {
-    let slab_start = list.slabs()[s];
-    (list.offsets[slab_start] as usize + slab_start) as u64
+/// Calls `f` with the work of `list`'s slabs as the cuts weigh it.
+pub(super) fn with_load<R>(list: &NeighbourList, f: impl FnOnce(&Load<'_>) -> R) -> R {
+    let slabs = list.slabs();
+    let pairs_before = |s: usize| u64::from(list.offsets[slabs[s]]);
+    let spheres_before = |s: usize| slabs[s] as u64;
+    f(&Load {
+        pairs_before: &pairs_before,
+        spheres_before: &spheres_before,
+    })
 }
 
 /// What [`step`] gives back.
@@ -150,19 +153,49 @@ fn step_sized(
     (timed, runs, balance): (bool, usize, &mut Balance),
     sizes: impl Sizes,
 ) -> Stepped {
+    let count = list.slabs().len().saturating_sub(1);
+    if count == 0 {
+        return Stepped {
+            moved: Moved::default(),
+            busy: Default::default(),
+        };
+    }
+    with_load(list, |load| {
+        let cuts = wavefront::cuts(count, &balance.aims(runs), load);
+        let tasks = wavefront::plan(count, &cuts);
+        let (stepped, run_work, took) = step_tasks(
+            p,
+            list,
+            scene,
+            (springs, sums),
+            body_springs,
+            (timed, &tasks, load),
+            sizes,
+        );
+        balance.learn(runs, &run_work, &took);
+        stepped
+    })
+}
+
+/// The step's tasks `tasks` (each weighed by `load`): what they gave, and
+/// for each run of the parallel region (a chunk and whatever it ran beside
+/// it), its work and when it ended.
+fn step_tasks(
+    p: &mut Particles,
+    list: &NeighbourList,
+    scene: &Scene<'_>,
+    (springs, sums): (&mut [Vector3<f64>], &mut [ForceCouple]),
+    body_springs: &mut BodySprings,
+    (timed, tasks, load): (bool, &[Task], &Load<'_>),
+    sizes: impl Sizes,
+) -> (Stepped, Vec<u64>, Vec<Duration>) {
     let slabs = list.slabs();
-    let count = slabs.len().saturating_sub(1);
+    let count = slabs.len() - 1;
     let mut stepped = Stepped {
         moved: Moved::default(),
         busy: Default::default(),
     };
-    if count == 0 {
-        return stepped;
-    }
     let row_start = |s: usize| list.offsets[slabs[s]] as usize;
-    let work_before = |s: usize| work_before(list, s);
-    let bounds = wavefront::bounds(count, &balance.aims(runs), work_before);
-    let tasks = wavefront::plan(count, &bounds);
     // Each task's pair springs: of the slabs it works the pairs of.
     let task_springs = pieces(springs, tasks.iter().map(|t| row_start(t.paired.end)));
     // The body springs in a group for each run of spheres moved at once: a
@@ -172,9 +205,9 @@ fn step_sized(
         .map(|t| {
             let units = t.work.iter().filter_map(|w| match w {
                 Work::Move(u) => Some(wavefront::unit_slabs(*u, count)),
-                Work::Pairs(_) => None,
+                Work::Pairs(_) | Work::Defer(_) => None,
             });
-            if t.boundary {
+            if t.kind == Kind::Boundary {
                 units.flatten().map(|s| slabs[s]).collect()
             } else {
                 units.map(|unit| slabs[unit.start]).collect()
@@ -194,13 +227,15 @@ fn step_sized(
     let groups = pieces(body_springs.groups_mut(&group_starts), group_ends);
     let mut inputs: Vec<Option<Input<'_>>> =
         task_springs.into_iter().zip(groups).map(Some).collect();
-    let chunks: Vec<usize> = (0..tasks.len()).filter(|&i| !tasks[i].boundary).collect();
+    let chunks: Vec<usize> = (0..tasks.len())
+        .filter(|&i| tasks[i].kind == Kind::Chunk)
+        .collect();
     let ranges: Vec<Range<usize>> = chunks
         .iter()
         .map(|&i| slabs[tasks[i].slabs.start]..slabs[tasks[i].slabs.end])
         .collect();
     let handovers: Vec<Mutex<Handover<'_>>> = (0..tasks.len())
-        .filter(|&i| tasks[i].boundary)
+        .filter(|&i| tasks[i].kind == Kind::Boundary)
         .map(|i| {
             Mutex::new(Handover {
                 task: i,
@@ -208,6 +243,21 @@ fn step_sized(
                 upper: None,
                 input: inputs[i].take(),
             })
+        })
+        .collect();
+    // Chunk k's deferral, if it has one: the task right before it.
+    let deferrals: Vec<Option<Mutex<Deferral<'_>>>> = chunks
+        .iter()
+        .map(|&i| {
+            let d = i
+                .checked_sub(1)
+                .filter(|&d| tasks[d].kind == Kind::Deferred)?;
+            Some(Mutex::new(Deferral {
+                task: d,
+                spans: None,
+                helper_done: false,
+                input: inputs[d].take(),
+            }))
         })
         .collect();
     let work: Vec<_> = chunks
@@ -223,8 +273,9 @@ fn step_sized(
         sizes,
         timed,
         count,
-        tasks: &tasks,
+        tasks,
         handovers: &handovers,
+        deferrals: &deferrals,
     };
     let started = Instant::now();
     let by_chunk: Vec<(Vec<Done>, Duration)> = work
@@ -235,12 +286,11 @@ fn step_sized(
             (done, started.elapsed())
         })
         .collect();
-    let chunk_work: Vec<u64> = bounds
-        .windows(2)
-        .map(|w| work_before(w[1]) - work_before(w[0]))
+    let run_work: Vec<u64> = by_chunk
+        .iter()
+        .map(|(done, _)| done.iter().map(|(i, _)| load.of(&tasks[*i], count)).sum())
         .collect();
     let took: Vec<Duration> = by_chunk.iter().map(|(_, took)| *took).collect();
-    balance.learn(runs, &chunk_work, &took);
     let mut done: Vec<Done> = by_chunk.into_iter().flat_map(|(done, _)| done).collect();
     // The tasks' contacts in their units' order: sphere order.
     done.sort_unstable_by_key(|(i, _)| *i);
@@ -250,7 +300,7 @@ fn step_sized(
         stepped.busy.0 += pairs;
         stepped.busy.1 += spheres;
     }
-    stepped
+    (stepped, run_work, took)
 }
 
 /// A finished task: its index, what its moves gave, its time on pairs and on spheres.
@@ -306,6 +356,51 @@ impl<'a> Handover<'a> {
     }
 }
 
+/// A chunk's deferral: the units the chunk has handed on, whether the chunk
+/// after it, which is to move them, has done its own work, and its springs.
+struct Deferral<'a> {
+    /// Its index among the tasks.
+    task: usize,
+    /// The spheres of each unit, once the chunk has handed them on.
+    spans: Option<Vec<Span<'a>>>,
+    /// Whether the chunk after has done its own work.
+    helper_done: bool,
+    /// Its springs, until it runs.
+    input: Option<Input<'a>>,
+}
+
+/// A deferral to run: its index, its units' spheres, its springs.
+type Handed<'a> = (usize, Vec<Span<'a>>, Input<'a>);
+
+impl<'a> Deferral<'a> {
+    /// Gives `slot` the units' spheres `spans`: they are handed back if the
+    /// chunk after has already done its own work (and would otherwise wait
+    /// for nothing), for the chunk giving them to move itself.
+    fn hand_on(slot: &Mutex<Self>, spans: Vec<Span<'a>>) -> Option<Handed<'a>> {
+        let mut deferral = slot.lock().unwrap_or_else(PoisonError::into_inner);
+        deferral.spans = Some(spans);
+        deferral.ready()
+    }
+
+    /// Tells `slot` that the chunk after has done its own work: it gets the
+    /// units to move if they have been handed on.
+    fn helper_done(slot: &Mutex<Self>) -> Option<Handed<'a>> {
+        let mut deferral = slot.lock().unwrap_or_else(PoisonError::into_inner);
+        deferral.helper_done = true;
+        deferral.ready()
+    }
+
+    /// Everything the deferral needs, once both have happened.
+    fn ready(&mut self) -> Option<Handed<'a>> {
+        if !self.helper_done {
+            return None;
+        }
+        let spans = self.spans.take()?;
+        let input = self.input.take().expect("a deferral runs once");
+        Some((self.task, spans, input))
+    }
+}
+
 /// What every task of a step reads, and the boundaries' hand-overs.
 #[derive(Clone, Copy)]
 struct Run<'a, 'b, S> {
@@ -321,6 +416,8 @@ struct Run<'a, 'b, S> {
     tasks: &'a [Task],
     /// The boundaries between the chunks, in order.
     handovers: &'a [Mutex<Handover<'b>>],
+    /// Each chunk's deferral, if it has one.
+    deferrals: &'a [Option<Mutex<Deferral<'b>>>],
 }
 
 /// The time a task spent on pairs and on spheres.
@@ -335,9 +432,12 @@ struct Busy {
 impl<'b, S: Sizes> Run<'_, 'b, S> {
     /// Does the `k`-th chunk's work (task `i`) in order over `span` (its
     /// spheres), with `input` its springs; gives its first slab to the
-    /// boundary before it after its first piece of work, its last slab to
-    /// the boundary after it at its end, and runs each boundary it gives the
-    /// second slab of.
+    /// boundary before it after its first piece of work, the units it defers
+    /// to its deferral once it has completed them, its last slab to the
+    /// boundary after it at its end, and then tells the deferral of the
+    /// chunk before it that its own work is done; and runs each boundary it
+    /// gives the second slab of, and each deferral that is ready when it
+    /// gives to it.
     fn chunk(
         &self,
         k: usize,
@@ -349,35 +449,63 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
         let task = &self.tasks[i];
         let slabs = self.list.slabs();
         let mut done = Vec::new();
-        let mut give = |part, boundary: usize, side, scratch: &mut PairScratch| {
-            if let Some(ready) = Handover::give(&self.handovers[boundary], part, side) {
-                done.push(self.boundary(ready, scratch));
-            }
-        };
+        let give =
+            |done: &mut Vec<Done>, part, boundary: usize, side, scratch: &mut PairScratch| {
+                if let Some(ready) = Handover::give(&self.handovers[boundary], part, side) {
+                    done.push(self.boundary(ready, scratch));
+                }
+            };
         let mut groups = groups.iter_mut();
         let (mut busy, mut moved) = (Busy::default(), Moved::default());
+        let mut deferring = task
+            .work
+            .iter()
+            .filter(|w| matches!(w, Work::Defer(_)))
+            .count();
+        let mut handed = Vec::with_capacity(deferring);
         for (n, &w) in task.work.iter().enumerate() {
-            self.work(
-                w,
-                task,
-                &mut span,
-                springs,
-                &mut groups,
-                scratch,
-                &mut busy,
-                &mut moved,
-            );
+            match w {
+                Work::Pairs(s) => self.pairs(s, task, &mut span, springs, scratch, &mut busy),
+                Work::Move(u) => {
+                    let unit = wavefront::unit_slabs(u, self.count);
+                    let local = slabs[unit.start] - span.first..slabs[unit.end] - span.first;
+                    let group = groups.next().expect("a group for each unit");
+                    moved.then(self.move_slabs(unit, span.part(local), group, &mut busy));
+                }
+                Work::Defer(u) => {
+                    // The units deferred are the first the chunk still holds.
+                    let unit = wavefront::unit_slabs(u, self.count);
+                    debug_assert_eq!(span.first, slabs[unit.start], "deferred from the front");
+                    let (front, rest) = span.split_before(slabs[unit.end]);
+                    span = rest;
+                    handed.push(front);
+                    deferring -= 1;
+                    if deferring == 0 {
+                        let deferral = self.deferrals[k]
+                            .as_ref()
+                            .expect("a deferral to hand on to");
+                        let spans = std::mem::take(&mut handed);
+                        if let Some(ready) = Deferral::hand_on(deferral, spans) {
+                            done.push(self.deferred(ready));
+                        }
+                    }
+                }
+            }
             if n == 0 && k > 0 {
                 let (first, rest) = span.split_before(slabs[task.slabs.start + 1]);
                 span = rest;
-                give(first, k - 1, Side::Upper, scratch);
+                give(&mut done, first, k - 1, Side::Upper, scratch);
             }
         }
         if k < self.handovers.len() {
             let (_, last) = span.split_before(slabs[task.slabs.end - 1]);
-            give(last, k, Side::Lower, scratch);
+            give(&mut done, last, k, Side::Lower, scratch);
         }
         done.push((i, (moved, busy.pairs, busy.spheres)));
+        let before = k.checked_sub(1).and_then(|b| self.deferrals[b].as_ref());
+        if let Some(ready) = before.and_then(Deferral::helper_done) {
+            done.push(self.deferred(ready));
+        }
         done
     }
 
@@ -391,59 +519,42 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
         let task = &self.tasks[i];
         let mut busy = Busy::default();
         let mut moved = Moved::default();
-        for &w in &task.work {
-            match w {
-                Work::Pairs(s) => self.pairs(s, task, &mut spheres, springs, scratch, &mut busy),
-                Work::Move(u) => {
-                    debug_assert_eq!(
-                        wavefront::unit_slabs(u, self.count),
-                        task.slabs,
-                        "a boundary moves its two slabs"
-                    );
-                    let Joined { lower, upper } = &mut spheres;
-                    for (t, (part, group)) in [lower, upper]
-                        .into_iter()
-                        .zip(groups.iter_mut())
-                        .enumerate()
-                    {
-                        let slab = task.slabs.start + t;
-                        moved.then(self.move_slabs(
-                            slab..slab + 1,
-                            part.part(0..part.len()),
-                            group,
-                            &mut busy,
-                        ));
-                    }
-                }
-            }
+        let s = task.paired.start;
+        debug_assert_eq!(
+            task.work,
+            [Work::Pairs(s), Work::Move(task.slabs.end / 2)],
+            "a boundary pairs its first slab and moves both"
+        );
+        self.pairs(s, task, &mut spheres, springs, scratch, &mut busy);
+        let Joined { lower, upper } = &mut spheres;
+        for (t, (part, group)) in [lower, upper]
+            .into_iter()
+            .zip(groups.iter_mut())
+            .enumerate()
+        {
+            let slab = task.slabs.start + t;
+            moved.then(self.move_slabs(slab..slab + 1, part.part(0..part.len()), group, &mut busy));
         }
         (i, (moved, busy.pairs, busy.spheres))
     }
 
-    /// One piece of a chunk's work over `span`: a slab's pairs, or moving a
-    /// unit's spheres with the next of `groups`.
-    #[allow(clippy::too_many_arguments)]
-    fn work<'g>(
-        &self,
-        w: Work,
-        task: &Task,
-        span: &mut Span<'_>,
-        springs: &mut [Vector3<f64>],
-        groups: &mut impl Iterator<Item = &'g mut BlockSprings>,
-        scratch: &mut PairScratch,
-        busy: &mut Busy,
-        moved: &mut Moved,
-    ) {
-        match w {
-            Work::Pairs(s) => self.pairs(s, task, span, springs, scratch, busy),
-            Work::Move(u) => {
-                let slabs = self.list.slabs();
+    /// A deferral's work: moving each unit's spheres, in order.
+    fn deferred(&self, (i, spans, (_, groups)): Handed<'_>) -> Done {
+        let task = &self.tasks[i];
+        let mut busy = Busy::default();
+        let mut moved = Moved::default();
+        debug_assert_eq!(
+            (task.work.len(), groups.len()),
+            (spans.len(), spans.len()),
+            "a span and a group for each unit"
+        );
+        for ((&w, span), group) in task.work.iter().zip(spans).zip(groups.iter_mut()) {
+            if let Work::Move(u) = w {
                 let unit = wavefront::unit_slabs(u, self.count);
-                let local = slabs[unit.start] - span.first..slabs[unit.end] - span.first;
-                let group = groups.next().expect("a group for each unit");
-                moved.then(self.move_slabs(unit, span.part(local), group, busy));
+                moved.then(self.move_slabs(unit, span, group, &mut busy));
             }
         }
+        (i, (moved, busy.pairs, busy.spheres))
     }
 
     /// Moves the spheres of the slabs `run` (`span`) with `group` their body springs.

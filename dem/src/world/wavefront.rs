@@ -15,6 +15,15 @@
 //! piece, beside whatever else the latter still has to do (its slabs then
 //! are others).
 //!
+//! Cuts fall at even slabs only (a boundary's unit is an odd slab and the
+//! even one after it), so one chunk's share of the work could move only by
+//! two slabs at a time: on a bed of 28 slabs, one run did a tenth more than
+//! the other. A chunk may therefore leave the moves of its first units, whose
+//! spheres it completes early, to the chunk after it, which does them once
+//! its own work is done (a deferral; the chunk that hands its units on does
+//! them itself if the other has already finished): a share can then move by
+//! one unit's spheres.
+//!
 //! Every order made here gives each sphere's pair forces in the same order
 //! (for a sphere in an even slab `e`: `e`'s pairs, then `e − 1`'s; in an odd
 //! slab `o`: `o − 1`'s, then `o`'s) and moves it by the same unit, so the
@@ -31,6 +40,9 @@ pub(super) enum Work {
     /// Moving the spheres of a unit: unit 0 is slab 0, unit `u ≥ 1` the
     /// slabs `2u − 1` and `2u` (the last has one slab if the count is even).
     Move(usize),
+    /// Handing the spheres of a unit, their pairs all worked, to the task
+    /// that moves them later (see [`Kind::Deferred`]).
+    Defer(usize),
 }
 
 /// The slabs of move unit `u`, of `count` slabs.
@@ -40,6 +52,21 @@ pub(super) fn unit_slabs(u: usize, count: usize) -> Range<usize> {
     } else {
         2 * u - 1..(2 * u + 1).min(count)
     }
+}
+
+/// What a task is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Kind {
+    /// A run of slabs, worked as a wavefront.
+    Chunk,
+    /// The boundary between two chunks: its slabs are the chunk before's
+    /// last and the chunk after's first.
+    Boundary,
+    /// The moves of a chunk's first units, which the chunk hands on
+    /// ([`Work::Defer`]) for the chunk after it to do once that has done its
+    /// own work: a chunk's share of the work can so be cut finer than the
+    /// two slabs between one even cut and the next.
+    Deferred,
 }
 
 /// A task's spheres (those of its slabs) and its work, in order.
@@ -52,23 +79,44 @@ pub(super) struct Task {
     pub paired: Range<usize>,
     /// Its work, in order.
     pub work: Vec<Work>,
-    /// Whether it is a boundary between two chunks, whose slabs are the
-    /// chunk before's last and the chunk after's first.
-    pub boundary: bool,
+    /// What it is.
+    pub kind: Kind,
 }
 
-/// The tasks of a step over `count` slabs cut into chunks at `bounds` (0,
-/// then even cuts at least 2 apart, then `count`, which may be 1 past the
-/// last cut), in the order of the units they move: the first chunk, the
-/// boundary after it, the next chunk…
-pub(super) fn plan(count: usize, bounds: &[usize]) -> Vec<Task> {
+/// Where a step's slabs are cut into chunks.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(super) struct Cuts {
+    /// 0, then even cuts at least 2 apart, then the slab count (which may
+    /// be 1 past the last cut).
+    pub bounds: Vec<usize>,
+    /// For each chunk but the last, how many of the units it moves itself
+    /// (its first ones, [`own_units`]) it leaves to the chunk after it.
+    pub deferred: Vec<usize>,
+}
+
+/// The move units a chunk of the slabs `a..b` (of `count`) moves itself: all
+/// but the one its boundary before it moves (with slab `a`) and the one its
+/// boundary after it moves (with slab `b − 1`).
+pub(super) fn own_units(count: usize, a: usize, b: usize) -> Range<usize> {
+    let first = if a == 0 { 0 } else { a / 2 + 1 };
+    let end = if b == count { 1 + count / 2 } else { b / 2 };
+    first..end.max(first)
+}
+
+/// The tasks of a step over `count` slabs cut as `cuts` says, in the order
+/// of the units they move: the first chunk's deferred moves, the first
+/// chunk, the boundary after it, the next chunk's deferred moves, the next
+/// chunk…
+pub(super) fn plan(count: usize, cuts: &Cuts) -> Vec<Task> {
+    let bounds = &cuts.bounds;
     debug_assert!(
         bounds.first() == Some(&0)
             && bounds.last() == Some(&count)
             && bounds[1..bounds.len() - 1].iter().all(|&b| b % 2 == 0)
             && bounds.windows(2).all(|w| w[1] > w[0])
-            && bounds.windows(2).rev().skip(1).all(|w| w[1] >= w[0] + 2),
-        "bounds {bounds:?} of {count} slabs"
+            && bounds.windows(2).rev().skip(1).all(|w| w[1] >= w[0] + 2)
+            && cuts.deferred.len() + 2 == bounds.len(),
+        "cuts {cuts:?} of {count} slabs"
     );
     let mut tasks = Vec::new();
     for (i, chunk) in bounds.windows(2).enumerate() {
@@ -79,7 +127,7 @@ pub(super) fn plan(count: usize, bounds: &[usize]) -> Vec<Task> {
                 slabs: a - 1..(a + 1).min(count),
                 paired: a - 1..a,
                 work: vec![Work::Pairs(a - 1), Work::Move(a / 2)],
-                boundary: true,
+                kind: Kind::Boundary,
             });
         }
         let last = b == count;
@@ -94,38 +142,109 @@ pub(super) fn plan(count: usize, bounds: &[usize]) -> Vec<Task> {
             }
             work.extend([Work::Pairs(o), Work::Move(o.div_ceil(2))]);
         }
+        let own = own_units(count, a, b);
+        let deferred = cuts.deferred.get(i).copied().unwrap_or(0);
+        debug_assert!(
+            deferred <= own.len(),
+            "cuts {cuts:?}: chunk {i} defers too many"
+        );
+        let left = own.start..own.start + deferred.min(own.len());
+        if !left.is_empty() {
+            for w in &mut work {
+                if let Work::Move(u) = *w {
+                    if left.contains(&u) {
+                        *w = Work::Defer(u);
+                    }
+                }
+            }
+            tasks.push(Task {
+                slabs: unit_slabs(left.start, count).start..unit_slabs(left.end - 1, count).end,
+                paired: a..a,
+                work: left.map(Work::Move).collect(),
+                kind: Kind::Deferred,
+            });
+        }
         tasks.push(Task {
             slabs: a..b,
             // All but the odd slab the boundary after it works.
             paired: a..if last { b } else { b - 1 },
             work,
-            boundary: false,
+            kind: Kind::Chunk,
         });
     }
     tasks
 }
 
+/// The work of a step's slabs, as the cuts weigh it: a listed pair and a
+/// sphere's move count about the same (the balance learns the rest).
+pub(super) struct Load<'a> {
+    /// The pairs of the slabs before slab `s` (ascending, for `s` up to the count).
+    pub pairs_before: &'a dyn Fn(usize) -> u64,
+    /// Their spheres.
+    pub spheres_before: &'a dyn Fn(usize) -> u64,
+}
+
+impl Load<'_> {
+    /// The spheres of the slabs `slabs`.
+    fn spheres(&self, slabs: Range<usize>) -> u64 {
+        (self.spheres_before)(slabs.end) - (self.spheres_before)(slabs.start)
+    }
+
+    /// The work of `task`, of a plan over `count` slabs.
+    pub fn of(&self, task: &Task, count: usize) -> u64 {
+        task.work
+            .iter()
+            .map(|&w| match w {
+                Work::Pairs(s) => (self.pairs_before)(s + 1) - (self.pairs_before)(s),
+                Work::Move(u) => self.spheres(unit_slabs(u, count)),
+                Work::Defer(_) => 0,
+            })
+            .sum()
+    }
+}
+
 /// Cuts for `count` slabs into chunks at `aims` (each cut's share of the
-/// work before it, ascending), `work(s)` being the work before slab `s`
-/// (ascending): each cut the even slab nearest its aim that leaves the
-/// chunk before it two slabs and one slab after it (a cut none fits is
-/// left out, so there may be fewer chunks); bounds for [`plan`].
-pub(super) fn bounds(count: usize, aims: &[f64], work: impl Fn(usize) -> u64) -> Vec<usize> {
-    let total = work(count) as f64;
-    let mut cuts = vec![0];
+/// work before it, ascending), the work weighed by `load`: each cut the even
+/// slab, and the units the chunk before it leaves to the chunk after,
+/// that bring the work of the chunks before it (each boundary worked by the
+/// chunk before it, as it mostly is, and each deferral by the chunk after)
+/// nearest its aim, leaving the chunk before two slabs and one slab after it
+/// (a cut none fits is left out, so there may be fewer chunks).
+pub(super) fn cuts(count: usize, aims: &[f64], load: &Load<'_>) -> Cuts {
+    let total = ((load.pairs_before)(count) + (load.spheres_before)(count)) as f64;
+    let mut cuts = Cuts {
+        bounds: vec![0],
+        deferred: Vec::new(),
+    };
     for aim in aims {
         let aim = total * aim;
-        let previous = *cuts.last().unwrap_or(&0);
-        let off = |s: &usize| (work(*s) as f64 - aim).abs();
+        let a = *cuts.bounds.last().unwrap_or(&0);
         // The first of the nearest, so that a tie cuts the same way each time.
-        let cut = (previous + 2..count)
-            .step_by(2)
-            .min_by(|a, b| off(a).total_cmp(&off(b)));
-        if let Some(cut) = cut {
-            cuts.push(cut);
+        let mut best: Option<(f64, usize, usize)> = None;
+        for e in (a + 2..count).step_by(2) {
+            // Up to the boundary at `e`: its pairs and both its slabs' spheres.
+            let through = (load.pairs_before)(e) + (load.spheres_before)(e + 1);
+            let own = own_units(count, a, e);
+            for deferred in 0..=own.len() {
+                let left = match deferred {
+                    0 => 0,
+                    d => load.spheres(
+                        unit_slabs(own.start, count).start
+                            ..unit_slabs(own.start + d - 1, count).end,
+                    ),
+                };
+                let off = ((through - left) as f64 - aim).abs();
+                if best.is_none_or(|(nearest, _, _)| off < nearest) {
+                    best = Some((off, e, deferred));
+                }
+            }
+        }
+        if let Some((_, e, deferred)) = best {
+            cuts.bounds.push(e);
+            cuts.deferred.push(deferred);
         }
     }
-    cuts.push(count);
+    cuts.bounds.push(count);
     cuts
 }
 
@@ -142,36 +261,63 @@ mod tests {
         }
     }
 
-    /// Every cut of `count` slabs into chunks [`plan`] accepts.
-    fn every_bounds(count: usize) -> Vec<Vec<usize>> {
+    /// Every cut of `count` slabs into chunks [`plan`] accepts, each chunk
+    /// but the last deferring none, one or all of its own units.
+    fn every_cuts(count: usize) -> Vec<Cuts> {
         let inner: Vec<usize> = (2..count).step_by(2).collect();
-        (0..1u32 << inner.len())
-            .map(|mask| {
-                let mut b = vec![0];
-                b.extend(
-                    inner
-                        .iter()
-                        .enumerate()
-                        .filter(|(k, _)| mask & (1 << k) != 0)
-                        .map(|(_, &s)| s),
-                );
-                b.push(count);
-                b
-            })
-            .collect()
+        let mut all = Vec::new();
+        for mask in 0..1u32 << inner.len() {
+            let mut bounds = vec![0];
+            bounds.extend(
+                inner
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, _)| mask & (1 << k) != 0)
+                    .map(|(_, &s)| s),
+            );
+            bounds.push(count);
+            let mut options = vec![Vec::new()];
+            for w in bounds.windows(2).take(bounds.len() - 2) {
+                let own = own_units(count, w[0], w[1]).len();
+                let mut choices = vec![0, 1.min(own), own];
+                choices.dedup();
+                options = options
+                    .iter()
+                    .flat_map(|d: &Vec<usize>| {
+                        choices.iter().map(move |&c| [d.clone(), vec![c]].concat())
+                    })
+                    .collect();
+            }
+            all.extend(options.into_iter().map(|deferred| Cuts {
+                bounds: bounds.clone(),
+                deferred,
+            }));
+        }
+        all
+    }
+
+    /// The slabs a piece of work reaches.
+    fn reached(w: Work, count: usize) -> Range<usize> {
+        match w {
+            Work::Pairs(s) => s..(s + 2).min(count),
+            Work::Move(u) | Work::Defer(u) => unit_slabs(u, count),
+        }
     }
 
     #[test]
     fn every_cut_adds_each_spheres_forces_in_one_order_and_moves_it_once_after_them() {
+        let mut deferrals = 0;
         for count in 1..=11 {
-            for bounds in every_bounds(count) {
-                let tasks = plan(count, &bounds);
-                let context = format!("{count} slabs, bounds {bounds:?}");
+            for cuts in every_cuts(count) {
+                let tasks = plan(count, &cuts);
+                let context = format!("{count} slabs, cuts {cuts:?}");
                 // The chunks may run in any order, and each boundary beside
-                // the chunk after it once that has done its first piece:
-                // apart from its slabs (below), so as if after all chunks.
-                let mut order: Vec<&Task> = tasks.iter().filter(|t| !t.boundary).collect();
-                order.extend(tasks.iter().filter(|t| t.boundary));
+                // the chunk after it once that has done its first piece, and
+                // each deferral once its chunk has handed its units on:
+                // apart from their slabs (below), so as if after all chunks.
+                let of = |kind: Kind| tasks.iter().filter(move |t| t.kind == kind);
+                let mut order: Vec<&Task> = of(Kind::Chunk).collect();
+                order.extend(tasks.iter().filter(|t| t.kind != Kind::Chunk));
                 // Whose pairs reach each slab, in the order they must come.
                 let want = |t: usize| match t {
                     0 => vec![0],
@@ -180,14 +326,20 @@ mod tests {
                 };
                 let mut seen: Vec<Vec<usize>> = vec![Vec::new(); count];
                 let mut moved = vec![0; count];
+                let mut handed = vec![false; count];
                 let mut paired = vec![0; count];
                 for task in &order {
                     for &w in &task.work {
+                        for t in reached(w, count) {
+                            assert!(task.slabs.contains(&t), "{context}: {task:?}");
+                            // Only a deferral moves what was handed on.
+                            let deferred = task.kind == Kind::Deferred;
+                            assert_eq!(handed[t], deferred, "{context}: slab {t} in {task:?}");
+                        }
                         match w {
                             Work::Pairs(s) => {
                                 paired[s] += 1;
-                                for t in s..(s + 2).min(count) {
-                                    assert!(task.slabs.contains(&t), "{context}: {task:?}");
+                                for t in reached(w, count) {
                                     assert_eq!(
                                         moved[t], 0,
                                         "{context}: slab {t} paired after moving"
@@ -195,11 +347,15 @@ mod tests {
                                     seen[t].push(s);
                                 }
                             }
-                            Work::Move(u) => {
-                                for t in unit_slabs(u, count) {
-                                    assert!(task.slabs.contains(&t), "{context}: {task:?}");
+                            Work::Move(_) | Work::Defer(_) => {
+                                for t in reached(w, count) {
                                     assert_eq!(seen[t], want(t), "{context}: slab {t} moved early");
-                                    moved[t] += 1;
+                                    if matches!(w, Work::Move(_)) {
+                                        moved[t] += 1;
+                                    }
+                                    if matches!(w, Work::Defer(_)) {
+                                        handed[t] = true;
+                                    }
                                 }
                             }
                         }
@@ -215,7 +371,7 @@ mod tests {
                         .iter()
                         .filter_map(|w| match w {
                             Work::Pairs(s) => Some(*s),
-                            Work::Move(_) => None,
+                            Work::Move(_) | Work::Defer(_) => None,
                         })
                         .collect();
                     works.sort_unstable();
@@ -229,7 +385,7 @@ mod tests {
                     .flat_map(|t| &t.work)
                     .filter_map(|w| match w {
                         Work::Move(u) => Some(*u),
-                        Work::Pairs(_) => None,
+                        Work::Pairs(_) | Work::Defer(_) => None,
                     })
                     .collect();
                 assert_eq!(
@@ -240,50 +396,86 @@ mod tests {
                 // The chunks' spheres apart, and each boundary's the last
                 // slab of the chunk before and the first of the chunk after,
                 // which that chunk's work after its first piece never reaches.
-                let chunks: Vec<&Task> = tasks.iter().filter(|t| !t.boundary).collect();
+                let chunks: Vec<&Task> = of(Kind::Chunk).collect();
                 assert!(
                     chunks
                         .windows(2)
                         .all(|w| w[0].slabs.end <= w[1].slabs.start),
                     "{context}"
                 );
-                for (k, boundary) in tasks.iter().filter(|t| t.boundary).enumerate() {
+                for (k, boundary) in of(Kind::Boundary).enumerate() {
                     let (before, after) = (chunks[k], chunks[k + 1]);
                     let a = after.slabs.start;
                     assert_eq!(boundary.slabs, a - 1..a + 1, "{context}: {boundary:?}");
                     assert_eq!(before.slabs.end, a, "{context}: {before:?}");
                     assert_eq!(after.work[0], Work::Pairs(a), "{context}: {after:?}");
                     for &w in &after.work[1..] {
-                        let reached = match w {
-                            Work::Pairs(s) => s..s + 2,
-                            Work::Move(u) => unit_slabs(u, count),
-                        };
+                        let reached = reached(w, count);
                         assert!(reached.start > a, "{context}: {after:?} reaches slab {a}");
                     }
                 }
+                // Each deferral right before its chunk, which hands it its
+                // first units, in order, at the front of what it still holds.
+                for (i, task) in tasks.iter().enumerate() {
+                    if task.kind != Kind::Deferred {
+                        continue;
+                    }
+                    deferrals += 1;
+                    let chunk = &tasks[i + 1];
+                    assert_eq!(chunk.kind, Kind::Chunk, "{context}");
+                    let handed: Vec<usize> = chunk
+                        .work
+                        .iter()
+                        .filter_map(|w| match w {
+                            Work::Defer(u) => Some(*u),
+                            Work::Pairs(_) | Work::Move(_) => None,
+                        })
+                        .collect();
+                    let moves: Vec<Work> = handed.iter().map(|&u| Work::Move(u)).collect();
+                    assert_eq!(task.work, moves, "{context}");
+                    let a = chunk.slabs.start;
+                    let front = if a == 0 { 0 } else { a + 1 };
+                    assert_eq!(task.slabs.start, front, "{context}: {task:?}");
+                }
             }
         }
+        assert!(deferrals > 100, "{deferrals} deferrals");
+    }
+
+    /// A load of `pair` pairs and `sphere` spheres a slab.
+    fn flat(pair: u64, sphere: u64) -> (impl Fn(usize) -> u64, impl Fn(usize) -> u64) {
+        (move |s| pair * s as u64, move |s| sphere * s as u64)
     }
 
     #[test]
-    fn bounds_cut_even_slabs_nearest_their_aims_and_never_an_empty_chunk() {
-        let even = |s: usize| 10 * s as u64;
-        assert_eq!(bounds(10, &[], even), vec![0, 10]);
-        assert_eq!(bounds(10, &[0.5], even), vec![0, 4, 10]);
-        assert_eq!(bounds(10, &[0.6], even), vec![0, 6, 10]);
-        assert_eq!(bounds(10, &[0.25, 0.5, 0.75], even), vec![0, 2, 4, 8, 10]);
-        assert_eq!(bounds(3, &[0.25, 0.5, 0.75], even), vec![0, 2, 3]);
-        assert_eq!(bounds(1, &[0.5], even), vec![0, 1]);
-        // Work growing along the slabs: half of it is past the middle slab;
-        // a slow first run (a tenth of the work) gets fewer slabs still.
-        let steep = |s: usize| (s * s) as u64;
-        assert_eq!(bounds(20, &[0.5], steep), vec![0, 14, 20]);
-        assert_eq!(bounds(20, &[0.1], steep), vec![0, 6, 20]);
+    fn cuts_bring_the_work_before_them_nearest_their_aims_and_never_leave_an_empty_chunk() {
+        let (pairs, spheres) = flat(10, 10);
+        let load = Load {
+            pairs_before: &pairs,
+            spheres_before: &spheres,
+        };
+        let cut = |count, aims: &[f64]| {
+            let cuts = cuts(count, aims, &load);
+            (cuts.bounds, cuts.deferred)
+        };
+        assert_eq!(cut(10, &[]), (vec![0, 10], vec![]));
+        // Half of 200: the boundary at 6 with the chunk's first two units
+        // (slabs 0–2) left to the next: 60 pairs + 70 spheres − 30.
+        assert_eq!(cut(10, &[0.5]), (vec![0, 6, 10], vec![2]));
+        // 90: the boundary at 4, nothing left over.
+        assert_eq!(cut(10, &[0.45]), (vec![0, 4, 10], vec![0]));
+        // A quarter of 60, where the one cut leaves the first chunk 50: its
+        // first slab's move goes to the next.
+        assert_eq!(cut(3, &[0.25, 0.5, 0.75]), (vec![0, 2, 3], vec![1]));
+        assert_eq!(cut(1, &[0.5]), (vec![0, 1], vec![]));
         for count in 1..20 {
             for chunks in 1..8 {
                 let aims: Vec<f64> = (1..chunks).map(|i| i as f64 / chunks as f64).collect();
                 for aims in [aims.clone(), aims.iter().map(|a| a * a).collect()] {
-                    let b = bounds(count, &aims, even);
+                    let Cuts {
+                        bounds: b,
+                        deferred,
+                    } = cuts(count, &aims, &load);
                     assert!(b.windows(2).all(|w| w[1] > w[0]), "{b:?}");
                     assert!(b[1..b.len() - 1].iter().all(|&s| s % 2 == 0), "{b:?}");
                     assert!(
@@ -291,8 +483,44 @@ mod tests {
                         "{b:?}"
                     );
                     assert!(b.len() <= chunks + 1, "{b:?}");
+                    assert_eq!(deferred.len() + 2, b.len(), "{b:?} {deferred:?}");
+                    for (w, &d) in b.windows(2).zip(&deferred) {
+                        assert!(
+                            d <= own_units(count, w[0], w[1]).len(),
+                            "{b:?} {deferred:?}"
+                        );
+                    }
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_task_weighs_the_pairs_it_works_and_the_spheres_it_moves() {
+        let (pairs, spheres) = flat(3, 1);
+        let load = Load {
+            pairs_before: &pairs,
+            spheres_before: &spheres,
+        };
+        let count = 10;
+        let cuts = Cuts {
+            bounds: vec![0, 6, count],
+            deferred: vec![2],
+        };
+        let tasks = plan(count, &cuts);
+        let weights: Vec<(Kind, u64)> = tasks.iter().map(|t| (t.kind, load.of(t, count))).collect();
+        // Slabs 0–2 moved by the deferral; slabs 0–4's pairs and 3–4 moved
+        // by the first chunk; the boundary slab 5's pairs and 5–6 moved.
+        assert_eq!(
+            weights,
+            vec![
+                (Kind::Deferred, 3),
+                (Kind::Chunk, 15 + 2),
+                (Kind::Boundary, 3 + 2),
+                (Kind::Chunk, 12 + 3),
+            ]
+        );
+        let sum: u64 = weights.iter().map(|(_, w)| w).sum();
+        assert_eq!(sum, pairs(count) + spheres(count));
     }
 }

@@ -263,7 +263,9 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         ..scene(&near_wall)
     };
     // On two threads a boundary runs in whichever chunk gives it its second
-    // slab; on one, the chunks run in order, so always in the chunk after it.
+    // slab; on one, the chunks run in order, so always in the chunk after it,
+    // and a deferral always in the chunk after its own.
+    let mut deferrals = 0;
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -281,7 +283,11 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
             // The cut moved between the two steps too, both ways.
             for balances in [[&even, &even], [&fast, &slow], [&slow, &fast]] {
                 let cuts = balances
-                    .map(|b| wavefront::bounds(count, &b.aims(runs), |s| work_before(list, s)));
+                    .map(|b| with_load(list, |load| wavefront::cuts(count, &b.aims(runs), load)));
+                deferrals += cuts
+                    .iter()
+                    .filter(|c| c.deferred.iter().any(|&d| d > 0))
+                    .count();
                 for (scene, sizes) in [(&reached, "each sphere's"), (&one_size, "one")] {
                     assert!(
                         pool.install(|| stepped_in(runs, scene, balances)) == one,
@@ -290,6 +296,40 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
                 }
             }
         }
+    }
+    assert!(deferrals > 0, "no cut deferred a move");
+}
+
+#[test]
+fn a_deferral_runs_where_its_units_are_handed_on_or_the_helper_ends_whichever_is_later() {
+    for helper_first in [false, true] {
+        let mut spheres = TestSpheres::new(5);
+        let (first, second) = spheres.span(20).split_before(21);
+        let mut groups = vec![BlockSprings::default(); 2];
+        let slot = Mutex::new(Deferral {
+            task: 3,
+            spans: None,
+            helper_done: false,
+            input: Some((&mut [][..], &mut groups[..])),
+        });
+        let context = format!("helper first: {helper_first}");
+        let ready = if helper_first {
+            assert!(Deferral::helper_done(&slot).is_none(), "{context}");
+            Deferral::hand_on(&slot, vec![first, second])
+        } else {
+            assert!(
+                Deferral::hand_on(&slot, vec![first, second]).is_none(),
+                "{context}"
+            );
+            Deferral::helper_done(&slot)
+        };
+        let (task, spans, (_, groups)) = ready.expect("ready once both happened");
+        let firsts: Vec<usize> = spans.iter().map(|s| s.first).collect();
+        assert_eq!(
+            (task, firsts, groups.len()),
+            (3, vec![20, 21], 2),
+            "{context}"
+        );
     }
 }
 
