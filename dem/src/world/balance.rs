@@ -1,15 +1,16 @@
 //! Where a step cuts its slabs into runs, one a thread, learned from the
-//! steps before: each run's speed (its estimated work over the wall time
-//! from the start of the parallel region to its task's end, the boundaries
-//! it ran included) smoothed over the steps, and the next cut aimed at
-//! shares of the work in proportion to the speeds. A VM's CPUs run at
-//! speeds that wander and stay apart for tens of steps, and the run that
-//! works a boundary, or starts later, has more to do than the estimate
-//! says: an even cut left one thread waiting for the other a tenth of a
-//! step. (The speeds are a run's, not a thread's: rayon may give a run to
-//! either thread, and the smoothing rides that out.) Where the slabs are cut
-//! changes nothing the step computes (see [`super::wavefront`]), so the
-//! results stay the same for any thread count.
+//! steps before: each run's speed (the estimated work of the tasks it ran,
+//! the boundaries and deferrals it ran beside its own chunk included, over
+//! the wall time from the start of the parallel region to its end) smoothed
+//! over the steps, and the next cut aimed at shares of the work in
+//! proportion to the speeds. A VM's CPUs run at speeds that wander and stay
+//! apart for tens of steps, and a run that starts later, or whose work
+//! reads farther caches, takes longer than the estimate says: an even cut
+//! left one thread waiting for the other a tenth of a step. (The speeds are
+//! a run's, not a thread's: rayon may give a run to either thread, and the
+//! smoothing rides that out.) Where the slabs are cut changes nothing the
+//! step computes (see [`super::wavefront`]), so the results stay the same
+//! for any thread count.
 
 use std::time::Duration;
 
@@ -40,7 +41,7 @@ impl Balance {
             .collect()
     }
 
-    /// Learns from a step cut for `runs` runs whose runs had the estimated
+    /// Learns from a step cut for `runs` runs whose runs did the estimated
     /// `work` and ended `took` after its parallel region began (a run of no
     /// time counts as a nanosecond). A step cut into fewer (too few slabs
     /// left for a cut) says nothing about the next; one of another number

@@ -204,12 +204,15 @@ impl Load<'_> {
 }
 
 /// Cuts for `count` slabs into chunks at `aims` (each cut's share of the
-/// work before it, ascending), the work weighed by `load`: each cut the even
-/// slab, and the units the chunk before it leaves to the chunk after,
+/// work before it, ascending), the work weighed by `load`. Each cut is
+/// the even slab, and the units the chunk before it leaves to the chunk after,
 /// that bring the work of the chunks before it (each boundary worked by the
 /// chunk before it, as it mostly is, and each deferral by the chunk after)
 /// nearest its aim, leaving the chunk before two slabs and one slab after it
-/// (a cut none fits is left out, so there may be fewer chunks).
+/// (a cut none fits is left out, so there may be fewer chunks). Only the
+/// first even slab past the aim defers, so no more is deferred than one cut
+/// to the next holds (a deferred move, done later from farther caches, costs
+/// more than the estimate says).
 pub(super) fn cuts(count: usize, aims: &[f64], load: &Load<'_>) -> Cuts {
     let total = ((load.pairs_before)(count) + (load.spheres_before)(count)) as f64;
     let mut cuts = Cuts {
@@ -219,27 +222,30 @@ pub(super) fn cuts(count: usize, aims: &[f64], load: &Load<'_>) -> Cuts {
     for aim in aims {
         let aim = total * aim;
         let a = *cuts.bounds.last().unwrap_or(&0);
-        // The first of the nearest, so that a tie cuts the same way each time.
-        let mut best: Option<(f64, usize, usize)> = None;
-        for e in (a + 2..count).step_by(2) {
-            // Up to the boundary at `e`: its pairs and both its slabs' spheres.
-            let through = (load.pairs_before)(e) + (load.spheres_before)(e + 1);
+        // Up to the boundary at `e`: its pairs and both its slabs' spheres.
+        let through = |e: usize| (load.pairs_before)(e) + (load.spheres_before)(e + 1);
+        let evens: Vec<usize> = (a + 2..count).step_by(2).collect();
+        let past = evens.partition_point(|&e| through(e) as f64 <= aim);
+        // (cut, units deferred, the work before it)
+        let mut options: Vec<(usize, usize, u64)> = Vec::new();
+        if let Some(&e) = past.checked_sub(1).and_then(|k| evens.get(k)) {
+            options.push((e, 0, through(e)));
+        }
+        if let Some(&e) = evens.get(past) {
             let own = own_units(count, a, e);
-            for deferred in 0..=own.len() {
+            let first = unit_slabs(own.start, count).start;
+            options.extend((0..=own.len()).map(|deferred| {
                 let left = match deferred {
                     0 => 0,
-                    d => load.spheres(
-                        unit_slabs(own.start, count).start
-                            ..unit_slabs(own.start + d - 1, count).end,
-                    ),
+                    d => load.spheres(first..unit_slabs(own.start + d - 1, count).end),
                 };
-                let off = ((through - left) as f64 - aim).abs();
-                if best.is_none_or(|(nearest, _, _)| off < nearest) {
-                    best = Some((off, e, deferred));
-                }
-            }
+                (e, deferred, through(e) - left)
+            }));
         }
-        if let Some((_, e, deferred)) = best {
+        // The first of the nearest, so that a tie cuts the same way each time.
+        let off = |&(_, _, work): &(usize, usize, u64)| (work as f64 - aim).abs();
+        let best = options.into_iter().min_by(|x, y| off(x).total_cmp(&off(y)));
+        if let Some((e, deferred, _)) = best {
             cuts.bounds.push(e);
             cuts.deferred.push(deferred);
         }
