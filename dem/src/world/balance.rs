@@ -2,8 +2,8 @@
 //! steps before: each run's speed (the estimated work of the tasks it ran,
 //! the boundaries and deferrals it ran beside its own chunk included, over
 //! the wall time from the start of the parallel region to its end) smoothed
-//! over the steps, and the next cut aimed at shares of the work in
-//! proportion to the speeds. A VM's CPUs run at speeds that wander and stay
+//! over the steps, and what a deferred move costs; the next cut is the one
+//! these say ends soonest. A VM's CPUs run at speeds that wander and stay
 //! apart for tens of steps, and a run that starts later, or whose work
 //! reads farther caches, takes longer than the estimate says: an even cut
 //! left one thread waiting for the other a tenth of a step. (The speeds are
@@ -12,55 +12,105 @@
 //! step computes (see [`super::wavefront`]), so the results stay the same
 //! for any thread count.
 
+use super::wavefront::Pace;
 use std::time::Duration;
 
-/// How far one step's speeds move the smoothed ones (a time constant of
+/// How far one step's figures move the smoothed ones (a time constant of
 /// about four steps: one step's hiccup moves the cut a little).
 const SMOOTHING: f64 = 0.25;
 
-/// The runs' smoothed speeds, in estimated work a second (only their ratios count).
+/// What a deferred sphere's move is taken to cost, in estimated work, until
+/// one has been timed: its spheres were last worked by another thread, and
+/// go back to it at the next step (measured on a 2-core VM: 1.6 to 3 times
+/// a move of the run's own).
+const DEFERRED_COST_UNTIMED: f64 = 2.0;
+
+/// The range a step's measure of a deferred move's cost is held to (a
+/// clock's hiccup says nothing).
+const DEFERRED_COST_RANGE: std::ops::RangeInclusive<f64> = 0.5..=20.0;
+
+/// The fewest spheres a deferral is timed from. A deferral's first spheres
+/// wait for their cache lines from the other thread's caches one after
+/// another, before the hardware's prefetch sees the stream: on the 2-core
+/// VM, the 64 spheres of a bed's first slab took 100–110 ns each, where
+/// 1,500 took 31; learned from such few, the cost kept every larger
+/// deferral out.
+const DEFERRED_TIMED_FROM: u64 = 512;
+
+/// What a run of a step did.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct RunDone {
+    /// The estimated work of the tasks it ran, but a deferral it ran for
+    /// the chunk before its own.
+    pub work: u64,
+    /// When it ended, from the start of the parallel region.
+    pub took: Duration,
+    /// The spheres of the deferral it ran for the chunk before, and the
+    /// time that took, if it ran one.
+    pub helped: Option<(u64, Duration)>,
+}
+
+/// The runs' smoothed speeds, in estimated work a second (only their ratios
+/// count), and a deferred move's cost.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Balance {
     speeds: Vec<f64>,
+    deferred_cost: Option<f64>,
 }
 
 impl Balance {
-    /// The share of the work before each cut between `runs` runs
-    /// (`runs − 1` of them, ascending in (0, 1)): in proportion to the runs'
-    /// speeds once they are known for as many runs, equal shares before.
-    pub fn aims(&self, runs: usize) -> Vec<f64> {
+    /// The pace of `runs` runs: their speeds once they are known for as many
+    /// runs, equal ones before.
+    pub fn pace(&self, runs: usize) -> Pace {
         let known =
             self.speeds.len() == runs && self.speeds.iter().all(|v| v.is_finite() && *v > 0.0);
-        let speed = |k: usize| if known { self.speeds[k] } else { 1.0 };
-        let total: f64 = (0..runs).map(speed).sum();
-        (0..runs.saturating_sub(1))
-            .scan(0.0, |before, k| {
-                *before += speed(k);
-                Some(*before / total)
-            })
-            .collect()
+        Pace {
+            speeds: if known {
+                self.speeds.clone()
+            } else {
+                vec![1.0; runs]
+            },
+            deferred_cost: self.deferred_cost(),
+        }
     }
 
-    /// Learns from a step cut for `runs` runs whose runs did the estimated
-    /// `work` and ended `took` after its parallel region began (a run of no
+    /// What a deferred sphere's move costs, in estimated work.
+    fn deferred_cost(&self) -> f64 {
+        self.deferred_cost.unwrap_or(DEFERRED_COST_UNTIMED)
+    }
+
+    /// Learns from a step cut for `runs` runs that did `done` (a run of no
     /// time counts as a nanosecond). A step cut into fewer (too few slabs
     /// left for a cut) says nothing about the next; one of another number
     /// of runs than those learned starts afresh.
-    pub fn learn(&mut self, runs: usize, work: &[u64], took: &[Duration]) {
-        debug_assert_eq!(work.len(), took.len(), "a time for each run");
-        if work.len() != runs {
+    pub fn learn(&mut self, runs: usize, done: &[RunDone]) {
+        if done.len() != runs {
             return;
         }
-        let speeds = work
-            .iter()
-            .zip(took)
-            .map(|(&w, t)| w as f64 / t.as_secs_f64().max(1e-9));
-        if self.speeds.len() == work.len() {
+        let cost = self.deferred_cost();
+        let speeds = done.iter().map(|run| {
+            let helped = run.helped.map_or(0.0, |(spheres, _)| spheres as f64);
+            (run.work as f64 + cost * helped) / run.took.as_secs_f64().max(1e-9)
+        });
+        if self.speeds.len() == done.len() {
             for (smoothed, v) in self.speeds.iter_mut().zip(speeds) {
                 *smoothed += SMOOTHING * (v - *smoothed);
             }
         } else {
             self.speeds = speeds.collect();
+        }
+        // A deferral's time at its run's speed, per sphere.
+        for (run, &speed) in done.iter().zip(&self.speeds) {
+            let timed = run
+                .helped
+                .filter(|&(spheres, _)| spheres >= DEFERRED_TIMED_FROM);
+            if let Some((spheres, took)) = timed {
+                let measured = (took.as_secs_f64() * speed / spheres as f64)
+                    .clamp(*DEFERRED_COST_RANGE.start(), *DEFERRED_COST_RANGE.end());
+                if measured.is_finite() {
+                    self.deferred_cost = Some(cost + SMOOTHING * (measured - cost));
+                }
+            }
         }
     }
 }
@@ -69,43 +119,84 @@ impl Balance {
 mod tests {
     use super::*;
 
+    /// Runs that did `work` in `took` milliseconds each, and helped none.
+    fn runs(work: &[u64], took: &[u64]) -> Vec<RunDone> {
+        work.iter()
+            .zip(took)
+            .map(|(&work, &ms)| RunDone {
+                work,
+                took: Duration::from_millis(ms),
+                helped: None,
+            })
+            .collect()
+    }
+
     #[test]
-    fn equal_shares_until_the_runs_are_timed_then_in_proportion_to_their_speeds() {
+    fn equal_speeds_until_the_runs_are_timed_then_their_own() {
         let mut balance = Balance::default();
-        assert_eq!(balance.aims(1), Vec::<f64>::new());
-        assert_eq!(balance.aims(2), vec![0.5]);
-        assert_eq!(balance.aims(4), vec![0.25, 0.5, 0.75]);
+        assert_eq!(balance.pace(1).speeds, vec![1.0]);
+        assert_eq!(balance.pace(4).speeds, vec![1.0; 4]);
         // The first run did as much in twice the time: half the speed.
-        let ms = Duration::from_millis;
-        balance.learn(2, &[100, 100], &[ms(20), ms(10)]);
-        let aims = balance.aims(2);
-        assert!((aims[0] - 1.0 / 3.0).abs() < 1e-12, "{aims:?}");
-        // Another number of runs than timed: equal shares.
-        assert_eq!(balance.aims(3), vec![1.0 / 3.0, 2.0 / 3.0]);
-        // Equal speeds from now on: the aim moves a quarter of the way a step.
-        balance.learn(2, &[100, 100], &[ms(10), ms(10)]);
-        let speeds = &balance.speeds;
+        balance.learn(2, &runs(&[100, 100], &[20, 10]));
+        assert_eq!(balance.pace(2).speeds, vec![5_000.0, 10_000.0]);
+        // Another number of runs than timed: equal speeds.
+        assert_eq!(balance.pace(3).speeds, vec![1.0; 3]);
+        // Equal speeds from now on: a quarter of the way a step.
+        balance.learn(2, &runs(&[100, 100], &[10, 10]));
+        let speeds = balance.pace(2).speeds;
         assert!(
             (speeds[0] - 5_000.0 - 0.25 * 5_000.0).abs() < 1e-6,
             "{speeds:?}"
         );
         for _ in 0..100 {
-            balance.learn(2, &[100, 100], &[ms(10), ms(10)]);
+            balance.learn(2, &runs(&[100, 100], &[10, 10]));
         }
-        assert!((balance.aims(2)[0] - 0.5).abs() < 1e-9);
+        let speeds = balance.pace(2).speeds;
+        assert!((speeds[0] / speeds[1] - 1.0).abs() < 1e-9, "{speeds:?}");
     }
 
     #[test]
-    fn a_run_without_work_or_time_never_gives_an_aim_outside_the_work() {
+    fn a_run_without_work_or_time_never_gives_a_speed_the_cut_cannot_use() {
         let mut balance = Balance::default();
-        balance.learn(2, &[0, 100], &[Duration::ZERO, Duration::ZERO]);
-        assert_eq!(balance.aims(2), vec![0.5]);
-        balance.learn(2, &[100, 100], &[Duration::ZERO, Duration::from_millis(1)]);
-        let aims = balance.aims(2);
-        assert!(aims.iter().all(|a| (0.0..=1.0).contains(a)), "{aims:?}");
+        balance.learn(2, &runs(&[0, 100], &[0, 0]));
+        assert_eq!(balance.pace(2).speeds, vec![1.0; 2]);
+        balance.learn(2, &runs(&[100, 100], &[0, 1]));
+        let speeds = balance.pace(2).speeds;
+        assert!(
+            speeds.iter().all(|v| v.is_finite() && *v > 0.0),
+            "{speeds:?}"
+        );
         // A step cut into fewer runs than asked for teaches nothing.
-        let before = balance.aims(2);
-        balance.learn(2, &[100], &[Duration::from_millis(1)]);
-        assert_eq!(balance.aims(2), before);
+        balance.learn(2, &runs(&[100], &[1]));
+        assert_eq!(balance.pace(2).speeds, speeds);
+    }
+
+    #[test]
+    fn a_deferred_move_costs_what_its_time_at_its_runs_speed_says() {
+        let mut balance = Balance::default();
+        assert_eq!(balance.pace(2).deferred_cost, DEFERRED_COST_UNTIMED);
+        // Too few spheres to time: the cost stays.
+        let mut done = runs(&[160, 100], &[16, 16]);
+        done[1].helped = Some((DEFERRED_TIMED_FROM - 1, Duration::from_millis(6)));
+        balance.learn(2, &done);
+        assert_eq!(balance.pace(2).deferred_cost, DEFERRED_COST_UNTIMED);
+        // The second run did 10,000 of its own in 10 ms and moved 1,000
+        // spheres for the first in 6: the time of 6,000, a cost of 6.
+        let mut done = runs(&[16_000, 10_000], &[16, 16]);
+        done[1].helped = Some((1_000, Duration::from_millis(6)));
+        for _ in 0..200 {
+            balance.learn(2, &done);
+        }
+        let pace = balance.pace(2);
+        assert!((pace.deferred_cost - 6.0).abs() < 1e-6, "{pace:?}");
+        // Its speed counts the spheres at that cost: 16,000 in 16 ms.
+        assert!((pace.speeds[1] - 1e6).abs() < 1e-3, "{pace:?}");
+        // A deferral timed at nothing moves the cost no lower than the range.
+        done[1].helped = Some((1_000, Duration::ZERO));
+        for _ in 0..200 {
+            balance.learn(2, &done);
+        }
+        let cost = balance.pace(2).deferred_cost;
+        assert!((cost - DEFERRED_COST_RANGE.start()).abs() < 1e-6, "{cost}");
     }
 }

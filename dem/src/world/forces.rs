@@ -9,7 +9,7 @@
 //! the same for any thread count, any cut into runs, and whichever run works
 //! a boundary.
 
-use super::balance::Balance;
+use super::balance::{Balance, RunDone};
 use super::body_springs::{BlockSprings, BodySprings};
 use super::contact::ForceCouple;
 use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
@@ -161,9 +161,9 @@ fn step_sized(
         };
     }
     with_load(list, |load| {
-        let cuts = wavefront::cuts(count, &balance.aims(runs), load);
+        let cuts = wavefront::cuts(count, &balance.pace(runs), load);
         let tasks = wavefront::plan(count, &cuts);
-        let (stepped, run_work, took) = step_tasks(
+        let (stepped, done) = step_tasks(
             p,
             list,
             scene,
@@ -172,14 +172,14 @@ fn step_sized(
             (timed, &tasks, load),
             sizes,
         );
-        balance.learn(runs, &run_work, &took);
+        balance.learn(runs, &done);
         stepped
     })
 }
 
 /// The step's tasks `tasks` (each weighed by `load`): what they gave, and
-/// for each run of the parallel region (a chunk and whatever it ran beside
-/// it), its work and when it ended.
+/// what each run of the parallel region (a chunk and whatever it ran beside
+/// it) did.
 fn step_tasks(
     p: &mut Particles,
     list: &NeighbourList,
@@ -188,7 +188,7 @@ fn step_tasks(
     body_springs: &mut BodySprings,
     (timed, tasks, load): (bool, &[Task], &Load<'_>),
     sizes: impl Sizes,
-) -> (Stepped, Vec<u64>, Vec<Duration>) {
+) -> (Stepped, Vec<RunDone>) {
     let slabs = list.slabs();
     let count = slabs.len() - 1;
     let mut stepped = Stepped {
@@ -278,20 +278,30 @@ fn step_tasks(
         deferrals: &deferrals,
     };
     let started = Instant::now();
-    let by_chunk: Vec<(Vec<Done>, Duration)> = work
+    let by_chunk: Vec<(Vec<Done>, Option<Helped>, Duration)> = work
         .into_par_iter()
         .map_init(PairScratch::new, |scratch, (k, i, span, input)| {
             let input = input.expect("each chunk runs once");
-            let done = run.chunk(k, i, span, input, scratch);
-            (done, started.elapsed())
+            let (done, helped) = run.chunk(k, i, span, input, scratch);
+            (done, helped, started.elapsed())
         })
         .collect();
-    let run_work: Vec<u64> = by_chunk
+    let runs_done: Vec<RunDone> = by_chunk
         .iter()
-        .map(|(done, _)| done.iter().map(|(i, _)| load.of(&tasks[*i], count)).sum())
+        .map(|(done, helped, took)| {
+            let helped_task = helped.map(|(i, _)| i);
+            RunDone {
+                work: done
+                    .iter()
+                    .filter(|(i, _)| Some(*i) != helped_task)
+                    .map(|(i, _)| load.of(&tasks[*i], count))
+                    .sum(),
+                took: *took,
+                helped: helped.map(|(i, time)| (load.of(&tasks[i], count), time)),
+            }
+        })
         .collect();
-    let took: Vec<Duration> = by_chunk.iter().map(|(_, took)| *took).collect();
-    let mut done: Vec<Done> = by_chunk.into_iter().flat_map(|(done, _)| done).collect();
+    let mut done: Vec<Done> = by_chunk.into_iter().flat_map(|(done, ..)| done).collect();
     // The tasks' contacts in their units' order: sphere order.
     done.sort_unstable_by_key(|(i, _)| *i);
     debug_assert_eq!(done.len(), tasks.len(), "every task ran once");
@@ -300,11 +310,14 @@ fn step_tasks(
         stepped.busy.0 += pairs;
         stepped.busy.1 += spheres;
     }
-    (stepped, run_work, took)
+    (stepped, runs_done)
 }
 
 /// A finished task: its index, what its moves gave, its time on pairs and on spheres.
 type Done = (usize, (Moved, Duration, Duration));
+
+/// A deferral a chunk ran for the chunk before it: its index, and how long it took.
+type Helped = (usize, Duration);
 
 /// A task's springs: of the slabs whose pairs it works, and the body springs
 /// of each run of spheres it moves at once (a chunk's unit, a boundary's
@@ -437,7 +450,8 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
     /// boundary after it at its end, and then tells the deferral of the
     /// chunk before it that its own work is done; and runs each boundary it
     /// gives the second slab of, and each deferral that is ready when it
-    /// gives to it.
+    /// gives to it. Gives back the tasks it ran, and the deferral it ran for
+    /// the chunk before, with its time.
     fn chunk(
         &self,
         k: usize,
@@ -445,7 +459,7 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
         mut span: Span<'b>,
         (springs, groups): Input<'_>,
         scratch: &mut PairScratch,
-    ) -> Vec<Done> {
+    ) -> (Vec<Done>, Option<Helped>) {
         let task = &self.tasks[i];
         let slabs = self.list.slabs();
         let mut done = Vec::new();
@@ -503,10 +517,14 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
         }
         done.push((i, (moved, busy.pairs, busy.spheres)));
         let before = k.checked_sub(1).and_then(|b| self.deferrals[b].as_ref());
-        if let Some(ready) = before.and_then(Deferral::helper_done) {
-            done.push(self.deferred(ready));
-        }
-        done
+        let helped = before.and_then(Deferral::helper_done).map(|ready| {
+            let started = Instant::now();
+            let deferred = self.deferred(ready);
+            let helped = (deferred.0, started.elapsed());
+            done.push(deferred);
+            helped
+        });
+        (done, helped)
     }
 
     /// A boundary's work: the pairs of the chunk before's last slab over its

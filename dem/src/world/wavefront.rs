@@ -203,52 +203,69 @@ impl Load<'_> {
     }
 }
 
-/// Cuts for `count` slabs into chunks at `aims` (each cut's share of the
-/// work before it, ascending), the work weighed by `load`. Each cut is
-/// the even slab, and the units the chunk before it leaves to the chunk after,
-/// that bring the work of the chunks before it (each boundary worked by the
-/// chunk before it, as it mostly is, and each deferral by the chunk after)
-/// nearest its aim, leaving the chunk before two slabs and one slab after it
-/// (a cut none fits is left out, so there may be fewer chunks). Only the
-/// first even slab past the aim defers, so no more is deferred than one cut
-/// to the next holds (a deferred move, done later from farther caches, costs
-/// more than the estimate says).
-pub(super) fn cuts(count: usize, aims: &[f64], load: &Load<'_>) -> Cuts {
-    let total = ((load.pairs_before)(count) + (load.spheres_before)(count)) as f64;
+/// How fast a step's runs go, as the balance has learned it.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct Pace {
+    /// Each run's speed, in estimated work a second (only the ratios count).
+    pub speeds: Vec<f64>,
+    /// What a deferred sphere's move costs the run that does it, in
+    /// estimated work (more than a move of its own: the spheres were last
+    /// worked by another thread).
+    pub deferred_cost: f64,
+}
+
+/// Cuts for `count` slabs into as many chunks as `pace` has runs, the work
+/// weighed by `load`. Each cut in turn is the even slab, and the units the
+/// chunk before it leaves to the chunk after, for which the chunk before
+/// it (its boundary after it worked by it, as it mostly is, and the
+/// deferral from the chunk before it by it) and the chunks after it (as if
+/// they shared their work in proportion to their speeds, the deferral at
+/// its cost) end soonest, leaving the chunk before two slabs and one slab
+/// after it (a cut none fits is left out, so there may be fewer chunks).
+/// A tie cuts at the first, so the cut is the same each time.
+pub(super) fn cuts(count: usize, pace: &Pace, load: &Load<'_>) -> Cuts {
+    let total = (load.pairs_before)(count) + (load.spheres_before)(count);
     let mut cuts = Cuts {
         bounds: vec![0],
         deferred: Vec::new(),
     };
-    for aim in aims {
-        let aim = total * aim;
+    // Where the chunk being cut starts, and the work it was left.
+    let (mut start, mut received) = (0, 0.0);
+    for (k, &speed) in pace
+        .speeds
+        .iter()
+        .enumerate()
+        .take(pace.speeds.len().saturating_sub(1))
+    {
+        let later: f64 = pace.speeds[k + 1..].iter().sum();
         let a = *cuts.bounds.last().unwrap_or(&0);
-        // Up to the boundary at `e`: its pairs and both its slabs' spheres.
-        let through = |e: usize| (load.pairs_before)(e) + (load.spheres_before)(e + 1);
-        let evens: Vec<usize> = (a + 2..count).step_by(2).collect();
-        let past = evens.partition_point(|&e| through(e) as f64 <= aim);
-        // (cut, units deferred, the work before it)
-        let mut options: Vec<(usize, usize, u64)> = Vec::new();
-        if let Some(&e) = past.checked_sub(1).and_then(|k| evens.get(k)) {
-            options.push((e, 0, through(e)));
-        }
-        if let Some(&e) = evens.get(past) {
+        // (when it ends, cut, units deferred, their spheres)
+        let mut best: Option<(f64, usize, usize, u64)> = None;
+        for e in (a + 2..count).step_by(2) {
+            // Up to the boundary at `e`: its pairs and both its slabs' spheres.
+            let through = (load.pairs_before)(e) + (load.spheres_before)(e + 1);
             let own = own_units(count, a, e);
             let first = unit_slabs(own.start, count).start;
-            options.extend((0..=own.len()).map(|deferred| {
+            for deferred in 0..=own.len() {
                 let left = match deferred {
                     0 => 0,
                     d => load.spheres(first..unit_slabs(own.start + d - 1, count).end),
                 };
-                (e, deferred, through(e) - left)
-            }));
+                let mine = (through - start - left) as f64 + received;
+                let theirs = (total - through) as f64 + pace.deferred_cost * left as f64;
+                let ends = (mine / speed).max(theirs / later);
+                if best.is_none_or(|(soonest, ..)| ends < soonest) {
+                    best = Some((ends, e, deferred, left));
+                }
+            }
         }
-        // The first of the nearest, so that a tie cuts the same way each time.
-        let off = |&(_, _, work): &(usize, usize, u64)| (work as f64 - aim).abs();
-        let best = options.into_iter().min_by(|x, y| off(x).total_cmp(&off(y)));
-        if let Some((e, deferred, _)) = best {
-            cuts.bounds.push(e);
-            cuts.deferred.push(deferred);
-        }
+        let Some((_, e, deferred, left)) = best else {
+            break;
+        };
+        cuts.bounds.push(e);
+        cuts.deferred.push(deferred);
+        start = (load.pairs_before)(e) + (load.spheres_before)(e + 1);
+        received = pace.deferred_cost * left as f64;
     }
     cuts.bounds.push(count);
     cuts
@@ -453,35 +470,47 @@ mod tests {
         (move |s| pair * s as u64, move |s| sphere * s as u64)
     }
 
+    /// Runs of `speeds`, a deferred move costing `deferred_cost`.
+    fn pace(speeds: &[f64], deferred_cost: f64) -> Pace {
+        Pace {
+            speeds: speeds.to_vec(),
+            deferred_cost,
+        }
+    }
+
     #[test]
-    fn cuts_bring_the_work_before_them_nearest_their_aims_and_never_leave_an_empty_chunk() {
+    fn cuts_end_the_runs_soonest_and_never_leave_an_empty_chunk() {
         let (pairs, spheres) = flat(10, 10);
         let load = Load {
             pairs_before: &pairs,
             spheres_before: &spheres,
         };
-        let cut = |count, aims: &[f64]| {
-            let cuts = cuts(count, aims, &load);
+        let cut = |count, pace: Pace| {
+            let cuts = cuts(count, &pace, &load);
             (cuts.bounds, cuts.deferred)
         };
-        assert_eq!(cut(10, &[]), (vec![0, 10], vec![]));
-        // Half of 200: the boundary at 6 with the chunk's first two units
-        // (slabs 0–2) left to the next: 60 pairs + 70 spheres − 30.
-        assert_eq!(cut(10, &[0.5]), (vec![0, 6, 10], vec![2]));
-        // 90: the boundary at 4, nothing left over.
-        assert_eq!(cut(10, &[0.45]), (vec![0, 4, 10], vec![0]));
-        // A quarter of 60, where the one cut leaves the first chunk 50: its
-        // first slab's move goes to the next.
-        assert_eq!(cut(3, &[0.25, 0.5, 0.75]), (vec![0, 2, 3], vec![1]));
-        assert_eq!(cut(1, &[0.5]), (vec![0, 1], vec![]));
+        assert_eq!(cut(10, pace(&[1.0], 1.0)), (vec![0, 10], vec![]));
+        // Half of 200 each: the boundary at 6 with the chunk's first two
+        // units (slabs 0–2) left to the next, 60 pairs + 70 spheres − 30.
+        assert_eq!(cut(10, pace(&[1.0, 1.0], 1.0)), (vec![0, 6, 10], vec![2]));
+        // A deferred move at twice the cost: 90 and 110 without one is the
+        // soonest (deferring 30 would leave the second 130).
+        assert_eq!(cut(10, pace(&[1.0, 1.0], 2.0)), (vec![0, 4, 10], vec![0]));
+        // The second run three times as fast: 50 and 150.
+        assert_eq!(cut(10, pace(&[1.0, 3.0], 2.0)), (vec![0, 2, 10], vec![0]));
+        // The one cut of 3 slabs leaves the first chunk 50 of 60: its first
+        // slab's move goes to the next.
+        assert_eq!(cut(3, pace(&[1.0; 4], 1.0)), (vec![0, 2, 3], vec![1]));
+        assert_eq!(cut(1, pace(&[1.0; 2], 1.0)), (vec![0, 1], vec![]));
         for count in 1..20 {
             for chunks in 1..8 {
-                let aims: Vec<f64> = (1..chunks).map(|i| i as f64 / chunks as f64).collect();
-                for aims in [aims.clone(), aims.iter().map(|a| a * a).collect()] {
+                let even = vec![1.0; chunks];
+                let growing: Vec<f64> = (1..=chunks).map(|k| k as f64).collect();
+                for (speeds, cost) in [(even, 1.0), (growing, 2.0)] {
                     let Cuts {
                         bounds: b,
                         deferred,
-                    } = cuts(count, &aims, &load);
+                    } = cuts(count, &pace(&speeds, cost), &load);
                     assert!(b.windows(2).all(|w| w[1] > w[0]), "{b:?}");
                     assert!(b[1..b.len() - 1].iter().all(|&s| s % 2 == 0), "{b:?}");
                     assert!(

@@ -222,7 +222,7 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         stale_beyond_sq: list.stale_beyond_sq(),
     };
     // Two steps, the body springs carried from the first to the second,
-    // each cut as its own of `balances` aims (what a step learns is dropped,
+    // each cut as its own of `balances` paces (what a step learns is dropped,
     // so the cuts do not depend on the clock).
     let stepped_in = |runs: usize, scene: &Scene, balances: [&Balance; 2]| {
         let mut moved = p.clone();
@@ -275,15 +275,21 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
             // The first run ten times as fast as the rest, then as slow.
             let skewed = |first: u64| {
                 let mut balance = Balance::default();
-                let work: Vec<u64> = (0..runs).map(|k| if k == 0 { first } else { 10 }).collect();
-                balance.learn(runs, &work, &vec![Duration::from_millis(1); runs]);
+                let done: Vec<RunDone> = (0..runs)
+                    .map(|k| RunDone {
+                        work: if k == 0 { first } else { 10 },
+                        took: Duration::from_millis(1),
+                        helped: None,
+                    })
+                    .collect();
+                balance.learn(runs, &done);
                 balance
             };
             let (fast, slow) = (skewed(100), skewed(1));
             // The cut moved between the two steps too, both ways.
             for balances in [[&even, &even], [&fast, &slow], [&slow, &fast]] {
                 let cuts = balances
-                    .map(|b| with_load(list, |load| wavefront::cuts(count, &b.aims(runs), load)));
+                    .map(|b| with_load(list, |load| wavefront::cuts(count, &b.pace(runs), load)));
                 deferrals += cuts
                     .iter()
                     .filter(|c| c.deferred.iter().any(|&d| d > 0))
