@@ -26,8 +26,14 @@ const SMOOTHING: f64 = 0.25;
 const DEFERRED_COST_UNTIMED: f64 = 2.0;
 
 /// The range a step's measure of a deferred move's cost is held to (a
-/// clock's hiccup says nothing).
-const DEFERRED_COST_RANGE: std::ops::RangeInclusive<f64> = 0.5..=20.0;
+/// clock's hiccup, or the thread put off the CPU mid-deferral, says nothing;
+/// the costs measured on the 2-core VM were 1.3–6).
+const DEFERRED_COST_RANGE: std::ops::RangeInclusive<f64> = 0.5..=8.0;
+
+/// How far the cost moves back toward [`DEFERRED_COST_UNTIMED`] at a step
+/// that timed no deferral (a time constant of about a hundred steps): a cost
+/// measured high keeps deferrals out, and they would never be timed again.
+const DEFERRED_COST_FORGETTING: f64 = 0.01;
 
 /// The fewest spheres a deferral is timed from. A deferral's first spheres
 /// wait for their cache lines from the other thread's caches one after
@@ -80,9 +86,12 @@ impl Balance {
     }
 
     /// Learns from a step cut for `runs` runs that did `done` (a run of no
-    /// time counts as a nanosecond). A step cut into fewer (too few slabs
-    /// left for a cut) says nothing about the next; one of another number
-    /// of runs than those learned starts afresh.
+    /// time counts as a nanosecond): their speeds, and from each deferral of
+    /// enough spheres a run ran for another, what a deferred move costs (at a
+    /// step without one, the cost drifts back toward the untimed guess). A
+    /// step cut into fewer (too few slabs left for a cut) says nothing about
+    /// the next; one of another number of runs than those learned starts
+    /// afresh.
     pub fn learn(&mut self, runs: usize, done: &[RunDone]) {
         if done.len() != runs {
             return;
@@ -100,16 +109,23 @@ impl Balance {
             self.speeds = speeds.collect();
         }
         // A deferral's time at its run's speed, per sphere.
+        let mut timed_any = false;
         for (run, &speed) in done.iter().zip(&self.speeds) {
             let timed = run
                 .helped
                 .filter(|&(spheres, _)| spheres >= DEFERRED_TIMED_FROM);
-            if let Some((spheres, took)) = timed {
-                let measured = (took.as_secs_f64() * speed / spheres as f64)
-                    .clamp(*DEFERRED_COST_RANGE.start(), *DEFERRED_COST_RANGE.end());
-                if measured.is_finite() {
-                    self.deferred_cost = Some(cost + SMOOTHING * (measured - cost));
-                }
+            let Some((spheres, took)) = timed.filter(|_| speed.is_finite() && speed > 0.0) else {
+                continue;
+            };
+            let measured = (took.as_secs_f64() * speed / spheres as f64)
+                .clamp(*DEFERRED_COST_RANGE.start(), *DEFERRED_COST_RANGE.end());
+            let cost = self.deferred_cost();
+            self.deferred_cost = Some(cost + SMOOTHING * (measured - cost));
+            timed_any = true;
+        }
+        if !timed_any {
+            if let Some(cost) = &mut self.deferred_cost {
+                *cost += DEFERRED_COST_FORGETTING * (DEFERRED_COST_UNTIMED - *cost);
             }
         }
     }
@@ -198,5 +214,44 @@ mod tests {
         }
         let cost = balance.pace(2).deferred_cost;
         assert!((cost - DEFERRED_COST_RANGE.start()).abs() < 1e-6, "{cost}");
+        // One timed at far too long moves it no higher than the range, and
+        // steps without a timed deferral take it back toward the guess.
+        done[1].helped = Some((1_000, Duration::from_secs(60)));
+        balance.learn(2, &done);
+        let high = balance.pace(2).deferred_cost;
+        assert!(high <= *DEFERRED_COST_RANGE.end(), "{high}");
+        done[1].helped = None;
+        for _ in 0..1_000 {
+            balance.learn(2, &done);
+        }
+        let cost = balance.pace(2).deferred_cost;
+        assert!(
+            (cost - DEFERRED_COST_UNTIMED).abs() < 1e-3,
+            "{high} then {cost}"
+        );
+    }
+
+    #[test]
+    fn every_run_that_helps_a_deferral_counts_toward_its_cost() {
+        // Two helpers whose deferrals alone would teach two costs: both
+        // together teach one between them.
+        let learned = |helpers: &[usize]| {
+            let mut done = runs(&[16_000, 10_000, 10_000], &[16, 16, 16]);
+            for &k in helpers {
+                let ms = if k == 1 { 6 } else { 2 };
+                done[k].helped = Some((1_000, Duration::from_millis(ms)));
+            }
+            let mut balance = Balance::default();
+            for _ in 0..500 {
+                balance.learn(3, &done);
+            }
+            balance.pace(3).deferred_cost
+        };
+        let (first, second, both) = (learned(&[1]), learned(&[2]), learned(&[1, 2]));
+        assert!(first > second + 1.0, "{first} {second}");
+        assert!(
+            second + 0.1 < both && both < first - 0.1,
+            "{first} {second} {both}"
+        );
     }
 }

@@ -4,10 +4,12 @@
 //! spheres' sums and moving the spheres it has completed (their wall and
 //! intruder contacts, a semi-implicit Euler update) while they are still in
 //! the cache. Each boundary between two runs is worked in the same parallel
-//! region, by whichever run hands it its second slab. Each sphere's forces
-//! are added in an order that depends on the slabs alone, so the result is
+//! region, by whichever run hands it its second slab, and each deferral (the
+//! moves a run leaves to the run after it) by whichever of the two comes to
+//! it second. Each sphere's forces are added in an order that depends on the
+//! slabs alone, and a move changes its own sphere alone, so the result is
 //! the same for any thread count, any cut into runs, and whichever run works
-//! a boundary.
+//! a boundary or a deferral.
 
 use super::balance::{Balance, RunDone};
 use super::body_springs::{BlockSprings, BodySprings};
@@ -114,7 +116,8 @@ fn time<R>(timed: bool, busy: &mut Duration, work: impl FnOnce() -> R) -> R {
 /// (`springs`), added to both its spheres' `sums` (zero on entry, left zero),
 /// then each sphere's wall and intruder contacts (their springs in
 /// `body_springs`) and its motion; the slabs cut into as many runs as the
-/// pool has threads, where `balance` aims, which learns from the step; the
+/// pool has threads, where `balance`'s pace says they end soonest (it learns
+/// from the step); the
 /// step compiled for spheres of one size where the scene says they have it.
 pub(super) fn step(
     p: &mut Particles,
@@ -199,7 +202,8 @@ fn step_tasks(
     // Each task's pair springs: of the slabs it works the pairs of.
     let task_springs = pieces(springs, tasks.iter().map(|t| row_start(t.paired.end)));
     // The body springs in a group for each run of spheres moved at once: a
-    // chunk's unit, or one of a boundary's two slabs (each from its own span).
+    // chunk's or a deferral's unit, or one of a boundary's two slabs (each
+    // from its own span).
     let group_starts_by_task: Vec<Vec<usize>> = tasks
         .iter()
         .map(|t| {
@@ -320,8 +324,8 @@ type Done = (usize, (Moved, Duration, Duration));
 type Helped = (usize, Duration);
 
 /// A task's springs: of the slabs whose pairs it works, and the body springs
-/// of each run of spheres it moves at once (a chunk's unit, a boundary's
-/// slab), in order.
+/// of each run of spheres it moves at once (a chunk's or a deferral's unit,
+/// a boundary's slab), in order.
 type Input<'a> = (&'a mut [Vector3<f64>], &'a mut [BlockSprings]);
 
 /// A boundary between two chunks: the slabs each has given it so far, and
@@ -414,7 +418,8 @@ impl<'a> Deferral<'a> {
     }
 }
 
-/// What every task of a step reads, and the boundaries' hand-overs.
+/// What every task of a step reads, and the boundaries' and deferrals'
+/// hand-overs.
 #[derive(Clone, Copy)]
 struct Run<'a, 'b, S> {
     list: &'a NeighbourList,

@@ -209,8 +209,8 @@ pub(super) struct Pace {
     /// Each run's speed, in estimated work a second (only the ratios count).
     pub speeds: Vec<f64>,
     /// What a deferred sphere's move costs the run that does it, in
-    /// estimated work (more than a move of its own: the spheres were last
-    /// worked by another thread).
+    /// estimated work (a move of its own counts 1; a deferred one mostly
+    /// more, its spheres last worked by another thread).
     pub deferred_cost: f64,
 }
 
@@ -271,6 +271,42 @@ pub(super) fn cuts(count: usize, pace: &Pace, load: &Load<'_>) -> Cuts {
     cuts
 }
 
+/// Every cut of `count` slabs into chunks [`plan`] accepts, each chunk
+/// but the last deferring none, one or all of its own units.
+#[cfg(test)]
+pub(super) fn every_cuts(count: usize) -> Vec<Cuts> {
+    let inner: Vec<usize> = (2..count).step_by(2).collect();
+    let mut all = Vec::new();
+    for mask in 0..1u32 << inner.len() {
+        let mut bounds = vec![0];
+        bounds.extend(
+            inner
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| mask & (1 << k) != 0)
+                .map(|(_, &s)| s),
+        );
+        bounds.push(count);
+        let mut options = vec![Vec::new()];
+        for w in bounds.windows(2).take(bounds.len() - 2) {
+            let own = own_units(count, w[0], w[1]).len();
+            let mut choices = vec![0, 1.min(own), own];
+            choices.dedup();
+            options = options
+                .iter()
+                .flat_map(|d: &Vec<usize>| {
+                    choices.iter().map(move |&c| [d.clone(), vec![c]].concat())
+                })
+                .collect();
+        }
+        all.extend(options.into_iter().map(|deferred| Cuts {
+            bounds: bounds.clone(),
+            deferred,
+        }));
+    }
+    all
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -282,41 +318,6 @@ mod tests {
         } else {
             1 + count / 2
         }
-    }
-
-    /// Every cut of `count` slabs into chunks [`plan`] accepts, each chunk
-    /// but the last deferring none, one or all of its own units.
-    fn every_cuts(count: usize) -> Vec<Cuts> {
-        let inner: Vec<usize> = (2..count).step_by(2).collect();
-        let mut all = Vec::new();
-        for mask in 0..1u32 << inner.len() {
-            let mut bounds = vec![0];
-            bounds.extend(
-                inner
-                    .iter()
-                    .enumerate()
-                    .filter(|(k, _)| mask & (1 << k) != 0)
-                    .map(|(_, &s)| s),
-            );
-            bounds.push(count);
-            let mut options = vec![Vec::new()];
-            for w in bounds.windows(2).take(bounds.len() - 2) {
-                let own = own_units(count, w[0], w[1]).len();
-                let mut choices = vec![0, 1.min(own), own];
-                choices.dedup();
-                options = options
-                    .iter()
-                    .flat_map(|d: &Vec<usize>| {
-                        choices.iter().map(move |&c| [d.clone(), vec![c]].concat())
-                    })
-                    .collect();
-            }
-            all.extend(options.into_iter().map(|deferred| Cuts {
-                bounds: bounds.clone(),
-                deferred,
-            }));
-        }
-        all
     }
 
     /// The slabs a piece of work reaches.

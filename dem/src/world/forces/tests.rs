@@ -222,24 +222,23 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         stale_beyond_sq: list.stale_beyond_sq(),
     };
     // Two steps, the body springs carried from the first to the second,
-    // each cut as its own of `balances` paces (what a step learns is dropped,
-    // so the cuts do not depend on the clock).
-    let stepped_in = |runs: usize, scene: &Scene, balances: [&Balance; 2]| {
+    // each stepped by `step` (told which step it is).
+    type Stepper<'s> = dyn Fn(
+            &mut Particles,
+            (&mut [Vector3<f64>], &mut [ForceCouple]),
+            &mut BodySprings,
+            usize,
+        ) -> Stepped
+        + 's;
+    let stepped_with = |step: &Stepper<'_>| {
         let mut moved = p.clone();
         let mut springs = world.pair_history.clone();
         let mut sums = vec![ForceCouple::default(); p.len()];
         let mut body_springs = BodySprings::new(p.len());
         let mut told = Vec::new();
-        for balance in balances {
+        for t in 0..2 {
             let state = (&mut springs[..], &mut sums[..]);
-            let stepped = step_in_runs(
-                &mut moved,
-                list,
-                scene,
-                state,
-                &mut body_springs,
-                (false, runs, &mut balance.clone()),
-            );
+            let stepped = step(&mut moved, state, &mut body_springs, t);
             told.push((stepped.moved.far, stepped.moved.fault));
         }
         let body: Vec<(u32, u32, Vec<u64>)> = body_springs
@@ -248,6 +247,31 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
             .collect();
         let state = [moved.position, moved.velocity, moved.angular_velocity];
         (bits(state.into_iter().flatten()), bits(springs), body, told)
+    };
+    // Each step cut as its own of `balances` paces (what a step learns is
+    // dropped, so the cuts do not depend on the clock).
+    let stepped_in = |runs: usize, scene: &Scene, balances: [&Balance; 2]| {
+        stepped_with(&|moved, state, body_springs, t| {
+            let balance = &mut balances[t].clone();
+            step_in_runs(
+                moved,
+                list,
+                scene,
+                state,
+                body_springs,
+                (false, runs, balance),
+            )
+        })
+    };
+    // Both steps planned as `cuts` says.
+    let planned = |scene: &Scene, cuts: &wavefront::Cuts| {
+        let tasks = wavefront::plan(count, cuts);
+        stepped_with(&|moved, state, body_springs, _| {
+            with_load(list, |load| {
+                let plan = (false, &tasks[..], load);
+                step_tasks(moved, list, scene, state, body_springs, plan, EachOwn).0
+            })
+        })
     };
     let (reached, checked) = (scene(&near_wall), scene(&every_sphere));
     let even = Balance::default();
@@ -304,6 +328,31 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
         }
     }
     assert!(deferrals > 0, "no cut deferred a move");
+    // Every plan, with none, one or all of each chunk's own units deferred:
+    // on one thread each deferral runs in the chunk after its own; on two,
+    // also in its own where the chunk after has already ended.
+    let plans = wavefront::every_cuts(count);
+    assert!(
+        plans
+            .iter()
+            .filter(|c| c.deferred.iter().any(|&d| d > 0))
+            .count()
+            > 10,
+        "{} plans",
+        plans.len()
+    );
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a thread pool");
+        for cuts in &plans {
+            assert!(
+                pool.install(|| planned(&reached, cuts)) == one,
+                "planned as {cuts:?} on {threads} thread(s): differs from one run"
+            );
+        }
+    }
 }
 
 #[test]
