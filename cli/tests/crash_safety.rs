@@ -141,11 +141,15 @@ fn in_real_time_a_killed_controller_gets_the_fallback_within_the_missed_tick_lim
     assert_eq!(last["run_status"], 2, "{last}");
     assert!(matches!(last["failure"].as_u64(), Some(1 | 4)), "{last}");
     assert_eq!(last["fallback_active"], 1, "{last}");
-    // The sim kept the wall clock: the silent ticks were counted as missed.
-    assert!(
-        last["missed_commands"].as_u64().expect("missed") >= 1,
-        "{last}"
-    );
+    // The sim kept the wall clock: where it judged the controller silent,
+    // the silent ticks were counted as missed (where the launcher stopped it
+    // first, it may have missed none: seen once in CI, failure 4 with 0).
+    if last["failure"] == 1 {
+        assert!(
+            last["missed_commands"].as_u64().expect("missed") >= 1,
+            "{last}"
+        );
+    }
 }
 
 #[test]
