@@ -14,8 +14,10 @@
 use super::balance::{Balance, RunDone};
 use super::body_springs::{BlockSprings, BodySprings};
 use super::contact::ForceCouple;
-use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
+use super::handover::{Deferral, Handed, Handover, Input, Ready, Side};
+use super::pair_batch::{Lanes, PairScratch};
 use super::sizes::{EachOwn, Sizes};
+use super::slab_pairs::Slab;
 use super::span::{Joined, Span, Spheres};
 use super::spheres::{self, Built, Moved, Scene};
 use super::wavefront::{self, Kind, Load, Task, Work};
@@ -25,7 +27,7 @@ use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::ops::Range;
-use std::sync::{Mutex, PoisonError};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 /// `items` cut into consecutive pieces ending at `ends` (ascending, the last `items.len()`).
@@ -76,10 +78,6 @@ fn spans<'a>(
 fn kept<T>(pieces: Vec<T>) -> impl Iterator<Item = T> {
     pieces.into_iter().skip(1).step_by(2)
 }
-
-/// How many slots ahead of the one it tests the pair pick asks for the
-/// second sphere's centre (which no hardware prefetcher can foresee).
-const PICK_AHEAD: usize = 16;
 
 /// Calls `f` with the work of `list`'s slabs as the cuts weigh it.
 pub(super) fn with_load<R>(list: &NeighbourList, f: impl FnOnce(&Load<'_>) -> R) -> R {
@@ -323,101 +321,6 @@ type Done = (usize, (Moved, Duration, Duration));
 /// A deferral a chunk ran for the chunk before it: its index, and how long it took.
 type Helped = (usize, Duration);
 
-/// A task's springs: of the slabs whose pairs it works, and the body springs
-/// of each run of spheres it moves at once (a chunk's or a deferral's unit,
-/// a boundary's slab), in order.
-type Input<'a> = (&'a mut [Vector3<f64>], &'a mut [BlockSprings]);
-
-/// A boundary between two chunks: the slabs each has given it so far, and
-/// its springs.
-struct Handover<'a> {
-    /// Its index among the tasks.
-    task: usize,
-    /// The last slab of the chunk before, once it has ended.
-    lower: Option<Span<'a>>,
-    /// The first slab of the chunk after, once it has worked its pairs.
-    upper: Option<Span<'a>>,
-    /// Its springs, until it runs.
-    input: Option<Input<'a>>,
-}
-
-/// A boundary given both its slabs: its index, its spheres, its springs.
-type Ready<'a> = (usize, Joined<'a>, Input<'a>);
-
-/// Which of a boundary's two slabs a chunk gives it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Side {
-    /// The chunk before's last slab.
-    Lower,
-    /// The chunk after's first slab.
-    Upper,
-}
-
-impl<'a> Handover<'a> {
-    /// Gives `slot` the slab `part` (its `side`), and hands back everything
-    /// the boundary needs if it now has both; so the chunk that gives the
-    /// second runs it, and neither ever waits for the other.
-    fn give(slot: &Mutex<Self>, part: Span<'a>, side: Side) -> Option<Ready<'a>> {
-        let mut handover = slot.lock().unwrap_or_else(PoisonError::into_inner);
-        let place = match side {
-            Side::Lower => &mut handover.lower,
-            Side::Upper => &mut handover.upper,
-        };
-        *place = Some(part);
-        let (Some(_), Some(_)) = (&handover.lower, &handover.upper) else {
-            return None;
-        };
-        let (lower, upper) = (handover.lower.take()?, handover.upper.take()?);
-        let input = handover.input.take().expect("a boundary runs once");
-        Some((handover.task, Joined::new(lower, upper), input))
-    }
-}
-
-/// A chunk's deferral: the units the chunk has handed on, whether the chunk
-/// after it, which is to move them, has done its own work, and its springs.
-struct Deferral<'a> {
-    /// Its index among the tasks.
-    task: usize,
-    /// The spheres of each unit, once the chunk has handed them on.
-    spans: Option<Vec<Span<'a>>>,
-    /// Whether the chunk after has done its own work.
-    helper_done: bool,
-    /// Its springs, until it runs.
-    input: Option<Input<'a>>,
-}
-
-/// A deferral to run: its index, its units' spheres, its springs.
-type Handed<'a> = (usize, Vec<Span<'a>>, Input<'a>);
-
-impl<'a> Deferral<'a> {
-    /// Gives `slot` the units' spheres `spans`: they are handed back if the
-    /// chunk after has already done its own work (and would otherwise wait
-    /// for nothing), for the chunk giving them to move itself.
-    fn hand_on(slot: &Mutex<Self>, spans: Vec<Span<'a>>) -> Option<Handed<'a>> {
-        let mut deferral = slot.lock().unwrap_or_else(PoisonError::into_inner);
-        deferral.spans = Some(spans);
-        deferral.ready()
-    }
-
-    /// Tells `slot` that the chunk after has done its own work: it gets the
-    /// units to move if they have been handed on.
-    fn helper_done(slot: &Mutex<Self>) -> Option<Handed<'a>> {
-        let mut deferral = slot.lock().unwrap_or_else(PoisonError::into_inner);
-        deferral.helper_done = true;
-        deferral.ready()
-    }
-
-    /// Everything the deferral needs, once both have happened.
-    fn ready(&mut self) -> Option<Handed<'a>> {
-        if !self.helper_done {
-            return None;
-        }
-        let spans = self.spans.take()?;
-        let input = self.input.take().expect("a deferral runs once");
-        Some((self.task, spans, input))
-    }
-}
-
 /// What every task of a step reads, and the boundaries' and deferrals'
 /// hand-overs.
 #[derive(Clone, Copy)]
@@ -616,84 +519,6 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
             let slab = Slab::new(self.list, (s, springs));
             slab.pairs((spheres, self.sizes), scratch, self.law, self.scene.dt)
         });
-    }
-}
-
-/// One slab's pairs (the list's, from slot `spring_base`) and their springs.
-struct Slab<'a> {
-    springs: &'a mut [Vector3<f64>],
-    spring_base: usize,
-    rows: &'a NeighbourList,
-}
-
-impl<'a> Slab<'a> {
-    /// Slab `s` of `list`, with its springs `springs`.
-    fn new(list: &'a NeighbourList, (s, springs): (usize, &'a mut [Vector3<f64>])) -> Self {
-        Self {
-            springs,
-            spring_base: list.offsets[list.slabs()[s]] as usize,
-            rows: list,
-        }
-    }
-
-    /// The slab's pairs, in order, their forces added to the sums of
-    /// `spheres` (a span, or a boundary's two, holding every sphere they
-    /// reach; their sizes read as `sizes` says). The touching ones, and those
-    /// apart whose spring is to be cleared, are picked out without branches
-    /// (half the listed pairs touch, a branch on it is a coin toss); their
-    /// law then runs [`LANES`] at a time in SIMD lanes (`lanes`), and their
-    /// forces are added in order. The second spheres' state is asked for
-    /// ahead of its use (their centres [`PICK_AHEAD`] slots ahead of the
-    /// pick, the rest a batch ahead of the gather), which changes no value.
-    /// `scratch` is the task's, kept from slab to slab.
-    fn pairs(
-        self,
-        (spheres, sizes): (&mut impl Spheres, impl Sizes),
-        scratch: &mut PairScratch,
-        (lanes, law): (Lanes, PreparedLaw),
-        dt: f64,
-    ) {
-        let Slab {
-            springs,
-            spring_base,
-            rows: list,
-        } = self;
-        let slots = spring_base..spring_base + springs.len();
-        let rows = SlabRows {
-            owners: &list.owners()[slots.clone()],
-            indices: &list.indices[slots],
-            first: u32::try_from(spheres.first()).expect("fewer than 2^32 spheres"),
-        };
-        let PairScratch { picked, batch } = scratch;
-        // Grown to the longest slab, never cleared: the first `count` are written first.
-        if picked.len() < springs.len() {
-            picked.resize(springs.len(), 0);
-        }
-        let mut count = 0;
-        for (k, spring) in springs.iter().enumerate() {
-            if let Some(&ahead) = rows.indices.get(k + PICK_AHEAD) {
-                spheres.prefetch_position(rows.local(ahead));
-            }
-            let (a, b) = rows.spheres(k);
-            let reach = sizes.radius(spheres, a) + sizes.radius(spheres, b);
-            let near = (spheres.position(a) - spheres.position(b)).norm_squared() <= reach * reach;
-            // A pair apart with a spring left joins too, for the law to
-            // clear it: the springs are only read here, so the cache lines
-            // of the pairs apart (about half) are not written back.
-            let held = (spring.x != 0.0) | (spring.y != 0.0) | (spring.z != 0.0);
-            picked[count] = k as u32;
-            count += usize::from(near | held);
-        }
-        let picked = &picked[..count];
-        for (n, chunk) in picked.chunks(LANES).enumerate() {
-            // The next batch's second spheres, asked for while this one works.
-            for &slot in picked.iter().skip((n + 1) * LANES).take(LANES) {
-                spheres.prefetch(rows.spheres(slot as usize).1);
-            }
-            batch.gather((spheres, sizes), rows, chunk, springs);
-            batch.work(lanes, (law, sizes), dt);
-            batch.scatter(springs, spheres);
-        }
     }
 }
 

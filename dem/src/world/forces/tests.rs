@@ -1,9 +1,8 @@
 use super::*;
 use crate::law::{form, ContactLaw, CoulombCap};
 use crate::world::contact::{pair_force, PairState};
-use crate::world::pair_batch::PairBatch;
+use crate::world::pair_batch::{PairBatch, SlabRows, LANES};
 use crate::world::sizes::OneSize;
-use crate::world::span::TestSpheres;
 use crate::world::wall_reach::WallReach;
 use crate::world::{DemWorld, Wall};
 
@@ -352,64 +351,6 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
                 "planned as {cuts:?} on {threads} thread(s): differs from one run"
             );
         }
-    }
-}
-
-#[test]
-fn a_deferral_runs_where_its_units_are_handed_on_or_the_helper_ends_whichever_is_later() {
-    for helper_first in [false, true] {
-        let mut spheres = TestSpheres::new(5);
-        let (first, second) = spheres.span(20).split_before(21);
-        let mut groups = vec![BlockSprings::default(); 2];
-        let slot = Mutex::new(Deferral {
-            task: 3,
-            spans: None,
-            helper_done: false,
-            input: Some((&mut [][..], &mut groups[..])),
-        });
-        let context = format!("helper first: {helper_first}");
-        let ready = if helper_first {
-            assert!(Deferral::helper_done(&slot).is_none(), "{context}");
-            Deferral::hand_on(&slot, vec![first, second])
-        } else {
-            assert!(
-                Deferral::hand_on(&slot, vec![first, second]).is_none(),
-                "{context}"
-            );
-            Deferral::helper_done(&slot)
-        };
-        let (task, spans, (_, groups)) = ready.expect("ready once both happened");
-        let firsts: Vec<usize> = spans.iter().map(|s| s.first).collect();
-        assert_eq!(
-            (task, firsts, groups.len()),
-            (3, vec![20, 21], 2),
-            "{context}"
-        );
-    }
-}
-
-#[test]
-fn a_boundary_is_ready_once_it_has_both_its_slabs_given_in_either_order() {
-    for order in [[Side::Lower, Side::Upper], [Side::Upper, Side::Lower]] {
-        let mut spheres = TestSpheres::new(5);
-        let (lower, upper) = spheres.span(20).split_before(22);
-        let mut springs = [Vector3::zeros(); 3];
-        let mut groups = vec![BlockSprings::default(); 2];
-        let slot = Mutex::new(Handover {
-            task: 7,
-            lower: None,
-            upper: None,
-            input: Some((&mut springs[..], &mut groups[..])),
-        });
-        let mut parts = [Some(lower), Some(upper)];
-        let mut give = |side: Side| {
-            let part = parts[side as usize].take().expect("each slab given once");
-            Handover::give(&slot, part, side)
-        };
-        assert!(give(order[0]).is_none(), "{order:?}: ready with one slab");
-        let (task, joined, (springs, groups)) = give(order[1]).expect("ready with both slabs");
-        assert_eq!((task, springs.len(), groups.len()), (7, 3, 2), "{order:?}");
-        assert_eq!((joined.first(), joined.radius(4)), (20, 4.0), "{order:?}");
     }
 }
 
