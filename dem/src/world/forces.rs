@@ -91,6 +91,7 @@ pub(super) fn with_load<R>(list: &NeighbourList, f: impl FnOnce(&Load<'_>) -> R)
 }
 
 /// What [`step`] gives back.
+#[derive(Default)]
 pub(super) struct Stepped {
     /// The intruder contacts in sphere order, whether the list is now
     /// stale, the first faulty sphere.
@@ -156,10 +157,7 @@ fn step_sized(
 ) -> Stepped {
     let count = list.slabs().len().saturating_sub(1);
     if count == 0 {
-        return Stepped {
-            moved: Moved::default(),
-            busy: Default::default(),
-        };
+        return Stepped::default();
     }
     with_load(list, |load| {
         let cuts = wavefront::cuts(count, &balance.pace(runs), load);
@@ -192,10 +190,7 @@ fn step_tasks(
 ) -> (Stepped, Vec<RunDone>) {
     let slabs = list.slabs();
     let count = slabs.len() - 1;
-    let mut stepped = Stepped {
-        moved: Moved::default(),
-        busy: Default::default(),
-    };
+    let mut stepped = Stepped::default();
     let row_start = |s: usize| list.offsets[slabs[s]] as usize;
     // Each task's pair springs: of the slabs it works the pairs of.
     let task_springs = pieces(springs, tasks.iter().map(|t| row_start(t.paired.end)));
