@@ -326,8 +326,63 @@ impl PreparedLaw {
             return self.force(pair, overlap_m, approach_mps, slip_mps, history, dt);
         }
         let (pair, overlap_m, approach_mps, slip_mps) = contact;
+        let coefficients = self.advance::<FORM>(pair, overlap_m, slip_mps, history, dt);
+        self.force_with::<FORM>(coefficients, (overlap_m, approach_mps, slip_mps), history)
+    }
+
+    /// The first half of [`PreparedLaw::force_as`] (of a law of form `FORM`,
+    /// its own, not [`form::ANY`]): advances the tangential spring `history`
+    /// by the slip `slip_mps` over `dt`, and gives the coefficients at
+    /// overlap `overlap_m`.
+    #[inline(always)]
+    pub(crate) fn advance<const FORM: u8>(
+        &self,
+        pair: ContactPair,
+        overlap_m: f64,
+        slip_mps: Vector3<f64>,
+        history: &mut Vector3<f64>,
+        dt: f64,
+    ) -> Coefficients {
         *history += slip_mps * dt;
-        let (kn, gn, kt, gt) = self.coefficients::<FORM>(pair, overlap_m);
+        self.coefficients::<FORM>(pair, overlap_m)
+    }
+
+    /// The second half of [`PreparedLaw::force_as`] (likewise of its own
+    /// form): the force of `motion` (overlap, approach, slip) with
+    /// `coefficients`, the spring `history` (advanced) cut back where it
+    /// slides.
+    #[inline(always)]
+    pub(crate) fn force_with<const FORM: u8>(
+        &self,
+        coefficients: Coefficients,
+        motion: (f64, f64, Vector3<f64>),
+        history: &mut Vector3<f64>,
+    ) -> ContactResult {
+        let trial = self.trial::<FORM>(coefficients, motion, history);
+        let sliding = trial.slides();
+        let tangential_n = if sliding {
+            Self::slid::<FORM>(&trial, coefficients, motion.2, history)
+        } else {
+            trial.tangential
+        };
+        ContactResult {
+            normal_n: trial.normal,
+            tangential_n,
+            sliding,
+        }
+    }
+
+    /// The force of `(overlap, approach, slip)` with `coefficients` and the
+    /// spring `history` (advanced) as if the contact sticks, and whether it
+    /// does (a law of form `FORM`, its own).
+    #[inline(always)]
+    pub(crate) fn trial<const FORM: u8>(
+        &self,
+        coefficients: Coefficients,
+        (overlap_m, approach_mps, slip_mps): (f64, f64, Vector3<f64>),
+        history: &Vector3<f64>,
+    ) -> Trial {
+        let Coefficients { kn, gn, kt, gt } = coefficients;
         let spring_and_damping = kn * overlap_m + gn * approach_mps;
         let (normal, limit) = if FORM == form::CHRONO_PULLING {
             let pull = spring_and_damping;
@@ -336,88 +391,114 @@ impl PreparedLaw {
             let push = spring_and_damping.max(0.0);
             (push, self.friction * push)
         };
+        let spring = -kt * *history;
         if FORM == form::MATERIAL_SPRING_CAP {
-            return spring_capped(kt, gt, normal, limit, slip_mps, history);
+            // The limit caps the spring alone; a sticking contact adds its damping.
+            Trial {
+                normal,
+                limit,
+                tangential: spring - gt * slip_mps,
+                capped_squared: spring.norm_squared(),
+            }
+        } else {
+            let tangential = spring - gt * slip_mps;
+            Trial {
+                normal,
+                limit,
+                tangential,
+                capped_squared: tangential.norm_squared(),
+            }
         }
-        let mut tangential = -kt * *history - gt * slip_mps;
-        // Compared squared: the square root only for a sliding contact.
-        let size_squared = tangential.norm_squared();
-        let sliding = size_squared > limit * limit;
-        if sliding {
-            // Slide: cap the force (`size_squared > 0` here) and keep the
-            // spring consistent with it.
-            tangential *= limit / size_squared.sqrt();
+    }
+
+    /// The tangential force of a contact that slides (`trial.slides()`,
+    /// with the `coefficients` and slip `slip_mps` the trial had), the
+    /// spring `history` cut back to match.
+    #[inline(always)]
+    pub(crate) fn slid<const FORM: u8>(
+        trial: &Trial,
+        coefficients: Coefficients,
+        slip_mps: Vector3<f64>,
+        history: &mut Vector3<f64>,
+    ) -> Vector3<f64> {
+        let Coefficients { kt, gt, .. } = coefficients;
+        // Past the limit what it caps is not zero.
+        let scale = trial.limit / trial.capped_squared.sqrt();
+        if FORM == form::MATERIAL_SPRING_CAP {
+            // The spring is cut back to the limit and slides without damping.
+            let spring = -kt * *history;
+            *history *= scale;
+            spring * scale
+        } else {
+            // The whole force is capped, the spring kept consistent with it.
+            let tangential = trial.tangential * scale;
             *history = if kt > 0.0 {
                 (tangential + gt * slip_mps) * (-1.0 / kt)
             } else {
                 Vector3::zeros()
             };
-        }
-        ContactResult {
-            normal_n: normal,
-            tangential_n: tangential,
-            sliding,
+            tangential
         }
     }
 
-    /// `(k_n, γ_n, k_t, γ_t)` at this overlap: `F_n = k_n δ + γ_n v_approach`,
-    /// `F_t = −k_t δ_t − γ_t v_t`.
+    /// The coefficients at this overlap.
     #[inline(always)]
-    fn coefficients<const FORM: u8>(
-        &self,
-        pair: ContactPair,
-        overlap_m: f64,
-    ) -> (f64, f64, f64, f64) {
+    fn coefficients<const FORM: u8>(&self, pair: ContactPair, overlap_m: f64) -> Coefficients {
         if FORM == form::CHRONO || FORM == form::CHRONO_PULLING {
             let scale = (overlap_m / pair.sphere_radius_m).sqrt();
-            (
-                scale * self.normal_stiffness,
-                scale * self.normal_s * pair.mass_kg,
-                scale * self.tangential_stiffness,
-                scale * self.damping_factor * pair.mass_kg,
-            )
+            Coefficients {
+                kn: scale * self.normal_stiffness,
+                gn: scale * self.normal_s * pair.mass_kg,
+                kt: scale * self.tangential_stiffness,
+                gt: scale * self.damping_factor * pair.mass_kg,
+            }
         } else {
             let root = (pair.radius_m * overlap_m).sqrt();
             let gn = self.damping_factor * (self.normal_s * root * pair.mass_kg).sqrt();
-            (
-                self.normal_stiffness * root,
+            Coefficients {
+                kn: self.normal_stiffness * root,
                 gn,
-                self.tangential_stiffness * root,
-                gn * self.damping_ratio,
-            )
+                kt: self.tangential_stiffness * root,
+                gt: gn * self.damping_ratio,
+            }
         }
     }
 }
 
-/// The contact force with the Coulomb limit on the spring alone (see
-/// [`CoulombCap::Spring`]): a spring past `limit` is cut back to it and the
-/// contact slides without damping; otherwise the damping is added to it.
-#[inline(always)]
-fn spring_capped(
-    kt: f64,
-    gt: f64,
-    normal_n: f64,
-    limit: f64,
-    slip_mps: Vector3<f64>,
-    history: &mut Vector3<f64>,
-) -> ContactResult {
-    let spring = -kt * *history;
-    let size_squared = spring.norm_squared();
-    if size_squared > limit * limit {
-        // Past the limit the spring is not zero, so neither is k_t.
-        let scale = limit / size_squared.sqrt();
-        *history *= scale;
-        ContactResult {
-            normal_n,
-            tangential_n: spring * scale,
-            sliding: true,
-        }
-    } else {
-        ContactResult {
-            normal_n,
-            tangential_n: spring - gt * slip_mps,
-            sliding: false,
-        }
+/// A contact's coefficients at its overlap: `F_n = k_n δ + γ_n v_approach`,
+/// `F_t = −k_t δ_t − γ_t v_t`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Coefficients {
+    /// `k_n`, N/m.
+    pub kn: f64,
+    /// `γ_n`, N s/m.
+    pub gn: f64,
+    /// `k_t`, N/m.
+    pub kt: f64,
+    /// `γ_t`, N s/m.
+    pub gt: f64,
+}
+
+/// A contact's force as if it sticks (see [`PreparedLaw::trial`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Trial {
+    /// The normal force, N.
+    pub normal: f64,
+    /// The Coulomb limit `μ |F_n|`, N.
+    pub limit: f64,
+    /// The tangential force, N.
+    pub tangential: Vector3<f64>,
+    /// The squared size of what the limit caps (the spring's force, or the
+    /// whole tangential force, as the law's form says), N².
+    pub capped_squared: f64,
+}
+
+impl Trial {
+    /// Whether the contact slides: what the limit caps is past it
+    /// (compared squared: the square root only for a sliding contact).
+    #[inline(always)]
+    pub(crate) fn slides(&self) -> bool {
+        self.capped_squared > self.limit * self.limit
     }
 }
 

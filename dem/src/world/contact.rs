@@ -1,8 +1,9 @@
-//! One contact's force: a pair of spheres' from their relative state, or a
-//! sphere's on a wall or intruder, with the law of a form known when the
-//! loop is compiled (or picked at run time), and the sums it is added to.
+//! One contact's force, in the parts a batch of pairs runs a loop each over
+//! (the geometry, the motion, the law, the force and couple), or whole for a
+//! sphere on a wall or intruder, with the law of a form known when the loop
+//! is compiled (or picked at run time); and the sums it is added to.
 
-use crate::law::{ContactPair, PreparedLaw};
+use crate::law::{ContactPair, ContactResult, PreparedLaw};
 use nalgebra::Vector3;
 
 /// A force on a sphere and the couple `n × F_t` of its contacts (the torque
@@ -16,53 +17,45 @@ pub(super) struct ForceCouple {
     pub couple: Vector3<f64>,
 }
 
-/// What the force between two spheres `a` and `b` depends on: `a`'s state
-/// relative to `b`'s, and both spheres' sizes.
-pub(super) struct PairState {
-    /// `x_a − x_b`, m.
-    pub d: Vector3<f64>,
-    /// `v_a − v_b`, m/s.
-    pub v: Vector3<f64>,
-    /// `ω_a`, rad/s.
-    pub wa: Vector3<f64>,
-    /// `ω_b`, rad/s.
-    pub wb: Vector3<f64>,
-    /// `r_a`, m.
-    pub ra: f64,
-    /// `r_b`, m.
-    pub rb: f64,
-    /// `m_a`, kg.
-    pub ma: f64,
-    /// `m_b`, kg.
-    pub mb: f64,
+/// Where two spheres meet: the unit normal from the second to the first,
+/// their overlap, and whether their force counts (they overlap at a nonzero
+/// distance).
+pub(super) struct Geometry {
+    /// The unit normal.
+    pub n: Vector3<f64>,
+    /// The overlap, m (negative: apart).
+    pub overlap: f64,
+    /// Whether the force counts.
+    pub counts: bool,
 }
 
-/// The force of sphere `b` on sphere `a`, advancing their spring, and whether
-/// it counts: they overlap at a nonzero distance (else the spring is cleared
-/// and the force is to be ignored), with a law of form `FORM` (see
-/// [`PreparedLaw::force_as`]). Without branches, for SIMD lanes.
+/// The geometry of two spheres of radii `ra`, `rb` at `d = x_a − x_b`.
 #[inline(always)]
-pub(super) fn pair_force<const FORM: u8>(
-    s: &PairState,
-    law: PreparedLaw,
-    spring: &mut Vector3<f64>,
-    dt: f64,
-) -> (ForceCouple, bool) {
-    let touching = s.ra + s.rb;
-    let squared = s.d.norm_squared();
+pub(super) fn geometry(d: Vector3<f64>, ra: f64, rb: f64) -> Geometry {
+    let touching = ra + rb;
+    let squared = d.norm_squared();
     let distance = squared.sqrt();
     let overlap = touching - distance;
-    let counts = (squared <= touching * touching) & (overlap > 0.0) & (distance != 0.0);
-    let n = s.d * (1.0 / distance);
-    // Written so that the pair's two sides would compute exactly negated values.
-    let spin = s.wa.cross(&(n * s.ra)) + s.wb.cross(&(n * s.rb));
-    let relative = s.v - spin;
-    let pair = ContactPair::spheres(s.ra, s.ma, s.rb, s.mb);
-    let f = contact::<FORM>(law, pair, overlap, n, relative, spring, dt);
-    if !counts {
-        *spring = Vector3::zeros();
+    Geometry {
+        n: d * (1.0 / distance),
+        overlap,
+        counts: (squared <= touching * touching) & (overlap > 0.0) & (distance != 0.0),
     }
-    (f, counts)
+}
+
+/// The velocity of a sphere's contact point relative to another's, for the
+/// normal `n` from the other to it: `v` is its velocity relative to the
+/// other's, each of them spinning at `ω` with radius `r`.
+#[inline(always)]
+pub(super) fn relative_velocity(
+    v: Vector3<f64>,
+    (wa, ra): (Vector3<f64>, f64),
+    (wb, rb): (Vector3<f64>, f64),
+    n: Vector3<f64>,
+) -> Vector3<f64> {
+    // Written so that the pair's two sides would compute exactly negated values.
+    let spin = wa.cross(&(n * ra)) + wb.cross(&(n * rb));
+    v - spin
 }
 
 /// One contact's force; `n` points from the other body to this sphere,
@@ -79,11 +72,32 @@ pub(super) fn contact<const FORM: u8>(
     spring: &mut Vector3<f64>,
     dt: f64,
 ) -> ForceCouple {
+    let (approach, slip) = motion(n, relative, spring);
+    force_couple(
+        n,
+        law.force_as::<FORM>((pair, overlap, approach, slip), spring, dt),
+    )
+}
+
+/// A contact's approach speed (> 0 when closing) and slip (its relative
+/// velocity `relative` in the tangent plane of normal `n`); turns `spring`
+/// into that plane.
+#[inline(always)]
+pub(super) fn motion(
+    n: Vector3<f64>,
+    relative: Vector3<f64>,
+    spring: &mut Vector3<f64>,
+) -> (f64, Vector3<f64>) {
     let approach = -relative.dot(&n);
     let slip = relative + n * approach;
     // Keep the spring in the current tangent plane.
     *spring -= n * spring.dot(&n);
-    let f = law.force_as::<FORM>((pair, overlap, approach, slip), spring, dt);
+    (approach, slip)
+}
+
+/// The force and couple of the law's result `f` along the normal `n`.
+#[inline(always)]
+pub(super) fn force_couple(n: Vector3<f64>, f: ContactResult) -> ForceCouple {
     ForceCouple {
         force: n * f.normal_n + f.tangential_n,
         couple: n.cross(&f.tangential_n),

@@ -11,10 +11,10 @@
 // a CPU feature, after checking at run time that the CPU has it.
 #![allow(unsafe_code)]
 
-use super::contact::{pair_force, PairState};
+use super::contact::{force_couple, geometry, motion, relative_velocity, Geometry};
 use super::sizes::Sizes;
 use super::span::Spheres;
-use crate::law::{form, PreparedLaw};
+use crate::law::{form, Coefficients, ContactPair, ContactResult, PreparedLaw};
 use nalgebra::Vector3;
 
 /// Contacts per batch: its arrays (about 13 KB) stay in the L1 cache.
@@ -77,12 +77,28 @@ pub(super) struct PairBatch {
     mb: Column,
     /// The tangential spring: read in, advanced by the law, m.
     spring: Columns,
+    /// The unit normal from `b` to `a`.
+    normal: Columns,
+    /// The overlap, m.
+    overlap: Column,
+    /// The approach speed, m/s.
+    approach: Column,
+    /// The slip, m/s.
+    slip: Columns,
+    /// The law's coefficients `k_n`, `γ_n`, `k_t`, `γ_t`.
+    kn: Column,
+    gn: Column,
+    kt: Column,
+    gt: Column,
     /// The force of `b` on `a`, N.
     force: Columns,
     /// Its couple `n × F_t`, N.
     couple: Columns,
     /// Whether the force counts (the spheres overlap at a nonzero distance).
     counts: [bool; LANES],
+    /// Whether the contact slides (1, else 0: kept as wide as the lanes,
+    /// so that the loop that sets it runs in them).
+    sliding: [u64; LANES],
 }
 
 /// Which compiled law a batch runs: made only here, after checking that the
@@ -151,6 +167,14 @@ fn lane(columns: &Columns, k: usize) -> Vector3<f64> {
     Vector3::new(columns[0][k], columns[1][k], columns[2][k])
 }
 
+/// Sets lane `k` of three columns to `value`.
+#[inline(always)]
+fn put(columns: &mut Columns, k: usize, value: Vector3<f64>) {
+    for (column, x) in columns.iter_mut().zip(value.iter()) {
+        column[k] = *x;
+    }
+}
+
 /// What a slab task reuses from one slab to the next: the list of the pairs
 /// picked, and the batch.
 pub(super) struct PairScratch {
@@ -189,9 +213,18 @@ impl PairBatch {
             ma: [0.0; LANES],
             mb: [0.0; LANES],
             spring: zero,
+            normal: zero,
+            overlap: [0.0; LANES],
+            approach: [0.0; LANES],
+            slip: zero,
+            kn: [0.0; LANES],
+            gn: [0.0; LANES],
+            kt: [0.0; LANES],
+            gt: [0.0; LANES],
             force: zero,
             couple: zero,
             counts: [false; LANES],
+            sliding: [0; LANES],
         })
     }
 
@@ -213,16 +246,11 @@ impl PairBatch {
             self.a[k] = a as u32;
             self.b[k] = b as u32;
             self.slot[k] = slot as u32;
-            let put = |columns: &mut Columns, value: Vector3<f64>| {
-                for (column, x) in columns.iter_mut().zip(value.iter()) {
-                    column[k] = *x;
-                }
-            };
-            put(&mut self.d, p.position(a) - p.position(b));
-            put(&mut self.v, p.velocity(a) - p.velocity(b));
-            put(&mut self.wa, p.angular_velocity(a));
-            put(&mut self.wb, p.angular_velocity(b));
-            put(&mut self.spring, springs[slot]);
+            put(&mut self.d, k, p.position(a) - p.position(b));
+            put(&mut self.v, k, p.velocity(a) - p.velocity(b));
+            put(&mut self.wa, k, p.angular_velocity(a));
+            put(&mut self.wb, k, p.angular_velocity(b));
+            put(&mut self.spring, k, springs[slot]);
             if sizes.one().is_none() {
                 self.ra[k] = p.radius(a);
                 self.rb[k] = p.radius(b);
@@ -238,7 +266,12 @@ impl PairBatch {
     pub(super) fn scatter(&self, springs: &mut [Vector3<f64>], p: &mut impl Spheres) {
         for k in 0..self.len {
             let column = |columns: &Columns| lane(columns, k);
-            springs[self.slot[k] as usize] = column(&self.spring);
+            // A spring of a pair whose force does not count is cleared.
+            springs[self.slot[k] as usize] = if self.counts[k] {
+                column(&self.spring)
+            } else {
+                Vector3::zeros()
+            };
             if self.counts[k] {
                 let (force, couple) = (column(&self.force), column(&self.couple));
                 let on_a = p.sum_mut(self.a[k] as usize);
@@ -299,36 +332,83 @@ impl PairBatch {
         self.work_lanes::<FORM>(law, sizes, dt)
     }
 
-    /// The law of every contact held: one loop over the columns, which the
+    /// Contact `k`'s coefficients.
+    #[inline(always)]
+    fn coefficients(&self, k: usize) -> Coefficients {
+        Coefficients {
+            kn: self.kn[k],
+            gn: self.gn[k],
+            kt: self.kt[k],
+            gt: self.gt[k],
+        }
+    }
+
+    /// Contact `k`'s overlap, approach speed and slip.
+    #[inline(always)]
+    fn motion(&self, k: usize) -> (f64, f64, Vector3<f64>) {
+        (self.overlap[k], self.approach[k], lane(&self.slip, k))
+    }
+
+    /// The law of every contact held, in three loops over the columns (the
+    /// geometry; the motion and the coefficients; the force), which the
     /// compiler runs in as many lanes as the caller's features give (with
-    /// one size, what depends on the sizes alone is worked out once).
+    /// one size, what depends on the sizes alone is worked out once). One
+    /// loop of it all was as long as the CPU's window of instructions in
+    /// flight, so each batch of lanes waited out its chain of square roots
+    /// and divisions before the next began; three short ones overlap them.
     #[inline(always)]
     fn work_lanes<const FORM: u8>(&mut self, law: PreparedLaw, sizes: impl Sizes, dt: f64) {
         let n = self.len.min(LANES);
+        let size = |batch: &Self, k: usize| match sizes.one() {
+            Some(one) => (one.radius, one.radius, one.mass, one.mass),
+            None => (batch.ra[k], batch.rb[k], batch.ma[k], batch.mb[k]),
+        };
         for k in 0..n {
-            let column = |columns: &Columns| lane(columns, k);
-            let (ra, rb, ma, mb) = match sizes.one() {
-                Some(one) => (one.radius, one.radius, one.mass, one.mass),
-                None => (self.ra[k], self.rb[k], self.ma[k], self.mb[k]),
-            };
-            let state = PairState {
-                d: column(&self.d),
-                v: column(&self.v),
-                wa: column(&self.wa),
-                wb: column(&self.wb),
-                ra,
-                rb,
-                ma,
-                mb,
-            };
-            let mut spring = column(&self.spring);
-            let (f, counts) = pair_force::<FORM>(&state, law, &mut spring, dt);
-            for axis in 0..3 {
-                self.spring[axis][k] = spring[axis];
-                self.force[axis][k] = f.force[axis];
-                self.couple[axis][k] = f.couple[axis];
-            }
+            let (ra, rb, _, _) = size(self, k);
+            let Geometry { n, overlap, counts } = geometry(lane(&self.d, k), ra, rb);
+            put(&mut self.normal, k, n);
+            self.overlap[k] = overlap;
             self.counts[k] = counts;
+        }
+        for k in 0..n {
+            let (ra, rb, ma, mb) = size(self, k);
+            let normal = lane(&self.normal, k);
+            let mut spring = lane(&self.spring, k);
+            let spins = ((lane(&self.wa, k), ra), (lane(&self.wb, k), rb));
+            let relative = relative_velocity(lane(&self.v, k), spins.0, spins.1, normal);
+            let (approach, slip) = motion(normal, relative, &mut spring);
+            let pair = ContactPair::spheres(ra, ma, rb, mb);
+            let c = law.advance::<FORM>(pair, self.overlap[k], slip, &mut spring, dt);
+            put(&mut self.spring, k, spring);
+            put(&mut self.slip, k, slip);
+            self.approach[k] = approach;
+            (self.kn[k], self.gn[k], self.kt[k], self.gt[k]) = (c.kn, c.gn, c.kt, c.gt);
+        }
+        for k in 0..n {
+            let trial =
+                law.trial::<FORM>(self.coefficients(k), self.motion(k), &lane(&self.spring, k));
+            self.sliding[k] = u64::from(trial.slides());
+            let sticking = ContactResult {
+                normal_n: trial.normal,
+                tangential_n: trial.tangential,
+                sliding: false,
+            };
+            let f = force_couple(lane(&self.normal, k), sticking);
+            put(&mut self.force, k, f.force);
+            put(&mut self.couple, k, f.couple);
+        }
+        // The few that slide, one at a time: their square root and division
+        // are not worked out in every lane.
+        for k in 0..n {
+            if self.sliding[k] != 0 {
+                let (coefficients, motion) = (self.coefficients(k), self.motion(k));
+                let mut spring = lane(&self.spring, k);
+                let result = law.force_with::<FORM>(coefficients, motion, &mut spring);
+                let f = force_couple(lane(&self.normal, k), result);
+                put(&mut self.spring, k, spring);
+                put(&mut self.force, k, f.force);
+                put(&mut self.couple, k, f.couple);
+            }
         }
     }
 }

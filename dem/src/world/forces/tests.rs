@@ -1,6 +1,7 @@
 use super::*;
-use crate::law::{form, ContactLaw, CoulombCap};
-use crate::world::contact::{pair_force, PairState};
+use crate::law::ContactPair;
+use crate::law::{ContactLaw, CoulombCap};
+use crate::world::contact::{force_couple, geometry, motion, relative_velocity, Geometry};
 use crate::world::pair_batch::{PairBatch, SlabRows, LANES};
 use crate::world::sizes::OneSize;
 use crate::world::wall_reach::WallReach;
@@ -38,43 +39,48 @@ fn squeezed_lattice() -> DemWorld {
     world
 }
 
-/// What the force of sphere `b` on sphere `a` of `p` depends on.
-fn state(p: &Particles, a: usize, b: usize) -> PairState {
-    PairState {
-        d: p.position[a] - p.position[b],
-        v: p.velocity[a] - p.velocity[b],
-        wa: p.angular_velocity[a],
-        wb: p.angular_velocity[b],
-        ra: p.radius[a],
-        rb: p.radius[b],
-        ma: p.mass[a],
-        mb: p.mass[b],
-    }
+/// What every listed pair alone gives: the springs, the sums, how many
+/// touch and how many of those slide.
+struct Alone {
+    springs: Vec<Vector3<f64>>,
+    sums: Vec<ForceCouple>,
+    contacts: usize,
+    sliding: usize,
 }
 
-/// Every listed pair of `world` with `law`, one at a time in slot order, each
-/// force added where it belongs: the springs, the sums, and how many touch.
-fn each_pair_alone(
-    world: &DemWorld,
-    law: PreparedLaw,
-) -> (Vec<Vector3<f64>>, Vec<ForceCouple>, usize) {
+/// Every listed pair of `world` with `law`, one at a time in slot order, the
+/// law whole (as for a sphere on a wall), each force added where it belongs.
+fn each_pair_alone(world: &DemWorld, law: PreparedLaw) -> Alone {
     let (p, list) = (&world.particles, &world.neighbours);
-    let mut springs = world.pair_history.clone();
-    let mut sums = vec![ForceCouple::default(); p.len()];
-    let mut contacts = 0;
+    let mut alone = Alone {
+        springs: world.pair_history.clone(),
+        sums: vec![ForceCouple::default(); p.len()],
+        contacts: 0,
+        sliding: 0,
+    };
     for (slot, (&a, &b)) in list.owners().iter().zip(&list.indices).enumerate() {
         let (a, b) = (a as usize, b as usize);
-        let (f, counts) =
-            pair_force::<{ form::ANY }>(&state(p, a, b), law, &mut springs[slot], world.dt);
+        let (ra, rb) = (p.radius[a], p.radius[b]);
+        let Geometry { n, overlap, counts } = geometry(p.position[a] - p.position[b], ra, rb);
+        let spins = ((p.angular_velocity[a], ra), (p.angular_velocity[b], rb));
+        let relative = relative_velocity(p.velocity[a] - p.velocity[b], spins.0, spins.1, n);
+        let pair = ContactPair::spheres(ra, p.mass[a], rb, p.mass[b]);
+        let spring = &mut alone.springs[slot];
+        let (approach, slip) = motion(n, relative, spring);
+        let result = law.force(pair, overlap, approach, slip, spring, world.dt);
+        let f = force_couple(n, result);
         if counts {
-            sums[a].force += f.force;
-            sums[a].couple += f.couple;
-            sums[b].force -= f.force;
-            sums[b].couple += f.couple;
-            contacts += 1;
+            alone.sums[a].force += f.force;
+            alone.sums[a].couple += f.couple;
+            alone.sums[b].force -= f.force;
+            alone.sums[b].couple += f.couple;
+            alone.contacts += 1;
+            alone.sliding += usize::from(result.sliding);
+        } else {
+            *spring = Vector3::zeros();
         }
     }
-    (springs, sums, contacts)
+    alone
 }
 
 /// Every component's bits.
@@ -114,15 +120,32 @@ fn every_simd_width_gives_bitwise_what_each_pair_alone_gives_for_every_form() {
     assert_eq!(forms, [2, 3, 0, 1]);
     for law in laws {
         simd_widths_match_each_pair_alone(&world, PreparedLaw::new(law));
+        // So little friction that some contacts slide (their lanes are
+        // finished one at a time) among those that stick.
+        let slippery = PreparedLaw::new(law.with_friction(SLIPPERY));
+        let (contacts, sliding) = simd_widths_match_each_pair_alone(&world, slippery);
+        assert!(
+            sliding > 0 && sliding < contacts,
+            "{law:?}: {sliding} of {contacts} contacts slide"
+        );
     }
 }
 
+/// A friction coefficient so low that some of the lattice's contacts slide.
+const SLIPPERY: f64 = 1e-3;
+
 /// Every listed pair of `world` with `law`: every SIMD width, the sizes read
-/// from each sphere and as the lattice's one size, against each pair alone.
-fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
+/// from each sphere and as the lattice's one size, against each pair alone;
+/// gives how many touch and how many of them slide.
+fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) -> (usize, usize) {
     let (p, list) = (&world.particles, &world.neighbours);
     // Every listed pair, touching or not, one at a time, added in slot order.
-    let (plain_springs, plain, contacts) = each_pair_alone(world, law);
+    let Alone {
+        springs: plain_springs,
+        sums: plain,
+        contacts,
+        sliding,
+    } = each_pair_alone(world, law);
     let apart = list.indices.len() - contacts;
     assert!(
         apart > 0 && apart < list.indices.len(),
@@ -145,6 +168,7 @@ fn simd_widths_match_each_pair_alone(world: &DemWorld, law: PreparedLaw) {
             "{lanes:?}, {law:?}, one size: springs or sums differ"
         );
     }
+    (contacts, sliding)
 }
 
 /// Every listed pair of `world` in slot order, in batches run in `lanes`
@@ -392,7 +416,12 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
         .iter()
         .all(|s| s.force == Vector3::zeros() && s.couple == Vector3::zeros()));
     // The same pairs one by one, each added where it belongs.
-    let (plain_springs, plain, contacts) = each_pair_alone(&world, law);
+    let Alone {
+        springs: plain_springs,
+        sums: plain,
+        contacts,
+        ..
+    } = each_pair_alone(&world, law);
     assert!(contacts > 2 * p.len(), "{contacts} contacts");
     // Springs bitwise (a cleared one may be −0.0 where the plain loop has 0.0).
     assert!(springs == plain_springs, "springs differ");
