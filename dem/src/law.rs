@@ -392,22 +392,18 @@ impl PreparedLaw {
             (push, self.friction * push)
         };
         let spring = -kt * *history;
-        if FORM == form::MATERIAL_SPRING_CAP {
-            // The limit caps the spring alone; a sticking contact adds its damping.
-            Trial {
-                normal,
-                limit,
-                tangential: spring - gt * slip_mps,
-                capped_squared: spring.norm_squared(),
-            }
-        } else {
-            let tangential = spring - gt * slip_mps;
-            Trial {
-                normal,
-                limit,
-                tangential,
-                capped_squared: tangential.norm_squared(),
-            }
+        let tangential = spring - gt * slip_mps;
+        Trial {
+            normal,
+            limit,
+            tangential,
+            // The spring cap limits the spring alone (a sticking contact
+            // adds its damping), the other the whole force.
+            capped_squared: if FORM == form::MATERIAL_SPRING_CAP {
+                spring.norm_squared()
+            } else {
+                tangential.norm_squared()
+            },
         }
     }
 
@@ -486,7 +482,8 @@ pub(crate) struct Trial {
     pub normal: f64,
     /// The Coulomb limit `μ |F_n|`, N.
     pub limit: f64,
-    /// The tangential force, N.
+    /// The tangential force of a contact that sticks (with the whole force
+    /// capped, also what the limit caps), N.
     pub tangential: Vector3<f64>,
     /// The squared size of what the limit caps (the spring's force, or the
     /// whole tangential force, as the law's form says), N².

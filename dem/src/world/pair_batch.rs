@@ -5,7 +5,8 @@
 //! has them, and for the build's baseline otherwise. A lane does what the
 //! scalar law does, operation by operation (no fused multiply–add, nothing
 //! reordered; square root and division are exactly rounded in every width),
-//! so every path gives bitwise the same forces and springs. The forces are then
+//! so every path gives bitwise the same forces and springs; a contact that
+//! slides is finished on its own, by the same operations. The forces are then
 //! added to the spheres' sums in the pairs' order, as one pair at a time would.
 // Unsafe code of the engine (with `prefetch`): calling the law compiled for
 // a CPU feature, after checking at run time that the CPU has it.
@@ -17,7 +18,7 @@ use super::span::Spheres;
 use crate::law::{form, Coefficients, ContactPair, ContactResult, PreparedLaw};
 use nalgebra::Vector3;
 
-/// Contacts per batch: its arrays (about 13 KB) stay in the L1 cache.
+/// Contacts per batch: its arrays (about 20 KB) stay in the L1 cache.
 pub(super) const LANES: usize = 64;
 
 /// One quantity of every contact of a batch.
@@ -352,10 +353,13 @@ impl PairBatch {
     /// The law of every contact held, in three loops over the columns (the
     /// geometry; the motion and the coefficients; the force), which the
     /// compiler runs in as many lanes as the caller's features give (with
-    /// one size, what depends on the sizes alone is worked out once). One
-    /// loop of it all was as long as the CPU's window of instructions in
-    /// flight, so each batch of lanes waited out its chain of square roots
-    /// and divisions before the next began; three short ones overlap them.
+    /// one size, what depends on the sizes alone is worked out once); then
+    /// the contacts that slide, one at a time, so that the slide's square
+    /// root and division are not worked out in every lane. Three short
+    /// loops ran 2–3 % faster on the small kit bed than one of it all (each
+    /// of whose lanes waited out a chain of three square roots and two
+    /// divisions), and finishing the slides apart 1–2 % more
+    /// (`docs/PERFORMANCE.md`).
     #[inline(always)]
     fn work_lanes<const FORM: u8>(&mut self, law: PreparedLaw, sizes: impl Sizes, dt: f64) {
         let n = self.len.min(LANES);
@@ -397,8 +401,7 @@ impl PairBatch {
             put(&mut self.force, k, f.force);
             put(&mut self.couple, k, f.couple);
         }
-        // The few that slide, one at a time: their square root and division
-        // are not worked out in every lane.
+        // Those that slide, one at a time.
         for k in 0..n {
             if self.sliding[k] != 0 {
                 let (coefficients, motion) = (self.coefficients(k), self.motion(k));
