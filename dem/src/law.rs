@@ -312,8 +312,8 @@ impl PreparedLaw {
     /// [`PreparedLaw::force`] of a law of form `FORM` (its own or
     /// [`form::ANY`]; another's gives a meaningless result), of `(pair,
     /// overlap, approach, slip)`.
-    /// Inlined into the engine's pair loop (a call passed the pair and the
-    /// result through memory).
+    /// Inlined into the loop over the spheres' wall and intruder contacts
+    /// (a call passed the pair and the result through memory).
     #[inline(always)]
     pub(crate) fn force_as<const FORM: u8>(
         &self,
@@ -463,7 +463,7 @@ impl PreparedLaw {
 
 /// A contact's coefficients at its overlap: `F_n = k_n δ + γ_n v_approach`,
 /// `F_t = −k_t δ_t − γ_t v_t`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Coefficients {
     /// `k_n`, N/m.
     pub kn: f64,
@@ -476,7 +476,7 @@ pub(crate) struct Coefficients {
 }
 
 /// A contact's force as if it sticks (see [`PreparedLaw::trial`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Trial {
     /// The normal force, N.
     pub normal: f64,

@@ -1,9 +1,11 @@
-//! One contact's force, in the parts a batch of pairs runs a loop each over
-//! (the geometry, the motion, the law, the force and couple), or whole for a
-//! sphere on a wall or intruder, with the law of a form known when the loop
-//! is compiled (or picked at run time); and the sums it is added to.
+//! One contact's force, in the parts a batch of pairs runs in its loops (the
+//! geometry; the motion, with the law's coefficients; the force and couple,
+//! with the law's force as if the contact sticks, then for those that slide),
+//! or whole for a sphere on a wall or intruder, with the law of a form known
+//! when the loop is compiled (or picked at run time); and the sums it is
+//! added to.
 
-use crate::law::{ContactPair, ContactResult, PreparedLaw};
+use crate::law::{ContactPair, PreparedLaw};
 use nalgebra::Vector3;
 
 /// A force on a sphere and the couple `n × F_t` of its contacts (the torque
@@ -61,7 +63,8 @@ pub(super) fn relative_velocity(
 /// One contact's force; `n` points from the other body to this sphere,
 /// `relative` is this sphere's contact-point velocity relative to the other's;
 /// the law of form `FORM` (see [`PreparedLaw::force_as`]). Inlined into the
-/// pair loop (a call returned the force through memory).
+/// loop over the spheres' wall and intruder contacts (a call returned the
+/// force through memory).
 #[inline(always)]
 pub(super) fn contact<const FORM: u8>(
     law: PreparedLaw,
@@ -73,10 +76,8 @@ pub(super) fn contact<const FORM: u8>(
     dt: f64,
 ) -> ForceCouple {
     let (approach, slip) = motion(n, relative, spring);
-    force_couple(
-        n,
-        law.force_as::<FORM>((pair, overlap, approach, slip), spring, dt),
-    )
+    let f = law.force_as::<FORM>((pair, overlap, approach, slip), spring, dt);
+    force_couple(n, f.normal_n, f.tangential_n)
 }
 
 /// A contact's approach speed (> 0 when closing) and slip (its relative
@@ -95,11 +96,12 @@ pub(super) fn motion(
     (approach, slip)
 }
 
-/// The force and couple of the law's result `f` along the normal `n`.
+/// The force and couple of a normal force `normal` along the unit normal
+/// `n` and a tangential force `tangential`, N.
 #[inline(always)]
-pub(super) fn force_couple(n: Vector3<f64>, f: ContactResult) -> ForceCouple {
+pub(super) fn force_couple(n: Vector3<f64>, normal: f64, tangential: Vector3<f64>) -> ForceCouple {
     ForceCouple {
-        force: n * f.normal_n + f.tangential_n,
-        couple: n.cross(&f.tangential_n),
+        force: n * normal + tangential,
+        couple: n.cross(&tangential),
     }
 }

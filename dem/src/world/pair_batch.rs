@@ -15,7 +15,7 @@
 use super::contact::{force_couple, geometry, motion, relative_velocity, Geometry};
 use super::sizes::Sizes;
 use super::span::Spheres;
-use crate::law::{form, Coefficients, ContactPair, ContactResult, PreparedLaw};
+use crate::law::{form, Coefficients, ContactPair, PreparedLaw};
 use nalgebra::Vector3;
 
 /// Contacts per batch: its arrays (about 20 KB) stay in the L1 cache.
@@ -76,7 +76,8 @@ pub(super) struct PairBatch {
     /// `m_a`, `m_b`, kg (likewise).
     ma: Column,
     mb: Column,
-    /// The tangential spring: read in, advanced by the law, m.
+    /// The tangential spring: read in, advanced by the law, m (that of a
+    /// pair whose force does not count is cleared in the scatter).
     spring: Columns,
     /// The unit normal from `b` to `a`.
     normal: Columns,
@@ -346,7 +347,7 @@ impl PairBatch {
 
     /// Contact `k`'s overlap, approach speed and slip.
     #[inline(always)]
-    fn motion(&self, k: usize) -> (f64, f64, Vector3<f64>) {
+    fn overlap_and_motion(&self, k: usize) -> (f64, f64, Vector3<f64>) {
         (self.overlap[k], self.approach[k], lane(&self.slip, k))
     }
 
@@ -362,19 +363,19 @@ impl PairBatch {
     /// (`docs/PERFORMANCE.md`).
     #[inline(always)]
     fn work_lanes<const FORM: u8>(&mut self, law: PreparedLaw, sizes: impl Sizes, dt: f64) {
-        let n = self.len.min(LANES);
+        let held = self.len.min(LANES);
         let size = |batch: &Self, k: usize| match sizes.one() {
             Some(one) => (one.radius, one.radius, one.mass, one.mass),
             None => (batch.ra[k], batch.rb[k], batch.ma[k], batch.mb[k]),
         };
-        for k in 0..n {
+        for k in 0..held {
             let (ra, rb, _, _) = size(self, k);
             let Geometry { n, overlap, counts } = geometry(lane(&self.d, k), ra, rb);
             put(&mut self.normal, k, n);
             self.overlap[k] = overlap;
             self.counts[k] = counts;
         }
-        for k in 0..n {
+        for k in 0..held {
             let (ra, rb, ma, mb) = size(self, k);
             let normal = lane(&self.normal, k);
             let mut spring = lane(&self.spring, k);
@@ -388,26 +389,21 @@ impl PairBatch {
             self.approach[k] = approach;
             (self.kn[k], self.gn[k], self.kt[k], self.gt[k]) = (c.kn, c.gn, c.kt, c.gt);
         }
-        for k in 0..n {
-            let trial =
-                law.trial::<FORM>(self.coefficients(k), self.motion(k), &lane(&self.spring, k));
+        for k in 0..held {
+            let motion = self.overlap_and_motion(k);
+            let trial = law.trial::<FORM>(self.coefficients(k), motion, &lane(&self.spring, k));
             self.sliding[k] = u64::from(trial.slides());
-            let sticking = ContactResult {
-                normal_n: trial.normal,
-                tangential_n: trial.tangential,
-                sliding: false,
-            };
-            let f = force_couple(lane(&self.normal, k), sticking);
+            let f = force_couple(lane(&self.normal, k), trial.normal, trial.tangential);
             put(&mut self.force, k, f.force);
             put(&mut self.couple, k, f.couple);
         }
         // Those that slide, one at a time.
-        for k in 0..n {
+        for k in 0..held {
             if self.sliding[k] != 0 {
-                let (coefficients, motion) = (self.coefficients(k), self.motion(k));
+                let (coefficients, motion) = (self.coefficients(k), self.overlap_and_motion(k));
                 let mut spring = lane(&self.spring, k);
                 let result = law.force_with::<FORM>(coefficients, motion, &mut spring);
-                let f = force_couple(lane(&self.normal, k), result);
+                let f = force_couple(lane(&self.normal, k), result.normal_n, result.tangential_n);
                 put(&mut self.spring, k, spring);
                 put(&mut self.force, k, f.force);
                 put(&mut self.couple, k, f.couple);

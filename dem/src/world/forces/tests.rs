@@ -1,6 +1,5 @@
 use super::*;
-use crate::law::ContactPair;
-use crate::law::{ContactLaw, CoulombCap};
+use crate::law::{ContactLaw, ContactPair, CoulombCap};
 use crate::world::contact::{force_couple, geometry, motion, relative_velocity, Geometry};
 use crate::world::pair_batch::{PairBatch, SlabRows, LANES};
 use crate::world::sizes::OneSize;
@@ -68,7 +67,7 @@ fn each_pair_alone(world: &DemWorld, law: PreparedLaw) -> Alone {
         let spring = &mut alone.springs[slot];
         let (approach, slip) = motion(n, relative, spring);
         let result = law.force(pair, overlap, approach, slip, spring, world.dt);
-        let f = force_couple(n, result);
+        let f = force_couple(n, result.normal_n, result.tangential_n);
         if counts {
             alone.sums[a].force += f.force;
             alone.sums[a].couple += f.couple;
@@ -423,8 +422,8 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
         ..
     } = each_pair_alone(&world, law);
     assert!(contacts > 2 * p.len(), "{contacts} contacts");
-    // Springs bitwise (a cleared one may be −0.0 where the plain loop has 0.0).
-    assert!(springs == plain_springs, "springs differ");
+    // Springs bitwise (both clear a spring to +0.0).
+    assert!(bits(springs) == bits(plain_springs), "springs differ");
     // Each sphere moved once, by semi-implicit Euler under its sum.
     let (mut dv, mut dw) = (0.0f64, 0.0f64);
     for (i, sum) in plain.iter().enumerate() {
