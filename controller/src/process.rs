@@ -50,6 +50,8 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     // Lockstep: the longest wall time a due re-plan is waited for (then the
     // previous plan is kept, and the run is no longer reproducible).
     let plan_wait = Duration::from_secs_f64(cfg.timing.tick_deadline_s / 2.0);
+    // The re-plan request sent last, to be sent again while its plan is awaited.
+    let mut last_request: Option<PlanRequest> = None;
     while !bus.termination_requested() {
         match states.receive_timeout(stale.min(Duration::from_millis(50)))? {
             Some(state) => {
@@ -66,7 +68,8 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                 last_seq = state.seq;
                 take_plans(&plans, &mut law, cfg, None)?;
                 if !realtime && law.awaits_plan(&state) {
-                    take_plans(&plans, &mut law, cfg, Some((&state, plan_wait)))?;
+                    let waiting = (&state, plan_wait);
+                    await_due_plan((&plans, &requests), &mut law, cfg, waiting, &last_request)?;
                     if law.awaits_plan(&state) {
                         tracing::warn!(
                             seq = state.seq,
@@ -81,6 +84,7 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
                 commands.publish(&command)?;
                 if let Some(request) = law.take_request() {
                     requests.publish(&request)?;
+                    last_request = Some(request);
                 }
                 answered = Some((state, command));
                 let sent = Instant::now();
@@ -161,6 +165,38 @@ fn take_plans(
             tracing::warn!(seq = plan.seq, status = plan.status, "re-plan not solved");
         }
         law.offer_plan(&plan);
+    }
+}
+
+/// Lockstep: waits up to `limit` for the re-plan due at `state`, sending its
+/// request `request` again after `timing.state_resend_s`, then after twice as
+/// long, and so on up to 1 s between copies: a request lost on a link that
+/// went down (Zenoh is reliable only while a link holds) costs a resend, not
+/// the plan. The planner answers a copy again; the controller keeps the first
+/// answer to a request and drops the others.
+fn await_due_plan(
+    (plans, requests): (&impl Subscribe<Plan>, &impl Publish<PlanRequest>),
+    law: &mut Controller,
+    cfg: &RunConfig,
+    (state, limit): (&RobotState, Duration),
+    request: &Option<PlanRequest>,
+) -> anyhow::Result<()> {
+    let until = Instant::now() + limit;
+    let mut gap = Duration::from_secs_f64(cfg.timing.state_resend_s);
+    loop {
+        let slice = gap.min(until.saturating_duration_since(Instant::now()));
+        take_plans(plans, law, cfg, Some((state, slice)))?;
+        if !law.awaits_plan(state) || Instant::now() >= until {
+            return Ok(());
+        }
+        if let Some(request) = request {
+            tracing::info!(
+                seq = request.seq,
+                "re-plan not answered yet: request sent again"
+            );
+            requests.publish(request)?;
+        }
+        gap = (gap * 2).min(Duration::from_secs(1));
     }
 }
 

@@ -42,48 +42,55 @@ pub fn run<T: Transport>(bus: &T, cfg: &RunConfig) -> anyhow::Result<()> {
     let requests = bus.subscriber::<PlanRequest>(Topic::PlanRequest)?;
     let plans = bus.publisher::<Plan>(Topic::Plan)?;
     let mut seq = 0;
-    let mut answered: Option<PlanRequest> = None;
+    // The request answered last and its answer.
+    let mut answered: Option<(PlanRequest, Plan)> = None;
     let mut previous: Option<Decision> = None;
     while !bus.termination_requested() {
         let Some(request) = requests.receive_timeout(Duration::from_millis(50))? else {
             plans.refresh()?;
             continue;
         };
-        // A network transport hands its last request to late subscribers again
-        // (its form of history): the same request is answered once.
-        if answered == Some(request) {
-            tracing::debug!(seq = request.seq, "request already answered");
+        // The same request again (a network transport hands its last request
+        // to late subscribers again; a lockstep controller sends it again while
+        // its plan is awaited, the plan or the request maybe lost on a link that
+        // went down): its answer is sent again, not worked out again.
+        if let Some((_, plan)) = answered.filter(|(last, _)| *last == request) {
+            tracing::debug!(
+                seq = request.seq,
+                "request already answered: its plan sent again"
+            );
+            plans.publish(&plan)?;
             continue;
         }
-        answered = Some(request);
-        if let Some(reason) = refusal(&request) {
+        let plan = if let Some(reason) = refusal(&request) {
             tracing::warn!(seq = request.seq, reason, "plan request refused");
             let mut refused = Plan::zeroed();
             refused.seq = seq;
             refused.request_seq = request.seq;
             refused.sim_time_ns = request.sim_time_ns;
             refused.status = Plan::REFUSED;
-            plans.publish(&refused)?;
-            seq += 1;
-            continue;
-        }
-        let v0 = request.impact_velocity_mps;
-        let started = std::time::Instant::now();
-        let planned = plan_from(cfg, v0, request_start(&request), previous.as_ref())?;
-        let s = &planned.solution;
-        if s.status == PlanStatus::Solved {
-            previous = Some(s.decision);
-        }
-        tracing::info!(
-            v0,
-            hop = request.hop_index,
-            status = ?s.status,
-            cost = s.cost_n2_s,
-            violation = s.max_violation,
-            millis = started.elapsed().as_secs_f64() * 1e3,
-            "planned"
-        );
-        plans.publish(&planned.to_message(seq, request.seq, request.sim_time_ns))?;
+            refused
+        } else {
+            let v0 = request.impact_velocity_mps;
+            let started = std::time::Instant::now();
+            let planned = plan_from(cfg, v0, request_start(&request), previous.as_ref())?;
+            let s = &planned.solution;
+            if s.status == PlanStatus::Solved {
+                previous = Some(s.decision);
+            }
+            tracing::info!(
+                v0,
+                hop = request.hop_index,
+                status = ?s.status,
+                cost = s.cost_n2_s,
+                violation = s.max_violation,
+                millis = started.elapsed().as_secs_f64() * 1e3,
+                "planned"
+            );
+            planned.to_message(seq, request.seq, request.sim_time_ns)
+        };
+        plans.publish(&plan)?;
+        answered = Some((request, plan));
         seq += 1;
     }
     Ok(())
