@@ -200,10 +200,11 @@ fn step_tasks(
     let group_starts_by_task: Vec<Vec<usize>> = tasks
         .iter()
         .map(|t| {
-            let units = t.work.iter().filter_map(|w| match w {
-                Work::Move(u) => Some(wavefront::unit_slabs(*u, count)),
-                Work::Pairs(_) | Work::Defer(_) => None,
-            });
+            let units = t
+                .work
+                .iter()
+                .filter_map(|w| w.moved())
+                .map(|u| wavefront::unit_slabs(u, count));
             if t.kind == Kind::Boundary {
                 units.flatten().map(|s| slabs[s]).collect()
             } else {

@@ -45,6 +45,34 @@ pub(super) enum Work {
     Defer(usize),
 }
 
+impl Work {
+    /// The unit it moves, if it is a move.
+    pub(super) fn moved(self) -> Option<usize> {
+        match self {
+            Work::Move(u) => Some(u),
+            Work::Pairs(_) | Work::Defer(_) => None,
+        }
+    }
+
+    /// The slab whose pairs it works, if it works pairs.
+    #[cfg(test)]
+    fn paired(self) -> Option<usize> {
+        match self {
+            Work::Pairs(s) => Some(s),
+            Work::Move(_) | Work::Defer(_) => None,
+        }
+    }
+
+    /// The unit it hands on, if it is a deferral.
+    #[cfg(test)]
+    fn deferred(self) -> Option<usize> {
+        match self {
+            Work::Defer(u) => Some(u),
+            Work::Pairs(_) | Work::Move(_) => None,
+        }
+    }
+}
+
 /// The slabs of move unit `u`, of `count` slabs.
 pub(super) fn unit_slabs(u: usize, count: usize) -> Range<usize> {
     if u == 0 {
@@ -390,14 +418,8 @@ mod tests {
                 for task in &tasks {
                     assert_eq!(task.paired.start, next, "{context}: {task:?}");
                     next = task.paired.end;
-                    let mut works: Vec<usize> = task
-                        .work
-                        .iter()
-                        .filter_map(|w| match w {
-                            Work::Pairs(s) => Some(*s),
-                            Work::Move(_) | Work::Defer(_) => None,
-                        })
-                        .collect();
+                    let mut works: Vec<usize> =
+                        task.work.iter().filter_map(|w| w.paired()).collect();
                     works.sort_unstable();
                     assert_eq!(works, task.paired.clone().collect::<Vec<_>>(), "{context}");
                 }
@@ -407,10 +429,7 @@ mod tests {
                 let moved_units: Vec<usize> = tasks
                     .iter()
                     .flat_map(|t| &t.work)
-                    .filter_map(|w| match w {
-                        Work::Move(u) => Some(*u),
-                        Work::Pairs(_) | Work::Defer(_) => None,
-                    })
+                    .filter_map(|w| w.moved())
                     .collect();
                 assert_eq!(
                     moved_units,
@@ -447,14 +466,8 @@ mod tests {
                     deferrals += 1;
                     let chunk = &tasks[i + 1];
                     assert_eq!(chunk.kind, Kind::Chunk, "{context}");
-                    let handed: Vec<usize> = chunk
-                        .work
-                        .iter()
-                        .filter_map(|w| match w {
-                            Work::Defer(u) => Some(*u),
-                            Work::Pairs(_) | Work::Move(_) => None,
-                        })
-                        .collect();
+                    let handed: Vec<usize> =
+                        chunk.work.iter().filter_map(|w| w.deferred()).collect();
                     let moves: Vec<Work> = handed.iter().map(|&u| Work::Move(u)).collect();
                     assert_eq!(task.work, moves, "{context}");
                     let a = chunk.slabs.start;
