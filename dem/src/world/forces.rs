@@ -15,7 +15,7 @@ use super::balance::{Balance, RunDone};
 use super::body_springs::{BlockSprings, BodySprings};
 use super::contact::ForceCouple;
 use super::handover::{Deferral, Handed, Handover, Input, Ready, Side};
-use super::pair_batch::{Lanes, PairScratch};
+use super::pair_batch::{Lanes, PairBatch};
 use super::sizes::{EachOwn, Sizes};
 use super::slab_pairs::Slab;
 use super::span::{Joined, Span, Spheres};
@@ -278,9 +278,9 @@ fn step_tasks(
     let started = Instant::now();
     let by_chunk: Vec<(Vec<Done>, Option<Helped>, Duration)> = work
         .into_par_iter()
-        .map_init(PairScratch::new, |scratch, (k, i, span, input)| {
+        .map_init(PairBatch::new, |batch, (k, i, span, input)| {
             let input = input.expect("each chunk runs once");
-            let (done, helped) = run.chunk(k, i, span, input, scratch);
+            let (done, helped) = run.chunk(k, i, span, input, batch);
             (done, helped, started.elapsed())
         })
         .collect();
@@ -362,17 +362,16 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
         i: usize,
         mut span: Span<'b>,
         (springs, groups): Input<'_>,
-        scratch: &mut PairScratch,
+        batch: &mut PairBatch,
     ) -> (Vec<Done>, Option<Helped>) {
         let task = &self.tasks[i];
         let slabs = self.list.slabs();
         let mut done = Vec::new();
-        let give =
-            |done: &mut Vec<Done>, part, boundary: usize, side, scratch: &mut PairScratch| {
-                if let Some(ready) = Handover::give(&self.handovers[boundary], part, side) {
-                    done.push(self.boundary(ready, scratch));
-                }
-            };
+        let give = |done: &mut Vec<Done>, part, boundary: usize, side, batch: &mut PairBatch| {
+            if let Some(ready) = Handover::give(&self.handovers[boundary], part, side) {
+                done.push(self.boundary(ready, batch));
+            }
+        };
         let mut groups = groups.iter_mut();
         let (mut busy, mut moved) = (Busy::default(), Moved::default());
         let mut deferring = task
@@ -383,7 +382,7 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
         let mut handed = Vec::with_capacity(deferring);
         for (n, &w) in task.work.iter().enumerate() {
             match w {
-                Work::Pairs(s) => self.pairs(s, task, &mut span, springs, scratch, &mut busy),
+                Work::Pairs(s) => self.pairs(s, task, &mut span, springs, batch, &mut busy),
                 Work::Move(u) => {
                     let unit = wavefront::unit_slabs(u, self.count);
                     let local = slabs[unit.start] - span.first..slabs[unit.end] - span.first;
@@ -412,12 +411,12 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
             if n == 0 && k > 0 {
                 let (first, rest) = span.split_before(slabs[task.slabs.start + 1]);
                 span = rest;
-                give(&mut done, first, k - 1, Side::Upper, scratch);
+                give(&mut done, first, k - 1, Side::Upper, batch);
             }
         }
         if k < self.handovers.len() {
             let (_, last) = span.split_before(slabs[task.slabs.end - 1]);
-            give(&mut done, last, k, Side::Lower, scratch);
+            give(&mut done, last, k, Side::Lower, batch);
         }
         done.push((i, (moved, busy.pairs, busy.spheres)));
         let before = k.checked_sub(1).and_then(|b| self.deferrals[b].as_ref());
@@ -436,7 +435,7 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
     fn boundary(
         &self,
         (i, mut spheres, (springs, groups)): Ready<'_>,
-        scratch: &mut PairScratch,
+        batch: &mut PairBatch,
     ) -> Done {
         let task = &self.tasks[i];
         let mut busy = Busy::default();
@@ -447,7 +446,7 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
             [Work::Pairs(s), Work::Move(task.slabs.end / 2)],
             "a boundary pairs its first slab and moves both"
         );
-        self.pairs(s, task, &mut spheres, springs, scratch, &mut busy);
+        self.pairs(s, task, &mut spheres, springs, batch, &mut busy);
         let Joined { lower, upper } = &mut spheres;
         for (t, (part, group)) in [lower, upper]
             .into_iter()
@@ -505,7 +504,7 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
         task: &Task,
         spheres: &mut impl Spheres,
         springs: &mut [Vector3<f64>],
-        scratch: &mut PairScratch,
+        batch: &mut PairBatch,
         busy: &mut Busy,
     ) {
         let slot = |s: usize| self.list.offsets[self.list.slabs()[s]] as usize;
@@ -513,7 +512,7 @@ impl<'b, S: Sizes> Run<'_, 'b, S> {
         let springs = &mut springs[slot(s) - base..slot(s + 1) - base];
         time(self.timed, &mut busy.pairs, || {
             let slab = Slab::new(self.list, (s, springs));
-            slab.pairs((spheres, self.sizes), scratch, self.law, self.scene.dt)
+            slab.pairs((spheres, self.sizes), batch, self.law, self.scene.dt)
         });
     }
 }

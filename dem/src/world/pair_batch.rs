@@ -177,26 +177,6 @@ fn put(columns: &mut Columns, k: usize, value: Vector3<f64>) {
     }
 }
 
-/// What a slab task reuses from one slab to the next: the list of the pairs
-/// picked, and the batch.
-pub(super) struct PairScratch {
-    /// Slots of the pairs picked (only the first of them written per slab
-    /// are read).
-    pub picked: Vec<u32>,
-    /// The batch.
-    pub batch: Box<PairBatch>,
-}
-
-impl PairScratch {
-    /// Empty scratch.
-    pub(super) fn new() -> Self {
-        Self {
-            picked: Vec::new(),
-            batch: PairBatch::new(),
-        }
-    }
-}
-
 impl PairBatch {
     /// An empty batch, on the heap.
     pub(super) fn new() -> Box<Self> {
@@ -230,29 +210,59 @@ impl PairBatch {
         })
     }
 
-    /// Holds the pairs at `slots` (at most [`LANES`]) of a slab's `rows`,
-    /// the spheres `p` (their sizes as `sizes` says) and the springs
-    /// `springs` of the slab.
+    /// Writes slot `slot` of a slab's pairs to the next lane: its spheres
+    /// (counted from the span's first), `d = x_a − x_b` and its spring; the
+    /// lane is kept only if `keep`, so a pick needs no branch. Gives whether
+    /// the batch is full, to be [`run`](Self::run) before the next offer.
     #[inline(always)]
-    pub(super) fn gather(
+    pub(super) fn offer(
         &mut self,
-        (p, sizes): (&impl Spheres, impl Sizes),
-        rows: SlabRows<'_>,
-        slots: &[u32],
-        springs: &[Vector3<f64>],
+        (slot, a, b): (usize, usize, usize),
+        d: Vector3<f64>,
+        spring: Vector3<f64>,
+        keep: bool,
+    ) -> bool {
+        let k = self.len;
+        self.a[k] = a as u32;
+        self.b[k] = b as u32;
+        self.slot[k] = slot as u32;
+        put(&mut self.d, k, d);
+        put(&mut self.spring, k, spring);
+        self.len += usize::from(keep);
+        self.len == LANES
+    }
+
+    /// Whether it holds no pair.
+    pub(super) fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The pairs held, then none: their spheres' motion (and sizes) read from
+    /// `p`, their law run as `lanes` says, their springs written back to the
+    /// slab's `springs` and their forces added to `p`'s sums in order.
+    #[inline(always)]
+    pub(super) fn run(
+        &mut self,
+        (p, sizes): (&mut impl Spheres, impl Sizes),
+        springs: &mut [Vector3<f64>],
+        (lanes, law): (Lanes, PreparedLaw),
+        dt: f64,
     ) {
-        self.len = slots.len().min(LANES);
-        for (k, &slot) in slots[..self.len].iter().enumerate() {
-            let slot = slot as usize;
-            let (a, b) = rows.spheres(slot);
-            self.a[k] = a as u32;
-            self.b[k] = b as u32;
-            self.slot[k] = slot as u32;
-            put(&mut self.d, k, p.position(a) - p.position(b));
+        self.gather((&*p, sizes));
+        self.work(lanes, (law, sizes), dt);
+        self.scatter(springs, p);
+        self.len = 0;
+    }
+
+    /// Reads the held pairs' velocities from `p` (and their sizes, for
+    /// spheres of their own sizes).
+    #[inline(always)]
+    fn gather(&mut self, (p, sizes): (&impl Spheres, impl Sizes)) {
+        for k in 0..self.len.min(LANES) {
+            let (a, b) = (self.a[k] as usize, self.b[k] as usize);
             put(&mut self.v, k, p.velocity(a) - p.velocity(b));
             put(&mut self.wa, k, p.angular_velocity(a));
             put(&mut self.wb, k, p.angular_velocity(b));
-            put(&mut self.spring, k, springs[slot]);
             if sizes.one().is_none() {
                 self.ra[k] = p.radius(a);
                 self.rb[k] = p.radius(b);
@@ -265,8 +275,8 @@ impl PairBatch {
     /// Writes the springs back to `springs` and adds each force that counts
     /// to both spheres' sums in `p`, in order.
     #[inline(always)]
-    pub(super) fn scatter(&self, springs: &mut [Vector3<f64>], p: &mut impl Spheres) {
-        for k in 0..self.len {
+    fn scatter(&self, springs: &mut [Vector3<f64>], p: &mut impl Spheres) {
+        for k in 0..self.len.min(LANES) {
             let column = |columns: &Columns| lane(columns, k);
             // A spring of a pair whose force does not count is cleared.
             springs[self.slot[k] as usize] = if self.counts[k] {
@@ -288,7 +298,7 @@ impl PairBatch {
 
     /// The law over the batch, compiled as `lanes` says, for the law's form,
     /// the spheres' sizes as `sizes` says (as the gather had them).
-    pub(super) fn work(&mut self, lanes: Lanes, (law, sizes): (PreparedLaw, impl Sizes), dt: f64) {
+    fn work(&mut self, lanes: Lanes, (law, sizes): (PreparedLaw, impl Sizes), dt: f64) {
         match law.form() {
             form::CHRONO => self.work_as::<{ form::CHRONO }>(lanes, (law, sizes), dt),
             form::CHRONO_PULLING => {

@@ -2,7 +2,7 @@
 //! law run in SIMD lanes a batch at a time, their forces added to both
 //! spheres' sums in the pairs' order.
 
-use super::pair_batch::{Lanes, PairScratch, SlabRows, LANES};
+use super::pair_batch::{Lanes, PairBatch, SlabRows};
 use super::sizes::Sizes;
 use super::span::Spheres;
 use crate::law::PreparedLaw;
@@ -37,16 +37,16 @@ impl<'a> Slab<'a> {
     /// `spheres` (a span, or a boundary's two, holding every sphere they
     /// reach; their sizes read as `sizes` says). The touching ones, and those
     /// apart whose spring is to be cleared, are picked out without branches
-    /// (half the listed pairs touch, a branch on it is a coin toss); their
-    /// law then runs [`LANES`] at a time in SIMD lanes (`lanes`), and their
-    /// forces are added in order. The second spheres' state is asked for
-    /// ahead of its use (their centres [`PICK_AHEAD`] slots ahead of the
-    /// pick, the rest a batch ahead of the gather), which changes no value.
-    /// `scratch` is the task's, kept from slab to slab.
+    /// (half the listed pairs touch, a branch on it is a coin toss) straight
+    /// into `batch` (the task's, kept from slab to slab), with the centres'
+    /// difference and the spring the pick has read; each time it is full,
+    /// and at the end, the law runs over it in SIMD lanes (`lanes`), and the
+    /// forces are added in order. The second spheres' centres are asked for
+    /// [`PICK_AHEAD`] slots ahead of the pick, which changes no value.
     pub(super) fn pairs(
         self,
         (spheres, sizes): (&mut impl Spheres, impl Sizes),
-        scratch: &mut PairScratch,
+        batch: &mut PairBatch,
         (lanes, law): (Lanes, PreparedLaw),
         dt: f64,
     ) {
@@ -61,35 +61,25 @@ impl<'a> Slab<'a> {
             indices: &list.indices[slots],
             first: u32::try_from(spheres.first()).expect("fewer than 2^32 spheres"),
         };
-        let PairScratch { picked, batch } = scratch;
-        // Grown to the longest slab, never cleared: the first `count` are written first.
-        if picked.len() < springs.len() {
-            picked.resize(springs.len(), 0);
-        }
-        let mut count = 0;
-        for (k, spring) in springs.iter().enumerate() {
+        for k in 0..springs.len() {
             if let Some(&ahead) = rows.indices.get(k + PICK_AHEAD) {
                 spheres.prefetch_position(rows.local(ahead));
             }
             let (a, b) = rows.spheres(k);
             let reach = sizes.radius(spheres, a) + sizes.radius(spheres, b);
-            let near = (spheres.position(a) - spheres.position(b)).norm_squared() <= reach * reach;
+            let d = spheres.position(a) - spheres.position(b);
+            let near = d.norm_squared() <= reach * reach;
             // A pair apart with a spring left joins too, for the law to
             // clear it: the springs are only read here, so the cache lines
             // of the pairs apart (about half) are not written back.
+            let spring = springs[k];
             let held = (spring.x != 0.0) | (spring.y != 0.0) | (spring.z != 0.0);
-            picked[count] = k as u32;
-            count += usize::from(near | held);
-        }
-        let picked = &picked[..count];
-        for (n, chunk) in picked.chunks(LANES).enumerate() {
-            // The next batch's second spheres, asked for while this one works.
-            for &slot in picked.iter().skip((n + 1) * LANES).take(LANES) {
-                spheres.prefetch(rows.spheres(slot as usize).1);
+            if batch.offer((k, a, b), d, spring, near | held) {
+                batch.run((spheres, sizes), springs, (lanes, law), dt);
             }
-            batch.gather((spheres, sizes), rows, chunk, springs);
-            batch.work(lanes, (law, sizes), dt);
-            batch.scatter(springs, spheres);
+        }
+        if !batch.is_empty() {
+            batch.run((spheres, sizes), springs, (lanes, law), dt);
         }
     }
 }

@@ -95,9 +95,6 @@ pub(super) trait Spheres {
     fn mass(&self, i: usize) -> f64;
     /// Its sum of pair forces.
     fn sum_mut(&mut self, i: usize) -> &mut ForceCouple;
-    /// Asks for its velocities and its sum (what a batch reads and adds to
-    /// besides its centre) to be brought into the cache.
-    fn prefetch(&self, i: usize);
     /// Asks for its centre to be brought into the cache.
     fn prefetch_position(&self, i: usize);
 }
@@ -130,12 +127,6 @@ impl Spheres for Span<'_> {
     #[inline(always)]
     fn sum_mut(&mut self, i: usize) -> &mut ForceCouple {
         &mut self.sums[i]
-    }
-    #[inline(always)]
-    fn prefetch(&self, i: usize) {
-        prefetch(&self.velocity[i]);
-        prefetch(&self.angular_velocity[i]);
-        prefetch(&self.sums[i]);
     }
     #[inline(always)]
     fn prefetch_position(&self, i: usize) {
@@ -201,10 +192,6 @@ impl Spheres for Joined<'_> {
             None => &mut self.lower.sums[i],
             Some(k) => &mut self.upper.sums[k],
         }
-    }
-    fn prefetch(&self, i: usize) {
-        let (span, k) = self.at(i);
-        span.prefetch(k);
     }
     fn prefetch_position(&self, i: usize) {
         let (span, k) = self.at(i);

@@ -1,7 +1,7 @@
 use super::*;
 use crate::law::{ContactLaw, ContactPair, CoulombCap};
 use crate::world::contact::{force_couple, geometry, motion, relative_velocity, Geometry};
-use crate::world::pair_batch::{PairBatch, SlabRows, LANES};
+use crate::world::pair_batch::{PairBatch, SlabRows};
 use crate::world::sizes::OneSize;
 use crate::world::wall_reach::WallReach;
 use crate::world::{DemWorld, Wall};
@@ -183,7 +183,6 @@ fn batched(
         indices: &list.indices,
         first: 0,
     };
-    let slots: Vec<u32> = (0..list.indices.len() as u32).collect();
     let mut springs = world.pair_history.clone();
     let mut sums = vec![ForceCouple::default(); p.len()];
     let mut spheres = p.clone();
@@ -197,10 +196,15 @@ fn batched(
         sums: &mut sums,
     };
     let mut batch = PairBatch::new();
-    for chunk in slots.chunks(LANES) {
-        batch.gather((&span, sizes), rows, chunk, &springs);
-        batch.work(lanes, (law, sizes), world.dt);
-        batch.scatter(&mut springs, &mut span);
+    for slot in 0..list.indices.len() {
+        let (a, b) = rows.spheres(slot);
+        let d = span.position(a) - span.position(b);
+        if batch.offer((slot, a, b), d, springs[slot], true) {
+            batch.run((&mut span, sizes), &mut springs, (lanes, law), world.dt);
+        }
+    }
+    if !batch.is_empty() {
+        batch.run((&mut span, sizes), &mut springs, (lanes, law), world.dt);
     }
     (springs, sums)
 }
@@ -379,7 +383,26 @@ fn every_cut_into_runs_gives_bitwise_one_runs_steps() {
 
 #[test]
 fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
-    let world = squeezed_lattice();
+    let mut world = squeezed_lattice();
+    // Every other pair apart with a spring left, as if it had just parted:
+    // the step must clear it.
+    let parted: Vec<usize> = {
+        let (p, list) = (&world.particles, &world.neighbours);
+        let pairs = list.owners().iter().zip(&list.indices).enumerate();
+        let reach = |a: usize, b: usize| p.radius[a] + p.radius[b];
+        pairs
+            .filter(|&(_, (&a, &b))| {
+                let (a, b) = (a as usize, b as usize);
+                (p.position[a] - p.position[b]).norm() > reach(a, b)
+            })
+            .map(|(slot, _)| slot)
+            .step_by(2)
+            .collect()
+    };
+    assert!(!parted.is_empty(), "no pair apart");
+    for &slot in &parted {
+        world.pair_history[slot] = Vector3::new(1e-9, -2e-9, 3e-9);
+    }
     let (p, list) = (&world.particles, &world.neighbours);
     assert!(list.slabs().len() > 4, "slabs {:?}", list.slabs());
     let law = PreparedLaw::new(world.law);
@@ -423,7 +446,11 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
     } = each_pair_alone(&world, law);
     assert!(contacts > 2 * p.len(), "{contacts} contacts");
     // Springs bitwise (both clear a spring to +0.0).
-    assert!(bits(springs) == bits(plain_springs), "springs differ");
+    assert!(
+        bits(springs.iter().copied()) == bits(plain_springs),
+        "springs differ"
+    );
+    assert!(parted.iter().all(|&slot| springs[slot] == Vector3::zeros()));
     // Each sphere moved once, by semi-implicit Euler under its sum.
     let (mut dv, mut dw) = (0.0f64, 0.0f64);
     for (i, sum) in plain.iter().enumerate() {
