@@ -96,64 +96,92 @@ pub(super) struct Built<'a> {
 /// and intruder contacts, carrying their springs through `body_springs` (the
 /// span's), and moves it (its size read as `sizes` says); `built` says where
 /// the spheres were when the neighbour list was built, and which a wall may
-/// reach. Gives back the
-/// intruder contacts, whether a sphere went further from there than the list
-/// allows, and the first faulty sphere.
+/// reach. Gives back the intruder contacts, whether a sphere went further
+/// from there than the list allows, and the first faulty sphere.
 pub(super) fn advance(
-    (span, sizes): (Span<'_>, impl Sizes),
+    (mut span, sizes): (Span<'_>, impl Sizes),
     built: Built<'_>,
     scene: &Scene<'_>,
     body_springs: &mut BlockSprings,
 ) -> Moved {
-    let mut touched = Vec::new();
-    let (mut far, mut first_fault) = (false, None);
     let n = span.position.len();
-    let spheres = built.at[..n].iter().zip(&built.near_wall[..n]);
-    body_springs.rewrite(|springs| {
-        for (k, (at, &near_wall)) in spheres.enumerate() {
-            let total = std::mem::take(&mut span.sums[k]);
-            let sphere = Sphere {
-                index: span.first + k,
-                x: span.position[k],
-                v: span.velocity[k],
-                w: span.angular_velocity[k],
-                r: sizes.radius(&span, k),
-                m: sizes.mass(&span, k),
+    let touched = add_bodies(
+        (&mut span, sizes),
+        &built.near_wall[..n],
+        scene,
+        body_springs,
+    );
+    let (mut far, mut first_fault) = (false, None);
+    for (k, (at, &near_wall)) in built.at[..n].iter().zip(&built.near_wall[..n]).enumerate() {
+        let ForceCouple { force, couple } = std::mem::take(&mut span.sums[k]);
+        let (r, m) = (sizes.radius(&span, k), sizes.mass(&span, k));
+        let inertia = 0.4 * m * r.powi(2);
+        let torque = couple * -r;
+        // The new velocity and centre kept as computed, not read back
+        // from where they were just stored (a read of what two stores of
+        // different widths wrote waits for both to reach the cache).
+        let v = span.velocity[k] + (force * (1.0 / m) + scene.gravity) * scene.dt;
+        span.velocity[k] = v;
+        span.angular_velocity[k] += torque * (1.0 / inertia) * scene.dt;
+        let x = span.position[k] + v * scene.dt;
+        span.position[k] = x;
+        let moved_far = (x - at).norm_squared() > scene.stale_beyond_sq;
+        far |= moved_far;
+        if first_fault.is_none() {
+            // A sphere out of every wall's reach can be behind one only
+            // if it went further than the list allows.
+            let walls = if near_wall || moved_far {
+                scene.walls
+            } else {
+                &[]
             };
-            let walls = if near_wall { scene.walls } else { &[] };
-            let ForceCouple { force, couple } =
-                bodies_on(&sphere, (walls, scene), springs, total, |body, f, point| {
-                    touched.push((body, f, point))
-                });
-            let inertia = 0.4 * sphere.m * sphere.r.powi(2);
-            let torque = couple * -sphere.r;
-            // The new velocity and centre kept as computed, not read back
-            // from where they were just stored (a read of what two stores of
-            // different widths wrote waits for both to reach the cache).
-            let v = sphere.v + (force * (1.0 / sphere.m) + scene.gravity) * scene.dt;
-            span.velocity[k] = v;
-            span.angular_velocity[k] += torque * (1.0 / inertia) * scene.dt;
-            let x = sphere.x + v * scene.dt;
-            span.position[k] = x;
-            let moved_far = (x - at).norm_squared() > scene.stale_beyond_sq;
-            far |= moved_far;
-            if first_fault.is_none() {
-                // A sphere out of every wall's reach can be behind one only
-                // if it went further than the list allows.
-                let walls = if near_wall || moved_far {
-                    scene.walls
-                } else {
-                    &[]
-                };
-                first_fault = fault(x, v, sphere.r, walls).map(|f| (sphere.index, f));
-            }
+            first_fault = fault(x, v, r, walls).map(|f| (span.first + k, f));
         }
-    });
+    }
     Moved {
         touched,
         far,
         fault: first_fault,
     }
+}
+
+/// Adds to each of `span`'s sums of pair forces the sphere's wall contacts
+/// (if `near_wall` says a wall may reach it) and intruder contacts, carrying
+/// their springs through `body_springs`, in a loop of its own before the
+/// move (so that the move's loop, over every sphere, is short; a sphere no
+/// body may reach is skipped). Gives back the intruder contacts, in sphere
+/// order.
+fn add_bodies(
+    (span, sizes): (&mut Span<'_>, impl Sizes),
+    near_wall: &[bool],
+    scene: &Scene<'_>,
+    body_springs: &mut BlockSprings,
+) -> Vec<IntruderContact> {
+    let mut touched = Vec::new();
+    body_springs.rewrite(|springs| {
+        for (k, &near_wall) in near_wall.iter().enumerate() {
+            if !near_wall && scene.intruders.is_empty() {
+                continue;
+            }
+            let sphere = Sphere {
+                index: span.first + k,
+                x: span.position[k],
+                v: span.velocity[k],
+                w: span.angular_velocity[k],
+                r: sizes.radius(&*span, k),
+                m: sizes.mass(&*span, k),
+            };
+            let walls = if near_wall { scene.walls } else { &[] };
+            span.sums[k] = bodies_on(
+                &sphere,
+                (walls, scene),
+                springs,
+                span.sums[k],
+                |body, f, point| touched.push((body, f, point)),
+            );
+        }
+    });
+    touched
 }
 
 /// A sphere's state at the start of the step.
@@ -169,7 +197,7 @@ struct Sphere {
 /// `total` plus the forces of `walls` (the scene's, or none where no wall
 /// can reach the sphere), then of the intruders, on `sphere`, carrying their
 /// springs through `springs`; `touch` hears of each intruder contact. Inlined
-/// into the per-sphere loop (a call per sphere spilled and reloaded the
+/// into the loop over the spheres (a call per sphere spilled and reloaded the
 /// sphere's state).
 #[inline(always)]
 fn bodies_on(
