@@ -10,7 +10,8 @@ use crate::neighbours::NeighbourList;
 use nalgebra::Vector3;
 
 /// How many slots ahead of the one it tests the pair pick asks for the
-/// second sphere's centre (which no hardware prefetcher can foresee).
+/// second sphere's centre, velocities and sum (which no hardware prefetcher
+/// can foresee).
 const PICK_AHEAD: usize = 16;
 
 /// One slab's pairs (the list's, from slot `spring_base`) and their springs.
@@ -41,8 +42,10 @@ impl<'a> Slab<'a> {
     /// into `batch` (the task's, kept from slab to slab), with the centres'
     /// difference and the spring the pick has read; each time it is full,
     /// and at the end, the law runs over it in SIMD lanes (`lanes`), and the
-    /// forces are added in order. The second spheres' centres are asked for
-    /// [`PICK_AHEAD`] slots ahead of the pick, which changes no value.
+    /// forces are added in order. The second spheres' state is asked for
+    /// [`PICK_AHEAD`] slots ahead of the pick (the velocities and sums of
+    /// pairs apart too: which pairs touch is not known that far ahead),
+    /// which changes no value.
     pub(super) fn pairs(
         self,
         (spheres, sizes): (&mut impl Spheres, impl Sizes),
@@ -63,7 +66,7 @@ impl<'a> Slab<'a> {
         };
         for k in 0..springs.len() {
             if let Some(&ahead) = rows.indices.get(k + PICK_AHEAD) {
-                spheres.prefetch_position(rows.local(ahead));
+                spheres.prefetch(rows.local(ahead));
             }
             let (a, b) = rows.spheres(k);
             let reach = sizes.radius(spheres, a) + sizes.radius(spheres, b);

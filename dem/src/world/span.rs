@@ -95,8 +95,9 @@ pub(super) trait Spheres {
     fn mass(&self, i: usize) -> f64;
     /// Its sum of pair forces.
     fn sum_mut(&mut self, i: usize) -> &mut ForceCouple;
-    /// Asks for its centre to be brought into the cache.
-    fn prefetch_position(&self, i: usize);
+    /// Asks for its centre, velocities and sum (what a pair reads and adds
+    /// to) to be brought into the cache.
+    fn prefetch(&self, i: usize);
 }
 
 impl Spheres for Span<'_> {
@@ -129,8 +130,11 @@ impl Spheres for Span<'_> {
         &mut self.sums[i]
     }
     #[inline(always)]
-    fn prefetch_position(&self, i: usize) {
+    fn prefetch(&self, i: usize) {
         prefetch(&self.position[i]);
+        prefetch(&self.velocity[i]);
+        prefetch(&self.angular_velocity[i]);
+        prefetch(&self.sums[i]);
     }
 }
 
@@ -193,9 +197,9 @@ impl Spheres for Joined<'_> {
             Some(k) => &mut self.upper.sums[k],
         }
     }
-    fn prefetch_position(&self, i: usize) {
+    fn prefetch(&self, i: usize) {
         let (span, k) = self.at(i);
-        span.prefetch_position(k);
+        span.prefetch(k);
     }
 }
 
