@@ -258,3 +258,84 @@ fn check_plan(plan: &Plan, cfg: &RunConfig) -> Result<(), granhop_bus::PlanFault
         cfg.timing.control_period_s(),
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use granhop_bus::in_process::InProcess;
+    use granhop_planner::{plan_for, plan_from, request_start};
+    use granhop_sim::{HopWorld, RftWorld};
+
+    /// A controller law on the RFT world, driven until it asks for a re-plan:
+    /// the law, its request, and the state at which the plan is due.
+    fn law_awaiting_a_plan(cfg: &RunConfig) -> (Controller, PlanRequest, RobotState) {
+        let v0 = cfg.hop.impact_velocity_mps;
+        let tick_s = cfg.timing.control_period_s();
+        let mut law = Controller::new(cfg.controller.clone(), cfg.robot, tick_s, cfg.run.hops, v0);
+        law.set_plan(&plan_for(cfg, v0).expect("plan").to_message(0, 0, 0));
+        let mut world = RftWorld::new(cfg).expect("world");
+        for seq in 0..5000u64 {
+            let mut state = HopWorld::robot_state(&world);
+            state.seq = seq;
+            let command = law.on_state(&state);
+            if let Some(request) = law.take_request() {
+                state.seq += u64::from(cfg.controller.plan_deadline_ticks);
+                return (law, request, state);
+            }
+            HopWorld::tick(&mut world, command.force_n).expect("tick");
+        }
+        panic!("no re-plan asked for in 5000 ticks");
+    }
+
+    /// A lockstep controller whose re-plan request was lost (it is not sent
+    /// here at all) sends it again while it waits at the plan's due tick, and
+    /// takes the plan that answers the copy.
+    #[test]
+    fn a_lockstep_controller_sends_a_lost_request_again_and_takes_its_plan() {
+        let mut cfg = RunConfig::default();
+        // More than one hop: the second is re-planned at its touchdown.
+        cfg.run.hops = 2;
+        let (mut law, request, due) = law_awaiting_a_plan(&cfg);
+        assert!(law.awaits_plan(&due));
+        let bus = InProcess::default();
+        let plans = bus.subscriber::<Plan>(Topic::Plan).expect("plans");
+        let requests = bus
+            .publisher::<PlanRequest>(Topic::PlanRequest)
+            .expect("requests");
+        // The planner's side: answers the first request it hears.
+        let (planner_bus, planner_cfg) = (bus.clone(), cfg.clone());
+        let planner = std::thread::spawn(move || {
+            let heard = planner_bus
+                .subscriber::<PlanRequest>(Topic::PlanRequest)
+                .expect("requests");
+            let answers = planner_bus.publisher::<Plan>(Topic::Plan).expect("plans");
+            let copy = heard
+                .receive_timeout(Duration::from_secs(10))
+                .expect("bus")
+                .expect("a copy of the request within 10 s");
+            let v0 = planner_cfg.hop.impact_velocity_mps;
+            let planned = plan_from(&planner_cfg, v0, request_start(&copy), None).expect("plan");
+            let plan = planned.to_message(1, copy.seq, copy.sim_time_ns);
+            answers.publish(&plan).expect("plan");
+            copy
+        });
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while bus
+            .subscriber_count::<PlanRequest>(Topic::PlanRequest)
+            .expect("count")
+            == 0
+        {
+            assert!(Instant::now() < deadline, "the planner never subscribed");
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let waiting = (&due, Duration::from_secs(10));
+        await_due_plan((&plans, &requests), &mut law, &cfg, waiting, &Some(request)).expect("bus");
+        let copy = planner.join().expect("the planner's side");
+        assert!(same_message(&copy, &request), "{copy:?} for {request:?}");
+        assert!(
+            !law.awaits_plan(&due),
+            "the plan answering the copy was not taken"
+        );
+        assert_eq!(law.missed_plans(), 0);
+    }
+}
