@@ -168,13 +168,21 @@ fn secure_run_with_intruders(ns: &Namespaces, dir: &Path, local: &str) {
     let count = |k: &str| buggy[k].as_u64().expect("count");
     let bridge_log = run_dir.join("bridge.log");
     // Nothing else reached the sim: one command per tick, the controller's
-    // answers to states the sim sent again, and the NaN ones.
+    // answers to states the sim sent again, and the NaN ones. A command
+    // lost on the way (the sim then sends its state again, and the
+    // controller answers the copy) is one fewer: at most one per state sent
+    // again, so at least a command per tick and the NaN ones came.
     let sim_counts = log_fields(&sim_log, &["run over"]);
     let controller = log_fields(&run_dir.join("controller.log"), &["tick latency"]);
-    let forwarded = log_fields(&bridge_log, &["forwarded", "topic=command"]);
-    assert_eq!(
-        field(&forwarded, "messages"),
-        field(&sim_counts, "ticks") + field(&controller, "repeated_states") + count("nan")
+    let forwarded = field(
+        &log_fields(&bridge_log, &["forwarded", "topic=command"]),
+        "messages",
+    );
+    let (ticks, nan) = (field(&sim_counts, "ticks"), count("nan"));
+    let most = ticks + field(&controller, "repeated_states") + nan;
+    assert!(
+        (ticks + nan..=most).contains(&forwarded),
+        "{forwarded} commands forwarded: {ticks} ticks, {nan} NaN, at most {most}"
     );
 }
 
