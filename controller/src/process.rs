@@ -336,6 +336,8 @@ mod tests {
             !law.awaits_plan(&due),
             "the plan answering the copy was not taken"
         );
-        assert_eq!(law.missed_plans(), 0);
+        // The due tick runs on it.
+        let command = law.on_state(&due);
+        assert_eq!((command.plan_seq, law.missed_plans()), (1, 0));
     }
 }

@@ -1,6 +1,7 @@
 //! Up to 64 of a slab's touching pairs (and pairs apart whose spring is to be
-//! cleared), gathered one array per quantity, so that their contact law runs
-//! in SIMD lanes: a contact per lane,
+//! cleared), written in by the pick and their velocities gathered, one array
+//! per quantity, so that their contact law runs in SIMD lanes: a contact per
+//! lane,
 //! the law compiled for AVX-512 and for AVX2, picked at run time where the CPU
 //! has them, and for the build's baseline otherwise. A lane does what the
 //! scalar law does, operation by operation (no fused multiply–add, nothing
@@ -19,7 +20,7 @@ use crate::law::{form, Coefficients, ContactPair, PreparedLaw};
 use nalgebra::Vector3;
 
 /// Contacts per batch: its arrays (about 20 KB) stay in the L1 cache.
-pub(super) const LANES: usize = 64;
+const LANES: usize = 64;
 
 /// One quantity of every contact of a batch.
 type Column = [f64; LANES];
@@ -52,9 +53,11 @@ impl SlabRows<'_> {
     }
 }
 
-/// Up to [`LANES`] touching pairs: what their law reads, then what it gives.
+/// Up to [`LANES`] pairs that touch or hold a spring: what their law reads,
+/// then what it gives.
 pub(super) struct PairBatch {
-    /// Contacts held.
+    /// Pairs held, in the first lanes (lane `len` may hold a pair offered and
+    /// not kept, which the next offer overwrites).
     len: usize,
     /// Each contact's first sphere (its row's), counted from the span's first.
     a: [u32; LANES],
@@ -213,7 +216,8 @@ impl PairBatch {
     /// Writes slot `slot` of a slab's pairs to the next lane: its spheres
     /// (counted from the span's first), `d = x_a − x_b` and its spring; the
     /// lane is kept only if `keep`, so a pick needs no branch. Gives whether
-    /// the batch is full, to be [`run`](Self::run) before the next offer.
+    /// the batch is full, to be [`run`](Self::run) before the next offer
+    /// (an offer to a full batch panics).
     #[inline(always)]
     pub(super) fn offer(
         &mut self,

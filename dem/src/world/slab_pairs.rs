@@ -58,6 +58,8 @@ impl<'a> Slab<'a> {
             spring_base,
             rows: list,
         } = self;
+        // Its lanes count spheres from this slab's span: none left over.
+        debug_assert!(batch.is_empty(), "a batch left over from another slab");
         let slots = spring_base..spring_base + springs.len();
         let rows = SlabRows {
             owners: &list.owners()[slots.clone()],

@@ -148,9 +148,9 @@ pub(super) fn advance(
 /// Adds to each of `span`'s sums of pair forces the sphere's wall contacts
 /// (if `near_wall` says a wall may reach it) and intruder contacts, carrying
 /// their springs through `body_springs`, in a loop of its own before the
-/// move (so that the move's loop, over every sphere, is short; a sphere no
-/// body may reach is skipped). Gives back the intruder contacts, in sphere
-/// order.
+/// move (so that the move's loop, over every sphere, is short; where the
+/// scene has no intruders, a sphere no wall may reach is skipped). Gives
+/// back the intruder contacts, in sphere order.
 fn add_bodies(
     (span, sizes): (&mut Span<'_>, impl Sizes),
     near_wall: &[bool],

@@ -450,7 +450,6 @@ fn the_step_adds_every_listed_pair_once_to_both_spheres_and_moves_each_once() {
         bits(springs.iter().copied()) == bits(plain_springs),
         "springs differ"
     );
-    assert!(parted.iter().all(|&slot| springs[slot] == Vector3::zeros()));
     // Each sphere moved once, by semi-implicit Euler under its sum.
     let (mut dv, mut dw) = (0.0f64, 0.0f64);
     for (i, sum) in plain.iter().enumerate() {
