@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex, PoisonError};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 type Letter = Box<dyn Any + Send>;
 
@@ -29,6 +29,29 @@ impl InProcess {
     /// Asks every user of this bus to stop, as SIGTERM does for a process.
     pub fn request_termination(&self) {
         self.stop.store(true, Ordering::SeqCst);
+    }
+
+    /// Waits, for at most `within`, until `topic` has a subscriber; gives
+    /// whether one came. A test that starts a process on a thread waits so
+    /// before it publishes (the bus keeps no history).
+    pub fn await_subscriber(&self, topic: Topic, within: Duration) -> bool {
+        let deadline = Instant::now() + within;
+        while self.subscribers_on(topic) == 0 {
+            if Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        true
+    }
+
+    /// How many subscribe to `topic`.
+    fn subscribers_on(&self, topic: Topic) -> usize {
+        self.topics
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .get(&topic)
+            .map_or(0, Vec::len)
     }
 }
 
@@ -133,12 +156,7 @@ impl Transport for InProcess {
     }
 
     fn subscriber_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {
-        Ok(self
-            .topics
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .get(&topic)
-            .map_or(0, Vec::len))
+        Ok(self.subscribers_on(topic))
     }
 
     fn publisher_count<M: BusMessage>(&self, topic: Topic) -> Result<usize, BusError> {

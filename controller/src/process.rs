@@ -319,15 +319,10 @@ mod tests {
             answers.publish(&plan).expect("plan");
             copy
         });
-        let deadline = Instant::now() + Duration::from_secs(10);
-        while bus
-            .subscriber_count::<PlanRequest>(Topic::PlanRequest)
-            .expect("count")
-            == 0
-        {
-            assert!(Instant::now() < deadline, "the planner never subscribed");
-            std::thread::sleep(Duration::from_millis(1));
-        }
+        assert!(
+            bus.await_subscriber(Topic::PlanRequest, Duration::from_secs(10)),
+            "the planner never subscribed"
+        );
         let waiting = (&due, Duration::from_secs(10));
         await_due_plan((&plans, &requests), &mut law, &cfg, waiting, &Some(request)).expect("bus");
         let copy = planner.join().expect("the planner's side");

@@ -9,17 +9,13 @@ use granhop_bus::{
 };
 use granhop_config::{ClockMode, RunConfig};
 use granhop_sim::HopWorld;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-fn wait_for_subscribers<M: granhop_bus::transport::BusMessage>(bus: &InProcess, topic: Topic) {
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while bus.subscriber_count::<M>(topic).expect("count") == 0 {
-        assert!(
-            Instant::now() < deadline,
-            "controller never subscribed to {topic}"
-        );
-        std::thread::sleep(Duration::from_millis(1));
-    }
+fn wait_for_subscribers(bus: &InProcess, topic: Topic) {
+    assert!(
+        bus.await_subscriber(topic, Duration::from_secs(10)),
+        "controller never subscribed to {topic}"
+    );
 }
 
 /// A controller process on its own thread, given a plan, and the test's ports
@@ -52,12 +48,12 @@ impl Harness {
             .expect("a plan request");
         let planned = granhop_planner::plan_for(&RunConfig::default(), request.impact_velocity_mps)
             .expect("plan");
-        wait_for_subscribers::<Plan>(&bus, Topic::Plan);
+        wait_for_subscribers(&bus, Topic::Plan);
         let plans = bus.publisher::<Plan>(Topic::Plan).expect("plans");
         plans
             .publish(&planned.to_message(0, request.seq, 0))
             .expect("publish plan");
-        wait_for_subscribers::<RobotState>(&bus, Topic::State);
+        wait_for_subscribers(&bus, Topic::State);
         let states = bus.publisher::<RobotState>(Topic::State).expect("states");
         Self {
             bus,

@@ -101,7 +101,6 @@ mod tests {
     use super::*;
     use granhop_bus::in_process::InProcess;
     use granhop_bus::wire::same_message;
-    use std::time::Instant;
 
     fn request() -> PlanRequest {
         PlanRequest {
@@ -161,15 +160,10 @@ mod tests {
         let plans = bus.subscriber::<Plan>(Topic::Plan).expect("plans");
         let planner_bus = bus.clone();
         let planner = std::thread::spawn(move || run(&planner_bus, &RunConfig::default()));
-        let deadline = Instant::now() + Duration::from_secs(10);
-        while bus
-            .subscriber_count::<PlanRequest>(Topic::PlanRequest)
-            .expect("count")
-            == 0
-        {
-            assert!(Instant::now() < deadline, "the planner never subscribed");
-            std::thread::sleep(Duration::from_millis(1));
-        }
+        assert!(
+            bus.await_subscriber(Topic::PlanRequest, Duration::from_secs(10)),
+            "the planner never subscribed"
+        );
         let requests = bus
             .publisher::<PlanRequest>(Topic::PlanRequest)
             .expect("requests");
