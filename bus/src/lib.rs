@@ -14,6 +14,7 @@ pub mod in_process;
 pub mod latency;
 pub mod messages;
 pub mod plan_check;
+pub mod resend;
 mod robot_model;
 mod schema;
 pub mod slow_subscribers;

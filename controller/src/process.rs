@@ -4,6 +4,7 @@
 use crate::law::Controller;
 use anyhow::{bail, Context};
 use granhop_bus::latency::LatencyHistogram;
+use granhop_bus::resend::ResendClock;
 use granhop_bus::wire::same_message;
 use granhop_bus::{
     MotorCommand, Plan, PlanExpectation, PlanRequest, Publish, RobotState, Subscribe, Topic,
@@ -170,7 +171,8 @@ fn take_plans(
 
 /// Lockstep: waits up to `limit` for the re-plan due at `state`, sending its
 /// request `request` again after `timing.state_resend_s`, then after twice as
-/// long, and so on up to 1 s between copies: a request lost on a link that
+/// long, and so on up to 1 s between copies (a [`ResendClock`], as the sim's
+/// states are sent again): a request lost on a link that
 /// went down (Zenoh is reliable only while a link holds) costs a resend, not
 /// the plan. The planner answers a copy again; the controller keeps the first
 /// answer to a request and drops the others.
@@ -181,22 +183,26 @@ fn await_due_plan(
     (state, limit): (&RobotState, Duration),
     request: &Option<PlanRequest>,
 ) -> anyhow::Result<()> {
-    let until = Instant::now() + limit;
-    let mut gap = Duration::from_secs_f64(cfg.timing.state_resend_s);
+    let now = Instant::now();
+    let until = now + limit;
+    let mut resend = ResendClock::new(Duration::from_secs_f64(cfg.timing.state_resend_s), now);
     loop {
-        let slice = gap.min(until.saturating_duration_since(Instant::now()));
+        let slice = resend
+            .next()
+            .min(until)
+            .saturating_duration_since(Instant::now());
         take_plans(plans, law, cfg, Some((state, slice)))?;
-        if !law.awaits_plan(state) || Instant::now() >= until {
+        let now = Instant::now();
+        if !law.awaits_plan(state) || now >= until {
             return Ok(());
         }
-        if let Some(request) = request {
+        if let Some(request) = request.as_ref().filter(|_| resend.due(now)) {
             tracing::info!(
                 seq = request.seq,
                 "re-plan not answered yet: request sent again"
             );
             requests.publish(request)?;
         }
-        gap = (gap * 2).min(Duration::from_secs(1));
     }
 }
 

@@ -8,22 +8,18 @@
 //! would stall the tick until its deadline and then apply the fallback, so a
 //! brief outage would change the run. Instead the lockstep sim publishes the
 //! same state again after `timing.state_resend_s` without an answer, then
-//! after twice that, and so on up to a second; the controller answers a
-//! repeated state with its first answer, and the gate drops copies of the
-//! command it accepted last.
+//! after twice that, and so on up to a second (`granhop_bus::resend`); the
+//! controller answers a repeated state with its first answer, and the gate
+//! drops copies of the command it accepted last.
 
 use crate::clock::Clock;
 use crate::hop_world::Counters;
+use granhop_bus::resend::ResendClock;
 use granhop_bus::{CommandGate, MotorCommand, Publish, RobotState, Subscribe, Transport};
 use std::time::{Duration, Instant};
 
 /// Longest slice of a blocking wait, so a stop request is seen promptly.
 pub(crate) const WAIT_SLICE: Duration = Duration::from_millis(20);
-
-/// The longest interval between resends (unless `timing.state_resend_s` is
-/// longer): within a long deadline, a link that comes back after an outage
-/// carries the state again within a second.
-const MAX_RESEND_INTERVAL: Duration = Duration::from_secs(1);
 
 /// How a tick's wait ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -34,36 +30,6 @@ pub(crate) enum WaitEnd {
     Deadline,
     /// A stop was asked for.
     Stopped,
-}
-
-/// When the tick's state is next sent again: the interval doubles after each
-/// resend up to [`MAX_RESEND_INTERVAL`], so a controller that is merely slow (a
-/// planner still solving before tick 0) gets a few copies, not a flood.
-pub(crate) struct ResendClock {
-    interval: Duration,
-    cap: Duration,
-    next: Instant,
-}
-
-impl ResendClock {
-    /// The first resend `first` after `now`.
-    pub(crate) fn new(first: Duration, now: Instant) -> Self {
-        Self {
-            interval: first,
-            cap: first.max(MAX_RESEND_INTERVAL),
-            next: now + first,
-        }
-    }
-
-    /// Whether a resend is due at `now`; if so, the next one is scheduled.
-    fn due(&mut self, now: Instant) -> bool {
-        if now < self.next {
-            return false;
-        }
-        self.interval = self.interval.saturating_mul(2).min(self.cap);
-        self.next = now + self.interval;
-        true
-    }
 }
 
 /// The tick's state and where to send it again (lockstep only).
@@ -98,7 +64,7 @@ where
         let now = clock.now();
         let mut slice_end = deadline.min(now + WAIT_SLICE);
         if let Some(r) = &resend {
-            slice_end = slice_end.min(r.clock.next);
+            slice_end = slice_end.min(r.clock.next());
         }
         let received = commands.receive_timeout(slice_end.saturating_duration_since(now))?;
         gate.note_wire_rejects(commands.wire_rejects());
@@ -121,21 +87,5 @@ where
                 counters.resent_states += 1;
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::ResendClock;
-    use std::time::{Duration, Instant};
-
-    #[test]
-    fn resends_come_at_doubling_intervals_up_to_a_second() {
-        let start = Instant::now();
-        let mut clock = ResendClock::new(Duration::from_millis(50), start);
-        let at = |ms| start + Duration::from_millis(ms);
-        let due: Vec<u64> = (0..=4000).filter(|&ms| clock.due(at(ms))).collect();
-        // Doubling up to the one-second cap.
-        assert_eq!(due, [50, 150, 350, 750, 1550, 2550, 3550]);
     }
 }

@@ -5,11 +5,12 @@
 //! it as finished ([`crate::run_end`]).
 
 use crate::clock::Clock;
-use crate::command_wait::{receive_commands, Resend, ResendClock, WaitEnd};
+use crate::command_wait::{receive_commands, Resend, WaitEnd};
 use crate::frames::FrameSchedule;
 use crate::hop_world::{Counters, HopWorld};
 use crate::pacing::Pacing;
 use crate::run_end::{end_failed, fallback_force, finish, with_fallback, Outcome};
+use granhop_bus::resend::ResendClock;
 use granhop_bus::{
     failure, run_status, CommandGate, MotorCommand, Publish, PublishFrame, RobotState, Subscribe,
     Transport,
